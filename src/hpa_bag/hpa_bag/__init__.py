@@ -1,0 +1,1 @@
+"""rosbag2-compatible MCAP recorder, player, recovery, bag-replay checks and analysis report."""

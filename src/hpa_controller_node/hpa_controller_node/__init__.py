@@ -1,0 +1,1 @@
+"""Controller node: virtual-coordination passivity-based control of the HPA."""

@@ -1,0 +1,21 @@
+"""ament_python package hpa_controller_node: Controller node: virtual-coordination passivity-based control of the HPA."""
+from setuptools import find_packages, setup
+
+package_name = "hpa_controller_node"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="hpa developers",
+    maintainer_email="hpa@example.com",
+    description="Controller node: virtual-coordination passivity-based control of the HPA.",
+    license="Apache-2.0",
+    entry_points={"console_scripts": []},
+)

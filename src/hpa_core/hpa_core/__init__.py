@@ -1,0 +1,1 @@
+"""ROS-free HPA physics, hydraulics, controllers, guidance and the offline simulator."""

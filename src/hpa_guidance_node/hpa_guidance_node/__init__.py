@@ -1,0 +1,1 @@
+"""Guidance node: passive velocity field control and obstacle potential fields."""

@@ -1,0 +1,1 @@
+"""Plant simulator node: the HPA arm, hydraulics, operator and environment."""

@@ -1,0 +1,16 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>hpa_plant_node</name>
+  <version>0.1.0</version>
+  <description>Plant simulator node: the HPA arm, hydraulics, operator and environment.</description>
+  <maintainer email="hpa@example.com">hpa developers</maintainer>
+  <license>Apache-2.0</license>
+  <exec_depend>hpa_core</exec_depend>
+  <exec_depend>hpa_ros</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

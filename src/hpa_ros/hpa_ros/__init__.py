@@ -1,0 +1,1 @@
+"""Shared rclpy glue for the HPA nodes: parameters from the core schema, message conversion, diagnostics, lifecycle."""
