@@ -1,0 +1,14 @@
+# Virtual-coordination controller gains (equations.md §3). ROS 2 parameter file.
+/**:
+  ros__parameters:
+    controller:
+      rho: 7.0                       # paper: rendered gain rho + 1 = 8
+      M_v: [3.0, 0.0, 0.0, 6.0]      # kg*m^2, kg (parameters.md)
+      shape_gain: [12.0, 0.0, 0.0, 22.5]   # ≈ M_E x 6 1/s
+      lambda_p_theta: 2.0e-10        # m^3/(s*Pa) ≈ V_1/(beta tau_p), tau_p ≈ 1 ms
+      lambda_p_x: 2.1e-12            # m^3/(s*Pa) ≈ V_m/(beta_e tau_p), tau_p ≈ 3 ms
+      sigma: 200.0                   # adaptation gain
+      F_E1_bound: [50.0, 50.0]       # N*m, N
+      gravity_compensation: true
+      pd_filter_tau: 0.003           # s
+      watchdog_timeout: 0.05         # s

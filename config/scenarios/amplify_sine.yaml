@@ -1,0 +1,27 @@
+# The operator pushes the handle with a 0.5 Hz sine in both tip directions; free motion.
+# Shows amplification by rho + 1 and velocity coordination (the paper's Figs. 6-7 analog).
+/**:
+  ros__parameters:
+    scenario:
+      name: amplify_sine
+      description: operator pushes a 0.5 Hz sine on the handle, free motion, rho = 7
+      sim:
+        control_rate: 1000.0
+        substeps: 4
+        duration: 6.0
+        seed: 1
+        sensor_delay: 0
+        controller: passive
+        guidance: false
+      initial:
+        theta: 0.0
+        x: 0.65
+      operator:
+        model: profile
+        profile:
+          kind: sine
+          frame: tip
+          amplitude: [1.5, 1.5]
+          frequency: 0.5
+          phase: [1.5707963, 1.5707963]
+          ramp: 0.5

@@ -1,0 +1,449 @@
+"""Configuration schema of the rig, the scenario, the controller and the guidance.
+
+All values are SI. Files are ROS 2 parameter YAML (``/**: ros__parameters: {...}``) so the
+same file feeds the offline simulator and ``--ros-args --params-file`` of the nodes. Several
+files are merged in order (later keys win), then validated by :func:`hpa_core.params.build`.
+Pressures are gauge pressures [Pa] throughout.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .params import ConfigError, build, param
+
+INF = math.inf
+
+
+def _spd2(name: str, m: tuple[float, ...]) -> None:
+    """Raise unless the row-major 2×2 matrix ``m`` is symmetric positive definite."""
+    a, b, c, d = m
+    if abs(b - c) > 1e-12 * max(1.0, abs(a), abs(d)):
+        raise ConfigError(name, f"must be symmetric, got [[{a}, {b}], [{c}, {d}]]")
+    if not (a > 0 and a * d - b * c > 0):
+        raise ConfigError(name, f"must be positive definite, got [[{a}, {b}], [{c}, {d}]]")
+
+
+# --------------------------------------------------------------------------- rig (plant) ----
+@dataclass(frozen=True)
+class ArmParams:
+    """Polar pitch-reach arm of equations.md §1."""
+
+    I_0: float = param("kg*m^2", "pitch base inertia about the pivot", 0, 1e3, lo_open=True)
+    m0_l0: float = param("kg*m", "pitch base gravity moment arm m_0 l_0", 0, 1e3)
+    m_x: float = param("kg", "reach carriage mass", 0, 1e3, lo_open=True)
+    J_m: float = param("kg*m^2", "reach motor and pulley inertia", 0, 10)
+    g: float = param("m/s^2", "gravitational acceleration", 0, 20)
+    theta_min: float = param("rad", "lower pitch hard stop", -1.5, 1.5)
+    theta_max: float = param("rad", "upper pitch hard stop", -1.5, 1.5)
+    x_min: float = param("m", "shortest reach (hard stop)", 0, 5, lo_open=True)
+    x_max: float = param("m", "longest reach (hard stop)", 0, 5, lo_open=True)
+
+    def validate(self, prefix: str) -> None:
+        """Cross-field checks."""
+        if not self.theta_min < self.theta_max:
+            raise ConfigError(prefix + "theta_max", "must be greater than theta_min")
+        if not self.x_min < self.x_max:
+            raise ConfigError(prefix + "x_max", "must be greater than x_min")
+
+
+@dataclass(frozen=True)
+class CylinderParams:
+    """Single-rod pitch cylinder, eqs. (3), (5), (6)."""
+
+    A_1: float = param("m^2", "cap-side piston area", 0, 0.1, lo_open=True)
+    A_2: float = param("m^2", "rod-side annulus area", 0, 0.1, lo_open=True)
+    a: float = param("m", "pivot to cylinder base pin distance", 0, 5, lo_open=True)
+    b: float = param("m", "pivot to cylinder rod pin distance", 0, 5, lo_open=True)
+    theta_0: float = param("rad", "pin angle offset: L_c uses cos(theta + theta_0)", 0, math.pi,
+                           lo_open=True, hi_open=True)
+    V_10: float = param("m^3", "cap-side dead volume (hose and ports)", 0, 0.1, lo_open=True)
+    P_T: float = param("Pa", "rod-side / tank rail pressure (gauge)", 0, 5e7)
+
+    def validate(self, prefix: str) -> None:
+        """Cross-field checks."""
+        if self.A_2 >= self.A_1:
+            raise ConfigError(prefix + "A_2", "rod-side area must be smaller than A_1")
+
+
+@dataclass(frozen=True)
+class MotorParams:
+    """Reach motor and pulley, eqs. (4), (7)-(9)."""
+
+    D_m: float = param("m^3/rad", "motor displacement", 0, 1e-3, lo_open=True)
+    r_m: float = param("m", "pulley radius", 0, 1, lo_open=True)
+    V_m: float = param("m^3", "fluid volume of each motor side incl. hose", 0, 0.1, lo_open=True)
+
+
+@dataclass(frozen=True)
+class FluidParams:
+    """Bulk modulus model beta(P) (equations.md §1)."""
+
+    model: str = param("-", "bulk modulus model", choices=("entrained_air", "constant"))
+    E_l: float = param("Pa", "pure liquid bulk modulus", 1e7, 1e11)
+    alpha: float = param("-", "entrained air volume fraction at atmospheric pressure", 0, 0.5)
+    n: float = param("-", "polytropic index of the air", 1.0, 2.0)
+    p_atm: float = param("Pa", "atmospheric pressure (absolute)", 1e4, 2e5)
+    beta_const: float = param("Pa", "bulk modulus when model is constant", 1e7, 1e11)
+    p_vapor_abs: float = param("Pa", "absolute pressure floor (vapour pressure)", 0, 1e5,
+                               hi_open=True)
+
+
+@dataclass(frozen=True)
+class SupplyParams:
+    """Supply and relief."""
+
+    P_s: float = param("Pa", "servo valve supply pressure (gauge)", 0, 1e8, lo_open=True)
+    P_relief: float = param("Pa", "relief valve cracking pressure of every chamber", 0, 1e8,
+                            lo_open=True)
+    relief_gain: float = param("m^3/(s*Pa)", "relief flow per Pa above cracking", 0, 1e-6,
+                               lo_open=True)
+
+
+@dataclass(frozen=True)
+class TransformerParams:
+    """Hydraulic transformer feeding the pitch cap side: a lagged, limited flow source."""
+
+    tau: float = param("s", "first-order lag time constant", 0, 1, lo_open=True)
+    Q_max: float = param("m^3/s", "flow limit (symmetric)", 0, 1e-2, lo_open=True)
+
+
+@dataclass(frozen=True)
+class ValveParams:
+    """Four-way servo valve of the reach motor: orifice equation and 2nd-order spool."""
+
+    Q_rated: float = param("m^3/s", "rated flow at full spool", 0, 1e-2, lo_open=True)
+    dp_rated: float = param("Pa", "total pressure drop (two edges) at rated flow", 0, 1e8,
+                            lo_open=True)
+    omega_n: float = param("rad/s", "spool natural frequency", 0, 1e5, lo_open=True)
+    zeta: float = param("-", "spool damping ratio", 0, 5, lo_open=True)
+    dp_min: float = param("Pa", "smallest edge drop used when inverting flow to spool", 0, 1e7,
+                          lo_open=True)
+
+
+@dataclass(frozen=True)
+class FrictionParams:
+    """Smoothed Coulomb plus viscous friction on the cylinder stroke and the motor shaft."""
+
+    enabled: bool = param("-", "friction on/off")
+    cyl_coulomb: float = param("N", "cylinder Coulomb force", 0, 1e5)
+    cyl_viscous: float = param("N*s/m", "cylinder viscous coefficient", 0, 1e6)
+    motor_coulomb: float = param("N*m", "motor Coulomb torque", 0, 1e3)
+    motor_viscous: float = param("N*m*s/rad", "motor viscous coefficient", 0, 1e3)
+    v_smooth: float = param("m/s", "cylinder tanh smoothing velocity", 0, 1, lo_open=True)
+    w_smooth: float = param("rad/s", "motor tanh smoothing speed", 0, 10, lo_open=True)
+
+
+@dataclass(frozen=True)
+class StopParams:
+    """Hard stops at the ends of travel as stiff unilateral spring-dampers."""
+
+    k_theta: float = param("N*m/rad", "pitch stop stiffness", 0, 1e9, lo_open=True)
+    b_theta: float = param("N*m*s/rad", "pitch stop damping", 0, 1e7)
+    k_x: float = param("N/m", "reach stop stiffness", 0, 1e9, lo_open=True)
+    b_x: float = param("N*s/m", "reach stop damping", 0, 1e7)
+
+
+@dataclass(frozen=True)
+class SensorParams:
+    """Sensor noise (RMS, Gaussian, seeded) and quantization steps; 0 disables each."""
+
+    noise_theta: float = param("rad", "pitch encoder noise RMS", 0, 1)
+    noise_x: float = param("m", "reach encoder noise RMS", 0, 1)
+    noise_theta_dot: float = param("rad/s", "pitch velocity noise RMS", 0, 10)
+    noise_x_dot: float = param("m/s", "reach velocity noise RMS", 0, 10)
+    noise_pressure: float = param("Pa", "pressure transducer noise RMS", 0, 1e6)
+    noise_force: float = param("N", "handle force sensor noise RMS", 0, 100)
+    quant_theta: float = param("rad", "pitch encoder resolution", 0, 1)
+    quant_x: float = param("m", "reach encoder resolution", 0, 1)
+    quant_pressure: float = param("Pa", "pressure ADC resolution", 0, 1e6)
+    quant_force: float = param("N", "force ADC resolution", 0, 100)
+
+
+@dataclass(frozen=True)
+class RigConfig:
+    """The physical HPA: arm, actuators, fluid, flow devices, friction, stops and sensors."""
+
+    arm: ArmParams
+    cylinder: CylinderParams
+    motor: MotorParams
+    fluid: FluidParams
+    supply: SupplyParams
+    transformer: TransformerParams
+    valve: ValveParams
+    friction: FrictionParams
+    stops: StopParams
+    sensors: SensorParams
+
+
+# --------------------------------------------------------------------------- scenario ------
+PROFILE_KINDS = ("none", "constant", "step", "sine", "chirp", "multisine")
+
+
+@dataclass(frozen=True)
+class ProfileParams:
+    """A scripted force profile F(t) = offset + amplitude * shape(t) inside [t_start, t_end]."""
+
+    kind: str = param("-", "profile shape", choices=PROFILE_KINDS, default="none")
+    frame: str = param("-", "tip: Cartesian handle force; joint: generalized force",
+                       choices=("tip", "joint"), default="tip")
+    amplitude: tuple = param("N", "amplitude per axis (tip X, Y or joint pitch, reach)",
+                             -1e4, 1e4, length=2, default=(0.0, 0.0))
+    offset: tuple = param("N", "constant part per axis", -1e4, 1e4, length=2,
+                          default=(0.0, 0.0))
+    frequency: float = param("Hz", "sine frequency", 0, 1e3, default=0.5)
+    f0: float = param("Hz", "chirp / multisine lowest frequency", 0, 1e3, default=0.1)
+    f1: float = param("Hz", "chirp / multisine highest frequency", 0, 1e3, default=2.0)
+    phase: tuple = param("rad", "phase per axis (sine, chirp)", -10, 10, length=2,
+                         default=(0.0, 0.0))
+    components: int = param("-", "number of multisine components", 1, 200, default=8)
+    seed: int = param("-", "multisine random phase seed", 0, 2**31 - 1, default=0)
+    t_start: float = param("s", "profile starts (step time)", 0, 1e5, default=0.0)
+    t_end: float = param("s", "profile ends", 0, 1e9, default=1e9)
+    ramp: float = param("s", "smooth onset duration (cosine ramp) for sine/chirp/multisine",
+                        0, 100, default=0.0)
+
+
+OPERATOR_INTENTS = ("hold", "point_to_point", "circle", "push_toward", "push_along_velocity")
+
+
+@dataclass(frozen=True)
+class OperatorParams:
+    """The person on the handle: a scripted profile or an impedance arm driven by an intent."""
+
+    model: str = param("-", "none, profile (force on the handle) or impedance (arm model)",
+                       choices=("none", "profile", "impedance"), default="none")
+    profile: ProfileParams = ProfileParams()
+    mass: float = param("kg", "hand and forearm mass", 0, 50, lo_open=True, default=2.0)
+    damping: float = param("N*s/m", "arm damping toward the intent", 0, 1e4, default=30.0)
+    stiffness: float = param("N/m", "arm stiffness toward the intent", 0, 1e5, default=300.0)
+    grip_stiffness: float = param("N/m", "hand-handle contact and force sensor stiffness",
+                                  0, 1e7, lo_open=True, default=2e4)
+    grip_damping: float = param("N*s/m", "hand-handle contact damping", 0, 1e5, default=100.0)
+    force_limit: float = param("N", "largest muscle force magnitude", 0, 1e4, lo_open=True,
+                               default=40.0)
+    intent: str = param("-", "what the person tries to do", choices=OPERATOR_INTENTS,
+                        default="hold")
+    target: tuple = param("m", "goal point of point_to_point / push_toward (tip X, Y)",
+                          -5, 5, length=2, default=(0.65, 0.11))
+    move_time: float = param("s", "duration of a point_to_point move (minimum jerk)",
+                             0, 100, lo_open=True, default=2.0)
+    start_time: float = param("s", "when the intent starts", 0, 1e5, default=0.0)
+    circle_centre: tuple = param("m", "centre of the circle intent (tip X, Y)", -5, 5,
+                                 length=2, default=(0.64, 0.11))
+    circle_radius: float = param("m", "radius of the circle intent", 0, 2, lo_open=True,
+                                 default=0.1)
+    circle_period: float = param("s", "period of the circle intent", 0, 100, lo_open=True,
+                                 default=6.0)
+    push_force: float = param("N", "force of push_toward / push_along_velocity", 0, 1e4,
+                              default=10.0)
+
+
+@dataclass(frozen=True)
+class EnvironmentParams:
+    """What the machine touches or carries; none of it is measured by the controller."""
+
+    payload_mass: float = param("kg", "payload carried at the tip (its weight)", 0, 1e3,
+                                default=0.0)
+    wall_enabled: bool = param("-", "a planar contact wall in tip coordinates", default=False)
+    wall_point: tuple = param("m", "a point on the wall (tip X, Y)", -5, 5, length=2,
+                              default=(0.8, 0.0))
+    wall_normal: tuple = param("-", "wall normal pointing into free space", -1, 1, length=2,
+                               default=(-1.0, 0.0))
+    wall_stiffness: float = param("N/m", "wall stiffness", 0, 1e8, lo_open=True, default=2e4)
+    wall_damping: float = param("N*s/m", "wall damping while in contact", 0, 1e6,
+                                default=50.0)
+    external: ProfileParams = ProfileParams()
+
+    def validate(self, prefix: str) -> None:
+        """Cross-field checks."""
+        if self.wall_enabled and math.hypot(*self.wall_normal) < 1e-6:
+            raise ConfigError(prefix + "wall_normal", "must be a non-zero vector")
+
+
+@dataclass(frozen=True)
+class InitialParams:
+    """Initial state of the plant."""
+
+    theta: float = param("rad", "initial pitch", -1.5, 1.5, default=0.17)
+    x: float = param("m", "initial reach", 0, 5, lo_open=True, default=0.65)
+    theta_dot: float = param("rad/s", "initial pitch rate", -10, 10, default=0.0)
+    x_dot: float = param("m/s", "initial reach rate", -10, 10, default=0.0)
+    equilibrium_pressures: bool = param(
+        "-", "start with the pressures that hold the arm against gravity", default=True)
+    P_theta: float = param("Pa", "cap pressure if not at equilibrium", -2e5, 1e8, default=1e6)
+    P_m1: float = param("Pa", "motor side 1 pressure if not at equilibrium", -2e5, 1e8,
+                        default=3.5e6)
+    P_m2: float = param("Pa", "motor side 2 pressure if not at equilibrium", -2e5, 1e8,
+                        default=3.5e6)
+
+
+@dataclass(frozen=True)
+class SimParams:
+    """Sampling, integration and run length."""
+
+    control_rate: float = param("Hz", "controller sample rate", 1, 1e5, default=1000.0)
+    substeps: int = param("-", "RK4 plant substeps per control period", 1, 1000, default=4)
+    duration: float = param("s", "simulated time", 0, 1e5, lo_open=True, default=5.0)
+    seed: int = param("-", "noise seed", 0, 2**31 - 1, default=0)
+    sensor_delay: int = param("-", "sensor delay in control samples", 0, 100, default=0)
+    controller: str = param("-", "which controller closes the loop",
+                            choices=("passive", "baseline", "none"), default="passive")
+    guidance: bool = param("-", "add the guidance force (PVFC + obstacles)", default=False)
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """One experiment: operator, environment, initial state and run settings."""
+
+    name: str = param("-", "scenario name", default="unnamed")
+    description: str = param("-", "what the scenario shows", default="")
+    sim: SimParams = SimParams()
+    initial: InitialParams = InitialParams()
+    operator: OperatorParams = OperatorParams()
+    environment: EnvironmentParams = EnvironmentParams()
+
+
+# --------------------------------------------------------------------------- loading -------
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that reads ``1e-4`` and ``3.0e5`` as floats, as rcl's YAML parser does."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    __import__("re").compile(
+        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+        |\.[0-9_]+(?:[eE][-+][0-9]+)?
+        |[-+]?\.(?:inf|Inf|INF)
+        |\.(?:nan|NaN|NAN))$""",
+        __import__("re").X,
+    ),
+    list("-+0123456789."),
+)
+
+
+def parse_yaml(text: str) -> Any:
+    """Parse YAML text with ROS-compatible number resolution."""
+    return yaml.load(text, Loader=_Loader)  # noqa: S506 - SafeLoader subclass
+
+
+def read_ros_params(path: str | Path) -> dict[str, Any]:
+    """Read a ROS 2 parameter YAML file and merge the ``ros__parameters`` of every node section.
+
+    ``/**`` comes first, then named sections in file order.
+    """
+    path = Path(path)
+    try:
+        doc = parse_yaml(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ConfigError(str(path), f"not valid YAML: {exc}") from exc
+    if not isinstance(doc, Mapping):
+        raise ConfigError(str(path), "expected a mapping of node names to ros__parameters")
+    merged: dict[str, Any] = {}
+    keys = sorted(doc, key=lambda k: k != "/**")
+    for key in keys:
+        section = doc[key]
+        if not isinstance(section, Mapping) or "ros__parameters" not in section:
+            raise ConfigError(f"{path}:{key}", "expected a 'ros__parameters' mapping")
+        deep_merge(merged, section["ros__parameters"])
+    return merged
+
+
+def deep_merge(dst: dict[str, Any], src: Mapping[str, Any]) -> dict[str, Any]:
+    """Merge ``src`` into ``dst`` recursively (in place) and return ``dst``."""
+    for k, v in src.items():
+        if isinstance(v, Mapping) and isinstance(dst.get(k), dict):
+            deep_merge(dst[k], v)
+        elif isinstance(v, Mapping):
+            dst[k] = deep_merge({}, v)
+        else:
+            dst[k] = v
+    return dst
+
+
+def load_tree(paths: Iterable[str | Path]) -> dict[str, Any]:
+    """Merge several ROS parameter files into one nested mapping (later files win)."""
+    tree: dict[str, Any] = {}
+    for p in paths:
+        deep_merge(tree, read_ros_params(p))
+    return tree
+
+
+def section(tree: Mapping[str, Any], cls: type, keys: Iterable[str], prefix: str = "") -> Any:
+    """Build ``cls`` from the listed top-level ``keys`` of ``tree``."""
+    return build(cls, {k: tree[k] for k in keys if k in tree}, prefix)
+
+
+RIG_KEYS = ("arm", "cylinder", "motor", "fluid", "supply", "transformer", "valve", "friction",
+            "stops", "sensors")
+
+
+def rig_from_tree(tree: Mapping[str, Any]) -> RigConfig:
+    """Validate the rig part of a merged parameter tree."""
+    return section(tree, RigConfig, RIG_KEYS)
+
+
+def scenario_from_tree(tree: Mapping[str, Any]) -> ScenarioConfig:
+    """Validate the scenario part (key ``scenario``) of a merged parameter tree."""
+    return build(ScenarioConfig, tree.get("scenario", {}), "scenario.")
+
+
+def config_dir() -> Path:
+    """The workspace ``config/`` folder (``$HPA_CONFIG`` overrides)."""
+    import os
+
+    env = os.environ.get("HPA_CONFIG")
+    if env:
+        return Path(env)
+    here = Path(__file__).resolve()
+    for parent in here.parents:
+        if (parent / "config" / "rig.yaml").exists():
+            return parent / "config"
+    raise FileNotFoundError("cannot find config/rig.yaml; set HPA_CONFIG")
+
+
+def default_rig() -> RigConfig:
+    """The reference rig from ``config/rig.yaml``."""
+    return rig_from_tree(load_tree([config_dir() / "rig.yaml"]))
+
+
+# --------------------------------------------------------------------------- controller ----
+@dataclass(frozen=True)
+class ControllerParams:
+    """Virtual-coordination passivity-based controller, equations.md §3 (and the baseline)."""
+
+    rho: float = param("-", "amplification: F_d = rho F_human, rendered gain rho + 1", 0, 1000)
+    M_v: tuple = param("kg*m^2 | kg", "virtual inertia M_v, row-major 2x2, SPD", -1e4, 1e4,
+                       length=4)
+    shape_gain: tuple = param("N*m*s/rad | N*s/m", "shape damping lambda of (24), row-major 2x2, "
+                              "SPD", -1e6, 1e6, length=4)
+    lambda_p_theta: float = param("m^3/(s*Pa)", "pitch pressure-error gain lambda_p,theta (25)",
+                                  0, 1e-6, lo_open=True)
+    lambda_p_x: float = param("m^3/(s*Pa)", "reach pressure-error gain lambda_p,x (26)",
+                              0, 1e-6, lo_open=True)
+    sigma: float = param("N/m", "adaptation gain sigma of (29): d/dt F_E1_hat = sigma V_E",
+                         0, 1e7, lo_open=True)
+    F_E1_bound: tuple = param("N*m | N", "bound on |F_E1_hat| per axis (projection)", 0, 1e5,
+                              length=2)
+    gravity_compensation: bool = param("-", "add G(q) to w (32) so the person feels no gravity")
+    pd_filter_tau: float = param("s", "time constant of the filtered numerical derivative of "
+                                 "the desired pressures", 0, 1)
+    watchdog_timeout: float = param("s", "node: command zero flow if no state for this long",
+                                    0, 10, lo_open=True, default=0.05)
+
+    def validate(self, prefix: str) -> None:
+        """M_v and the shape gain must be SPD."""
+        _spd2(prefix + "M_v", self.M_v)
+        _spd2(prefix + "shape_gain", self.shape_gain)
+
+
+def controller_from_tree(tree: Mapping[str, Any]) -> ControllerParams:
+    """Validate the ``controller`` section of a merged parameter tree."""
+    return build(ControllerParams, tree.get("controller"), "controller.")

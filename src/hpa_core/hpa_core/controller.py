@@ -1,0 +1,247 @@
+"""Virtual-coordination passivity-based controller (equations.md §3) and a direct-force baseline.
+
+Per sample k (period dt), from the measurement (q, q̇, pressures, F_handle) and F_guide:
+
+1. F_human = J_tipᵀ F_handle;  F_a from the measured pressures, (2)-(4);  F_d = ρ F_human.
+2. Decomposition (16)-(19) at (q, q̇) with the controller's model of M_p;  V_L, V_E.
+3. w = C_LE V_E (+ G(q) with gravity compensation) (32);  F_E2 (22).
+4. F_a,d = −C_EL V_L − λ V_E − F̂_E1 − F_E2 (24);  P_d,θ (27), P_d,x (28).
+5. Ṗ_d: a filtered numerical derivative (backward difference through a first-order low-pass
+   of time constant ``pd_filter_tau``; the paper leaves Ṗ_d open; an analytic derivative
+   would need V̇_E and V̇_L, i.e. measured accelerations).
+6. Flows (25)-(26), with the virtual velocity fed forward:
+   Q_θ = A_1 J_A θ̇_v + V_1/β(P_d,θ) Ṗ_d,θ − λ_pθ P̃_θ,
+   Q_x = (D_m/r_m) ẋ_v + V_m/β_e(P_d,x) Ṗ_d,x − λ_px P̃_x,
+   β_e(P_d,x) = β(P̄ + P_d,x/2) + β(P̄ − P_d,x/2), P̄ the measured mean motor-side pressure.
+7. Adaptation (29) with Ḟ*_E1 = 0, projected on the box |F̂_E1,i| ≤ bound_i.
+8. Virtual inertia (11), semi-implicit Euler: M_v q̈_v = F_d − F_a + w + F_guide.
+
+The controller integrates its state once per call; it never sees the plant's true state.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from .actuators import Actuators
+from .arm import Arm, inv2, mtv2, mv2
+from .config import ControllerParams, RigConfig
+from .decomposition import F_E2_f, decompose_f, locked_shape_f
+from .fluid import Fluid, beta_scalar
+from .sensors import Measurement
+
+Vec2 = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class ControllerOutput:
+    """Flow commands and the controller's internal state for one sample (all SI).
+
+    ``W`` is the Lyapunov function (30) without the adaptation term (F̃_E1 is unknown to the
+    controller): W = ½ V_Eᵀ M_E V_E + V_1 W_V(P̃_θ, P_d,θ) + V_m W_V(P̃_x, P_d,x).
+    """
+
+    t: float
+    Q_theta: float
+    Q_x: float
+    q_v: Vec2
+    qd_v: Vec2
+    V_L: Vec2
+    V_E: Vec2
+    F_human: Vec2
+    F_a: Vec2
+    F_a_d: Vec2
+    F_E1_hat: Vec2
+    P_d: Vec2
+    P_tilde: Vec2
+    Pd_dot: Vec2
+    W: float
+    W_shape: float
+    W_fluid: float
+
+    def flat(self) -> dict[str, float]:
+        """Flat mapping ``name -> value`` with ``_0``/``_1`` suffixes for pairs."""
+        out: dict[str, float] = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, tuple):
+                out[f.name + "_0"], out[f.name + "_1"] = v
+            else:
+                out[f.name] = v
+        return out
+
+
+def _sym_quad(M: tuple[float, float, float, float], v: Vec2) -> float:
+    return v[0] * (M[0] * v[0] + M[1] * v[1]) + v[1] * (M[2] * v[0] + M[3] * v[1])
+
+
+class _Common:
+    """Model pieces shared by the passive controller and the baseline."""
+
+    def __init__(self, params: ControllerParams, model: RigConfig, dt: float,
+                 compute_storage: bool = True):
+        if not dt > 0.0:
+            raise ValueError(f"dt must be > 0, got {dt}")
+        self.params = params
+        self.model = model
+        self.dt = float(dt)
+        self.arm = Arm(model.arm, model.motor)
+        self.act = Actuators.from_config(model.cylinder, model.motor, model.arm)
+        self.fluid = Fluid(model.fluid)
+        self._beta = beta_scalar(model.fluid)
+        self.compute_storage = compute_storage
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget all state; the next sample re-initialises."""
+        self._init = False
+        self._Pd_prev = (0.0, 0.0)
+        self._Pd_dot = (0.0, 0.0)
+
+    def _beta_x(self, P_dx: float, P_mean: float) -> float:
+        return self._beta(P_mean + 0.5 * P_dx) + self._beta(P_mean - 0.5 * P_dx)
+
+    def _pressure_loop(self, th: float, F_ad: Vec2, P: tuple[float, ...],
+                       ff_theta: float, ff_x: float) -> tuple[float, float, Vec2, Vec2, Vec2, float]:
+        """Desired pressures (27)-(28), their filtered derivative and the flows (25)-(26)."""
+        p = self.params
+        cyl, mot = self.act.cylinder, self.act.motor
+        x_th, J_A, V1 = cyl.geometry(th)
+        Pd_th = (self.model.cylinder.P_T * self.model.cylinder.A_2 + F_ad[0] / J_A) / self.model.cylinder.A_1
+        Pd_x = mot.pressure_for_force(F_ad[1])
+        if not self._init_pd:
+            self._Pd_prev = (Pd_th, Pd_x)
+            self._init_pd = True
+        raw = ((Pd_th - self._Pd_prev[0]) / self.dt, (Pd_x - self._Pd_prev[1]) / self.dt)
+        a = self.dt / (p.pd_filter_tau + self.dt)
+        self._Pd_dot = (self._Pd_dot[0] + a * (raw[0] - self._Pd_dot[0]),
+                        self._Pd_dot[1] + a * (raw[1] - self._Pd_dot[1]))
+        self._Pd_prev = (Pd_th, Pd_x)
+        P_th, P_m1, P_m2 = P[0], P[2], P[3]
+        P_mean = 0.5 * (P_m1 + P_m2)
+        Pt = (P_th - Pd_th, (P_m1 - P_m2) - Pd_x)
+        V_m = self.model.motor.V_m
+        Q_th = (self.model.cylinder.A_1 * J_A * ff_theta
+                + V1 / self._beta(Pd_th) * self._Pd_dot[0] - p.lambda_p_theta * Pt[0])
+        Q_x = (mot.flow_per_speed * ff_x
+               + V_m / self._beta_x(Pd_x, P_mean) * self._Pd_dot[1] - p.lambda_p_x * Pt[1])
+        return Q_th, Q_x, (Pd_th, Pd_x), Pt, self._Pd_dot, V1
+
+    def _fluid_storage(self, Pd: Vec2, Pt: Vec2, V1: float, P_mean: float) -> float:
+        """V_1 W_V(P̃_θ, P_d,θ) + V_m W_V(P̃_x, P_d,x) [J] (the fluid terms of (30))."""
+        if not self.compute_storage:
+            return math.nan
+        from .fluid import natural_storage
+
+        Wth = float(self.fluid.W_V(Pt[0], Pd[0]))
+        Wx = float(natural_storage(lambda r: self._beta_x_arr(r, P_mean), Pt[1], Pd[1]))
+        return V1 * Wth + self.model.motor.V_m * Wx
+
+    def _beta_x_arr(self, r: np.ndarray, P_mean: float) -> np.ndarray:
+        return self.fluid.beta(P_mean + 0.5 * r) + self.fluid.beta(P_mean - 0.5 * r)
+
+
+class VirtualCoordinationController(_Common):
+    """The paper's controller, equations.md §3.
+
+    Parameters
+    ----------
+    params : ControllerParams
+        Gains, ρ, M_v.
+    model : RigConfig
+        The controller's model of the rig (may differ from the simulated plant).
+    dt : float
+        Sample period [s].
+    compute_storage : bool
+        Evaluate W (30) every sample (costs ~0.1 ms); NaN when false.
+    """
+
+    def reset(self) -> None:
+        """Forget all state; the next sample re-initialises q_v = q, q̇_v = q̇."""
+        super().reset()
+        self._init_pd = False
+        self.q_v = (0.0, 0.0)
+        self.qd_v = (0.0, 0.0)
+        self.F_E1_hat = (0.0, 0.0)
+        self.t = 0.0
+
+    def step(self, m: Measurement, F_guide: Vec2 = (0.0, 0.0)) -> ControllerOutput:
+        """Process one sample and return the flow commands with the internal state."""
+        p = self.params
+        th, x = m.q
+        qd = m.qd
+        if not self._init:
+            self.q_v, self.qd_v, self._init = (th, x), (qd[0], qd[1]), True
+        arm = self.arm
+        M_p = arm.M_f(th, x)
+        d = decompose_f(M_p, arm.Mdot_f(th, x, qd[0], qd[1]), arm.C_f(th, x, qd[0], qd[1]), p.M_v)
+        V_L, V_E = locked_shape_f(d, qd, self.qd_v)
+        F_h = mtv2(arm.J_tip_f(th, x), m.F_handle)
+        P = m.pressures
+        F_a = self.act.force_f(th, P[0], P[2], P[3])
+        F_d = (p.rho * F_h[0], p.rho * F_h[1])
+        G = arm.G_f(th, x)
+        w = mv2(d.C_LE, V_E)
+        if p.gravity_compensation:
+            w = (w[0] + G[0], w[1] + G[1])
+        F_E2 = F_E2_f(d, F_h, G, F_d, w, F_guide)
+        cel = mv2(d.C_EL, V_L)
+        lam = mv2(p.shape_gain, V_E)
+        F_ad = (-cel[0] - lam[0] - self.F_E1_hat[0] - F_E2[0],
+                -cel[1] - lam[1] - self.F_E1_hat[1] - F_E2[1])
+        Q_th, Q_x, Pd, Pt, Pdd, V1 = self._pressure_loop(th, F_ad, P, self.qd_v[0], self.qd_v[1])
+        W_shape = 0.5 * _sym_quad(d.M_E, V_E)
+        W_fluid = self._fluid_storage(Pd, Pt, V1, 0.5 * (P[2] + P[3]))
+        out = ControllerOutput(
+            t=m.t, Q_theta=Q_th, Q_x=Q_x, q_v=self.q_v, qd_v=self.qd_v, V_L=V_L, V_E=V_E,
+            F_human=F_h, F_a=F_a, F_a_d=F_ad, F_E1_hat=self.F_E1_hat, P_d=Pd, P_tilde=Pt,
+            Pd_dot=Pdd, W=W_shape + W_fluid, W_shape=W_shape, W_fluid=W_fluid,
+        )
+        # adaptation (29), projected
+        dt = self.dt
+        b = p.F_E1_bound
+        fe = [self.F_E1_hat[i] + dt * p.sigma * V_E[i] for i in range(2)]
+        self.F_E1_hat = (min(max(fe[0], -b[0]), b[0]), min(max(fe[1], -b[1]), b[1]))
+        # virtual inertia (11)
+        acc = mv2(inv2(p.M_v), (F_d[0] - F_a[0] + w[0] + F_guide[0],
+                                F_d[1] - F_a[1] + w[1] + F_guide[1]))
+        self.qd_v = (self.qd_v[0] + dt * acc[0], self.qd_v[1] + dt * acc[1])
+        self.q_v = (self.q_v[0] + dt * self.qd_v[0], self.q_v[1] + dt * self.qd_v[1])
+        return out
+
+
+class DirectForceController(_Common):
+    """Baseline rejected by the paper's introduction: make the actuator produce ρ F_human.
+
+    F_a,d = ρ F_human (+ G(q) with gravity compensation), the same desired pressures (27)-(28)
+    and pressure loop as the passive controller, but the flow feed-forward uses the MEASURED
+    velocity (the positive velocity feedback of direct force control): Q_θ = A_1 J_A θ̇ + ...
+    """
+
+    def reset(self) -> None:
+        """Forget the derivative filter."""
+        super().reset()
+        self._init_pd = False
+
+    def step(self, m: Measurement, F_guide: Vec2 = (0.0, 0.0)) -> ControllerOutput:
+        """Process one sample."""
+        p = self.params
+        th, x = m.q
+        arm = self.arm
+        F_h = mtv2(arm.J_tip_f(th, x), m.F_handle)
+        P = m.pressures
+        F_a = self.act.force_f(th, P[0], P[2], P[3])
+        F_ad = (p.rho * F_h[0] + F_guide[0], p.rho * F_h[1] + F_guide[1])
+        if p.gravity_compensation:
+            G = arm.G_f(th, x)
+            F_ad = (F_ad[0] + G[0], F_ad[1] + G[1])
+        Q_th, Q_x, Pd, Pt, Pdd, V1 = self._pressure_loop(th, F_ad, P, m.qd[0], m.qd[1])
+        nan2 = (math.nan, math.nan)
+        return ControllerOutput(
+            t=m.t, Q_theta=Q_th, Q_x=Q_x, q_v=m.q, qd_v=m.qd, V_L=m.qd, V_E=(0.0, 0.0),
+            F_human=F_h, F_a=F_a, F_a_d=F_ad, F_E1_hat=nan2, P_d=Pd, P_tilde=Pt, Pd_dot=Pdd,
+            W=math.nan, W_shape=math.nan, W_fluid=math.nan,
+        )

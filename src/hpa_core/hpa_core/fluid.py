@@ -1,0 +1,169 @@
+"""Hydraulic fluid: pressure-dependent bulk modulus and the natural storage function.
+
+Implements β(P) of equations.md §1 (entrained-air model, or constant), ψ(P) = ∫₀ᴾ dr/β(r),
+the natural storage function W_V of Li & Wang (2014) used in (30) and (56), and the fluid
+compression energy of the plant's chambers used in the energy-balance tests.
+
+All pressures are gauge [Pa]. Functions accept floats or numpy arrays (broadcast).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import FluidParams
+
+ArrayLike = float | np.ndarray
+
+# Gauss-Legendre nodes on [0, 1] for the quadratures below (24 points: exact to degree 47,
+# far below 1e-10 relative error for these smooth integrands away from the pressure floor).
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(24)
+_GL_X = 0.5 * (_GL_X + 1.0)
+_GL_W = 0.5 * _GL_W
+ENERGY_PANELS = 8  # panels for chamber energies over [0, P] (wide pressure ranges)
+
+
+@dataclass(frozen=True)
+class Fluid:
+    """Bulk modulus model.
+
+    Parameters
+    ----------
+    params : FluidParams
+        ``model`` is ``"entrained_air"`` or ``"constant"``.
+    """
+
+    params: FluidParams
+
+    @property
+    def p_floor(self) -> float:
+        """Lowest gauge pressure the fluid can reach (vapour pressure) [Pa]."""
+        return self.params.p_vapor_abs - self.params.p_atm
+
+    def beta(self, p: ArrayLike) -> ArrayLike:
+        """Bulk modulus β(p) [Pa] at gauge pressure ``p`` [Pa].
+
+        Entrained air (equations.md §1)::
+
+            β(p) = E_l [1 + α (p_a/(p_a+p))^(1/n)] / [1 + α p_a^(1/n) E_l / (n (p_a+p)^((n+1)/n))]
+        """
+        fp = self.params
+        if fp.model == "constant":
+            return fp.beta_const + 0.0 * p
+        if isinstance(p, float | int):
+            pa = fp.p_atm
+            pabs = max(pa + p, fp.p_vapor_abs)
+            z = (pa / pabs) ** (1.0 / fp.n)
+            return fp.E_l * (1.0 + fp.alpha * z) / (1.0 + fp.alpha * z * fp.E_l / (fp.n * pabs))
+        p = np.asarray(p, dtype=float)
+        pabs = np.maximum(fp.p_atm + p, fp.p_vapor_abs)
+        z = (fp.p_atm / pabs) ** (1.0 / fp.n)
+        return fp.E_l * (1.0 + fp.alpha * z) / (1.0 + fp.alpha * z * fp.E_l / (fp.n * pabs))
+
+    def psi(self, p: ArrayLike, p0: ArrayLike = 0.0) -> np.ndarray:
+        """ψ(p) − ψ(p0) = ∫_{p0}^{p} dr / β(r) [-] (equations.md §3.2)."""
+        return integrate(lambda r: 1.0 / self.beta(r), p0, p)
+
+    def W_V(self, P_tilde: ArrayLike, P_d: ArrayLike, panels: int = 1) -> np.ndarray:
+        """Natural storage density W_V(P̃, P_d) [Pa = J/m³] for this fluid (equations.md §3.2)."""
+        return natural_storage(self.beta, P_tilde, P_d, panels)
+
+    def chamber_energy(self, p: ArrayLike, volume: ArrayLike) -> np.ndarray:
+        """Compression energy [J] of a variable-volume chamber obeying Ṗ = β/V (Q − V̇).
+
+        With zero inflow, d/dt [V · W_V(P, 0)] = −P V̇ exactly for (5)-(6), so
+        ``V(x) · W_V(P, 0)`` is the fluid's stored energy relative to zero gauge pressure.
+        """
+        return np.asarray(volume) * self.W_V(p, 0.0, ENERGY_PANELS)
+
+    def fixed_volume_energy(self, p: ArrayLike, volume: ArrayLike) -> np.ndarray:
+        """Compression energy [J] of a fixed-volume chamber obeying Ṗ = β/V (Q − D ω), (7)-(8).
+
+        ``V ∫₀ᴾ s/β(s) ds``: its time derivative at zero inflow is −P D ω, the mechanical power.
+        """
+        return np.asarray(volume) * integrate(lambda s: s / self.beta(s), 0.0, p, ENERGY_PANELS)
+
+
+def _nodes(panels: int) -> tuple[np.ndarray, np.ndarray]:
+    """Composite Gauss-Legendre nodes and weights on [0, 1] with ``panels`` equal panels."""
+    if panels == 1:
+        return _GL_X, _GL_W
+    k = np.arange(panels)[:, None]
+    return ((k + _GL_X) / panels).ravel(), np.tile(_GL_W / panels, panels)
+
+
+def integrate(
+    f: Callable[[np.ndarray], np.ndarray], a: ArrayLike, b: ArrayLike, panels: int = 1
+) -> np.ndarray:
+    """∫_a^b f(s) ds by composite 24-point Gauss-Legendre quadrature, vectorised over a, b.
+
+    One panel is accurate to ~1e-12 relative over a few MPa; wide ranges that cross the
+    steep low-pressure part of the entrained-air β(P) want ``panels`` ≈ 8 (tested).
+    """
+    X, Wt = _nodes(panels)
+    a = np.asarray(a, dtype=float)[..., None]
+    b = np.asarray(b, dtype=float)[..., None]
+    s = a + (b - a) * X
+    return ((b - a)[..., 0]) * np.sum(Wt * f(s), axis=-1)
+
+
+def natural_storage(
+    beta: Callable[[np.ndarray], np.ndarray], P_tilde: ArrayLike, P_d: ArrayLike, panels: int = 1
+) -> np.ndarray:
+    """W_V(P̃, P_d) = ∫_{P_d}^{P_d+P̃} [exp(ψ(P_d+P̃) − ψ(s)) − 1] ds [J/m³] (Li & Wang 2014).
+
+    Parameters
+    ----------
+    beta : callable
+        Bulk modulus β(p) [Pa], vectorised.
+    P_tilde, P_d : float or ndarray
+        Pressure error and desired pressure [Pa]; broadcast together.
+    panels : int
+        Quadrature panels of both nested integrals (see :func:`integrate`).
+
+    Returns
+    -------
+    ndarray
+        W_V ≥ 0, zero only at P̃ = 0; ≈ P̃²/(2β) for small P̃. For constant β it equals
+        β (exp(P̃/β) − 1) − P̃ (tested).
+    """
+    P_tilde = np.asarray(P_tilde, dtype=float)
+    P_d = np.asarray(P_d, dtype=float)
+    P = P_d + P_tilde
+    # outer nodes s_i on [P_d, P]; inner ψ(P) − ψ(s_i) = ∫_{s_i}^{P} dr/β(r)
+    X, Wt = _nodes(panels)
+    s = P_d[..., None] + P_tilde[..., None] * X
+    inner = integrate(lambda r: 1.0 / beta(r), s, P[..., None], panels)
+    return P_tilde * np.sum(Wt * np.expm1(inner), axis=-1)
+
+
+def natural_storage_constant(beta: float, P_tilde: ArrayLike) -> np.ndarray:
+    """Closed form of W_V for constant β: β (exp(P̃/β) − 1) − P̃ [J/m³]."""
+    P_tilde = np.asarray(P_tilde, dtype=float)
+    return beta * np.expm1(P_tilde / beta) - P_tilde
+
+
+def beta_scalar(params: FluidParams) -> Callable[[float], float]:
+    """A fast scalar β(p) closure for the integrator hot path (plain floats)."""
+    if params.model == "constant":
+        b = params.beta_const
+
+        def beta_c(p: float) -> float:
+            return b
+
+        return beta_c
+    E_l, alpha, n, pa, pv = params.E_l, params.alpha, params.n, params.p_atm, params.p_vapor_abs
+    inv_n = 1.0 / n
+
+    def beta_air(p: float) -> float:
+        pabs = pa + p
+        if pabs < pv:
+            pabs = pv
+        z = math.pow(pa / pabs, inv_n)
+        return E_l * (1.0 + alpha * z) / (1.0 + alpha * z * E_l / (n * pabs))
+
+    return beta_air
