@@ -1,4 +1,8 @@
-"""ament_python package hpa_bag: rosbag2-compatible MCAP recorder, player, recovery, bag-replay checks and analysis report."""
+"""ament_python package hpa_bag.
+
+rosbag2-compatible MCAP recorder, player, recovery, bag-replay checks and analysis report.
+"""
+
 from setuptools import find_packages, setup
 
 package_name = "hpa_bag"
@@ -15,7 +19,15 @@ setup(
     zip_safe=True,
     maintainer="hpa developers",
     maintainer_email="hpa@example.com",
-    description="rosbag2-compatible MCAP recorder, player, recovery, bag-replay checks and analysis report.",
+    description=(
+        "rosbag2-compatible MCAP recorder, player, recovery, bag-replay checks and analysis report."
+    ),
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={
+        "console_scripts": [
+            "hpa-record = hpa_bag.recorder:main",
+            "hpa-play = hpa_bag.player:main",
+            "hpa-recover = hpa_bag.recover:main",
+        ]
+    },
 )

@@ -1,0 +1,517 @@
+"""``hpa-record``: record ROS 2 topics to a rosbag2-compatible MCAP bag.
+
+The recorder node polls the ROS graph (every ``--discovery-interval`` seconds) for topics
+matching the selection, subscribes to each new one with ``raw=True`` and a QoS adapted to
+what its publishers offer (as rosbag2 does), and writes the serialized messages unchanged
+with log time = receive time on the node's clock (sim time under ``use_sim_time``).
+SIGINT/SIGTERM finish the bag (index, summary, ``metadata.yaml``) and exit 0 after printing
+a summary of received vs written messages per topic.
+
+Default selection: every topic under ``/hpa`` plus ``/clock`` and ``/diagnostics``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import signal
+import sys
+import time
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+from .writer import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_INTERVAL, BagWriter, BagWriterError
+
+DEFAULT_TOPICS = ("/clock", "/diagnostics")
+DEFAULT_PREFIX = "/hpa"
+READY_PREFIX = "hpa-record: ready"
+
+
+def default_bag_name() -> str:
+    """Return ``hpa_bag_YYYY_MM_DD-HH_MM_SS`` (rosbag2 style) for the current local time."""
+    return datetime.now().strftime("hpa_bag_%Y_%m_%d-%H_%M_%S")
+
+
+def _absolute(topic: str) -> str:
+    return topic if topic.startswith("/") else "/" + topic
+
+
+def _is_hidden(topic: str) -> bool:
+    return any(part.startswith("_") for part in topic.split("/") if part)
+
+
+@dataclass
+class TopicSelection:
+    """Which topics to record.
+
+    Attributes
+    ----------
+    topics : tuple of str
+        Explicit names.
+    regex : str or None
+        Pattern (``re.search``) on the topic name.
+    all_topics : bool
+        Every topic (hidden ones only with ``include_hidden``).
+    exclude : str or None
+        Pattern of topics never recorded.
+    include_hidden : bool
+        Allow hidden topics (a name part starting with ``_``).
+
+    """
+
+    topics: tuple[str, ...] = ()
+    regex: str | None = None
+    all_topics: bool = False
+    exclude: str | None = None
+    include_hidden: bool = False
+
+    def __post_init__(self) -> None:
+        self.topics = tuple(_absolute(t) for t in self.topics)
+        self._regex = re.compile(self.regex) if self.regex else None
+        self._exclude = re.compile(self.exclude) if self.exclude else None
+
+    @property
+    def is_default(self) -> bool:
+        """True when nothing was chosen: record ``/hpa/**``, ``/clock``, ``/diagnostics``."""
+        return not (self.topics or self.regex or self.all_topics)
+
+    def matches(self, topic: str) -> bool:
+        """Whether ``topic`` is to be recorded.
+
+        Parameters
+        ----------
+        topic : str
+            Fully qualified topic name.
+
+        Returns
+        -------
+        bool
+            The decision.
+
+        """
+        if self._exclude is not None and self._exclude.search(topic):
+            return False
+        if topic in self.topics:
+            return True
+        if _is_hidden(topic) and not self.include_hidden:
+            return False
+        if self.is_default:
+            return (
+                topic == DEFAULT_PREFIX
+                or topic.startswith(DEFAULT_PREFIX + "/")
+                or topic in DEFAULT_TOPICS
+            )
+        if self.all_topics:
+            return True
+        return bool(self._regex is not None and self._regex.search(topic))
+
+
+@dataclass
+class TopicCounter:
+    """Per-topic counts.
+
+    Attributes
+    ----------
+    type_name : str
+        Recorded type.
+    received : int
+        Messages delivered to the subscription callback.
+    written : int
+        Messages written to the bag.
+
+    """
+
+    type_name: str
+    received: int = 0
+    written: int = 0
+
+    @property
+    def dropped(self) -> int:
+        """Received but not written."""
+        return self.received - self.written
+
+
+class Recorder:
+    """Records selected topics of the ROS graph into a :class:`~hpa_bag.writer.BagWriter`.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        Node that owns the subscriptions (its clock stamps the messages).
+    writer : BagWriter
+        Open bag.
+    selection : TopicSelection
+        Topics to record.
+    qos_depth : int
+        History depth of the subscriptions.
+
+    """
+
+    def __init__(
+        self,
+        node: Any,
+        writer: BagWriter,
+        selection: TopicSelection,
+        *,
+        qos_depth: int = 1000,
+    ) -> None:
+        self.node = node
+        self.writer = writer
+        self.selection = selection
+        self.qos_depth = int(qos_depth)
+        self.counters: dict[str, TopicCounter] = {}
+        self._subscriptions: dict[str, Any] = {}
+        self._warned: set[str] = set()
+        self.write_errors = 0
+        self.started_monotonic = time.monotonic()
+
+    # -- discovery ----------------------------------------------------------------------------
+    def discover(self) -> list[str]:
+        """Subscribe to matching topics not recorded yet.
+
+        Returns
+        -------
+        list of str
+            Topics newly subscribed.
+
+        """
+        new: list[str] = []
+        for topic, types in self.node.get_topic_names_and_types():
+            if topic in self._subscriptions or not self.selection.matches(topic):
+                continue
+            if not types:
+                continue
+            if len(types) > 1 and topic not in self._warned:
+                self._warned.add(topic)
+                self.node.get_logger().warning(
+                    f"topic {topic} has several types {types}; recording {types[0]}"
+                )
+            if self._subscribe(topic, types[0]):
+                new.append(topic)
+        return new
+
+    def _subscribe(self, topic: str, type_name: str) -> bool:
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+        from .schema import get_message_class
+
+        try:
+            publishers = self.node.get_publishers_info_by_topic(topic)
+        except Exception:  # noqa: BLE001 - graph query failed: try next round
+            return False
+        if not publishers:
+            return False  # only subscribers so far: wait for a publisher to adapt the QoS
+        key = f"{topic}:{type_name}"
+        try:
+            msg_class = get_message_class(type_name)
+        except (ImportError, ValueError) as exc:
+            if key not in self._warned:
+                self._warned.add(key)
+                self.node.get_logger().error(f"cannot record {topic}: {exc}")
+            return False
+        profiles = [p.qos_profile for p in publishers]
+        hashes = {str(p.topic_type_hash) for p in publishers if str(p.topic_type_hash)}
+        type_hash = sorted(hashes)[0] if len(hashes) == 1 else None
+        try:
+            self.writer.add_topic(topic, type_name, qos_profiles=profiles, type_hash=type_hash)
+        except Exception as exc:  # noqa: BLE001 - e.g. no .msg definition installed
+            if key not in self._warned:
+                self._warned.add(key)
+                self.node.get_logger().error(f"cannot record {topic}: {exc}")
+            return False
+        reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in profiles)
+        transient = all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in profiles)
+        qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=self.qos_depth,
+            reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+            durability=(
+                DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE
+            ),
+        )
+        counter = self.counters.setdefault(topic, TopicCounter(type_name))
+
+        def callback(data: bytes, _topic: str = topic, _counter: TopicCounter = counter) -> None:
+            _counter.received += 1
+            stamp = self.node.get_clock().now().nanoseconds
+            try:
+                self.writer.write(_topic, data, stamp)
+            except (BagWriterError, OSError, ValueError) as exc:
+                self.write_errors += 1
+                if self.write_errors <= 5:
+                    self.node.get_logger().error(f"write failed on {_topic}: {exc}")
+                return
+            _counter.written += 1
+
+        self._subscriptions[topic] = self.node.create_subscription(
+            msg_class, topic, callback, qos, raw=True
+        )
+        return True
+
+    @property
+    def subscribed_topics(self) -> dict[str, str]:
+        """Recorded topic to type."""
+        return {t: c.type_name for t, c in self.counters.items()}
+
+    # -- results ---------------------------------------------------------------------------------
+    def summary(self) -> dict[str, Any]:
+        """Return the per-topic and total counts.
+
+        Returns
+        -------
+        dict
+            ``{"bag", "files", "topics": {name: {type, received, written, dropped}},
+            "received", "written", "dropped", "write_errors", "wall_duration_s"}``.
+
+        """
+        topics = {
+            name: {
+                "type": c.type_name,
+                "received": c.received,
+                "written": c.written,
+                "dropped": c.dropped,
+            }
+            for name, c in sorted(self.counters.items())
+        }
+        return {
+            "bag": str(self.writer.path),
+            "files": self.writer.relative_file_paths,
+            "topics": topics,
+            "received": sum(c.received for c in self.counters.values()),
+            "written": sum(c.written for c in self.counters.values()),
+            "dropped": sum(c.dropped for c in self.counters.values()),
+            "write_errors": self.write_errors,
+            "wall_duration_s": round(time.monotonic() - self.started_monotonic, 3),
+        }
+
+    def close(self) -> dict[str, Any]:
+        """Destroy the subscriptions, finish the bag, and return :meth:`summary`."""
+        for sub in self._subscriptions.values():
+            try:
+                self.node.destroy_subscription(sub)
+            except Exception:  # noqa: BLE001,S110 - shutting down anyway
+                pass
+        self._subscriptions.clear()
+        self.writer.close()
+        return self.summary()
+
+
+def format_summary(summary: dict[str, Any]) -> str:
+    """Render a recorder summary as text lines.
+
+    Parameters
+    ----------
+    summary : dict
+        Output of :meth:`Recorder.summary`.
+
+    Returns
+    -------
+    str
+        Human-readable table.
+
+    """
+    lines = [
+        f"hpa-record: stopped; bag {summary['bag']} ({len(summary['files'])} file(s))",
+    ]
+    for name, t in summary["topics"].items():
+        lines.append(
+            f"  {name} [{t['type']}]: received {t['received']}, written {t['written']}, "
+            f"dropped {t['dropped']}"
+        )
+    lines.append(
+        f"hpa-record: total received {summary['received']}, written {summary['written']}, "
+        f"dropped {summary['dropped']}"
+    )
+    return "\n".join(lines)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the ``hpa-record`` argument parser."""
+    p = argparse.ArgumentParser(
+        prog="hpa-record",
+        description="Record ROS 2 topics to a rosbag2-compatible MCAP bag directory. "
+        "Default: every topic under /hpa plus /clock and /diagnostics.",
+    )
+    p.add_argument("--topics", nargs="+", default=[], metavar="TOPIC", help="topics to record")
+    p.add_argument("--regex", "-e", help="record topics matching this regular expression")
+    p.add_argument("--exclude", "-x", help="never record topics matching this expression")
+    p.add_argument("--all", "-a", action="store_true", help="record every topic")
+    p.add_argument("--include-hidden-topics", action="store_true", help="also record hidden topics")
+    p.add_argument("-o", "--output", help="bag directory (default hpa_bag_<date-time>)")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing bag directory")
+    p.add_argument(
+        "--max-bag-size", type=int, default=0, metavar="BYTES", help="split files at this size"
+    )
+    p.add_argument(
+        "--max-bag-duration",
+        type=float,
+        default=0.0,
+        metavar="SECONDS",
+        help="split files after this much log time",
+    )
+    p.add_argument("--chunk-size", type=int, default=DEFAULT_CHUNK_SIZE, metavar="BYTES")
+    p.add_argument(
+        "--flush-interval",
+        type=float,
+        default=DEFAULT_FLUSH_INTERVAL,
+        metavar="SECONDS",
+        help="max age of unwritten data (bounds the loss on a crash)",
+    )
+    p.add_argument("--compression", choices=("zstd", "lz4", "none"), default="zstd")
+    p.add_argument("--qos-depth", type=int, default=1000, help="subscription history depth")
+    p.add_argument(
+        "--discovery-interval",
+        type=float,
+        default=0.5,
+        metavar="SECONDS",
+        help="how often to look for new topics",
+    )
+    p.add_argument("--executor", choices=("events", "single"), default="events")
+    p.add_argument("--node-name", default="hpa_recorder")
+    p.add_argument(
+        "--json", action="store_true", help="print the final summary as one JSON line on stdout"
+    )
+    return p
+
+
+class _StopFlag:
+    def __init__(self) -> None:
+        self.stop = False
+        self.signal: int | None = None
+
+    def __call__(self, signum: int, _frame: object) -> None:
+        self.stop = True
+        self.signal = signum
+
+
+def install_stop_handlers(signals: Iterable[int] = (signal.SIGINT, signal.SIGTERM)) -> _StopFlag:
+    """Install handlers that only set a flag (callers end their spin loop on it).
+
+    Parameters
+    ----------
+    signals : iterable of int
+        Signals to catch.
+
+    Returns
+    -------
+    object
+        Flag object with ``stop`` (bool) and ``signal`` attributes.
+
+    """
+    flag = _StopFlag()
+    for sig in signals:
+        signal.signal(sig, flag)
+    return flag
+
+
+def make_executor(kind: str) -> Any:
+    """Return an rclpy executor: ``events`` (EventsExecutor) or ``single``."""
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor()
+    from rclpy.executors import SingleThreadedExecutor
+
+    return SingleThreadedExecutor()
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``hpa-record``.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Arguments (default ``sys.argv[1:]``); anything after ``--ros-args`` goes to rclpy.
+
+    Returns
+    -------
+    int
+        Exit status.
+
+    """
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+    from rclpy.utilities import remove_ros_args
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser().parse_args(remove_ros_args(["hpa-record", *argv])[1:])
+    flag = install_stop_handlers()
+    try:
+        selection = TopicSelection(
+            topics=tuple(args.topics),
+            regex=args.regex,
+            all_topics=args.all,
+            exclude=args.exclude,
+            include_hidden=args.include_hidden_topics,
+        )
+    except re.error as exc:
+        print(f"hpa-record: invalid regular expression: {exc}", file=sys.stderr)
+        return 2
+    output = Path(args.output or default_bag_name())
+    try:
+        writer = BagWriter(
+            output,
+            max_bag_size=args.max_bag_size,
+            max_bag_duration=args.max_bag_duration,
+            chunk_size=args.chunk_size,
+            flush_interval=args.flush_interval,
+            compression=args.compression,
+            overwrite=args.overwrite,
+        )
+    except (BagWriterError, OSError) as exc:
+        print(f"hpa-record: {exc}", file=sys.stderr)
+        return 2
+
+    rclpy.init(args=["hpa-record", *argv], signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node(args.node_name)
+    executor = make_executor(args.executor)
+    executor.add_node(node)
+    recorder = Recorder(node, writer, selection, qos_depth=args.qos_depth)
+    human_out = sys.stderr if args.json else sys.stdout
+    try:
+        recorder.discover()
+        print(
+            f"{READY_PREFIX}, recording to {output} "
+            f"({len(recorder.subscribed_topics)} topic(s) so far)",
+            flush=True,
+        )
+        for topic, type_name in recorder.subscribed_topics.items():
+            print(f"hpa-record: subscribed {topic} [{type_name}]", file=human_out, flush=True)
+        next_discovery = time.monotonic() + args.discovery_interval
+        while not flag.stop:
+            executor.spin_once(timeout_sec=0.05)
+            now = time.monotonic()
+            writer.flush_if_due(now)
+            if now >= next_discovery:
+                for topic in recorder.discover():
+                    print(
+                        f"hpa-record: subscribed {topic} [{recorder.counters[topic].type_name}]",
+                        file=human_out,
+                        flush=True,
+                    )
+                next_discovery = now + args.discovery_interval
+    except KeyboardInterrupt:
+        pass
+    finally:
+        summary = recorder.close()
+        try:
+            executor.shutdown(timeout_sec=1.0)
+        except Exception:  # noqa: BLE001,S110 - best effort at exit
+            pass
+        try:
+            node.destroy_node()
+        finally:
+            if rclpy.ok():
+                rclpy.shutdown()
+    print(format_summary(summary), file=human_out, flush=True)
+    if args.json:
+        print(json.dumps(summary), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,734 @@
+"""rosbag2-compatible MCAP bag writer.
+
+A bag is a directory ``<bag>/`` with ``metadata.yaml`` and ``<bag>_0.mcap``, ``<bag>_1.mcap``
+... (one more per split). Each MCAP file uses profile ``ros2``, schema encoding ``ros2msg``
+(the full definition rosbag2 writes, see :mod:`hpa_bag.schema`), message encoding ``cdr``,
+channel metadata ``offered_qos_profiles`` and ``topic_type_hash``, zstd-compressed chunks,
+chunk/message indexes, a summary, and a ``rosbag2`` metadata record holding the serialized
+bag metadata, as ``rosbag2_storage_mcap`` does.
+
+Chunks are kept small and time-bounded (by default 64 KiB or 0.1 s of data, whichever comes
+first) and each finished chunk is handed to the OS at once, so a writer killed with SIGKILL
+loses at most the last ~0.1 s; :mod:`hpa_bag.recover` rebuilds the index of such a file.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as _pkg_version
+from pathlib import Path
+from typing import Any
+
+from mcap.writer import CompressionType, IndexType
+from mcap.writer import Writer as McapWriter
+
+from . import cdr as _cdr
+from . import schema as _schema
+from .metadata import (
+    METADATA_FILENAME,
+    FileRecord,
+    TopicRecord,
+    build_metadata,
+    serialize_metadata,
+    write_metadata_yaml,
+)
+from .qos import default_qos_dict, qos_list_to_yaml, qos_to_dict
+
+DEFAULT_CHUNK_SIZE = 64 * 1024
+DEFAULT_FLUSH_INTERVAL = 0.1
+PROFILE = "ros2"
+SCHEMA_ENCODING = "ros2msg"
+MESSAGE_ENCODING = "cdr"
+
+
+def _version(pkg: str) -> str:
+    try:
+        return _pkg_version(pkg)
+    except PackageNotFoundError:
+        return "0.0.0"
+
+
+LIBRARY = f"hpa_bag/{_version('hpa_bag')}; mcap-python/{_version('mcap')}"
+
+_COMPRESSION = {
+    "zstd": CompressionType.ZSTD,
+    "lz4": CompressionType.LZ4,
+    "none": CompressionType.NONE,
+    "": CompressionType.NONE,
+}
+# Rough per-message record overhead in a chunk (opcode, length, channel, sequence, times).
+_MESSAGE_OVERHEAD = 31
+
+
+class BagWriterError(RuntimeError):
+    """Misuse of a bag writer (unknown topic, closed writer, existing output...)."""
+
+
+@dataclass
+class _Channel:
+    channel_id: int
+    topic: str
+    type_name: str
+    count: int = 0
+
+
+@dataclass
+class FileStats:
+    """Running statistics of one MCAP file.
+
+    Attributes
+    ----------
+    message_count : int
+        Messages written.
+    start_ns, end_ns : int
+        Earliest and latest log times (0 when empty).
+    channel_counts : dict
+        Messages per topic.
+
+    """
+
+    message_count: int = 0
+    start_ns: int = 0
+    end_ns: int = 0
+    channel_counts: dict[str, int] = field(default_factory=dict)
+
+    def add(self, topic: str, log_time: int) -> None:
+        """Count one message."""
+        if self.message_count == 0:
+            self.start_ns = self.end_ns = log_time
+        else:
+            self.start_ns = min(self.start_ns, log_time)
+            self.end_ns = max(self.end_ns, log_time)
+        self.message_count += 1
+        self.channel_counts[topic] = self.channel_counts.get(topic, 0) + 1
+
+
+class McapFileWriter:
+    """Writes one rosbag2-style MCAP file.
+
+    Parameters
+    ----------
+    path : path-like
+        Output file (created or truncated).
+    chunk_size : int
+        Uncompressed bytes after which a chunk is finished.
+    flush_interval : float
+        Seconds (wall clock, monotonic) after which a chunk holding messages is finished
+        even if small; ``0`` disables the time bound.
+    compression : str
+        ``zstd`` (default), ``lz4`` or ``none``.
+    library : str
+        MCAP header library string.
+
+    """
+
+    def __init__(
+        self,
+        path: str | os.PathLike,
+        *,
+        chunk_size: int = DEFAULT_CHUNK_SIZE,
+        flush_interval: float = DEFAULT_FLUSH_INTERVAL,
+        compression: str = "zstd",
+        library: str = LIBRARY,
+    ) -> None:
+        if compression not in _COMPRESSION:
+            raise ValueError(f"unknown compression {compression!r}")
+        self.path = Path(path)
+        self.chunk_size = int(chunk_size)
+        self.flush_interval = float(flush_interval)
+        self._stream = open(self.path, "wb")  # noqa: SIM115 - closed in close()
+        # The mcap writer never finishes a chunk by itself (huge chunk_size): this class
+        # decides, so it knows how many bytes are pending and since when.
+        self._writer = McapWriter(
+            self._stream,
+            chunk_size=1 << 62,
+            compression=_COMPRESSION[compression],
+            index_types=IndexType.ALL,
+            use_chunking=True,
+        )
+        self._writer.start(profile=PROFILE, library=library)
+        self._stream.flush()
+        self._schemas: dict[tuple[str, str, bytes], int] = {}
+        self._channels: dict[str, _Channel] = {}
+        self._pending_bytes = 0
+        self._pending_since: float | None = None
+        self.stats = FileStats()
+        self.closed = False
+
+    # -- registration -------------------------------------------------------------------
+    def add_channel(
+        self,
+        topic: str,
+        type_name: str,
+        *,
+        schema_data: bytes,
+        schema_encoding: str = SCHEMA_ENCODING,
+        metadata: dict[str, str] | None = None,
+        message_encoding: str = MESSAGE_ENCODING,
+    ) -> int:
+        """Register a topic (schema once per type) and return its channel id.
+
+        Parameters
+        ----------
+        topic : str
+            Topic name (one channel per topic).
+        type_name : str
+            Schema name, ``pkg/msg/Type``.
+        schema_data : bytes
+            Encoded message definition (empty for no schema).
+        schema_encoding : str
+            ``ros2msg`` normally.
+        metadata : dict, optional
+            Channel metadata (``offered_qos_profiles``, ``topic_type_hash``).
+        message_encoding : str
+            ``cdr``.
+
+        Returns
+        -------
+        int
+            Channel id.
+
+        """
+        self._check_open()
+        if topic in self._channels:
+            return self._channels[topic].channel_id
+        schema_id = 0
+        if schema_data or schema_encoding:
+            key = (type_name, schema_encoding, bytes(schema_data))
+            schema_id = self._schemas.get(key, 0)
+            if not schema_id:
+                schema_id = self._writer.register_schema(
+                    name=type_name, encoding=schema_encoding, data=bytes(schema_data)
+                )
+                self._schemas[key] = schema_id
+        channel_id = self._writer.register_channel(
+            topic=topic,
+            message_encoding=message_encoding,
+            schema_id=schema_id,
+            metadata=dict(metadata or {}),
+        )
+        self._channels[topic] = _Channel(channel_id, topic, type_name)
+        return channel_id
+
+    def has_channel(self, topic: str) -> bool:
+        """Whether ``topic`` is registered in this file."""
+        return topic in self._channels
+
+    # -- writing --------------------------------------------------------------------------
+    def write(
+        self,
+        topic: str,
+        data: bytes,
+        log_time: int,
+        publish_time: int | None = None,
+        sequence: int | None = None,
+    ) -> None:
+        """Append one serialized message.
+
+        Parameters
+        ----------
+        topic : str
+            A registered topic.
+        data : bytes
+            Serialized (CDR) message, written as is.
+        log_time : int
+            Receive time, ns.
+        publish_time : int, optional
+            Publish time, ns (defaults to ``log_time``).
+        sequence : int, optional
+            Sequence number (defaults to the per-topic count, starting at 1).
+
+        """
+        self._check_open()
+        channel = self._channels.get(topic)
+        if channel is None:
+            raise BagWriterError(f"topic {topic!r} was not added to {self.path.name}")
+        channel.count += 1
+        log_time = int(log_time)
+        self._writer.add_message(
+            channel_id=channel.channel_id,
+            log_time=log_time,
+            data=bytes(data),
+            publish_time=log_time if publish_time is None else int(publish_time),
+            sequence=channel.count if sequence is None else int(sequence) & 0xFFFFFFFF,
+        )
+        self.stats.add(topic, log_time)
+        self._pending_bytes += len(data) + _MESSAGE_OVERHEAD
+        now = time.monotonic()
+        if self._pending_since is None:
+            self._pending_since = now
+        if self._pending_bytes >= self.chunk_size:
+            self.flush()
+        else:
+            self.flush_if_due(now)
+
+    def flush_if_due(self, now: float | None = None) -> bool:
+        """Finish the open chunk if it holds messages older than ``flush_interval``.
+
+        Parameters
+        ----------
+        now : float, optional
+            ``time.monotonic()`` value, read if omitted.
+
+        Returns
+        -------
+        bool
+            Whether a chunk was written.
+
+        """
+        if self.closed or self._pending_since is None or self.flush_interval <= 0:
+            return False
+        now = time.monotonic() if now is None else now
+        if now - self._pending_since >= self.flush_interval:
+            self.flush()
+            return True
+        return False
+
+    def flush(self) -> None:
+        """Finish the open chunk (if any) and hand it to the OS (no fsync).
+
+        The chunk is written with its message indexes; an empty chunk is not written.
+        """
+        if self.closed:
+            return
+        self._writer.flush()
+        self._pending_bytes = 0
+        self._pending_since = None
+
+    @property
+    def size(self) -> int:
+        """Bytes written so far plus the (uncompressed) bytes of the open chunk."""
+        if self.closed:
+            return self.path.stat().st_size
+        return self._stream.tell() + self._pending_bytes
+
+    @property
+    def channel_counts(self) -> dict[str, int]:
+        """Messages per topic in this file."""
+        return {t: c.count for t, c in self._channels.items()}
+
+    # -- closing -------------------------------------------------------------------------
+    def close(self, serialized_metadata: str | None = None) -> None:
+        """Write the ``rosbag2`` metadata record, the indexes and the summary; close.
+
+        Parameters
+        ----------
+        serialized_metadata : str, optional
+            Bag metadata YAML to store in the ``rosbag2`` metadata record.
+
+        """
+        if self.closed:
+            return
+        self._writer.flush()
+        if serialized_metadata is not None:
+            self._writer.add_metadata("rosbag2", {"serialized_metadata": serialized_metadata})
+        self._writer.finish()
+        self._stream.flush()
+        self._stream.close()
+        self.closed = True
+
+    def _check_open(self) -> None:
+        if self.closed:
+            raise BagWriterError(f"{self.path} is closed")
+
+
+@dataclass
+class _Topic:
+    record: TopicRecord
+    schema_data: bytes
+    schema_encoding: str
+    channel_metadata: dict[str, str]
+
+
+class BagWriter:
+    """Writes a rosbag2 bag directory of MCAP files.
+
+    Parameters
+    ----------
+    path : path-like
+        Bag directory to create; its name is the bag name (files ``<name>_<n>.mcap``).
+    max_bag_size : int
+        Split to a new file once the current one reaches this many bytes (0: never). The
+        check includes the open chunk, so files end close to the limit.
+    max_bag_duration : float
+        Split once a file spans this many seconds of log time (0: never).
+    chunk_size : int
+        Uncompressed chunk size, bytes.
+    flush_interval : float
+        Maximum age (s) of unwritten data in the open chunk; see :class:`McapFileWriter`.
+    compression : str
+        ``zstd``, ``lz4`` or ``none``.
+    overwrite : bool
+        Replace the files of an existing bag at ``path`` instead of failing.
+    custom_data : dict, optional
+        ``custom_data`` of ``metadata.yaml``.
+
+    Examples
+    --------
+    >>> with BagWriter("/tmp/run1") as bag:                      # doctest: +SKIP
+    ...     bag.add_topic("/hpa/x", "std_msgs/msg/Float64")
+    ...     bag.write("/hpa/x", cdr_bytes, log_time_ns)
+    ...     bag.write_message("/hpa/y", Float64(data=1.0), log_time_ns)
+
+    """
+
+    def __init__(
+        self,
+        path: str | os.PathLike,
+        *,
+        max_bag_size: int = 0,
+        max_bag_duration: float = 0.0,
+        chunk_size: int = DEFAULT_CHUNK_SIZE,
+        flush_interval: float = DEFAULT_FLUSH_INTERVAL,
+        compression: str = "zstd",
+        overwrite: bool = False,
+        custom_data: dict[str, str] | None = None,
+    ) -> None:
+        self.path = Path(path)
+        self.name = self.path.name
+        if not self.name:
+            raise ValueError(f"invalid bag path {path!r}")
+        self.max_bag_size = int(max_bag_size or 0)
+        self.max_bag_duration_ns = int(float(max_bag_duration or 0.0) * 1e9)
+        self.chunk_size = int(chunk_size)
+        self.flush_interval = float(flush_interval)
+        self.compression = compression
+        self.custom_data = dict(custom_data or {})
+        self._prepare_dir(overwrite)
+        self._topics: dict[str, _Topic] = {}
+        self._files: list[FileRecord] = []
+        self._file: McapFileWriter | None = None
+        self.closed = False
+        self._open_next_file()
+
+    def _prepare_dir(self, overwrite: bool) -> None:
+        if self.path.exists():
+            if not self.path.is_dir():
+                raise BagWriterError(f"{self.path} exists and is not a directory")
+            existing = list(self.path.iterdir())
+            if existing and not overwrite:
+                raise BagWriterError(f"output bag directory {self.path} already exists")
+            for entry in existing:
+                if entry.is_dir():
+                    shutil.rmtree(entry)
+                else:
+                    entry.unlink()
+        self.path.mkdir(parents=True, exist_ok=True)
+
+    # -- files ----------------------------------------------------------------------------
+    def _open_next_file(self) -> None:
+        index = len(self._files)
+        rel = f"{self.name}_{index}.mcap"
+        self._file = McapFileWriter(
+            self.path / rel,
+            chunk_size=self.chunk_size,
+            flush_interval=self.flush_interval,
+            compression=self.compression,
+        )
+        self._files.append(FileRecord(path=rel))
+        for topic in self._topics.values():
+            self._register(topic)
+
+    def _register(self, topic: _Topic) -> None:
+        assert self._file is not None
+        self._file.add_channel(
+            topic.record.name,
+            topic.record.type,
+            schema_data=topic.schema_data,
+            schema_encoding=topic.schema_encoding,
+            metadata=topic.channel_metadata,
+            message_encoding=topic.record.serialization_format,
+        )
+
+    def _sync_current_file_record(self) -> None:
+        assert self._file is not None
+        stats = self._file.stats
+        rec = self._files[-1]
+        rec.message_count = stats.message_count
+        rec.starting_time_ns = stats.start_ns
+        rec.duration_ns = stats.end_ns - stats.start_ns
+
+    def _close_current_file(self) -> None:
+        if self._file is None:
+            return
+        self._sync_current_file_record()
+        self._file.close(serialize_metadata(self.metadata()))
+        self._file = None
+
+    def split(self) -> None:
+        """Close the current file and continue in the next ``_<n>.mcap``."""
+        self._check_open()
+        self._close_current_file()
+        self._open_next_file()
+        write_metadata_yaml(self.path, self.metadata())
+
+    def _maybe_split(self, log_time: int) -> None:
+        assert self._file is not None
+        stats = self._file.stats
+        if stats.message_count == 0:
+            return
+        if self.max_bag_size and self._file.size >= self.max_bag_size:
+            self.split()
+        elif self.max_bag_duration_ns and log_time - stats.start_ns >= self.max_bag_duration_ns:
+            self.split()
+
+    # -- topics ---------------------------------------------------------------------------
+    def add_topic(
+        self,
+        topic: str,
+        type_name: str,
+        *,
+        qos_profiles: Iterable[Any] | None = None,
+        type_hash: str | None = None,
+        schema_text: str | bytes | None = None,
+        schema_encoding: str = SCHEMA_ENCODING,
+        serialization_format: str = MESSAGE_ENCODING,
+    ) -> None:
+        """Declare a topic (idempotent for the same topic).
+
+        Parameters
+        ----------
+        topic : str
+            Topic name.
+        type_name : str
+            ``pkg/msg/Type`` (``pkg/Type`` is normalized).
+        qos_profiles : iterable, optional
+            Offered QoS profiles (rclpy ``QoSProfile`` or rosbag2 mappings); default one
+            reliable, volatile, keep_last 10 profile.
+        type_hash : str, optional
+            ``RIHS01_...``; looked up from the installed type description if omitted.
+        schema_text : str or bytes, optional
+            Full message definition; generated from the installed ``.msg`` files if omitted.
+        schema_encoding : str
+            Encoding of ``schema_text``.
+        serialization_format : str
+            Message encoding, ``cdr``.
+
+        Raises
+        ------
+        hpa_bag.schema.SchemaNotFoundError
+            If no definition is given and none is installed.
+
+        """
+        self._check_open()
+        if topic in self._topics:
+            return
+        type_name = _schema.normalize_type_name(type_name)
+        if schema_text is None:
+            schema_text = _schema.full_schema_text(type_name)
+        data = schema_text.encode("utf-8") if isinstance(schema_text, str) else bytes(schema_text)
+        if type_hash is None:
+            type_hash = _schema.type_hash(type_name)
+        profiles = [qos_to_dict(p) for p in (qos_profiles or [])] or [default_qos_dict()]
+        record = TopicRecord(
+            name=topic,
+            type=type_name,
+            serialization_format=serialization_format,
+            offered_qos_profiles=profiles,
+            type_description_hash=type_hash or "",
+        )
+        channel_metadata = {
+            "offered_qos_profiles": qos_list_to_yaml(profiles),
+            "topic_type_hash": type_hash or "",
+        }
+        entry = _Topic(record, data, schema_encoding, channel_metadata)
+        self._topics[topic] = entry
+        self._register(entry)
+
+    def has_topic(self, topic: str) -> bool:
+        """Whether ``topic`` was added."""
+        return topic in self._topics
+
+    @property
+    def topics(self) -> dict[str, str]:
+        """Topic name to type name."""
+        return {name: t.record.type for name, t in self._topics.items()}
+
+    # -- writing --------------------------------------------------------------------------
+    def write(
+        self,
+        topic: str,
+        data: bytes,
+        log_time_ns: int,
+        publish_time_ns: int | None = None,
+    ) -> None:
+        """Write one serialized message (CDR bytes, e.g. from a raw subscription) as is.
+
+        Parameters
+        ----------
+        topic : str
+            An added topic.
+        data : bytes
+            Serialized message.
+        log_time_ns : int
+            Receive/log time, ns.
+        publish_time_ns : int, optional
+            Publish time, ns (defaults to the log time).
+
+        """
+        self._check_open()
+        entry = self._topics.get(topic)
+        if entry is None:
+            raise BagWriterError(f"topic {topic!r} was not added")
+        self._maybe_split(int(log_time_ns))
+        assert self._file is not None
+        self._file.write(topic, data, int(log_time_ns), publish_time_ns)
+        entry.record.message_count += 1
+
+    def write_message(
+        self,
+        topic: str,
+        msg: Any,
+        log_time_ns: int,
+        publish_time_ns: int | None = None,
+        *,
+        qos_profiles: Iterable[Any] | None = None,
+    ) -> None:
+        """Serialize a Python ROS message and write it, adding the topic if needed.
+
+        The message is serialized with ``rclpy.serialization.serialize_message`` and trimmed
+        to its exact CDR length (see :mod:`hpa_bag.cdr`).
+
+        Parameters
+        ----------
+        topic : str
+            Topic name.
+        msg : object
+            A generated ROS message instance.
+        log_time_ns : int
+            Log time, ns.
+        publish_time_ns : int, optional
+            Publish time, ns.
+        qos_profiles : iterable, optional
+            Used when the topic is added here.
+
+        """
+        if topic not in self._topics:
+            self.add_topic(topic, _schema.type_name_of(msg), qos_profiles=qos_profiles)
+        self.write(topic, _cdr.serialize(msg), log_time_ns, publish_time_ns)
+
+    def flush_if_due(self, now: float | None = None) -> bool:
+        """Finish the open chunk if its data is older than ``flush_interval``.
+
+        Call this periodically when messages may stop arriving.
+
+        Parameters
+        ----------
+        now : float, optional
+            ``time.monotonic()`` value.
+
+        Returns
+        -------
+        bool
+            Whether a chunk was written.
+
+        """
+        if self.closed or self._file is None:
+            return False
+        return self._file.flush_if_due(now)
+
+    def flush(self) -> None:
+        """Finish the open chunk now."""
+        if not self.closed and self._file is not None:
+            self._file.flush()
+
+    # -- state ------------------------------------------------------------------------------
+    @property
+    def message_count(self) -> int:
+        """Messages written to the bag."""
+        return sum(t.record.message_count for t in self._topics.values())
+
+    @property
+    def topic_message_counts(self) -> dict[str, int]:
+        """Messages written per topic."""
+        return {name: t.record.message_count for name, t in self._topics.items()}
+
+    @property
+    def relative_file_paths(self) -> list[str]:
+        """Storage files so far, relative to the bag directory."""
+        return [f.path for f in self._files]
+
+    @property
+    def current_file(self) -> Path | None:
+        """The file being written."""
+        return None if self._file is None else self._file.path
+
+    def metadata(self) -> dict[str, Any]:
+        """Return the current ``rosbag2_bagfile_information`` mapping."""
+        if self._file is not None and not self.closed:
+            self._sync_current_file_record()
+        return build_metadata(
+            [t.record for t in self._topics.values()], self._files, self.custom_data
+        )
+
+    def close(self) -> dict[str, Any]:
+        """Finish the current file (indexes, summary) and write ``metadata.yaml``.
+
+        Returns
+        -------
+        dict
+            The final bag metadata.
+
+        """
+        if self.closed:
+            return self.metadata()
+        self._close_current_file()
+        info = self.metadata()
+        write_metadata_yaml(self.path, info)
+        self.closed = True
+        return info
+
+    def _check_open(self) -> None:
+        if self.closed:
+            raise BagWriterError(f"bag {self.path} is closed")
+
+    def __enter__(self) -> BagWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def write_bag(
+    path: str | os.PathLike,
+    messages: Iterable[tuple[str, Any, int]],
+    **writer_options: Any,
+) -> dict[str, Any]:
+    """Write Python ROS messages to a new bag.
+
+    Parameters
+    ----------
+    path : path-like
+        Bag directory.
+    messages : iterable of (topic, msg, log_time_ns)
+        Messages; topics are added from the message types on first use.
+    **writer_options
+        Passed to :class:`BagWriter`.
+
+    Returns
+    -------
+    dict
+        The bag metadata.
+
+    """
+    with BagWriter(path, **writer_options) as bag:
+        for topic, msg, log_time in messages:
+            bag.write_message(topic, msg, log_time)
+    return bag.metadata()
+
+
+__all__ = [
+    "BagWriter",
+    "BagWriterError",
+    "DEFAULT_CHUNK_SIZE",
+    "DEFAULT_FLUSH_INTERVAL",
+    "LIBRARY",
+    "METADATA_FILENAME",
+    "McapFileWriter",
+    "write_bag",
+]
