@@ -15,15 +15,15 @@ from __future__ import annotations
 import argparse
 import json
 import re
-import signal
 import sys
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 from typing import Any
 
+from ._cli import install_stop_handlers, split_ros_args
 from .writer import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_INTERVAL, BagWriter, BagWriterError
 
 DEFAULT_TOPICS = ("/clock", "/diagnostics")
@@ -378,36 +378,6 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-class _StopFlag:
-    def __init__(self) -> None:
-        self.stop = False
-        self.signal: int | None = None
-
-    def __call__(self, signum: int, _frame: object) -> None:
-        self.stop = True
-        self.signal = signum
-
-
-def install_stop_handlers(signals: Iterable[int] = (signal.SIGINT, signal.SIGTERM)) -> _StopFlag:
-    """Install handlers that only set a flag (callers end their spin loop on it).
-
-    Parameters
-    ----------
-    signals : iterable of int
-        Signals to catch.
-
-    Returns
-    -------
-    object
-        Flag object with ``stop`` (bool) and ``signal`` attributes.
-
-    """
-    flag = _StopFlag()
-    for sig in signals:
-        signal.signal(sig, flag)
-    return flag
-
-
 def make_executor(kind: str) -> Any:
     """Return an rclpy executor: ``events`` (EventsExecutor) or ``single``."""
     if kind == "events":
@@ -435,10 +405,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     import rclpy
     from rclpy.signals import SignalHandlerOptions
-    from rclpy.utilities import remove_ros_args
 
-    argv = list(sys.argv[1:] if argv is None else argv)
-    args = build_parser().parse_args(remove_ros_args(["hpa-record", *argv])[1:])
+    own, ros_args = split_ros_args(list(sys.argv[1:] if argv is None else argv))
+    args = build_parser().parse_args(own)
     flag = install_stop_handlers()
     try:
         selection = TopicSelection(
@@ -466,7 +435,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"hpa-record: {exc}", file=sys.stderr)
         return 2
 
-    rclpy.init(args=["hpa-record", *argv], signal_handler_options=SignalHandlerOptions.NO)
+    rclpy.init(args=["hpa-record", *ros_args], signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node(args.node_name)
     executor = make_executor(args.executor)
     executor.add_node(node)

@@ -1,0 +1,70 @@
+"""Shared command-line helpers: stop-signal handling and ROS argument splitting."""
+
+from __future__ import annotations
+
+import signal
+from collections.abc import Iterable, Sequence
+
+
+class _StopFlag:
+    def __init__(self) -> None:
+        self.stop = False
+        self.signal: int | None = None
+
+    def __call__(self, signum: int, _frame: object) -> None:
+        self.stop = True
+        self.signal = signum
+
+
+def install_stop_handlers(signals: Iterable[int] = (signal.SIGINT, signal.SIGTERM)) -> _StopFlag:
+    """Install handlers that only set a flag (callers end their spin loop on it).
+
+    Parameters
+    ----------
+    signals : iterable of int
+        Signals to catch.
+
+    Returns
+    -------
+    object
+        Flag object with ``stop`` (bool) and ``signal`` attributes.
+
+    """
+    flag = _StopFlag()
+    for sig in signals:
+        signal.signal(sig, flag)
+    return flag
+
+
+def split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
+    """Separate a command line into the tool's own arguments and ROS arguments.
+
+    ROS arguments are those between ``--ros-args`` and ``--`` (or the end). Unlike
+    ``rclpy.utilities.remove_ros_args``, bare ``from:=to`` words outside ``--ros-args`` stay
+    the tool's own (``hpa-play --remap a:=b``).
+
+    Parameters
+    ----------
+    argv : sequence of str
+        Arguments without the program name.
+
+    Returns
+    -------
+    tuple of list
+        ``(own, ros)``; ``ros`` starts with ``--ros-args`` when not empty.
+
+    """
+    own: list[str] = []
+    ros: list[str] = []
+    inside = False
+    for arg in argv:
+        if arg == "--ros-args":
+            inside = True
+            ros.append(arg)
+        elif inside and arg == "--":
+            inside = False
+        elif inside:
+            ros.append(arg)
+        else:
+            own.append(arg)
+    return own, ros
