@@ -44,7 +44,7 @@
     valve:
       Q_rated: 1.6667e-4  # m^3/s (10 L/min)
       dp_rated: 7.0e6     # Pa
-      omega_n: 628.3      # rad/s (100 Hz)
+      omega_n: 1257.0     # rad/s (200 Hz; parameters.md: 100 Hz, which limit-cycles with the motor friction, see docs/design.md)
       zeta: 0.7
       dp_min: 2.0e5       # Pa
     friction:

@@ -14,8 +14,8 @@
         controller: passive
         guidance: false
       initial:
-        theta: 0.0
-        x: 0.65
+        theta: -0.08   # the cosine push oscillates the tip around the workspace centre
+        x: 0.58
       operator:
         model: profile
         profile:
@@ -24,4 +24,4 @@
           amplitude: [1.5, 1.5]
           frequency: 0.5
           phase: [1.5707963, 1.5707963]
-          ramp: 0.5
+          ramp: 0.0

@@ -1,0 +1,62 @@
+"""``hpa-sim``: run a scenario in the offline (ROS-free) simulator and print its summary."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+from .analysis import summary
+from .params import ConfigError
+from .setup_run import load_run, make_controller, make_guidance
+from .simulator import simulate
+
+
+def sim_main(argv: list[str] | None = None) -> int:
+    """Entry point of ``hpa-sim``."""
+    ap = argparse.ArgumentParser(prog="hpa-sim", description=__doc__)
+    ap.add_argument("scenario", nargs="?", default="amplify_sine",
+                    help="scenario name under config/scenarios or a YAML path")
+    ap.add_argument("--params-file", action="append", default=[],
+                    help="extra ROS parameter file(s) overriding the defaults")
+    ap.add_argument("--controller", choices=("passive", "baseline", "none"),
+                    help="override scenario.sim.controller")
+    ap.add_argument("--duration", type=float, help="override scenario.sim.duration [s]")
+    ap.add_argument("--save", help="write all time series to this .npz file")
+    ap.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    a = ap.parse_args(argv)
+    try:
+        run = load_run(a.scenario, a.params_file)
+        ctrl = make_controller(run, a.controller)
+        guide = make_guidance(run)
+    except (ConfigError, FileNotFoundError) as exc:
+        print(f"hpa-sim: {exc}", file=sys.stderr)
+        return 2
+    t0 = time.perf_counter()
+    res = simulate(run.rig, run.scenario, ctrl, guide, duration=a.duration)
+    wall = time.perf_counter() - t0
+    kind = a.controller or run.scenario.sim.controller
+    out: dict[str, object] = {"scenario": run.scenario.name, "controller": kind,
+                              "samples": len(res.t), "wall_time_s": round(wall, 3),
+                              "real_time_factor": round(float(res.t[-1] + res.meta["dt"]) / wall, 2)}
+    if kind == "passive":
+        out.update(summary(res.t, res.data, run.controller, run.rig))
+    finite = all(np.all(np.isfinite(v)) for k, v in res.data.items() if not k.startswith("ctrl_W"))
+    out["finite"] = bool(finite)
+    if a.save:
+        np.savez_compressed(a.save, t=res.t, **res.data)
+        out["saved"] = a.save
+    if a.json:
+        print(json.dumps(out, sort_keys=True))
+    else:
+        print(f"hpa-sim: scenario {run.scenario.name} ({run.scenario.description})")
+        for k, v in out.items():
+            print(f"  {k:32s} {v:.6g}" if isinstance(v, float) else f"  {k:32s} {v}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(sim_main())
