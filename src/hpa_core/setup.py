@@ -1,4 +1,4 @@
-"""ament_python package hpa_core: ROS-free HPA physics, hydraulics, controllers, guidance and the offline simulator."""
+"""ament_python package hpa_core (see package.xml)."""
 from setuptools import find_packages, setup
 
 package_name = "hpa_core"

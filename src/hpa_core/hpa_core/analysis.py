@@ -39,7 +39,8 @@ def force_tracking(d: Mapping[str, np.ndarray], cp: ControllerParams, model: Rig
     for i in range(2):
         Fa = d[f"ctrl_F_a_{i}"]
         out[f"force_error_{i}"] = rms(Fa - d[f"ctrl_F_a_d_{i}"])
-        target = cp.rho * d[f"ctrl_F_human_{i}"] + (G[:, i] if cp.gravity_compensation else 0.0)
+        G_comp = G[:, i] if cp.gravity_compensation else 0.0
+        target = cp.rho * d[f"ctrl_F_human_{i}"] + G_comp
         out[f"amplification_error_{i}"] = rms(Fa - target)
         out[f"rho_F_human_rms_{i}"] = rms(cp.rho * d[f"ctrl_F_human_{i}"])
     return out

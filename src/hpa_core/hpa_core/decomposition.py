@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .arm import Mat2, Vec2, T2, add2, inv2, mtv2, mul2, mv2
+from .arm import T2, Mat2, Vec2, add2, inv2, mtv2, mul2, mv2
 
 
 @dataclass(frozen=True)
@@ -87,5 +87,5 @@ def decompose(M_p: np.ndarray, Mdot_p: np.ndarray, C_p: np.ndarray, M_v: np.ndar
 
 def locked_shape(phi: np.ndarray, qd: np.ndarray, qd_v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(V_L, V_E) of (16) with numpy arrays."""
-    I = np.eye(2)
-    return (I - phi) @ qd + phi @ qd_v, qd - qd_v
+    eye = np.eye(2)
+    return (eye - phi) @ qd + phi @ qd_v, qd - qd_v

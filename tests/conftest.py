@@ -1,0 +1,48 @@
+"""Shared fixtures: the shipped configuration, quiet and frictionless rig variants."""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import os
+import random
+
+import pytest
+from hpa_core.config import ScenarioConfig, config_dir, load_tree, rig_from_tree
+from hpa_core.setup_run import load_run
+
+
+@pytest.fixture(autouse=True)
+def _own_ros_domain(monkeypatch):
+    """Every test gets its own DDS domain and localhost-only discovery."""
+    monkeypatch.setenv("ROS_DOMAIN_ID", str(random.Random(os.getpid()).randint(100, 200)))
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+
+@pytest.fixture(scope="session")
+def rig():
+    return rig_from_tree(load_tree([config_dir() / "rig.yaml"]))
+
+
+def quiet(rig):
+    """The rig with every sensor exact."""
+    s = rig.sensors
+    return dc.replace(rig, sensors=dc.replace(s, **{f.name: 0.0 for f in dc.fields(s)}))
+
+
+def frictionless(rig):
+    return dc.replace(rig, friction=dc.replace(rig.friction, enabled=False))
+
+
+@pytest.fixture(scope="session")
+def quiet_rig(rig):
+    return quiet(rig)
+
+
+@pytest.fixture()
+def scenario():
+    return ScenarioConfig()
+
+
+@pytest.fixture(scope="session")
+def amplify_run():
+    return load_run("amplify_sine")

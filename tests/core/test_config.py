@@ -1,0 +1,117 @@
+"""Every config value is validated on load; every shipped config file loads."""
+
+import textwrap
+
+import pytest
+from hpa_core.config import (
+    RigConfig,
+    config_dir,
+    controller_from_tree,
+    load_tree,
+    rig_from_tree,
+    scenario_from_tree,
+)
+from hpa_core.params import ConfigError, iter_specs
+from hpa_core.setup_run import load_run
+
+
+def shipped_files():
+    files = sorted(config_dir().rglob("*.yaml"))
+    assert len(files) >= 4
+    return files
+
+
+@pytest.mark.parametrize("path", shipped_files(), ids=lambda p: p.name)
+def test_shipped_config_file_loads(path):
+    tree = load_tree([path])
+    assert tree, path
+    if path.parent.name == "scenarios":
+        run = load_run(path)
+        assert run.scenario.name == path.stem
+    if path.name == "rig.yaml":
+        rig_from_tree(tree)
+    if path.name == "controller.yaml":
+        controller_from_tree(tree)
+
+
+def write(tmp_path, body):
+    p = tmp_path / "p.yaml"
+    p.write_text(textwrap.dedent(body))
+    return p
+
+
+def base_tree():
+    return load_tree([config_dir() / "rig.yaml", config_dir() / "controller.yaml"])
+
+
+@pytest.mark.parametrize(
+    "dotted, value, words",
+    [
+        ("arm.I_0", -2.0, "outside the allowed range"),
+        ("arm.m_x", 0.0, "outside the allowed range"),
+        ("fluid.alpha", 0.9, "outside the allowed range"),
+        ("cylinder.A_2", 2e-3, "smaller than A_1"),
+        ("fluid.model", "magic", "must be one of"),
+        ("friction.enabled", "yes", "true/false"),
+        ("arm.x_max", 0.3, "greater than x_min"),
+        ("controller.M_v", [3.0, 0.0, 0.0, -6.0], "positive definite"),
+        ("controller.M_v", [3.0, 1.0, 0.0, 6.0], "symmetric"),
+        ("controller.shape_gain", [1.0, 2.0, 2.0, 1.0], "positive definite"),
+        ("controller.sigma", -1.0, "outside the allowed range"),
+        ("controller.F_E1_bound", [1.0], "expected 2 numbers"),
+        ("sensors.noise_force", float("nan"), "finite"),
+    ],
+)
+def test_bad_value_names_the_parameter(dotted, value, words):
+    tree = base_tree()
+    sec, key = dotted.split(".")
+    tree[sec][key] = value
+    with pytest.raises(ConfigError) as e:
+        rig_from_tree(tree) if sec != "controller" else controller_from_tree(tree)
+    assert str(e.value).startswith(dotted), str(e.value)
+    assert words in str(e.value)
+
+
+def test_missing_and_unknown_keys():
+    tree = base_tree()
+    del tree["motor"]["D_m"]
+    with pytest.raises(ConfigError, match=r"^motor\.D_m: missing required"):
+        rig_from_tree(tree)
+    tree = base_tree()
+    tree["arm"]["I0"] = 1.0
+    with pytest.raises(ConfigError, match=r"^arm\.I0: unknown parameter"):
+        rig_from_tree(tree)
+
+
+def test_yaml_file_errors_name_the_parameter(tmp_path):
+    p = write(tmp_path, """
+        /**:
+          ros__parameters:
+            scenario:
+              sim:
+                control_rate: -5.0
+    """)
+    with pytest.raises(ConfigError, match=r"^scenario\.sim\.control_rate"):
+        scenario_from_tree(load_tree([p]))
+    bad = write(tmp_path, "just: [text\n")
+    with pytest.raises(ConfigError):
+        load_tree([bad])
+
+
+def test_every_parameter_has_units_and_description():
+    specs = list(iter_specs(RigConfig))
+    assert len(specs) > 55
+    for s in specs:
+        assert s.units and s.description, s.name
+    assert {s.name for s in specs} >= {"arm.I_0", "fluid.E_l", "valve.omega_n"}
+
+
+def test_ros_style_floats_parse(tmp_path):
+    p = write(tmp_path, """
+        /**:
+          ros__parameters:
+            scenario:
+              sim:
+                duration: 2e0
+    """)
+    assert scenario_from_tree(load_tree([p])).sim.duration == 2.0
