@@ -1,0 +1,131 @@
+"""Robustness study: the passive controller against the direct-force baseline (issue 3).
+
+Both controllers run the same scenario under the same perturbations: sensor noise, one
+sample of sensor delay, a slower transformer (2x lag), and a controller model that is off by
+±20 % in the arm inertia, the fluid bulk modulus and the chamber volumes. Each run reports
+stability (finite, bounded coordination and pressures) and passivity (57).
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .analysis import rms
+from .config import RigConfig, ScenarioConfig
+from .controller import DirectForceController, VirtualCoordinationController
+from .setup_run import RunConfig
+from .simulator import simulate
+
+
+def perturbed_model(rig: RigConfig, err: float) -> RigConfig:
+    """The controller's model of ``rig`` with inertia, β and volumes scaled by 1 ± err."""
+    arm = dc.replace(rig.arm, I_0=rig.arm.I_0 * (1 + err), m_x=rig.arm.m_x * (1 + err))
+    fluid = dc.replace(rig.fluid, E_l=rig.fluid.E_l * (1 - err),
+                       beta_const=rig.fluid.beta_const * (1 - err))
+    cyl = dc.replace(rig.cylinder, V_10=rig.cylinder.V_10 * (1 + err))
+    mot = dc.replace(rig.motor, V_m=rig.motor.V_m * (1 + err))
+    return dc.replace(rig, arm=arm, fluid=fluid, cylinder=cyl, motor=mot)
+
+
+def slow_devices(rig: RigConfig, factor: float) -> RigConfig:
+    """The plant with the transformer lag and the valve period scaled by ``factor``."""
+    return dc.replace(
+        rig,
+        transformer=dc.replace(rig.transformer, tau=rig.transformer.tau * factor),
+        valve=dc.replace(rig.valve, omega_n=rig.valve.omega_n / factor),
+    )
+
+
+CONDITIONS = {
+    "nominal": dict(noise=False, delay=0, lag=1.0, err=0.0),
+    "noise": dict(noise=True, delay=0, lag=1.0, err=0.0),
+    "noise+delay": dict(noise=True, delay=1, lag=1.0, err=0.0),
+    "model +20%": dict(noise=True, delay=1, lag=1.0, err=0.2),
+    "model -20%": dict(noise=True, delay=1, lag=1.0, err=-0.2),
+    "lag x1.5": dict(noise=True, delay=1, lag=1.5, err=0.0),
+    "lag x2": dict(noise=True, delay=1, lag=2.0, err=0.0),
+    "all, lag x1.5, model +20%": dict(noise=True, delay=1, lag=1.5, err=0.2),
+    "all, lag x1.5, model -20%": dict(noise=True, delay=1, lag=1.5, err=-0.2),
+}
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One cell of the comparison."""
+
+    controller: str
+    condition: str
+    stable: bool
+    passive: bool
+    margin_min_J: float
+    rms_force_error: tuple[float, float]
+    rms_velocity: tuple[float, float]
+    max_pressure_MPa: float
+
+
+def _quiet(rig: RigConfig) -> RigConfig:
+    s = rig.sensors
+    return dc.replace(rig, sensors=dc.replace(s, **{f.name: 0.0 for f in dc.fields(s)}))
+
+
+def run_condition(run: RunConfig, kind: str, condition: str, duration: float = 4.0) -> Outcome:
+    """Simulate one controller under one named condition of :data:`CONDITIONS`."""
+    c = CONDITIONS[condition]
+    plant = run.rig if c["noise"] else _quiet(run.rig)
+    plant = slow_devices(plant, c["lag"])
+    model = perturbed_model(run.rig if c["noise"] else _quiet(run.rig), c["err"])
+    sc: ScenarioConfig = dc.replace(run.scenario, sim=dc.replace(run.scenario.sim, sensor_delay=c["delay"]))
+    dt = 1.0 / sc.sim.control_rate
+    ctrl = (VirtualCoordinationController if kind == "passive" else DirectForceController)(
+        run.controller, model, dt, compute_storage=False)
+    res = simulate(plant, sc, ctrl, duration=duration)
+    d = res.data
+    rho = run.controller.rho
+    qd = np.column_stack([d["theta_dot"], d["x_dot"]])
+    Fh = np.column_stack([d["F_human_0"], d["F_human_1"]])
+    Fe = np.column_stack([d["F_env_0"], d["F_env_1"]])
+    supply = np.cumsum(np.sum(qd * ((rho + 1) * Fh + Fe), axis=1)) * dt
+    finite = bool(np.all(np.isfinite(qd)) and np.all(np.isfinite(d["P_theta"])))
+    Pmax = float(max(np.max(d["P_theta"]), np.max(d["P_m1"]), np.max(d["P_m2"])))
+    # stable: no state ran away (stops not hammered, pressures below relief, speeds moderate)
+    vmax = float(np.max(np.abs(qd))) if finite else math.inf
+    stable = finite and vmax < 1.0 and Pmax < 0.98 * run.rig.supply.P_relief
+    # passive: the machine never gave back more energy than it was given (c² = 0 at rest);
+    # 0.05 J allows for the sampled power integral
+    margin = float(np.min(supply)) if finite else -math.inf
+    passive = finite and margin > -0.05
+    ferr = tuple(rms(d[f"ctrl_F_a_{i}"] - d[f"ctrl_F_a_d_{i}"]) for i in range(2))
+    return Outcome(kind, condition, stable, passive, margin, ferr,  # type: ignore[arg-type]
+                   (rms(qd[:, 0]), rms(qd[:, 1])), Pmax / 1e6)
+
+
+def comparison_table(run: RunConfig, duration: float = 4.0) -> list[Outcome]:
+    """Every controller under every condition."""
+    return [run_condition(run, k, c, duration) for c in CONDITIONS for k in ("passive", "baseline")]
+
+
+def to_markdown(rows: list[Outcome]) -> str:
+    """The comparison as a markdown table."""
+    out = ["| condition | controller | stable | passive (57) | min ∫ q̇ᵀ[(ρ+1)F_h+F_env] [J] | "
+           "RMS q̇ pitch, reach | RMS F_a − F_a,d | max pressure [MPa] |", "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        out.append(f"| {r.condition} | {r.controller} | {'yes' if r.stable else 'NO'} | "
+                   f"{'yes' if r.passive else 'NO'} | {r.margin_min_J:.3g} | "
+                   f"{r.rms_velocity[0]:.3g}, {r.rms_velocity[1]:.3g} | "
+                   f"{r.rms_force_error[0]:.3g}, {r.rms_force_error[1]:.3g} | {r.max_pressure_MPa:.3g} |")
+    return "\n".join(out)
+
+
+def main() -> None:  # pragma: no cover - documentation generator
+    """Print the comparison table for the reference scenario (``python -m hpa_core.robustness``)."""
+    from .setup_run import load_run
+
+    print(to_markdown(comparison_table(load_run("amplify_sine"))))
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
