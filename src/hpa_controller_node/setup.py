@@ -1,4 +1,4 @@
-"""ament_python package hpa_controller_node: Controller node: virtual-coordination passivity-based control of the HPA."""
+"""ament_python package hpa_controller_node: Controller node (see package.xml)."""
 from setuptools import find_packages, setup
 
 package_name = "hpa_controller_node"
@@ -17,5 +17,5 @@ setup(
     maintainer_email="hpa@example.com",
     description="Controller node: virtual-coordination passivity-based control of the HPA.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["hpa-controller = hpa_controller_node.node:main"]},
 )

@@ -1,4 +1,4 @@
-"""ament_python package hpa_plant_node: Plant simulator node: the HPA arm, hydraulics, operator and environment."""
+"""ament_python package hpa_plant_node: Plant simulator node (see package.xml)."""
 from setuptools import find_packages, setup
 
 package_name = "hpa_plant_node"
@@ -17,5 +17,5 @@ setup(
     maintainer_email="hpa@example.com",
     description="Plant simulator node: the HPA arm, hydraulics, operator and environment.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["hpa-plant = hpa_plant_node.node:main"]},
 )

@@ -1,4 +1,4 @@
-"""ament_python package hpa_ros: Shared rclpy glue for the HPA nodes: parameters from the core schema, message conversion, diagnostics, lifecycle."""
+"""ament_python package hpa_ros: Shared rclpy glue for the HPA nodes (see package.xml)."""
 from setuptools import find_packages, setup
 
 package_name = "hpa_ros"
@@ -15,7 +15,10 @@ setup(
     zip_safe=True,
     maintainer="hpa developers",
     maintainer_email="hpa@example.com",
-    description="Shared rclpy glue for the HPA nodes: parameters from the core schema, message conversion, diagnostics, lifecycle.",
+    description=(
+        "Shared rclpy glue for the HPA nodes: parameters from the core schema, message conversion, "
+        "diagnostics, lifecycle."
+    ),
     license="Apache-2.0",
     entry_points={"console_scripts": []},
 )

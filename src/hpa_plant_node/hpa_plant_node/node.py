@@ -1,0 +1,350 @@
+"""``hpa-plant``: the simulated HPA (arm, hydraulics, operator, environment) as a ROS 2 node.
+
+At every control sample k (t_k = k dt, dt = 1/scenario.sim.control_rate) the node does what
+:func:`hpa_core.simulator.simulate` does: exact measurement → seeded sensor noise → FIFO of
+``scenario.sim.sensor_delay`` samples → publish; then it integrates ``scenario.sim.substeps``
+RK4 substeps with the flow command held.
+
+Timing (``timing.mode``):
+
+* ``lockstep``: the node is the clock. It publishes ``/clock`` = t_k, then the sample
+  (joint_states, pressures, handle_wrench, all stamped t_k), and advances only when the
+  ``flow_command`` stamped t_k arrives. Runs are deterministic and bit-identical to
+  ``simulate()``; they run as fast as the slowest node. A sample is re-published (same
+  stamp, same values) when no answer came within ``plant.resend_timeout`` of wall time.
+  The node starts once ``/hpa/joint_states`` has ``plant.wait_subscribers`` subscriptions
+  and ``/hpa/flow_command`` a publisher.
+* ``realtime``: a timer at the control rate on the node clock; each tick integrates one
+  period with the latest valid command (zero when none came within ``plant.command_timeout``:
+  watchdog), then publishes the next sample stamped with the node clock.
+
+After ``scenario.sim.duration`` the node stops integrating and exits 0 (``plant.exit_at_end``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from typing import Any
+
+from geometry_msgs.msg import WrenchStamped
+from hpa_core.plant import STATE_NAMES, Plant, PlantModel
+from hpa_core.sensors import Measurement, Sensors
+from hpa_ros.convert import (
+    labelled_values,
+    measurement_to_msgs,
+    ns_to_time,
+    sample_stamp_ns,
+    time_to_ns,
+)
+from hpa_ros.diagnostics import ERROR, OK, WARN, Diagnostics, LatencyMeter, RateMeter, steady_clock
+from hpa_ros.inputs import InputGate, labelled_problem
+from hpa_ros.main import HpaNode, run_node
+from hpa_ros.markers import arm_markers
+from hpa_ros.parameters import NodeParameters
+from hpa_ros.topics import (
+    CLOCK,
+    CLOCK_QOS,
+    DATA_QOS,
+    FLOW_COMMAND,
+    FLOW_NAMES,
+    HANDLE_WRENCH,
+    JOINT_STATES,
+    LATCHED_QOS,
+    MARKERS,
+    NAMESPACE,
+    PRESSURES,
+)
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from visualization_msgs.msg import MarkerArray
+
+from hpa_ros import sections
+
+SECTIONS = [
+    sections.rig(),
+    # the physics of the operator and environment may change at runtime, not the run set-up
+    sections.scenario(read_only=sections.prefix_in("scenario.sim.", "scenario.initial.",
+                                                   "scenario.name", "scenario.description")),
+    sections.plant(),
+    sections.timing(),
+]
+
+SUMMARY = ("Simulated HPA plant: integrates the arm, hydraulics, operator and environment of "
+           "the core model, publishes the sensors and applies the flow commands. "
+           "timing.mode:=lockstep makes it the /clock source and deterministic.")
+
+
+def _flow_problem(msg: JointState) -> str | None:
+    return labelled_problem(msg, FLOW_NAMES, "position", empty_ok=("velocity", "effort"))
+
+
+class PlantNode(HpaNode):
+    """The plant node (see the module docstring)."""
+
+    def __init__(self) -> None:
+        super().__init__("plant", namespace=NAMESPACE)
+        self.params = NodeParameters(self, SECTIONS, on_change=self._reconfigure)
+        rig, sc = self.params["rig"], self.params["scenario"]
+        opts, timing = self.params["plant"], self.params["timing"]
+        sim = sc.sim
+        self.rate = sim.control_rate
+        self.dt = 1.0 / sim.control_rate
+        self.substeps = sim.substeps
+        self.delay = sim.sensor_delay
+        self.n = int(round(sim.duration / self.dt))
+        self.lockstep = timing.mode == "lockstep"
+        self.model = PlantModel.build(rig, sc)
+        self.plant = Plant(self.model, self.model.initial_state(sc.initial),
+                           self.dt / sim.substeps)
+        self.sensors = Sensors(rig.sensors, seed=sim.seed)
+        self.fifo: deque[Measurement] = deque()
+        self.k = 0                      # index of the sample the state y is at
+        self.emitted = -1               # last sample index published
+        self.current: tuple[int, tuple[Any, ...]] | None = None  # (stamp ns, messages)
+        self.cmd = (0.0, 0.0)           # realtime: latest valid command
+        self.cmd_time_ns: int | None = None
+        self.watchdog_zero = True
+        self.watchdog_trips = 0
+        self.resends = 0
+        self.started = False
+        self.done = False
+        self.t_wall0 = time.monotonic()
+        self.sent_wall = 0.0
+        self.emit_wall: dict[int, float] = {}
+        self.rate_meter = RateMeter()
+        self.latency = LatencyMeter()
+        self.last_latency = (0.0, 0.0, 0)
+        mr = opts.marker_rate
+        self.marker_every = max(1, int(round(self.rate / mr))) if mr > 0 else 0
+        self.gate = InputGate(self.get_logger(),
+                              0 if self.lockstep else int(timing.max_input_age * 1e9))
+        # publishers and subscriptions
+        self.pub_js = self.create_publisher(JointState, JOINT_STATES, DATA_QOS)
+        self.pub_pr = self.create_publisher(JointState, PRESSURES, DATA_QOS)
+        self.pub_wr = self.create_publisher(WrenchStamped, HANDLE_WRENCH, DATA_QOS)
+        self.pub_markers = self.create_publisher(MarkerArray, MARKERS, LATCHED_QOS)
+        self.sub_cmd = self.create_subscription(JointState, FLOW_COMMAND, self._on_command,
+                                                DATA_QOS)
+        self.csv = None
+        if opts.trajectory_csv:
+            self.csv = open(opts.trajectory_csv, "w", buffering=1 << 16)  # noqa: SIM115
+            self.csv.write(",".join(("k", "t", *STATE_NAMES, "Q_theta_cmd", "Q_x_cmd")) + "\n")
+        self.diag = Diagnostics(self, "hpa plant", timing.diagnostics_period, self._report,
+                                stamp=self._stamp_now)
+        if self.lockstep:
+            if self.get_parameter("use_sim_time").value:
+                self.get_logger().warning("use_sim_time is ignored in lock-step: the plant is "
+                                          "the /clock source")
+            self.pub_clock = self.create_publisher(Clock, CLOCK, CLOCK_QOS)
+            self.start_wall = time.monotonic()
+            self.handshake = self.create_timer(0.02, self._lockstep_poll, clock=steady_clock())
+        else:
+            self.timer = self.create_timer(self.dt, self._tick)
+        self.get_logger().info(
+            f"{timing.mode}: scenario {sc.name!r}, {self.n} samples at {self.rate:g} Hz, "
+            f"{self.substeps} substeps, sensor delay {self.delay}, seed {sim.seed}")
+
+    # ------------------------------------------------------------------ parameters -----
+    def _reconfigure(self, changed: dict[str, Any]) -> None:
+        if "rig" in changed or "scenario" in changed:
+            rig = changed.get("rig", self.params["rig"])
+            sc = changed.get("scenario", self.params["scenario"])
+            model = PlantModel.build(rig, sc)
+            self.model = model
+            self.plant.model = model
+            self.plant.floor = model.fluid.p_floor
+            self.sensors.params = rig.sensors
+        if "plant" in changed:
+            mr = changed["plant"].marker_rate
+            self.marker_every = max(1, int(round(self.rate / mr))) if mr > 0 else 0
+
+    # ------------------------------------------------------------------ samples --------
+    def _stamp_now(self):
+        if self.lockstep:
+            return ns_to_time(sample_stamp_ns(self.k, self.rate))
+        return self.get_clock().now().to_msg()
+
+    def _emit(self) -> None:
+        """Measure sample k, publish it (lock-step: after /clock), remember it for resends."""
+        k = self.k
+        t = k * self.dt
+        self.plant.t = t  # exact sample time, as simulate() does
+        y = self.plant.y
+        exact = self.model.exact_measurement(t, y)
+        self.fifo.append(self.sensors.measure(exact))
+        meas = self.fifo.popleft() if len(self.fifo) > self.delay else self.fifo[0]
+        if self.lockstep:
+            ns = sample_stamp_ns(k, self.rate)
+        else:
+            ns = self.get_clock().now().nanoseconds
+        stamp = ns_to_time(ns)
+        P = meas.pressures
+        F_a = self.model.actuators.force_f(meas.q[0], P[0], P[2], P[3])
+        msgs = measurement_to_msgs(meas, stamp, F_a)
+        self.current = (ns, msgs)
+        self.emitted = k
+        if self.lockstep:
+            self.pub_clock.publish(Clock(clock=stamp))
+        self._publish(msgs)
+        if self.marker_every and k % self.marker_every == 0:
+            tip = self.model.arm.tip_f(y[0], y[1])
+            self.pub_markers.publish(arm_markers(stamp, tip, exact.F_handle))
+
+    def _publish(self, msgs: tuple[Any, ...]) -> None:
+        js, pr, wr = msgs
+        self.pub_js.publish(js)
+        self.pub_pr.publish(pr)
+        self.pub_wr.publish(wr)
+        now = time.monotonic()
+        self.sent_wall = now
+        if self.current is not None:
+            self.emit_wall[self.current[0]] = now
+            if len(self.emit_wall) > 200:
+                self.emit_wall.pop(next(iter(self.emit_wall)))
+
+    def _advance(self, Q: tuple[float, float]) -> None:
+        """Integrate [t_k, t_k+1] with the command held; log the row; k += 1."""
+        if self.csv is not None:
+            self.csv.write(",".join(map(repr, (self.k, self.k * self.dt, *self.plant.y,
+                                               Q[0], Q[1]))) + "\n")
+        self.plant.advance(Q[0], Q[1], self.substeps)
+        self.k += 1
+        self.rate_meter.tick()
+        if self.k >= self.n:
+            self._end()
+
+    def _end(self) -> None:
+        self.done = True
+        if self.csv is not None:
+            self.csv.write(",".join(map(repr, (self.k, self.k * self.dt, *self.plant.y)))
+                           + ",,\n")
+            self.csv.flush()
+        if self.lockstep:
+            self.pub_clock.publish(Clock(clock=ns_to_time(sample_stamp_ns(self.k, self.rate))))
+        bad = [y for y in self.plant.y if not math.isfinite(y)]
+        self.get_logger().info(
+            f"end of scenario after {self.k} samples ({self.k * self.dt:g} s simulated, "
+            f"{time.monotonic() - self.t_wall0:.2f} s wall){'; NON-FINITE STATE' if bad else ''}")
+        self.diag.publish()
+        if self.params["plant"].exit_at_end:
+            self.finish(0)
+
+    # ------------------------------------------------------------------ lock-step -------
+    def _lockstep_poll(self) -> None:
+        if self.done:
+            return
+        now = time.monotonic()
+        if not self.started:
+            opts = self.params["plant"]
+            if (self.pub_js.get_subscription_count() >= opts.wait_subscribers
+                    and self.sub_cmd.get_publisher_count() >= 1):
+                self.started = True
+                self.t_wall0 = now
+                self.get_logger().info("peers present: starting the lock-step run")
+                self._emit()
+            elif now - self.start_wall > opts.start_timeout:
+                self.get_logger().error(
+                    f"no controller within plant.start_timeout = {opts.start_timeout:g} s "
+                    f"({self.pub_js.get_subscription_count()} joint_states subscriptions, "
+                    f"{self.sub_cmd.get_publisher_count()} flow_command publishers)")
+                self.finish(1)
+            return
+        if self.current is not None and now - self.sent_wall > self.params["plant"].resend_timeout:
+            self.resends += 1
+            self._publish(self.current[1])
+
+    def _on_command(self, msg: JointState) -> None:
+        if self.lockstep:
+            if self.done or self.current is None:
+                self.gate.rejected[FLOW_COMMAND]["unexpected"] += 1
+                return
+            ns = self.current[0]
+            if self.gate.check(FLOW_COMMAND, msg, _flow_problem, expected_ns=ns) is not None:
+                return
+            self._latency(ns)
+            Q = tuple(labelled_values(msg, FLOW_NAMES))
+            self._advance(Q)
+            if not self.done:
+                self._emit()
+            return
+        now_ns = self.get_clock().now().nanoseconds
+        if self.gate.check(FLOW_COMMAND, msg, _flow_problem, now_ns=now_ns) is not None:
+            return
+        self._latency(time_to_ns(msg.header.stamp))
+        self.cmd = tuple(labelled_values(msg, FLOW_NAMES))
+        self.cmd_time_ns = now_ns
+
+    def _latency(self, ns: int) -> None:
+        sent = self.emit_wall.get(ns)
+        if sent is not None:
+            self.latency.add(time.monotonic() - sent)
+
+    # ------------------------------------------------------------------ real time -------
+    def _tick(self) -> None:
+        if self.done:
+            return
+        if self.emitted == self.k:  # the sample at t_k is out: integrate to t_k+1
+            now_ns = self.get_clock().now().nanoseconds
+            timeout_ns = self.params["plant"].command_timeout * 1e9
+            fresh = self.cmd_time_ns is not None and now_ns - self.cmd_time_ns <= timeout_ns
+            if not fresh and not self.watchdog_zero:
+                self.watchdog_trips += 1
+                self.get_logger().warning("no valid flow command within plant.command_timeout: "
+                                          "zero flow")
+            self.watchdog_zero = not fresh
+            self._advance(self.cmd if fresh else (0.0, 0.0))
+            if self.done:
+                return
+        self._emit()
+
+    # ------------------------------------------------------------------ diagnostics -----
+    def _report(self):
+        rate = self.rate_meter.rate()
+        mean, mx, cnt = self.latency.window()
+        if cnt:
+            self.last_latency = (mean, mx, cnt)
+        finite = all(math.isfinite(v) for v in self.plant.y)
+        level, message = OK, "running"
+        if not finite:
+            level, message = ERROR, "non-finite plant state"
+        elif self.done:
+            message = "scenario finished"
+        elif self.lockstep and not self.started:
+            level, message = WARN, "waiting for the controller"
+        elif not self.lockstep and self.watchdog_zero:
+            level, message = WARN, "watchdog: no valid flow command, zero flow"
+        elif self.gate.n_rejected:
+            level, message = WARN, f"{self.gate.n_rejected} inputs rejected"
+        kv = [
+            ("mode", "lockstep" if self.lockstep else "realtime"),
+            ("sample", f"{self.k}/{self.n}"),
+            ("sim time [s]", f"{self.k * self.dt:.4f}"),
+            ("rate achieved [Hz]", f"{rate:.1f}"),
+            ("rate target [Hz]", f"{self.rate:g}"),
+            ("real-time factor", f"{rate / self.rate:.3f}"),
+            ("latency mean [ms]", f"{self.last_latency[0] * 1e3:.3f}"),
+            ("latency max [ms]", f"{self.last_latency[1] * 1e3:.3f}"),
+            ("watchdog", "zero flow" if (self.watchdog_zero and not self.lockstep) else "ok"),
+            ("watchdog trips", str(self.watchdog_trips)),
+            ("resends", str(self.resends)),
+            ("state finite", str(finite).lower()),
+            *self.gate.key_values(),
+        ]
+        return level, message, kv
+
+    def close(self) -> None:
+        """Flush the debug CSV."""
+        if self.csv is not None:
+            self.csv.close()
+            self.csv = None
+
+
+def main() -> int:
+    """Console script ``hpa-plant``."""
+    return run_node("plant", PlantNode, SECTIONS, SUMMARY)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

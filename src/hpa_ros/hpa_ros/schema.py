@@ -1,0 +1,85 @@
+"""Parameters of the nodes themselves (not of the physics), declared like the core schema.
+
+These sections only exist in the ROS nodes; the offline simulator never reads them, so they
+live here and not in :mod:`hpa_core.config`. They are declared and validated with the same
+machinery (:func:`hpa_core.params.param`, :func:`hpa_core.params.build`).
+
+* ``timing.*``  (every node): lock-step or real-time, input age limit, diagnostics period.
+* ``plant.*``   (plant node): watchdog, lock-step handshake, markers, debug trajectory dump.
+* ``controller.kind`` (controller node): which controller, default ``scenario.sim.controller``.
+* ``guidance_node.*`` (guidance node): its compute rate in real-time mode.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from hpa_core.params import param
+
+__all__ = ["TimingParams", "PlantNodeParams", "ControllerNodeParams", "GuidanceNodeParams",
+           "TIMING_MODES"]
+
+TIMING_MODES = ("realtime", "lockstep")
+
+
+@dataclass(frozen=True)
+class TimingParams:
+    """How the suite keeps time (``timing.*``, shared by every node)."""
+
+    mode: str = param(
+        "-", "realtime: wall-clock timer at sim.control_rate; lockstep: the plant publishes "
+        "/clock and advances a period only after the command answering its sample",
+        choices=TIMING_MODES, default="realtime")
+    max_input_age: float = param(
+        "s", "real-time mode: reject an input whose stamp is older than this (0 disables)",
+        0, 100, default=0.5)
+    diagnostics_period: float = param(
+        "s", "period of the /diagnostics status (wall clock)", 0.05, 60, default=1.0)
+
+
+@dataclass(frozen=True)
+class PlantNodeParams:
+    """Plant node settings (``plant.*``)."""
+
+    command_timeout: float = param(
+        "s", "real-time mode: integrate with zero flow when the last valid command is older "
+        "than this (watchdog)", 0, 10, lo_open=True, default=0.05)
+    marker_rate: float = param(
+        "Hz", "rate of /hpa/markers (sim time in lock-step; 0 disables)", 0, 1000,
+        default=20.0)
+    resend_timeout: float = param(
+        "s", "lock-step: re-publish the current sample when no command came within this "
+        "wall-clock time (lost first samples, late subscribers)", 0.01, 60, default=0.5)
+    wait_subscribers: int = param(
+        "-", "lock-step: start once /hpa/joint_states has this many subscriptions", 0, 100,
+        default=1)
+    start_timeout: float = param(
+        "s", "lock-step: give up (exit 1) when the peers do not appear within this time",
+        0, 3600, lo_open=True, default=60.0)
+    exit_at_end: bool = param(
+        "-", "exit (code 0) after scenario.sim.duration instead of idling", default=True)
+    trajectory_csv: str = param(
+        "-", "debug: write every sample's true state and applied command to this CSV file "
+        "(empty: off)", default="")
+
+
+@dataclass(frozen=True)
+class ControllerNodeParams:
+    """Controller node settings (``controller.kind``; the gains are ``controller.*``)."""
+
+    kind: str = param(
+        "-", "which controller: scenario = scenario.sim.controller, passive (the paper's), "
+        "baseline (direct force), none (zero flow)",
+        choices=("scenario", "passive", "baseline", "none"), default="scenario")
+
+
+@dataclass(frozen=True)
+class GuidanceNodeParams:
+    """Guidance node settings (``guidance_node.*``)."""
+
+    rate: float = param(
+        "Hz", "real-time mode: guidance compute rate (0: scenario.sim.control_rate); in "
+        "lock-step it answers every state sample", 0, 1e5, default=0.0)
+    marker_period: float = param(
+        "s", "period of the path and obstacle markers (wall clock; 0 disables)", 0, 3600,
+        default=1.0)

@@ -1,0 +1,47 @@
+"""Topic names, labels, frames and QoS profiles of the suite (see docs/interfaces.md).
+
+The nodes live in the namespace ``/hpa`` and use relative topic names, so
+``--ros-args -r __ns:=/other`` or ``-r joint_states:=...`` remaps them; ``/diagnostics`` and
+``/clock`` are absolute by convention.
+"""
+
+from __future__ import annotations
+
+from hpa_core.sensors import PRESSURE_NAMES
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+__all__ = [
+    "NAMESPACE", "FRAME", "JOINT_STATES", "PRESSURES", "HANDLE_WRENCH", "FLOW_COMMAND",
+    "GUIDANCE_FORCE", "CONTROLLER_STATE", "MARKERS", "DIAGNOSTICS", "CLOCK",
+    "JOINT_NAMES", "FLOW_NAMES", "PRESSURE_NAMES", "DATA_QOS", "LATCHED_QOS", "CLOCK_QOS",
+]
+
+NAMESPACE = "hpa"
+FRAME = "hpa_base"
+
+JOINT_STATES = "joint_states"
+PRESSURES = "pressures"
+HANDLE_WRENCH = "handle_wrench"
+FLOW_COMMAND = "flow_command"
+GUIDANCE_FORCE = "guidance_force"
+CONTROLLER_STATE = "controller_state"
+MARKERS = "markers"
+DIAGNOSTICS = "/diagnostics"
+CLOCK = "/clock"
+
+JOINT_NAMES = ("pitch", "reach")
+FLOW_NAMES = ("pitch_flow", "reach_flow")
+
+#: Sensor, command, guidance and controller-state topics: every sample matters (lock-step
+#: waits for each one), so reliable, volatile, a deep history for late readers.
+DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+#: Markers: the last array is what matters; transient-local so a late RViz gets it.
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: /clock: reliable publisher, compatible with rclpy's best-effort time-source subscriber.
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
