@@ -36,6 +36,7 @@ class Arm:
     payload_mass : float
         Mass carried at the tip that adds inertia [kg] (0 by default: the simulator's payload
         is a pure weight in the environment, see :mod:`hpa_core.environment`).
+
     """
 
     arm: ArmParams
@@ -137,7 +138,7 @@ def mul2(m: Mat2, n: Mat2) -> Mat2:
 
 
 def add2(m: Mat2, n: Mat2) -> Mat2:
-    """m + n."""
+    """Sum of two matrices, m + n."""
     return (m[0] + n[0], m[1] + n[1], m[2] + n[2], m[3] + n[3])
 
 

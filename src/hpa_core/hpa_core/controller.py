@@ -157,6 +157,7 @@ class VirtualCoordinationController(_Common):
         Sample period [s].
     compute_storage : bool
         Evaluate W (30) every sample (costs ~0.1 ms); NaN when false.
+
     """
 
     def reset(self) -> None:

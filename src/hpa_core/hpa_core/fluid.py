@@ -35,6 +35,7 @@ class Fluid:
     ----------
     params : FluidParams
         ``model`` is ``"entrained_air"`` or ``"constant"``.
+
     """
 
     params: FluidParams
@@ -130,6 +131,7 @@ def natural_storage(
     ndarray
         W_V ≥ 0, zero only at P̃ = 0; ≈ P̃²/(2β) for small P̃. For constant β it equals
         β (exp(P̃/β) − 1) − P̃ (tested).
+
     """
     P_tilde = np.asarray(P_tilde, dtype=float)
     P_d = np.asarray(P_d, dtype=float)

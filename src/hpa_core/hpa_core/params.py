@@ -53,6 +53,7 @@ class ParamSpec:
         Default value (meaningful when ``required`` is false).
     required : bool
         True when the key must be given.
+
     """
 
     name: str
@@ -213,6 +214,7 @@ def build(cls: type, data: Mapping[str, Any] | None, prefix: str = "") -> Any:
     object
         The frozen dataclass instance. Its ``validate()`` method, when defined, is called for
         cross-field checks and may raise :class:`ConfigError`.
+
     """
     data = {} if data is None else data
     if not isinstance(data, Mapping):

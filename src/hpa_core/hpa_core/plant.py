@@ -253,6 +253,7 @@ class Plant:
         Initial state (14,).
     dt_sub : float
         Substep [s].
+
     """
 
     def __init__(self, model: PlantModel, y0: list[float], dt_sub: float):

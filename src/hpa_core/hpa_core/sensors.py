@@ -27,6 +27,7 @@ class Measurement:
         Gauge pressures [Pa]: pitch cap P_θ, pitch rod side, motor side 1 P_m1, side 2 P_m2.
     F_handle : tuple of 2 floats
         Force of the person on the handle in tip coordinates (X, Y) [N].
+
     """
 
     t: float

@@ -52,6 +52,7 @@ class SimResult:
         values ``meas_*``, flow commands ``Q_theta_cmd``, ``Q_x_cmd`` [m³/s], the controller's
         ``ctrl_*`` state, the guidance ``guide_*`` state.
     scenario, rig : the configuration used.
+
     """
 
     t: np.ndarray
@@ -92,6 +93,7 @@ def simulate(
     Returns
     -------
     SimResult
+
     """
     sim = scenario.sim
     dt = 1.0 / sim.control_rate
