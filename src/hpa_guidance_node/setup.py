@@ -1,4 +1,4 @@
-"""ament_python package hpa_guidance_node: Guidance node: passive velocity field control and obstacle potential fields."""
+"""ament_python package hpa_guidance_node: Guidance node (see package.xml)."""
 from setuptools import find_packages, setup
 
 package_name = "hpa_guidance_node"
@@ -17,5 +17,5 @@ setup(
     maintainer_email="hpa@example.com",
     description="Guidance node: passive velocity field control and obstacle potential fields.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["hpa-guidance = hpa_guidance_node.node:main"]},
 )

@@ -39,6 +39,7 @@ from hpa_ros.diagnostics import OK, WARN, Diagnostics, LatencyMeter, RateMeter
 from hpa_ros.inputs import InputGate, joint_state_problem, labelled_problem, wrench_problem
 from hpa_ros.main import HpaNode, run_node
 from hpa_ros.parameters import NodeParameters
+from hpa_ros.sections import effective_controller_kind
 from hpa_ros.topics import (
     CONTROLLER_STATE,
     DATA_QOS,
@@ -79,12 +80,6 @@ PROBLEMS = {
 MAX_PENDING = 64
 
 
-def controller_kind(params: NodeParameters) -> str:
-    """The effective controller kind (``controller.kind`` or ``scenario.sim.controller``)."""
-    kind = params["controller_kind"].kind
-    return params["scenario"].sim.controller if kind == "scenario" else kind
-
-
 class ControllerNode(HpaNode):
     """The controller node (see the module docstring)."""
 
@@ -93,7 +88,7 @@ class ControllerNode(HpaNode):
         self.params = NodeParameters(self, SECTIONS, on_change=self._reconfigure)
         rig, sc, cp = self.params["rig"], self.params["scenario"], self.params["controller"]
         timing = self.params["timing"]
-        self.kind = controller_kind(self.params)
+        self.kind = effective_controller_kind(self.params)
         run = RunConfig(rig, sc, cp, {})
         self.ctrl = make_controller(run, self.kind)
         self.lockstep = timing.mode == "lockstep"

@@ -7,6 +7,7 @@ declares only the sections it uses and rclpy ignores the rest of the file.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 from hpa_core.config import (
     ControllerParams,
@@ -21,7 +22,7 @@ from .parameters import Section
 from .schema import ControllerNodeParams, GuidanceNodeParams, PlantNodeParams, TimingParams
 
 __all__ = ["rig", "scenario", "controller", "controller_kind", "timing", "plant", "guidance",
-           "guidance_node", "prefix_in"]
+           "guidance_node", "prefix_in", "effective_controller_kind"]
 
 
 def prefix_in(*prefixes: str) -> Callable[[str], bool]:
@@ -69,6 +70,16 @@ def guidance(read_only: bool | Callable[[str], bool] = False) -> Section:
     if cls is None:  # the class may live in hpa_core.guidance
         from hpa_core.guidance import GuidanceParams as cls  # noqa: N813
     return Section("guidance", cls, "guidance.", guidance_config.guidance_from_tree, read_only)
+
+
+def effective_controller_kind(params: Any) -> str:
+    """The effective controller kind: ``controller.kind``, or ``scenario.sim.controller``.
+
+    ``params`` is a :class:`hpa_ros.parameters.NodeParameters` with the ``controller_kind``
+    and ``scenario`` sections.
+    """
+    kind = params["controller_kind"].kind
+    return params["scenario"].sim.controller if kind == "scenario" else kind
 
 
 def guidance_node() -> Section:

@@ -1,0 +1,319 @@
+"""``hpa-guidance``: passive velocity field control and obstacle avoidance as a ROS 2 node.
+
+It wraps :class:`hpa_core.guidance.Guidance`: from each state sample (joint_states,
+pressures and handle_wrench of one stamp, as the controller pairs them) and the locked
+velocity V_L of the controller's previous output (``controller_state`` keys ``V_L_0``,
+``V_L_1``; the measured q̇ before the first one, as in ``simulate()``) it computes F_guide
+and publishes ``guidance_force`` (stamped like the sample), ``guidance_state`` (the
+``GuidanceOutput.flat()`` values) and, periodically, the path and obstacle markers.
+
+Timing:
+
+* ``lockstep``: it answers every sample and, except for the first one, waits for the
+  ``controller_state`` stamped like the previous sample it answered (unless the controller
+  kind is ``none``), so V_L is exactly the one ``simulate()`` uses.
+* ``realtime``: it computes at ``guidance_node.rate`` (0: on every new sample) with the
+  latest V_L (the measured q̇ when the last controller_state is older than
+  ``timing.max_input_age``).
+
+Guidance parameters (``guidance.*``) may change at runtime; the core validates them (e.g. Ē
+against the workspace) and the flywheel restarts.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from geometry_msgs.msg import WrenchStamped
+from hpa_core.guidance import Guidance
+from hpa_core.setup_run import RunConfig
+from hpa_ros.convert import (
+    controller_state,
+    guidance_force,
+    labelled_values,
+    msgs_to_measurement,
+    ns_to_time,
+    time_to_ns,
+)
+from hpa_ros.diagnostics import OK, WARN, Diagnostics, RateMeter, steady_clock
+from hpa_ros.inputs import (
+    InputGate,
+    controller_state_problem,
+    joint_state_problem,
+    labelled_problem,
+    wrench_problem,
+)
+from hpa_ros.main import HpaNode, run_node
+from hpa_ros.markers import circle_markers, path_marker
+from hpa_ros.parameters import NodeParameters
+from hpa_ros.sections import effective_controller_kind
+from hpa_ros.topics import (
+    CONTROLLER_STATE,
+    DATA_QOS,
+    GUIDANCE_FORCE,
+    GUIDANCE_STATE,
+    HANDLE_WRENCH,
+    JOINT_STATES,
+    LATCHED_QOS,
+    MARKERS,
+    NAMESPACE,
+    PRESSURE_NAMES,
+    PRESSURES,
+)
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from visualization_msgs.msg import MarkerArray
+
+from hpa_ros import sections
+
+SECTIONS = [
+    sections.rig(read_only=True),
+    sections.scenario(read_only=True),
+    sections.controller(read_only=True),
+    sections.controller_kind(),
+    sections.guidance(),
+    sections.guidance_node(),
+    sections.timing(),
+]
+
+SUMMARY = ("HPA guidance: passive velocity field control with a virtual flywheel and "
+           "obstacle avoidance (hpa_core.guidance); publishes the guidance force.")
+
+STATE_TOPICS = (JOINT_STATES, PRESSURES, HANDLE_WRENCH)
+V_L_NAMES = ("V_L_0", "V_L_1")
+PROBLEMS = {
+    JOINT_STATES: joint_state_problem,
+    PRESSURES: lambda m: labelled_problem(m, PRESSURE_NAMES, "position",
+                                          empty_ok=("velocity", "effort")),
+    HANDLE_WRENCH: wrench_problem,
+    CONTROLLER_STATE: lambda m: controller_state_problem(m, V_L_NAMES),
+}
+MAX_PENDING = 64
+PATH_POINTS = 120
+
+
+def path_points(p: Any) -> list[tuple[float, float]]:
+    """Points (tip X, Y) [m] of the guidance path, for drawing only (closed)."""
+    if p.field == "circle":
+        c, r = p.circle.centre, p.circle.radius
+        return [(c[0] + r * math.cos(a), c[1] + r * math.sin(a))
+                for a in (2 * math.pi * i / PATH_POINTS for i in range(PATH_POINTS + 1))]
+    if p.field == "ellipse":
+        e = p.ellipse
+        ca, sa = math.cos(e.angle), math.sin(e.angle)
+        pts = []
+        for i in range(PATH_POINTS + 1):
+            a = 2 * math.pi * i / PATH_POINTS
+            u, v = e.semi_axes[0] * math.cos(a), e.semi_axes[1] * math.sin(a)
+            pts.append((e.centre[0] + ca * u - sa * v, e.centre[1] + sa * u + ca * v))
+        return pts
+    v = p.polyline.vertices
+    pts = list(zip(v[0::2], v[1::2], strict=True))
+    return [*pts, pts[0]]
+
+
+class GuidanceNode(HpaNode):
+    """The guidance node (see the module docstring)."""
+
+    def __init__(self) -> None:
+        super().__init__("guidance", namespace=NAMESPACE)
+        self.params = NodeParameters(self, SECTIONS, on_change=self._reconfigure)
+        sc, timing = self.params["scenario"], self.params["timing"]
+        self.dt = 1.0 / sc.sim.control_rate
+        self.guidance = self._make(self.params["guidance"])
+        self.lockstep = timing.mode == "lockstep"
+        if self.lockstep and not self.get_parameter("use_sim_time").value:
+            self.get_logger().info("lock-step: using the plant's /clock (use_sim_time)")
+            self.set_parameters([Parameter("use_sim_time", value=True)])
+        self.wait_v_l = self.lockstep and effective_controller_kind(self.params) != "none"
+        self.max_age_ns = int(timing.max_input_age * 1e9)
+        self.gate = InputGate(self.get_logger(), 0 if self.lockstep else self.max_age_ns)
+        self.pending: dict[int, dict[str, Any]] = {}
+        self.v_l: dict[int, tuple[float, float]] = {}   # controller_state stamp -> V_L
+        self.latest_v_l: tuple[int, tuple[float, float]] | None = None
+        self.last_ns: int | None = None
+        self.latest_sample: tuple[int, dict[str, Any]] | None = None  # realtime
+        self.cached: tuple[Any, ...] = ()
+        self.resent = 0
+        self.incomplete = 0
+        self.v_l_fallback = 0
+        self.rate_meter = RateMeter()
+        self.pub_force = self.create_publisher(JointState, GUIDANCE_FORCE, DATA_QOS)
+        self.pub_state = self.create_publisher(JointState, GUIDANCE_STATE, DATA_QOS)
+        self.pub_markers = self.create_publisher(MarkerArray, MARKERS, LATCHED_QOS)
+        self.subs = [
+            self.create_subscription(JointState, JOINT_STATES,
+                                     lambda m: self._on_state(JOINT_STATES, m), DATA_QOS),
+            self.create_subscription(JointState, PRESSURES,
+                                     lambda m: self._on_state(PRESSURES, m), DATA_QOS),
+            self.create_subscription(WrenchStamped, HANDLE_WRENCH,
+                                     lambda m: self._on_state(HANDLE_WRENCH, m), DATA_QOS),
+            self.create_subscription(JointState, CONTROLLER_STATE, self._on_controller,
+                                     DATA_QOS),
+        ]
+        opts = self.params["guidance_node"]
+        self.timer = None
+        if not self.lockstep and opts.rate > 0:
+            self.timer = self.create_timer(1.0 / opts.rate, self._tick)
+        self.marker_timer = None
+        if opts.marker_period > 0:
+            self.marker_timer = self.create_timer(opts.marker_period, self._markers,
+                                                  clock=steady_clock())
+        self.diag = Diagnostics(self, "hpa guidance", timing.diagnostics_period, self._report)
+        self._markers()
+        self.get_logger().info(
+            f"{timing.mode}: guidance field {self.params['guidance'].field!r}, PVFC "
+            f"{self.params['guidance'].enabled_pvfc}, obstacles "
+            f"{self.params['guidance'].enabled_obstacles}")
+
+    def _make(self, gp: Any) -> Guidance:
+        run = RunConfig(self.params["rig"], self.params["scenario"], self.params["controller"],
+                        {})
+        return Guidance(gp, run.rig, run.controller, self.dt)
+
+    def _reconfigure(self, changed: dict[str, Any]) -> None:
+        if "guidance" in changed:
+            self.guidance = self._make(changed["guidance"])  # ConfigError rejects the change
+            self.get_logger().info("guidance parameters changed: flywheel re-initialised")
+            self.params.values["guidance"] = changed["guidance"]
+            self._markers()
+
+    def _now_ns(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+    # ------------------------------------------------------------------ inputs ----------
+    def _on_state(self, topic: str, msg: Any) -> None:
+        reason = self.gate.check(topic, msg, PROBLEMS[topic], now_ns=self._now_ns())
+        ns = time_to_ns(msg.header.stamp)
+        if reason == "duplicate" and topic == JOINT_STATES and ns == self.last_ns:
+            self.resent += 1
+            self._publish_cached()
+            return
+        if reason is not None:
+            return
+        if self.last_ns is not None and ns <= self.last_ns:
+            self.gate.rejected[topic]["out_of_order"] += 1
+            return
+        entry = self.pending.setdefault(ns, {})
+        entry[topic] = msg
+        if any(t not in entry for t in STATE_TOPICS):
+            while len(self.pending) > MAX_PENDING:
+                del self.pending[min(self.pending)]
+                self.incomplete += 1
+            return
+        for old in [k for k in self.pending if k <= ns]:
+            if old != ns:
+                self.incomplete += 1
+            del self.pending[old]
+        if self.lockstep:
+            self.latest_sample = (ns, entry)
+            self._try_lockstep()
+        elif self.timer is None:
+            self._compute(ns, entry, self._realtime_v_l(ns))
+        else:
+            self.latest_sample = (ns, entry)
+
+    def _on_controller(self, msg: JointState) -> None:
+        if self.gate.check(CONTROLLER_STATE, msg, PROBLEMS[CONTROLLER_STATE],
+                           now_ns=self._now_ns()) is not None:
+            return
+        ns = time_to_ns(msg.header.stamp)
+        v0, v1 = labelled_values(msg, V_L_NAMES)
+        v = (v0, v1)
+        self.latest_v_l = (ns, v)
+        if self.lockstep:
+            self.v_l[ns] = v
+            while len(self.v_l) > MAX_PENDING:
+                del self.v_l[min(self.v_l)]
+            self._try_lockstep()
+
+    # ------------------------------------------------------------------ compute ---------
+    def _try_lockstep(self) -> None:
+        if self.latest_sample is None:
+            return
+        ns, entry = self.latest_sample
+        if self.last_ns is None or not self.wait_v_l:
+            v_l = None  # the first sample (or no controller): q̇, as simulate() does
+        elif self.last_ns in self.v_l:
+            v_l = self.v_l.pop(self.last_ns)
+        else:
+            return  # wait for the controller's answer to the previous sample
+        self.latest_sample = None
+        for old in [k for k in self.v_l if k < (self.last_ns or 0)]:
+            del self.v_l[old]
+        self._compute(ns, entry, v_l)
+
+    def _realtime_v_l(self, ns: int) -> tuple[float, float] | None:
+        if self.latest_v_l is None:
+            return None
+        v_ns, v = self.latest_v_l
+        if self.max_age_ns > 0 and ns - v_ns > self.max_age_ns:
+            self.v_l_fallback += 1
+            return None
+        return v
+
+    def _tick(self) -> None:
+        if self.latest_sample is None:
+            return
+        ns, entry = self.latest_sample
+        self.latest_sample = None
+        self._compute(ns, entry, self._realtime_v_l(ns))
+
+    def _compute(self, ns: int, entry: dict[str, Any], v_l: tuple[float, float] | None) -> None:
+        meas = msgs_to_measurement(entry[JOINT_STATES], entry[PRESSURES], entry[HANDLE_WRENCH])
+        out = self.guidance.step(meas, v_l if v_l is not None else meas.qd)
+        stamp = ns_to_time(ns)
+        self.cached = (controller_state(stamp, out.flat()), guidance_force(stamp, out.F_guide))
+        self.last_ns = ns
+        self._publish_cached()
+        self.rate_meter.tick()
+
+    def _publish_cached(self) -> None:
+        if self.cached:
+            self.pub_state.publish(self.cached[0])
+            self.pub_force.publish(self.cached[1])
+
+    # ------------------------------------------------------------------ markers ---------
+    def _markers(self) -> None:
+        gp = self.params["guidance"]
+        stamp = self.get_clock().now().to_msg()
+        arr = MarkerArray()
+        if gp.enabled_pvfc:
+            arr.markers.append(path_marker(stamp, path_points(gp)))
+        rows = gp.obstacle_rows()
+        arr.markers.extend(circle_markers(stamp, [((r[0], r[1]), r[2]) for r in rows]))
+        arr.markers.extend(circle_markers(stamp, [((r[0], r[1]), r[2] + r[5]) for r in rows],
+                                          ns="obstacle_range"))
+        for m in arr.markers:
+            if m.ns == "obstacle_range":
+                m.color.a = 0.15
+        self.pub_markers.publish(arr)
+
+    # ------------------------------------------------------------------ diagnostics -----
+    def _report(self):
+        rate = self.rate_meter.rate()
+        level, message = OK, "running"
+        if self.gate.n_rejected:
+            level, message = WARN, f"{self.gate.n_rejected} inputs rejected"
+        kv = [
+            ("mode", "lockstep" if self.lockstep else "realtime"),
+            ("rate achieved [Hz]", f"{rate:.1f}"),
+            ("samples answered", str(self.rate_meter.total)),
+            ("E_bar [J]", f"{self.guidance.E_bar:.6g}"),
+            ("gamma [1/(J s)]", f"{self.guidance.gamma:.6g}"),
+            ("V_L fallback to measured velocity", str(self.v_l_fallback)),
+            ("incomplete samples dropped", str(self.incomplete)),
+            ("resent answers", str(self.resent)),
+            *self.gate.key_values(),
+        ]
+        return level, message, kv
+
+
+def main() -> int:
+    """Console script ``hpa-guidance``."""
+    return run_node("guidance", GuidanceNode, SECTIONS, SUMMARY)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
