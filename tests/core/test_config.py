@@ -115,3 +115,10 @@ def test_ros_style_floats_parse(tmp_path):
                 duration: 2e0
     """)
     assert scenario_from_tree(load_tree([p])).sim.duration == 2.0
+
+
+def test_parameter_reference_is_current():
+    from hpa_core.paramdoc import render
+
+    doc = config_dir().parent / "docs" / "parameters.md"
+    assert doc.read_text() == render(), "regenerate: python -m hpa_core.paramdoc > docs/parameters.md"

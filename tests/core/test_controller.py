@@ -4,15 +4,14 @@ import dataclasses as dc
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
-
 from hpa_core.analysis import apparent_inertia, storage_and_supply
 from hpa_core.arm import Arm
 from hpa_core.config import OperatorParams, ProfileParams
 from hpa_core.decomposition import decompose, locked_shape
 from hpa_core.setup_run import make_controller
 from hpa_core.simulator import simulate
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from ..conftest import frictionless, quiet
 

@@ -4,7 +4,6 @@ import dataclasses as dc
 import math
 
 import numpy as np
-
 from hpa_core.config import InitialParams, OperatorParams, ProfileParams, ScenarioConfig
 from hpa_core.operator import Operator
 from hpa_core.plant import Plant, PlantModel

@@ -6,7 +6,6 @@ slower flow devices hurt the passive controller more than the direct-force basel
 """
 
 import pytest
-
 from hpa_core.robustness import CONDITIONS, run_condition, to_markdown
 
 

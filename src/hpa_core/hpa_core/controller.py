@@ -136,8 +136,8 @@ class _Common:
             return math.nan
         from .fluid import natural_storage
 
-        Wth = float(self.fluid.W_V(Pt[0], Pd[0]))
-        Wx = float(natural_storage(lambda r: self._beta_x_arr(r, P_mean), Pt[1], Pd[1]))
+        Wth = float(self.fluid.W_V(Pt[0], Pd[0], panels=0))
+        Wx = float(natural_storage(lambda r: self._beta_x_arr(r, P_mean), Pt[1], Pd[1], panels=0))
         return V1 * Wth + self.model.motor.V_m * Wx
 
     def _beta_x_arr(self, r: np.ndarray, P_mean: float) -> np.ndarray:

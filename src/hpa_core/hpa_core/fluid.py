@@ -89,8 +89,18 @@ class Fluid:
         return np.asarray(volume) * integrate(lambda s: s / self.beta(s), 0.0, p, ENERGY_PANELS)
 
 
+_GL8_X, _GL8_W = np.polynomial.legendre.leggauss(8)
+_GL8_X, _GL8_W = 0.5 * (_GL8_X + 1.0), 0.5 * _GL8_W
+
+
 def _nodes(panels: int) -> tuple[np.ndarray, np.ndarray]:
-    """Composite Gauss-Legendre nodes and weights on [0, 1] with ``panels`` equal panels."""
+    """Composite Gauss-Legendre nodes and weights on [0, 1] with ``panels`` equal panels.
+
+    ``panels = 0`` selects a single 8-point rule: ample for the narrow ranges of a pressure
+    error (W_V of a few hundred kPa), and ~9x cheaper (the controller's per-sample W).
+    """
+    if panels == 0:
+        return _GL8_X, _GL8_W
     if panels == 1:
         return _GL_X, _GL_W
     k = np.arange(panels)[:, None]

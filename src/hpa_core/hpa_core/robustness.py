@@ -21,13 +21,18 @@ from .setup_run import RunConfig
 from .simulator import simulate
 
 
-def perturbed_model(rig: RigConfig, err: float) -> RigConfig:
-    """The controller's model of ``rig`` with inertia, β and volumes scaled by 1 ± err."""
+def perturbed_model(rig: RigConfig, err: float, flow_err: float = 0.0) -> RigConfig:
+    """The controller's model of ``rig``: inertia, β and volumes scaled by 1 ± err.
+
+    ``flow_err`` scales the displacement-to-flow gains (cap area A_1 and motor displacement
+    D_m) by 1 + flow_err: the velocity feed-forward of both controllers then over-delivers.
+    """
     arm = dc.replace(rig.arm, I_0=rig.arm.I_0 * (1 + err), m_x=rig.arm.m_x * (1 + err))
     fluid = dc.replace(rig.fluid, E_l=rig.fluid.E_l * (1 - err),
                        beta_const=rig.fluid.beta_const * (1 - err))
-    cyl = dc.replace(rig.cylinder, V_10=rig.cylinder.V_10 * (1 + err))
-    mot = dc.replace(rig.motor, V_m=rig.motor.V_m * (1 + err))
+    cyl = dc.replace(rig.cylinder, V_10=rig.cylinder.V_10 * (1 + err),
+                     A_1=rig.cylinder.A_1 * (1 + flow_err))
+    mot = dc.replace(rig.motor, V_m=rig.motor.V_m * (1 + err), D_m=rig.motor.D_m * (1 + flow_err))
     return dc.replace(rig, arm=arm, fluid=fluid, cylinder=cyl, motor=mot)
 
 
@@ -42,15 +47,46 @@ def slow_devices(rig: RigConfig, factor: float) -> RigConfig:
 
 CONDITIONS = {
     "nominal": dict(noise=False, delay=0, lag=1.0, err=0.0),
+    "stiff wall": dict(noise=True, delay=1, lag=1.0, err=0.0, wall=True),
     "noise": dict(noise=True, delay=0, lag=1.0, err=0.0),
     "noise+delay": dict(noise=True, delay=1, lag=1.0, err=0.0),
     "model +20%": dict(noise=True, delay=1, lag=1.0, err=0.2),
     "model -20%": dict(noise=True, delay=1, lag=1.0, err=-0.2),
+    "flow gain +20%": dict(noise=True, delay=1, lag=1.0, err=0.0, flow_err=0.2),
+    "flow gain -20%": dict(noise=True, delay=1, lag=1.0, err=0.0, flow_err=-0.2),
     "lag x1.5": dict(noise=True, delay=1, lag=1.5, err=0.0),
     "lag x2": dict(noise=True, delay=1, lag=2.0, err=0.0),
     "all, lag x1.5, model +20%": dict(noise=True, delay=1, lag=1.5, err=0.2),
     "all, lag x1.5, model -20%": dict(noise=True, delay=1, lag=1.5, err=-0.2),
 }
+
+
+def static_error_bound(plant: RigConfig, model: RigConfig, gravity_compensation: bool) -> float:
+    """Energy [J] a static force-model error can release over the travel: Σ_i max|e_i| · range_i.
+
+    At rest the controller commands the pressures its model says hold gravity (27)-(28); the
+    real actuator then produces F_a,true ≠ G_true. The difference e(q) is a static force field
+    that the mismatched machine carries; whatever energy the machine returns through it is
+    bounded by this number, which therefore belongs to c² in (57) whenever the model is wrong.
+    """
+    if not gravity_compensation:
+        return 0.0
+    from .actuators import Actuators
+    from .arm import Arm
+
+    am, at = Arm(model.arm, model.motor), Arm(plant.arm, plant.motor)
+    acm = Actuators.from_config(model.cylinder, model.motor, model.arm)
+    act = Actuators.from_config(plant.cylinder, plant.motor, plant.arm)
+    a = plant.arm
+    e1 = e2 = 0.0
+    for th in np.linspace(a.theta_min, a.theta_max, 25):
+        for x in np.linspace(a.x_min, a.x_max, 25):
+            Gm, Gt = am.G_f(th, x), at.G_f(th, x)
+            P_d = acm.cylinder.pressure_for_torque(Gm[0], th)
+            T = act.cylinder.J_A(th) * act.cylinder.force(P_d)
+            F = act.motor.force(acm.motor.pressure_for_force(Gm[1]))
+            e1, e2 = max(e1, abs(T - Gt[0])), max(e2, abs(F - Gt[1]))
+    return e1 * (a.theta_max - a.theta_min) + e2 * (a.x_max - a.x_min)
 
 
 @dataclass(frozen=True)
@@ -62,6 +98,7 @@ class Outcome:
     stable: bool
     passive: bool
     margin_min_J: float
+    c2_J: float
     rms_force_error: tuple[float, float]
     rms_velocity: tuple[float, float]
     max_pressure_MPa: float
@@ -77,8 +114,18 @@ def run_condition(run: RunConfig, kind: str, condition: str, duration: float = 4
     c = CONDITIONS[condition]
     plant = run.rig if c["noise"] else _quiet(run.rig)
     plant = slow_devices(plant, c["lag"])
-    model = perturbed_model(run.rig if c["noise"] else _quiet(run.rig), c["err"])
-    sc: ScenarioConfig = dc.replace(run.scenario, sim=dc.replace(run.scenario.sim, sensor_delay=c["delay"]))
+    model = perturbed_model(run.rig if c["noise"] else _quiet(run.rig), c["err"], c.get("flow_err", 0.0))
+    sim = dc.replace(run.scenario.sim, sensor_delay=c["delay"])
+    if "rate" in c:  # slower sampling, same 0.25 ms plant substep
+        sim = dc.replace(sim, control_rate=c["rate"],
+                         substeps=int(round(sim.substeps * sim.control_rate / c["rate"])))
+    sc: ScenarioConfig = dc.replace(run.scenario, sim=sim)
+    if c.get("wall"):
+        # a stiff wall just beyond the start point: the operator's push brings the tip into it
+        X0 = sc.initial.x * math.cos(sc.initial.theta)
+        env = dc.replace(sc.environment, wall_enabled=True, wall_point=(X0 + 0.01, 0.0),
+                         wall_normal=(-1.0, 0.0), wall_stiffness=2e5, wall_damping=50.0)
+        sc = dc.replace(sc, environment=env)
     dt = 1.0 / sc.sim.control_rate
     ctrl = (VirtualCoordinationController if kind == "passive" else DirectForceController)(
         run.controller, model, dt, compute_storage=False)
@@ -94,12 +141,13 @@ def run_condition(run: RunConfig, kind: str, condition: str, duration: float = 4
     # stable: no state ran away (stops not hammered, pressures below relief, speeds moderate)
     vmax = float(np.max(np.abs(qd))) if finite else math.inf
     stable = finite and vmax < 1.0 and Pmax < 0.98 * run.rig.supply.P_relief
-    # passive: the machine never gave back more energy than it was given (c² = 0 at rest);
-    # 0.05 J allows for the sampled power integral
+    # passive (57): the machine never gave back more than c²: zero storage at rest, plus the
+    # static-model-error bound when the model is wrong; 0.05 J allows for the sampled integral
+    c2 = static_error_bound(plant, model, run.controller.gravity_compensation)
     margin = float(np.min(supply)) if finite else -math.inf
-    passive = finite and margin > -0.05
+    passive = finite and margin > -(c2 + 0.05)
     ferr = tuple(rms(d[f"ctrl_F_a_{i}"] - d[f"ctrl_F_a_d_{i}"]) for i in range(2))
-    return Outcome(kind, condition, stable, passive, margin, ferr,  # type: ignore[arg-type]
+    return Outcome(kind, condition, stable, passive, margin, c2, ferr,  # type: ignore[arg-type]
                    (rms(qd[:, 0]), rms(qd[:, 1])), Pmax / 1e6)
 
 
@@ -110,11 +158,12 @@ def comparison_table(run: RunConfig, duration: float = 4.0) -> list[Outcome]:
 
 def to_markdown(rows: list[Outcome]) -> str:
     """The comparison as a markdown table."""
-    out = ["| condition | controller | stable | passive (57) | min ∫ q̇ᵀ[(ρ+1)F_h+F_env] [J] | "
-           "RMS q̇ pitch, reach | RMS F_a − F_a,d | max pressure [MPa] |", "|---|---|---|---|---|---|---|---|"]
+    out = ["| condition | controller | stable | passive (57) | min ∫ q̇ᵀ[(ρ+1)F_h+F_env] [J] | c² [J] | "
+           "RMS q̇ pitch, reach | RMS F_a − F_a,d | max pressure [MPa] |",
+           "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         out.append(f"| {r.condition} | {r.controller} | {'yes' if r.stable else 'NO'} | "
-                   f"{'yes' if r.passive else 'NO'} | {r.margin_min_J:.3g} | "
+                   f"{'yes' if r.passive else 'NO'} | {r.margin_min_J:.3g} | {r.c2_J:.3g} | "
                    f"{r.rms_velocity[0]:.3g}, {r.rms_velocity[1]:.3g} | "
                    f"{r.rms_force_error[0]:.3g}, {r.rms_force_error[1]:.3g} | {r.max_pressure_MPa:.3g} |")
     return "\n".join(out)
