@@ -57,8 +57,8 @@ def apparent_inertia(t: np.ndarray, d: Mapping[str, np.ndarray], skip: float = 0
 
     Fits q̈_i ≈ F_human,i / m_i + b_i q̇_i + f_i tanh(q̇_i / v_s) + c_i over the run (after
     ``skip`` seconds), with q̈ from central differences of the sampled velocities. Regressing
-    q̈ on the force (not the reverse) keeps the estimate unbiased when sensor noise makes the machine jitter. The
-    rendered tool (10) gives m_i = M_L,ii/(ρ+1) when gravity is compensated.
+    q̈ on the force (not the reverse) keeps the estimate unbiased when sensor noise makes the
+    machine jitter. The rendered tool (10) gives m_i = M_L,ii/(ρ+1) when gravity is compensated.
     """
     dt = float(t[1] - t[0])
     sel = t >= skip
