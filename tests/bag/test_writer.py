@@ -60,8 +60,7 @@ def test_rosbags_reads_every_message_field_by_field(sample_bag):
 def test_mcap_ros2_reads_every_message_field_by_field(sample_bag):
     path, written = sample_bag
     got = [
-        (m.channel.topic, m.log_time_ns, m.ros_msg)
-        for m in read_ros2_messages(str(path / "sample_0.mcap"))
+        (m.channel.topic, m.log_time_ns, m.ros_msg) for m in read_ros2_messages(str(path / "sample_0.mcap"))
     ]
     assert len(got) == len(written)
     for (topic, t, msg), (g_topic, g_t, g_msg) in zip(written, got, strict=True):
@@ -176,11 +175,7 @@ def test_split_by_size(tmp_path):
         assert summary is not None and summary.chunk_indexes
         assert {c.topic for c in summary.channels.values()} == {"/hpa/joint_states", "/hpa/s"}
     with AnyReader([path]) as reader:
-        seen = [
-            reader.deserialize(raw, c.msgtype)
-            for c, _, raw in reader.messages()
-            if c.topic == "/hpa/s"
-        ]
+        seen = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages() if c.topic == "/hpa/s"]
     assert [int(m.data) for m in seen] == list(range(n))
     assert [int(m.msg.data) for m in read_messages(path, topics=["/hpa/s"])] == list(range(n))
 
@@ -235,13 +230,15 @@ def test_exact_cdr_length(topic):
         typestore.deserialize_cdr(data, type_name_of(msg))
 
 
-names = st.lists(st.text(min_size=0, max_size=8), max_size=5)
+# ROS strings are C strings: no NUL characters
+names = st.lists(
+    st.text(st.characters(blacklist_characters="\x00", blacklist_categories=("Cs",)), max_size=8),
+    max_size=5,
+)
 floats = st.lists(st.floats(allow_nan=False, width=64), max_size=6)
 
 
-@settings(
-    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
-)
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(names=names, pos=floats, vel=floats, data=floats, t=st.integers(0, 2**62))
 def test_property_round_trip_through_rosbags(tmp_path_factory, names, pos, vel, data, t):
     path = Path(tmp_path_factory.mktemp("prop")) / "bag"
@@ -249,9 +246,7 @@ def test_property_round_trip_through_rosbags(tmp_path_factory, names, pos, vel, 
     arr = Float64MultiArray(data=data)
     write_bag(path, [("/hpa/j", js, t), ("/hpa/a", arr, t + 1)])
     with AnyReader([path]) as reader:
-        got = {
-            c.topic: (ts, reader.deserialize(raw, c.msgtype)) for c, ts, raw in reader.messages()
-        }
+        got = {c.topic: (ts, reader.deserialize(raw, c.msgtype)) for c, ts, raw in reader.messages()}
     assert got["/hpa/j"][0] == t and got["/hpa/a"][0] == t + 1
     assert list(got["/hpa/j"][1].name) == names
     assert got["/hpa/j"][1].position.tolist() == pos

@@ -55,6 +55,8 @@ def _basic_size(typ: _d.BasicType) -> int:
 
 def _string_end(pos: int, value: Any) -> int:
     raw = value.encode("utf-8") if isinstance(value, str) else bytes(value)
+    # The C string conversion stops at the first NUL, as rclpy's serialization does.
+    raw = raw.split(b"\0", 1)[0]
     return _align(pos, 4) + 4 + len(raw) + 1
 
 

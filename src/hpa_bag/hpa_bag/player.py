@@ -177,12 +177,24 @@ class Player:
             self.idle(0.05, stop)
         return False
 
-    def idle(self, seconds: float, stop: Any) -> None:
-        """Sleep, publishing ``/clock`` at the start time meanwhile."""
+    def idle(self, seconds: float, stop: Any, clock_ns: int | None = None) -> None:
+        """Sleep, publishing ``/clock`` meanwhile.
+
+        Parameters
+        ----------
+        seconds : float
+            How long.
+        stop : object
+            Flag with a ``stop`` attribute.
+        clock_ns : int, optional
+            Bag time to publish (default: the playback start time).
+
+        """
         end = time.monotonic() + seconds
         period = 1.0 / self.clock_hz if self.clock_hz > 0 else seconds
+        stamp = self.play_start_ns if clock_ns is None else clock_ns
         while not stop.stop:
-            self.publish_clock(self.play_start_ns)
+            self.publish_clock(stamp)
             left = end - time.monotonic()
             if left <= 0:
                 return
@@ -350,7 +362,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 break
         # Let reliable transport deliver the last samples before the publishers go away.
         if not stop.stop:
-            player.idle(0.2, stop)
+            player.idle(0.2, stop, clock_ns=player.bag_end_ns)
     except (ImportError, ValueError) as exc:
         print(f"hpa-play: {exc}", file=sys.stderr)
         return 2

@@ -214,8 +214,10 @@ class Recorder:
                 self.node.get_logger().error(f"cannot record {topic}: {exc}")
             return False
         profiles = [p.qos_profile for p in publishers]
-        hashes = {str(p.topic_type_hash) for p in publishers if str(p.topic_type_hash)}
-        type_hash = sorted(hashes)[0] if len(hashes) == 1 else None
+        hashes = {str(p.topic_type_hash) for p in publishers}
+        hashes = {h for h in hashes if h.startswith("RIHS01_") and h[7:].strip("0")}
+        # the publishers' hash when they agree, else the installed type description's
+        type_hash = hashes.pop() if len(hashes) == 1 else None
         try:
             self.writer.add_topic(topic, type_name, qos_profiles=profiles, type_hash=type_hash)
         except Exception as exc:  # noqa: BLE001 - e.g. no .msg definition installed
