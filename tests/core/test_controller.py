@@ -163,3 +163,30 @@ def test_passivity_57_random_operators_and_environments(amplify_run, amp, seed, 
     ps = storage_and_supply(res.t, res.data, run.controller, run.rig)
     assert np.all(np.isfinite(ps["supply"]))
     assert ps["margin"].min() > -0.01, (ps["margin"].min(), ps["c2"][0])
+
+
+class _FlippedCoupling:
+    """Wraps the controller's actuator model so that (11) gets +F_a instead of −F_a."""
+
+    def __init__(self, act):
+        self._act, self.cylinder, self.motor = act, act.cylinder, act.motor
+
+    def force_f(self, *a):
+        return tuple(-v for v in self._act.force_f(*a))
+
+
+def passivity_margin(run, sc, ctrl, duration=2.5):
+    res = simulate(run.rig, sc, ctrl, duration=duration)
+    ps = storage_and_supply(res.t, res.data, run.controller, run.rig)
+    return float(np.min(ps["margin"]))
+
+
+def test_flipped_coupling_fails_the_passivity_check(amplify_run):
+    """Flip the plant-to-virtual coupling −F_a of (11): the same check (margin > −0.01 J) fails."""
+    run = amplify_run
+    prof = ProfileParams(kind="multisine", amplitude=(1.0, -1.2), f0=0.2, f1=3.0, components=6, seed=3)
+    sc = dc.replace(run.scenario, operator=OperatorParams(model="profile", profile=prof))
+    assert passivity_margin(run, sc, make_controller(run)) > -0.01
+    bad = make_controller(run)
+    bad.act = _FlippedCoupling(bad.act)
+    assert passivity_margin(run, sc, bad) < -1.0
