@@ -26,6 +26,7 @@ def sim_main(argv: list[str] | None = None) -> int:
                     help="override scenario.sim.controller")
     ap.add_argument("--duration", type=float, help="override scenario.sim.duration [s]")
     ap.add_argument("--save", help="write all time series to this .npz file")
+    ap.add_argument("--plot", metavar="DIR", help="write the figures (PNG) to this folder")
     ap.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     a = ap.parse_args(argv)
     try:
@@ -49,6 +50,10 @@ def sim_main(argv: list[str] | None = None) -> int:
     if a.save:
         np.savez_compressed(a.save, t=res.t, **res.data)
         out["saved"] = a.save
+    if a.plot and kind == "passive":
+        from .plots import all_figures
+
+        out["figures"] = [str(p) for p in all_figures(res.t, res.data, run.controller, run.rig, a.plot)]
     if a.json:
         print(json.dumps(out, sort_keys=True))
     else:
