@@ -8,7 +8,7 @@ import subprocess
 
 import pytest
 import yaml
-from hpa_bag.reader import read_messages
+from hpa_bag.reader import BagReader, IncompleteBagError, read_messages
 from hpa_bag.recover import is_complete, recover_bag
 from hpa_bag.writer import BagWriter
 from hypothesis import HealthCheck, given, settings
@@ -43,6 +43,8 @@ def test_unfinished_file_is_recovered_in_place(tmp_path):
     mcap = path / "run_0.mcap"
     assert not is_complete(mcap)
     assert not (path / "metadata.yaml").exists()
+    with pytest.raises(IncompleteBagError, match="hpa-recover"):
+        BagReader(path)
     result = recover_bag(path)
     assert is_complete(mcap)
     assert (path / "run_0.mcap.truncated").exists()

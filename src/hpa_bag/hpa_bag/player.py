@@ -106,6 +106,9 @@ class Player:
         wanted = {t if t.startswith("/") else "/" + t for t in (topics or [])}
         infos = bag.topics
         self.topics = [t for t in infos if not wanted or t in wanted]
+        if self.clock_hz > 0 and "/clock" in self.topics and self.remap.get("/clock", "/clock") == "/clock":
+            # One time source only: the generated /clock replaces the recorded one.
+            self.topics.remove("/clock")
         missing = sorted(wanted - set(infos))
         if missing:
             node.get_logger().warning(f"topics not in the bag: {missing}")

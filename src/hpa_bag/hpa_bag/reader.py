@@ -20,6 +20,41 @@ from .metadata import bag_files, read_metadata_yaml
 from .qos import qos_list_from_yaml
 from .schema import get_message_class
 
+MAGIC = bytes([137, 77, 67, 65, 80, 48, 13, 10])
+
+
+class IncompleteBagError(RuntimeError):
+    """A bag file has no summary/footer (its writer was killed): run ``hpa-recover``."""
+
+
+def is_complete(path: str | os.PathLike) -> bool:
+    """Whether an MCAP file has its footer and a readable summary.
+
+    Parameters
+    ----------
+    path : path-like
+        MCAP file.
+
+    Returns
+    -------
+    bool
+        True for a finished, indexed file.
+
+    """
+    try:
+        with open(path, "rb") as stream:
+            stream.seek(0, os.SEEK_END)
+            if stream.tell() < 2 * len(MAGIC):
+                return False
+            stream.seek(-len(MAGIC), os.SEEK_END)
+            if stream.read(len(MAGIC)) != MAGIC:
+                return False
+            stream.seek(0)
+            return make_reader(stream).get_summary() is not None
+    except Exception:  # noqa: BLE001 - any parse failure means "not complete"
+        return False
+
+
 
 class BagMessage(NamedTuple):
     """A deserialized message: unpacks as ``topic, log_time_ns, msg``.
@@ -114,6 +149,11 @@ class BagReader:
     path : path-like
         Bag directory or ``.mcap`` file.
 
+    Raises
+    ------
+    IncompleteBagError
+        If a file of the bag was never finished (see :mod:`hpa_bag.recover`).
+
     Attributes
     ----------
     path : pathlib.Path
@@ -128,6 +168,12 @@ class BagReader:
     def __init__(self, path: str | os.PathLike) -> None:
         self.path = Path(path)
         self.files = bag_files(self.path)
+        for file in self.files:
+            if not is_complete(file):
+                raise IncompleteBagError(
+                    f"{file} is not a finished MCAP file (no summary/footer); "
+                    f"repair it with: hpa-recover {self.path}"
+                )
         self.metadata = read_metadata_yaml(self.path) if self.path.is_dir() else None
         self._topics: dict[str, TopicInfo] | None = None
         self._classes: dict[str, type] = {}

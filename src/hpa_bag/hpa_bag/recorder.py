@@ -453,8 +453,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         for topic, type_name in recorder.subscribed_topics.items():
             print(f"hpa-record: subscribed {topic} [{type_name}]", file=human_out, flush=True)
         next_discovery = time.monotonic() + args.discovery_interval
+        # Wake often enough to honour the flush interval when messages stop arriving.
+        spin_timeout = min(0.05, max(args.flush_interval / 4, 0.005))
         while not flag.stop:
-            executor.spin_once(timeout_sec=0.05)
+            executor.spin_once(timeout_sec=spin_timeout)
             now = time.monotonic()
             writer.flush_if_due(now)
             if now >= next_discovery:

@@ -41,9 +41,9 @@ from .metadata import (
     write_metadata_yaml,
 )
 from .qos import qos_list_from_yaml
+from .reader import MAGIC, is_complete
 from .writer import DEFAULT_CHUNK_SIZE, McapFileWriter
 
-MAGIC = bytes([137, 77, 67, 65, 80, 48, 13, 10])
 _MAX_OPCODE = 0x0F
 
 
@@ -107,34 +107,6 @@ class BagRecovery:
     def to_dict(self) -> dict[str, Any]:
         """Return a JSON-ready dict."""
         return asdict(self)
-
-
-def is_complete(path: str | os.PathLike) -> bool:
-    """Whether an MCAP file has its footer and a readable summary.
-
-    Parameters
-    ----------
-    path : path-like
-        MCAP file.
-
-    Returns
-    -------
-    bool
-        True for a finished, indexed file.
-
-    """
-    try:
-        with open(path, "rb") as stream:
-            stream.seek(0, os.SEEK_END)
-            if stream.tell() < 2 * len(MAGIC):
-                return False
-            stream.seek(-len(MAGIC), os.SEEK_END)
-            if stream.read(len(MAGIC)) != MAGIC:
-                return False
-            stream.seek(0)
-            return make_reader(stream).get_summary() is not None
-    except Exception:  # noqa: BLE001 - any parse failure means "not complete"
-        return False
 
 
 def iter_complete_records(path: str | os.PathLike, stats: dict[str, Any]) -> Iterator[Any]:
