@@ -51,6 +51,7 @@ from hpa_ros.topics import (
     NAMESPACE,
     PRESSURE_NAMES,
     PRESSURES,
+    input_qos,
 )
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
@@ -92,6 +93,7 @@ class ControllerNode(HpaNode):
         run = RunConfig(rig, sc, cp, {})
         self.ctrl = make_controller(run, self.kind)
         self.lockstep = timing.mode == "lockstep"
+        self.in_qos = input_qos(self.lockstep)
         if self.lockstep and not self.get_parameter("use_sim_time").value:
             self.get_logger().info("lock-step: using the plant's /clock (use_sim_time)")
             self.set_parameters([Parameter("use_sim_time", value=True)])
@@ -115,12 +117,12 @@ class ControllerNode(HpaNode):
         self.pub_state = self.create_publisher(JointState, CONTROLLER_STATE, DATA_QOS)
         self.subs = [
             self.create_subscription(JointState, JOINT_STATES,
-                                     lambda m: self._on_state(JOINT_STATES, m), DATA_QOS),
+                                     lambda m: self._on_state(JOINT_STATES, m), self.in_qos),
             self.create_subscription(JointState, PRESSURES,
-                                     lambda m: self._on_state(PRESSURES, m), DATA_QOS),
+                                     lambda m: self._on_state(PRESSURES, m), self.in_qos),
             self.create_subscription(WrenchStamped, HANDLE_WRENCH,
-                                     lambda m: self._on_state(HANDLE_WRENCH, m), DATA_QOS),
-            self.create_subscription(JointState, GUIDANCE_FORCE, self._on_guidance, DATA_QOS),
+                                     lambda m: self._on_state(HANDLE_WRENCH, m), self.in_qos),
+            self.create_subscription(JointState, GUIDANCE_FORCE, self._on_guidance, self.in_qos),
         ]
         self.watchdog = None
         if not self.lockstep:

@@ -60,6 +60,7 @@ from hpa_ros.topics import (
     NAMESPACE,
     PRESSURE_NAMES,
     PRESSURES,
+    input_qos,
 )
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
@@ -123,6 +124,7 @@ class GuidanceNode(HpaNode):
         self.dt = 1.0 / sc.sim.control_rate
         self.guidance = self._make(self.params["guidance"])
         self.lockstep = timing.mode == "lockstep"
+        self.in_qos = input_qos(self.lockstep)
         if self.lockstep and not self.get_parameter("use_sim_time").value:
             self.get_logger().info("lock-step: using the plant's /clock (use_sim_time)")
             self.set_parameters([Parameter("use_sim_time", value=True)])
@@ -144,13 +146,13 @@ class GuidanceNode(HpaNode):
         self.pub_markers = self.create_publisher(MarkerArray, MARKERS, LATCHED_QOS)
         self.subs = [
             self.create_subscription(JointState, JOINT_STATES,
-                                     lambda m: self._on_state(JOINT_STATES, m), DATA_QOS),
+                                     lambda m: self._on_state(JOINT_STATES, m), self.in_qos),
             self.create_subscription(JointState, PRESSURES,
-                                     lambda m: self._on_state(PRESSURES, m), DATA_QOS),
+                                     lambda m: self._on_state(PRESSURES, m), self.in_qos),
             self.create_subscription(WrenchStamped, HANDLE_WRENCH,
-                                     lambda m: self._on_state(HANDLE_WRENCH, m), DATA_QOS),
+                                     lambda m: self._on_state(HANDLE_WRENCH, m), self.in_qos),
             self.create_subscription(JointState, CONTROLLER_STATE, self._on_controller,
-                                     DATA_QOS),
+                                     self.in_qos),
         ]
         opts = self.params["guidance_node"]
         self.timer = None

@@ -12,12 +12,13 @@ Timing (``timing.mode``):
   ``flow_command`` stamped t_k arrives. Runs are deterministic and bit-identical to
   ``simulate()``; they run as fast as the slowest node. A sample is re-published (same
   stamp, same values) when no answer came within ``plant.resend_timeout`` of wall time.
-  The node starts once ``/hpa/joint_states`` has ``plant.wait_subscribers`` subscriptions
-  and ``/hpa/flow_command`` a publisher.
 * ``realtime``: a timer at the control rate on the node clock; each tick integrates one
   period with the latest valid command (zero when none came within ``plant.command_timeout``:
   watchdog), then publishes the next sample stamped with the node clock.
 
+In both modes the run starts once ``/hpa/joint_states`` has ``plant.wait_subscribers``
+subscriptions and ``/hpa/flow_command`` a publisher (0: at once), so that no sample is lost
+to discovery; it gives up (exit 1) after ``plant.start_timeout``.
 After ``scenario.sim.duration`` the node stops integrating and exits 0 (``plant.exit_at_end``).
 """
 
@@ -55,6 +56,7 @@ from hpa_ros.topics import (
     MARKERS,
     NAMESPACE,
     PRESSURES,
+    input_qos,
 )
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -95,6 +97,7 @@ class PlantNode(HpaNode):
         self.delay = sim.sensor_delay
         self.n = int(round(sim.duration / self.dt))
         self.lockstep = timing.mode == "lockstep"
+        self.in_qos = input_qos(self.lockstep)
         self.model = PlantModel.build(rig, sc)
         self.plant = Plant(self.model, self.model.initial_state(sc.initial),
                            self.dt / sim.substeps)
@@ -126,7 +129,7 @@ class PlantNode(HpaNode):
         self.pub_wr = self.create_publisher(WrenchStamped, HANDLE_WRENCH, DATA_QOS)
         self.pub_markers = self.create_publisher(MarkerArray, MARKERS, LATCHED_QOS)
         self.sub_cmd = self.create_subscription(JointState, FLOW_COMMAND, self._on_command,
-                                                DATA_QOS)
+                                                self.in_qos)
         self.csv = None
         if opts.trajectory_csv:
             self.csv = open(opts.trajectory_csv, "w", buffering=1 << 16)  # noqa: SIM115
@@ -138,10 +141,9 @@ class PlantNode(HpaNode):
                 self.get_logger().warning("use_sim_time is ignored in lock-step: the plant is "
                                           "the /clock source")
             self.pub_clock = self.create_publisher(Clock, CLOCK, CLOCK_QOS)
-            self.start_wall = time.monotonic()
-            self.handshake = self.create_timer(0.02, self._lockstep_poll, clock=steady_clock())
-        else:
-            self.timer = self.create_timer(self.dt, self._tick)
+        self.timer = None
+        self.start_wall = time.monotonic()
+        self.handshake = self.create_timer(0.02, self._poll, clock=steady_clock())
         self.get_logger().info(
             f"{timing.mode}: scenario {sc.name!r}, {self.n} samples at {self.rate:g} Hz, "
             f"{self.substeps} substeps, sensor delay {self.delay}, seed {sim.seed}")
@@ -231,19 +233,29 @@ class PlantNode(HpaNode):
         if self.params["plant"].exit_at_end:
             self.finish(0)
 
-    # ------------------------------------------------------------------ lock-step -------
-    def _lockstep_poll(self) -> None:
+    # ------------------------------------------------------------------ start, lock-step
+    def _peers_present(self) -> bool:
+        need = self.params["plant"].wait_subscribers
+        return need == 0 or (self.pub_js.get_subscription_count() >= need
+                             and self.sub_cmd.get_publisher_count() >= 1)
+
+    def _poll(self) -> None:
+        """Start once the peers are matched; in lock-step, re-send a sample left unanswered."""
         if self.done:
             return
         now = time.monotonic()
         if not self.started:
             opts = self.params["plant"]
-            if (self.pub_js.get_subscription_count() >= opts.wait_subscribers
-                    and self.sub_cmd.get_publisher_count() >= 1):
+            if self._peers_present():
                 self.started = True
                 self.t_wall0 = now
-                self.get_logger().info("peers present: starting the lock-step run")
-                self._emit()
+                self.rate_meter.rate()
+                self.get_logger().info("peers present: starting the run")
+                if self.lockstep:
+                    self._emit()
+                else:
+                    self.handshake.cancel()
+                    self.timer = self.create_timer(self.dt, self._tick)
             elif now - self.start_wall > opts.start_timeout:
                 self.get_logger().error(
                     f"no controller within plant.start_timeout = {opts.start_timeout:g} s "
@@ -274,7 +286,7 @@ class PlantNode(HpaNode):
             return
         self._latency(time_to_ns(msg.header.stamp))
         self.cmd = tuple(labelled_values(msg, FLOW_NAMES))
-        self.cmd_time_ns = now_ns
+        self.cmd_time_ns = time_to_ns(msg.header.stamp)  # the sample it answers
 
     def _latency(self, ns: int) -> None:
         sent = self.emit_wall.get(ns)
@@ -288,11 +300,12 @@ class PlantNode(HpaNode):
         if self.emitted == self.k:  # the sample at t_k is out: integrate to t_k+1
             now_ns = self.get_clock().now().nanoseconds
             timeout_ns = self.params["plant"].command_timeout * 1e9
+            # the command answers a sample stamped cmd_time_ns: its age is the loop latency
             fresh = self.cmd_time_ns is not None and now_ns - self.cmd_time_ns <= timeout_ns
             if not fresh and not self.watchdog_zero:
                 self.watchdog_trips += 1
-                self.get_logger().warning("no valid flow command within plant.command_timeout: "
-                                          "zero flow")
+                self.get_logger().warning("no flow command answering a sample of the last "
+                                          "plant.command_timeout: zero flow")
             self.watchdog_zero = not fresh
             self._advance(self.cmd if fresh else (0.0, 0.0))
             if self.done:
@@ -311,8 +324,8 @@ class PlantNode(HpaNode):
             level, message = ERROR, "non-finite plant state"
         elif self.done:
             message = "scenario finished"
-        elif self.lockstep and not self.started:
-            level, message = WARN, "waiting for the controller"
+        elif not self.started:
+            level, message = WARN, "waiting for the controller (plant.wait_subscribers)"
         elif not self.lockstep and self.watchdog_zero:
             level, message = WARN, "watchdog: no valid flow command, zero flow"
         elif self.gate.n_rejected:

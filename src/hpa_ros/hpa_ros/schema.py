@@ -42,8 +42,8 @@ class PlantNodeParams:
     """Plant node settings (``plant.*``)."""
 
     command_timeout: float = param(
-        "s", "real-time mode: integrate with zero flow when the last valid command is older "
-        "than this (watchdog)", 0, 10, lo_open=True, default=0.05)
+        "s", "real-time mode watchdog: integrate with zero flow when the latest valid command "
+        "answers a sample older than this", 0, 10, lo_open=True, default=0.05)
     marker_rate: float = param(
         "Hz", "rate of /hpa/markers (sim time in lock-step; 0 disables)", 0, 1000,
         default=20.0)
@@ -51,10 +51,10 @@ class PlantNodeParams:
         "s", "lock-step: re-publish the current sample when no command came within this "
         "wall-clock time (lost first samples, late subscribers)", 0.01, 60, default=0.5)
     wait_subscribers: int = param(
-        "-", "lock-step: start once /hpa/joint_states has this many subscriptions", 0, 100,
-        default=1)
+        "-", "start once /hpa/joint_states has this many subscriptions and /hpa/flow_command "
+        "a publisher (0: start at once)", 0, 100, default=1)
     start_timeout: float = param(
-        "s", "lock-step: give up (exit 1) when the peers do not appear within this time",
+        "s", "give up (exit 1) when the peers do not appear within this time",
         0, 3600, lo_open=True, default=60.0)
     exit_at_end: bool = param(
         "-", "exit (code 0) after scenario.sim.duration instead of idling", default=True)

@@ -14,6 +14,7 @@ __all__ = [
     "NAMESPACE", "FRAME", "JOINT_STATES", "PRESSURES", "HANDLE_WRENCH", "FLOW_COMMAND",
     "GUIDANCE_FORCE", "CONTROLLER_STATE", "GUIDANCE_STATE", "MARKERS", "DIAGNOSTICS", "CLOCK",
     "JOINT_NAMES", "FLOW_NAMES", "PRESSURE_NAMES", "DATA_QOS", "LATCHED_QOS", "CLOCK_QOS",
+    "REALTIME_INPUT_QOS", "input_qos",
 ]
 
 NAMESPACE = "hpa"
@@ -38,6 +39,18 @@ FLOW_NAMES = ("pitch_flow", "reach_flow")
 DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
+#: Inputs of a real-time control loop: reliable but shallow, so a consumer that fell behind
+#: skips to the newest samples instead of working through a backlog (latency).
+REALTIME_INPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
+                                reliability=ReliabilityPolicy.RELIABLE,
+                                durability=DurabilityPolicy.VOLATILE)
+
+
+def input_qos(lockstep: bool) -> QoSProfile:
+    """QoS of a node's data subscriptions: every sample in lock-step, the newest in real time."""
+    return DATA_QOS if lockstep else REALTIME_INPUT_QOS
+
+
 #: Markers: the last array is what matters; transient-local so a late RViz gets it.
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,
