@@ -1,0 +1,51 @@
+"""Parameters over the ROS parameter services: descriptors, runtime validation by the core."""
+
+from __future__ import annotations
+
+import pytest
+from hpa_core.setup_run import load_run
+from rclpy.parameter import Parameter
+
+from .conftest import exe, ros_args
+
+pytestmark = pytest.mark.integration
+
+
+def _call(probe, future, timeout=20.0):
+    assert probe.spin_until(future.done, timeout=timeout)
+    return future.result()
+
+
+def test_descriptors_and_runtime_changes(procs, probe):
+    from rclpy.parameter_client import AsyncParameterClient
+
+    ctrl = procs.start("controller", [exe("hpa-controller"), *ros_args("hold")])
+    ctrl.wait_line("hpa-controller: ready")
+    client = AsyncParameterClient(probe.node, "/hpa/controller")
+    assert probe.spin_until(lambda: client.services_are_ready(), timeout=30)
+
+    d = _call(probe, client.describe_parameters(["arm.I_0", "controller.rho", "timing.mode"]))
+    i0, rho, mode = d.descriptors
+    assert "[kg*m^2]" in i0.description and i0.read_only  # the controller's model: fixed
+    assert i0.floating_point_range[0].from_value == 0.0
+    assert i0.floating_point_range[0].to_value == 1000.0
+    assert "(0, 1000]" in i0.additional_constraints
+    assert not rho.read_only
+    assert "{realtime, lockstep}" in mode.additional_constraints and mode.read_only
+
+    def set_one(name, value):
+        res = _call(probe, client.set_parameters([Parameter(name, value=value)]))
+        return res.results[0]
+
+    ok = set_one("controller.rho", 3.0)
+    assert ok.successful, ok.reason
+    bad = set_one("controller.M_v", [1.0, 2.0, 3.0, 1.0])   # core: not symmetric
+    assert not bad.successful and "controller.M_v" in bad.reason
+    bad = set_one("controller.rho", -1.0)                    # descriptor range
+    assert not bad.successful
+    bad = set_one("scenario.sim.control_rate", 500.0)        # read-only after start-up
+    assert not bad.successful and "read-only" in bad.reason
+    got = _call(probe, client.get_parameters(["controller.rho", "controller.M_v"]))
+    assert got.values[0].double_value == 3.0
+    assert tuple(got.values[1].double_array_value) == load_run("hold").controller.M_v
+    assert ctrl.stop() == 0
