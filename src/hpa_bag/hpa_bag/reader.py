@@ -204,6 +204,12 @@ class BagReader:
                         )
                         topics[channel.topic] = info
                     info.message_count += counts.get(cid, 0)
+            # QoS profiles missing from the channel metadata: take metadata.yaml's
+            for entry in (self.metadata or {}).get("topics_with_message_count") or []:
+                meta = entry.get("topic_metadata") or {}
+                info = topics.get(meta.get("name", ""))
+                if info is not None and not info.offered_qos_profiles:
+                    info.offered_qos_profiles = list(meta.get("offered_qos_profiles") or [])
             self._topics = topics
         return self._topics
 
