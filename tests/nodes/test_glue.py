@@ -94,3 +94,21 @@ def test_section_build_uses_only_its_own_keys():
         x_min=0.4, x_max=0.9).items()})
     assert arm.I_0 == 2.0 and isinstance(arm.I_0, float)
     assert "arm.I_0 [kg*m^2]" in help_text([sec])
+
+
+def test_interfaces_doc_matches_the_schema_and_topics():
+    from hpa_ros.schema import markdown_tables
+
+    from hpa_ros import topics
+
+    from .conftest import ROOT
+
+    doc = (ROOT / "docs" / "interfaces.md").read_text()
+    block = doc.split("<!-- node-params:begin -->\n")[1].split("<!-- node-params:end -->")[0]
+    assert block.strip() == markdown_tables().strip(), "regenerate with hpa_ros.schema"
+    for name in (topics.JOINT_STATES, topics.PRESSURES, topics.HANDLE_WRENCH,
+                 topics.FLOW_COMMAND, topics.GUIDANCE_FORCE, topics.CONTROLLER_STATE,
+                 topics.GUIDANCE_STATE, topics.MARKERS):
+        assert f"`/hpa/{name}`" in doc, name
+    for name in (topics.DIAGNOSTICS, topics.CLOCK, *topics.PRESSURE_NAMES, *topics.FLOW_NAMES):
+        assert name in doc, name

@@ -78,8 +78,33 @@ class GuidanceNodeParams:
     """Guidance node settings (``guidance_node.*``)."""
 
     rate: float = param(
-        "Hz", "real-time mode: guidance compute rate (0: scenario.sim.control_rate); in "
+        "Hz", "real-time mode: guidance compute rate (0: on every new state sample); in "
         "lock-step it answers every state sample", 0, 1e5, default=0.0)
     marker_period: float = param(
         "s", "period of the path and obstacle markers (wall clock; 0 disables)", 0, 3600,
         default=1.0)
+
+
+def node_sections() -> list[tuple[str, type, str]]:
+    """(title, schema class, dotted prefix) of the node-only parameter sections."""
+    return [("`timing.*` (every node)", TimingParams, "timing."),
+            ("`plant.*` (hpa-plant)", PlantNodeParams, "plant."),
+            ("`controller.kind` (hpa-controller, hpa-guidance)", ControllerNodeParams,
+             "controller."),
+            ("`guidance_node.*` (hpa-guidance)", GuidanceNodeParams, "guidance_node.")]
+
+
+def markdown_tables() -> str:
+    """The node-only parameters as markdown tables (docs/interfaces.md embeds this text)."""
+    from hpa_core.params import iter_specs
+
+    lines: list[str] = []
+    for title, cls, prefix in node_sections():
+        lines += [f"#### {title}", "", "| parameter | units | range | default | description |",
+                  "|---|---|---|---|---|"]
+        for s in iter_specs(cls, prefix):
+            default = "required" if s.required else f"`{s.default!r}`"
+            lines.append(f"| `{s.name}` | {s.units} | {s.range_text()} | {default} | "
+                         f"{s.description} |")
+        lines.append("")
+    return "\n".join(lines)
