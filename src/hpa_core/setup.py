@@ -17,5 +17,10 @@ setup(
     maintainer_email="hpa@example.com",
     description="ROS-free HPA physics, hydraulics, controllers, guidance and the offline simulator.",
     license="Apache-2.0",
-    entry_points={"console_scripts": ["hpa-sim = hpa_core.cli:sim_main", "hpa-bench = hpa_core.bench:bench_main"]},
+    entry_points={
+        "console_scripts": [
+            "hpa-sim = hpa_core.cli:sim_main",
+            "hpa-bench = hpa_core.bench:bench_main",
+        ]
+    },
 )
