@@ -152,6 +152,7 @@ wait_ready() {  # $1 = name, $2 = ready line; waits for every started node's rea
   echo "run_suite: $2"
 }
 
+RECORDING=0
 SUBS=1  # joint_states subscriptions the plant waits for in lock-step: the controller...
 if [ -n "$RECORD" ]; then
   if REC="$(find_exe hpa-record hpa_bag)"; then
@@ -160,6 +161,7 @@ if [ -n "$RECORD" ]; then
     start record "$REC" "${REC_ARGS[@]}"
     wait_ready record "hpa-record: ready"
     SUBS=$(( SUBS + 1 ))  # ... the recorder ...
+    RECORDING=1
   else
     echo "run_suite: WARNING: hpa-record not found (src/hpa_bag not installed?): not recording" >&2
   fi
@@ -174,6 +176,24 @@ if [ "$GUIDANCE" = guidance ]; then
   wait_ready guidance "hpa-guidance: ready"
   SUBS=$(( SUBS + 1 ))  # ... and the guidance
 fi
+if [ "$RECORDING" = 1 ]; then
+  # Discovery can take seconds here: let the recorder subscribe to the controller's (and the
+  # guidance's) topics before sample 0 is published, so the bag holds the whole run. The
+  # plant's own topics are covered by plant.wait_subscribers.
+  WANT=(/hpa/flow_command /hpa/controller_state)
+  [ "$GUIDANCE" = guidance ] && WANT+=(/hpa/guidance_force /hpa/guidance_state)
+  for topic in "${WANT[@]}"; do
+    t=0
+    while ! grep -q "subscribed $topic " "$LOGDIR/record.out" 2>/dev/null; do
+      t=$(( t + 1 ))
+      if [ "$t" -gt 300 ]; then
+        echo "run_suite: WARNING: the recorder has not subscribed to $topic after 30 s" >&2
+        break
+      fi
+      sleep 0.1
+    done
+  done
+fi
 EXE="$(find_exe hpa-plant hpa_plant_node)" || { echo "run_suite: hpa-plant not found" >&2; cleanup; exit 1; }
 start plant "$EXE" "${ROS_ARGS[@]}" -p "plant.wait_subscribers:=$SUBS"
 PLANT_PID="${PIDS[$(( ${#PIDS[@]} - 1 ))]}"
@@ -186,7 +206,7 @@ if [ "$RC" -ne 0 ]; then
   echo "run_suite: the plant exited with code $RC:" >&2
   tail -n 20 "$LOGDIR/plant.err" >&2
 fi
-[ -n "$RECORD" ] && sleep 0.5  # let the recorder take the last samples
+[ "$RECORDING" = 1 ] && sleep 0.5  # let the recorder take the last samples
 cleanup
 echo "run_suite: done (plant exit code $RC)"
 exit "$RC"

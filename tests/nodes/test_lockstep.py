@@ -15,13 +15,14 @@ import pytest
 from hpa_core.plant import STATE_NAMES
 from hpa_core.setup_run import load_run, make_controller, make_guidance
 from hpa_core.simulator import simulate
+from sensor_msgs.msg import JointState
 
 from .conftest import exe, ros_args
 
 pytestmark = pytest.mark.integration
 
 
-def run_lockstep(procs, scenario, csv_path, *overrides, guidance=False):
+def run_lockstep(procs, scenario, csv_path, *overrides, guidance=False, probe=None):
     extra = ("timing.mode:=lockstep", *overrides)
     ctrl = procs.start("controller", [exe("hpa-controller"), *ros_args(scenario, *extra)])
     subs = 1
@@ -30,10 +31,19 @@ def run_lockstep(procs, scenario, csv_path, *overrides, guidance=False):
         nodes.append(procs.start("guidance", [exe("hpa-guidance"),
                                               *ros_args(scenario, *extra)]))
         subs = 2
+    if probe is not None:  # the plant starts once the probe is matched too
+        probe.subscribe("joint_states", JointState)
+        subs += 1
     plant = procs.start("plant", [exe("hpa-plant"), *ros_args(
         scenario, *extra, f"plant.trajectory_csv:={csv_path}", f"plant.wait_subscribers:={subs}")])
     for p in (*nodes, plant):
         p.wait_line(f"hpa-{p.name}: ready")
+    if probe is not None:  # keep the probe's queues drained while the suite runs
+        probe.spin_until(lambda: plant.popen.poll() is not None, timeout=240)
+        # discovery of the probe by the other nodes can take a few seconds on this machine:
+        # they keep publishing /diagnostics until they are stopped
+        names = ["hpa controller", "hpa guidance"][:len(nodes)]
+        probe.spin_until(lambda: all(probe.diagnostics(n) for n in names), timeout=20)
     assert plant.wait(timeout=240) == 0, plant.stderr()
     for p in nodes:
         assert p.stop() == 0, p.stderr()
@@ -84,10 +94,23 @@ def test_lockstep_reproduces_simulate(procs, tmp_path, scenario, duration, extra
     assert_identical(read_csv(out), reference(scenario, duration, **sim))
 
 
-def test_lockstep_with_guidance_reproduces_simulate(procs, tmp_path):
+def test_lockstep_with_guidance_reproduces_simulate(procs, probe, tmp_path):
+    from diagnostic_msgs.msg import DiagnosticArray
+    from hpa_ros.topics import LATCHED_QOS
+    from visualization_msgs.msg import MarkerArray
+
+    probe.subscribe("/diagnostics", DiagnosticArray)
+    probe.subscribe("markers", MarkerArray, LATCHED_QOS)
     out = tmp_path / "traj.csv"
-    run_lockstep(procs, "guide_circle", out, "scenario.sim.duration:=0.5", guidance=True)
+    run_lockstep(procs, "guide_circle", out, "scenario.sim.duration:=0.5",
+                 "timing.diagnostics_period:=0.2", guidance=True, probe=probe)
     assert_identical(read_csv(out), reference("guide_circle", 0.5))
+    for name in ("hpa plant", "hpa controller", "hpa guidance"):
+        assert probe.diagnostics(name) is not None, name
+    assert probe.diagnostics("hpa plant")["sample"] == "500/500"
+    assert int(probe.diagnostics("hpa guidance")["samples answered"]) == 500
+    spaces = {m.ns for arr in probe.msgs["markers"] for m in arr.markers}
+    assert {"arm", "handle_force", "guidance_path"} <= spaces, spaces
 
 
 def test_two_lockstep_runs_are_identical(procs, tmp_path):

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import os
 import re
+import shutil
 import signal
 import time
 
 import pytest
 
-from .conftest import ROOT, exe, ros_args
+from .conftest import BIN, ROOT, exe, ros_args
 
 pytestmark = pytest.mark.integration
 
@@ -43,17 +44,30 @@ def _alive(pid: int) -> bool:
         return False
 
 
-def test_run_suite_lockstep_finishes(procs):
-    p = procs.start("suite", ["bash", str(ROOT / "scripts/run_suite.sh"), "hold",
-                              "--domain", procs.env["ROS_DOMAIN_ID"],
-                              "--logs", str(procs.log_dir / "suite"),
-                              "--", "-p", "scenario.sim.duration:=0.3"])
+def test_run_suite_lockstep_finishes(procs, tmp_path):
+    record = shutil.which("hpa-record", path=str(BIN)) is not None
+    bag = tmp_path / "bag"
+    cmd = ["bash", str(ROOT / "scripts/run_suite.sh"), "hold",
+           "--domain", procs.env["ROS_DOMAIN_ID"], "--logs", str(procs.log_dir / "suite")]
+    if record:
+        cmd += ["--record", str(bag)]
+    p = procs.start("suite", [*cmd, "--", "-p", "scenario.sim.duration:=0.3"])
     assert p.wait(timeout=120) == 0, p.stderr()
     out = "\n".join(p.lines)
     for line in ("hpa-controller: ready", "hpa-plant: ready", "done (plant exit code 0)"):
         assert line in out, out
     assert "hpa-guidance" not in out  # hold has no guidance
     assert "end of scenario after 300 samples" in (procs.log_dir / "suite/plant.err").read_text()
+    if record:  # the recorder (src/hpa_bag) got every sample of the run
+        import yaml
+
+        assert "hpa-record: ready" in out
+        meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+        counts = {t["topic_metadata"]["name"]: t["message_count"]
+                  for t in meta["topics_with_message_count"]}
+        for topic in ("/hpa/joint_states", "/hpa/pressures", "/hpa/flow_command",
+                      "/hpa/controller_state"):
+            assert counts[topic] == 300, (topic, counts)
 
 
 def test_run_suite_sigint_stops_every_node(procs):
