@@ -116,10 +116,8 @@ class GuidanceParams:
     obstacles: tuple = param("m | m | m | J | m | m", "circular obstacles in tip coordinates, "
                              "flat [X, Y, radius, strength, decay, range, ...]", -1e6, 1e6,
                              default=())
-    # docs/parameters.md (generated) still has the first wording; below this clearance U_oa
-    # is continued linearly from its value and slope here (see hpa_core.obstacles)
-    min_clearance: float = param("m", "clearance below which U_oa is evaluated at this value "
-                                 "(keeps it finite if the tip is ever inside)", 0, 0.1,
+    min_clearance: float = param("m", "clearance below which U_oa is continued linearly (C1), "
+                                 "so it stays finite if the tip is ever inside", 0, 0.1,
                                  lo_open=True, default=1e-4)
 
     def validate(self, prefix: str) -> None:
