@@ -11,4 +11,5 @@
       F_E1_bound: [50.0, 50.0]       # N*m, N
       gravity_compensation: true
       pd_filter_tau: 0.003           # s
+      limit_virtual_speed: true      # anti-windup at the flow-device limits
       watchdog_timeout: 0.05         # s

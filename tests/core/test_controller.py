@@ -190,3 +190,20 @@ def test_flipped_coupling_fails_the_passivity_check(amplify_run):
     bad = make_controller(run)
     bad.act = _FlippedCoupling(bad.act)
     assert passivity_margin(run, sc, bad) < -1.0
+
+
+def test_virtual_speed_limit_prevents_windup_at_the_stop(amplify_run):
+    """Lifting hard: the transformer saturates (θ̇ ≤ Q_max/(A_1 J_A) ≈ 0.5 rad/s); without the
+    limit q̇_v winds up far beyond what the flow can deliver, with it V_E stays bounded."""
+    run = amplify_run
+    prof = ProfileParams(kind="constant", offset=(0.0, 12.0))
+    sc = dc.replace(run.scenario, operator=OperatorParams(model="profile", profile=prof))
+    peaks = {}
+    for limit in (True, False):
+        cp = dc.replace(run.controller, limit_virtual_speed=limit)
+        r = dc.replace(run, controller=cp)
+        res = simulate(run.rig, sc, make_controller(r), duration=3.0)
+        peaks[limit] = float(np.abs(res.data["ctrl_qd_v_0"]).max())
+    v_max = run.rig.transformer.Q_max / (run.rig.cylinder.A_1 * 0.12)  # J_A ≥ 0.12 m/rad
+    assert peaks[True] <= v_max
+    assert peaks[False] > 2 * peaks[True]

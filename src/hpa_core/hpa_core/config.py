@@ -435,6 +435,9 @@ class ControllerParams:
     gravity_compensation: bool = param("-", "add G(q) to w (32) so the person feels no gravity")
     pd_filter_tau: float = param("s", "time constant of the filtered numerical derivative of "
                                  "the desired pressures", 0, 1)
+    limit_virtual_speed: bool = param(
+        "-", "anti-windup: clip the virtual velocity to what the flow devices can deliver "
+        "(Q_max / (A_1 J_A) and Q_rated r_m / D_m of the controller's model)", default=True)
     watchdog_timeout: float = param("s", "node: command zero flow if no state for this long",
                                     0, 10, lo_open=True, default=0.05)
 

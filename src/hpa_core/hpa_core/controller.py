@@ -14,7 +14,11 @@ Per sample k (period dt), from the measurement (q, q̇, pressures, F_handle) and
    Q_x = (D_m/r_m) ẋ_v + V_m/β_e(P_d,x) Ṗ_d,x − λ_px P̃_x,
    β_e(P_d,x) = β(P̄ + P_d,x/2) + β(P̄ − P_d,x/2), P̄ the measured mean motor-side pressure.
 7. Adaptation (29) with Ḟ*_E1 = 0, projected on the box |F̂_E1,i| ≤ bound_i.
-8. Virtual inertia (11), semi-implicit Euler: M_v q̈_v = F_d − F_a + w + F_guide.
+8. Virtual inertia (11), semi-implicit Euler: M_v q̈_v = F_d − F_a + w + F_guide; with
+   ``limit_virtual_speed`` the virtual velocity is then clipped to what the flow devices can
+   deliver (anti-windup: a saturated transformer or valve cannot follow a faster q̇_v, so V_E
+   would wind up). Clipping only removes kinetic energy from the virtual inertia, so the
+   interconnection stays passive.
 
 The controller integrates its state once per call; it never sees the plant's true state.
 """
@@ -210,6 +214,10 @@ class VirtualCoordinationController(_Common):
         acc = mv2(inv2(p.M_v), (F_d[0] - F_a[0] + w[0] + F_guide[0],
                                 F_d[1] - F_a[1] + w[1] + F_guide[1]))
         self.qd_v = (self.qd_v[0] + dt * acc[0], self.qd_v[1] + dt * acc[1])
+        if p.limit_virtual_speed:
+            v0 = self.model.transformer.Q_max / (self.model.cylinder.A_1 * self.act.cylinder.J_A(th))
+            v1 = self.model.valve.Q_rated / self.act.motor.flow_per_speed
+            self.qd_v = (min(max(self.qd_v[0], -v0), v0), min(max(self.qd_v[1], -v1), v1))
         self.q_v = (self.q_v[0] + dt * self.qd_v[0], self.q_v[1] + dt * self.qd_v[1])
         return out
 
