@@ -26,7 +26,7 @@ The controller integrates its state once per call; it never sees the plant's tru
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -35,6 +35,7 @@ from .arm import Arm, inv2, mtv2, mv2
 from .config import ControllerParams, RigConfig
 from .decomposition import F_E2_f, decompose_f, locked_shape_f
 from .fluid import Fluid, beta_scalar
+from .records import flat_fields
 from .sensors import Measurement
 
 Vec2 = tuple[float, float]
@@ -68,14 +69,7 @@ class ControllerOutput:
 
     def flat(self) -> dict[str, float]:
         """Flat mapping ``name -> value`` with ``_0``/``_1`` suffixes for pairs."""
-        out: dict[str, float] = {}
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, tuple):
-                out[f.name + "_0"], out[f.name + "_1"] = v
-            else:
-                out[f.name] = v
-        return out
+        return flat_fields(self)
 
 
 def _sym_quad(M: tuple[float, float, float, float], v: Vec2) -> float:

@@ -39,7 +39,7 @@ q̇_F(0) = sign(γ) V_F(q₀) (k(0) ≈ Ē, the machine can return up to Ē to t
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -49,6 +49,7 @@ from .fields import VelocityField, field_from_params
 from .guidance_config import GuidanceParams
 from .obstacles import ObstacleField, obstacles_from_params
 from .params import ConfigError
+from .records import flat_fields
 from .sensors import Measurement
 
 __all__ = [
@@ -359,14 +360,7 @@ class GuidanceOutput:
 
     def flat(self) -> dict[str, float]:
         """Flat mapping ``name -> value`` with ``_0``/``_1`` suffixes for pairs."""
-        out: dict[str, float] = {}
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, tuple):
-                out[f.name + "_0"], out[f.name + "_1"] = v
-            else:
-                out[f.name] = v
-        return out
+        return flat_fields(self)
 
 
 class Guidance:
