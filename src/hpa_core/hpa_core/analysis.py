@@ -131,6 +131,36 @@ def storage_and_supply(t: np.ndarray, d: Mapping[str, np.ndarray], cp: Controlle
     }
 
 
+def guidance_metrics(t: np.ndarray, d: Mapping[str, np.ndarray],
+                     circle: tuple[float, float, float] | None = None, settle: float = 5.0
+                     ) -> dict[str, float]:
+    """PVFC and obstacle figures (Figs. 8–10): velocity errors against β V̄, path and clearance.
+
+    ``pvfc_velocity_error_{0,1,F}``: RMS of V_L − β V and q̇_F − β V_F [rad/s, m/s, rad/s];
+    ``radial_error_{rms,max}``: | |tip − c| − R | after ``settle`` seconds when a circle is
+    given [m]; ``min_obstacle_clearance``: smallest clearance to any obstacle boundary [m].
+    Needs the ``guide_*`` columns (GuidanceOutput.flat()) and ``ctrl_V_L_*``.
+    """
+    out: dict[str, float] = {}
+    if "guide_beta_track" not in d:
+        return out
+    b = d["guide_beta_track"]
+    for i in range(2):
+        out[f"pvfc_velocity_error_{i}"] = rms(d[f"ctrl_V_L_{i}"] - b * d[f"guide_V_{i}"])
+    out["pvfc_velocity_error_F"] = rms(d["guide_qd_F"] - b * d["guide_V_F"])
+    if circle is not None:
+        cx, cy, R = circle
+        X, Y = d["x"] * np.cos(d["theta"]), d["x"] * np.sin(d["theta"])
+        sel = t >= min(settle, float(t[-1]))
+        e = np.abs(np.hypot(X[sel] - cx, Y[sel] - cy) - R)
+        out["radial_error_rms"] = rms(e)
+        out["radial_error_max"] = float(np.max(e))
+    if "guide_clearance" in d:
+        c = d["guide_clearance"]
+        out["min_obstacle_clearance"] = float(np.min(c)) if np.all(np.isfinite(c)) else math.inf
+    return out
+
+
 def summary(t: np.ndarray, d: Mapping[str, np.ndarray], cp: ControllerParams, model: RigConfig
             ) -> dict[str, float]:
     """All scalar figures of a run with the passive controller (JSON-friendly)."""

@@ -9,10 +9,22 @@ import time
 
 import numpy as np
 
-from .analysis import summary
+from .analysis import guidance_metrics, summary
 from .params import ConfigError
 from .setup_run import load_run, make_controller, make_guidance
 from .simulator import simulate
+
+
+def guidance_geometry(run) -> tuple[tuple[float, float, float] | None, list[tuple[float, float, float]]]:
+    """(circle centre X, Y and R, or None; obstacles as X, Y, radius) of a run with guidance."""
+    if not run.scenario.sim.guidance:
+        return None, []
+    from .guidance_config import guidance_from_tree
+
+    g = guidance_from_tree(run.tree)
+    circle = (*g.circle.centre, g.circle.radius) if g.enabled_pvfc and g.field == "circle" else None
+    obstacles = [tuple(o[:3]) for o in g.obstacle_rows()] if g.enabled_obstacles else []
+    return circle, obstacles
 
 
 def sim_main(argv: list[str] | None = None) -> int:
@@ -43,9 +55,13 @@ def sim_main(argv: list[str] | None = None) -> int:
     out: dict[str, object] = {"scenario": run.scenario.name, "controller": kind,
                               "samples": len(res.t), "wall_time_s": round(wall, 3),
                               "real_time_factor": round(float(res.t[-1] + res.meta["dt"]) / wall, 2)}
+    circle, obstacles = guidance_geometry(run)
     if kind == "passive":
         out.update(summary(res.t, res.data, run.controller, run.rig))
-    finite = all(np.all(np.isfinite(v)) for k, v in res.data.items() if not k.startswith("ctrl_W"))
+    out.update(guidance_metrics(res.t, res.data, circle))
+    from .plant import STATE_NAMES
+
+    finite = all(np.all(np.isfinite(res.data[k])) for k in (*STATE_NAMES, "Q_theta_cmd", "Q_x_cmd"))
     out["finite"] = bool(finite)
     if a.save:
         np.savez_compressed(a.save, t=res.t, **res.data)
@@ -53,7 +69,8 @@ def sim_main(argv: list[str] | None = None) -> int:
     if a.plot and kind == "passive":
         from .plots import all_figures
 
-        out["figures"] = [str(p) for p in all_figures(res.t, res.data, run.controller, run.rig, a.plot)]
+        figs = all_figures(res.t, res.data, run.controller, run.rig, a.plot, circle, obstacles)
+        out["figures"] = [str(p) for p in figs]
     if a.json:
         print(json.dumps(out, sort_keys=True))
     else:

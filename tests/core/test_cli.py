@@ -1,0 +1,42 @@
+"""hpa-sim and hpa-bench command lines: JSON output, figures, clear config errors."""
+
+import json
+import textwrap
+
+from hpa_core.bench import bench_main
+from hpa_core.cli import sim_main
+
+
+def test_sim_json_has_the_documented_keys(capsys, tmp_path):
+    assert sim_main(["amplify_sine", "--duration", "0.5", "--json", "--plot", str(tmp_path)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("coordination_error_0", "amplification_error_1", "apparent_inertia_0",
+                "passivity_margin_min_J", "real_time_factor", "finite", "figures"):
+        assert key in out, key
+    assert out["finite"] is True
+    assert (tmp_path / "fig6_7_coordination.png").stat().st_size > 10_000
+
+
+def test_sim_guidance_metrics(capsys):
+    assert sim_main(["guide_circle", "--duration", "1.0", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {"pvfc_velocity_error_0", "pvfc_velocity_error_F", "radial_error_rms"} <= set(out)
+
+
+def test_sim_bad_config_names_the_parameter(capsys, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(textwrap.dedent("""
+        /**:
+          ros__parameters:
+            controller:
+              sigma: -3.0
+    """))
+    assert sim_main(["hold", "--params-file", str(bad)]) == 2
+    assert "controller.sigma" in capsys.readouterr().err
+    assert sim_main(["no_such_scenario"]) == 2
+
+
+def test_bench_json(capsys):
+    assert bench_main(["--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["controller_step_us"] > 0 and out["simulator_real_time_factor"] > 0
