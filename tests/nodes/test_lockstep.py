@@ -12,6 +12,7 @@ import csv
 import math
 
 import pytest
+from geometry_msgs.msg import WrenchStamped
 from hpa_core.plant import STATE_NAMES
 from hpa_core.setup_run import load_run, make_controller, make_guidance
 from hpa_core.simulator import simulate
@@ -33,6 +34,8 @@ def run_lockstep(procs, scenario, csv_path, *overrides, guidance=False, probe=No
         subs = 2
     if probe is not None:  # the plant starts once the probe is matched too
         probe.subscribe("joint_states", JointState)
+        probe.subscribe("pressures", JointState)
+        probe.subscribe("handle_wrench", WrenchStamped)
         subs += 1
     plant = procs.start("plant", [exe("hpa-plant"), *ros_args(
         scenario, *extra, f"plant.trajectory_csv:={csv_path}", f"plant.wait_subscribers:={subs}")])

@@ -10,6 +10,7 @@ import math
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 
 from .conftest import exe, ros_args
@@ -26,6 +27,7 @@ def test_realtime_amplify_sine_is_stable(procs, probe, capsys):
                     "timing.diagnostics_period:=0.5")
     probe.subscribe("joint_states", JointState)
     probe.subscribe("pressures", JointState)
+    probe.subscribe("handle_wrench", WrenchStamped)
     probe.subscribe("/diagnostics", DiagnosticArray)
     ctrl = procs.start("controller", [exe("hpa-controller"), *args])
     ctrl.wait_line("hpa-controller: ready")

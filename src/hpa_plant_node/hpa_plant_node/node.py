@@ -16,7 +16,7 @@ Timing (``timing.mode``):
   period with the latest valid command (zero when none came within ``plant.command_timeout``:
   watchdog), then publishes the next sample stamped with the node clock.
 
-In both modes the run starts once ``/hpa/joint_states`` has ``plant.wait_subscribers``
+In both modes the run starts once each sensor topic has ``plant.wait_subscribers``
 subscriptions and ``/hpa/flow_command`` a publisher (0: at once), so that no sample is lost
 to discovery; it gives up (exit 1) after ``plant.start_timeout``.
 After ``scenario.sim.duration`` the node stops integrating and exits 0 (``plant.exit_at_end``).
@@ -236,7 +236,8 @@ class PlantNode(HpaNode):
     # ------------------------------------------------------------------ start, lock-step
     def _peers_present(self) -> bool:
         need = self.params["plant"].wait_subscribers
-        return need == 0 or (self.pub_js.get_subscription_count() >= need
+        pubs = (self.pub_js, self.pub_pr, self.pub_wr)
+        return need == 0 or (min(p.get_subscription_count() for p in pubs) >= need
                              and self.sub_cmd.get_publisher_count() >= 1)
 
     def _poll(self) -> None:

@@ -51,8 +51,8 @@ class PlantNodeParams:
         "s", "lock-step: re-publish the current sample when no command came within this "
         "wall-clock time (lost first samples, late subscribers)", 0.01, 60, default=0.5)
     wait_subscribers: int = param(
-        "-", "start once /hpa/joint_states has this many subscriptions and /hpa/flow_command "
-        "a publisher (0: start at once)", 0, 100, default=1)
+        "-", "start once joint_states, pressures and handle_wrench each have this many "
+        "subscriptions and flow_command a publisher (0: start at once)", 0, 100, default=1)
     start_timeout: float = param(
         "s", "give up (exit 1) when the peers do not appear within this time",
         0, 3600, lo_open=True, default=60.0)
