@@ -49,3 +49,31 @@ def test_descriptors_and_runtime_changes(procs, probe):
     assert got.values[0].double_value == 3.0
     assert tuple(got.values[1].double_array_value) == load_run("hold").controller.M_v
     assert ctrl.stop() == 0
+
+
+def test_plant_rebuilds_its_model_on_a_valid_rig_change(procs, probe):
+    from rclpy.parameter_client import AsyncParameterClient
+
+    plant = procs.start("plant", [exe("hpa-plant"), *ros_args(
+        "hold", "scenario.sim.duration:=1000.0", "plant.wait_subscribers:=0")])
+    plant.wait_line("hpa-plant: ready")
+    client = AsyncParameterClient(probe.node, "/hpa/plant")
+    assert probe.spin_until(lambda: client.services_are_ready(), timeout=30)
+
+    def set_many(*pairs):
+        res = _call(probe, client.set_parameters([Parameter(n, value=v) for n, v in pairs]))
+        return res.results
+
+    ok = set_many(("friction.enabled", False), ("scenario.environment.payload_mass", 1.0))
+    assert all(r.successful for r in ok), [r.reason for r in ok]
+    bad = set_many(("arm.I_0", 0.0))  # inside the descriptor range, outside the core's (0, ..]
+    assert not bad[0].successful and bad[0].reason.startswith("arm.I_0:")
+    bad = set_many(("arm.theta_min", 0.7))  # cross-field check of the core
+    assert not bad[0].successful and "arm.theta_max" in bad[0].reason
+    bad = set_many(("scenario.sim.seed", 3))
+    assert not bad[0].successful and "read-only" in bad[0].reason
+    assert plant.stop() == 0
+    err = plant.stderr()
+    assert "parameters changed: friction.enabled" in err
+    assert "parameters changed: scenario.environment.payload_mass" in err
+    assert "Traceback" not in err
