@@ -229,6 +229,27 @@ class PlantModel:
         return [ini.theta, ini.x, ini.theta_dot, ini.x_dot, P_th, Pm1, Pm2, 0.0, 0.0, 0.0,
                 tip[0], tip[1], tip_d[0], tip_d[1]]
 
+    def ground_truth(self, t: float, y: list[float]) -> dict[str, float]:
+        """True forces at state y [N, N·m]: what the sensors cannot tell (for analysis only).
+
+        ``F_handle_X/Y`` the person's force on the handle (tip frame), ``F_human_0/1`` =
+        J_tipᵀ F_handle and ``F_env_0/1`` the generalized environment force (payload, wall,
+        external profile; hard stops and friction are part of the machine, not included).
+        """
+        th, x = y[0], y[1]
+        J = self.arm.J_tip_f(th, x)
+        Fh = self.handle_force(t, y)
+        tip = self.arm.tip_f(th, x)
+        tip_d = (J[0] * y[2] + J[1] * y[3], J[2] * y[2] + J[3] * y[3])
+        Fe = self.environment.tip_force(t, tip, tip_d)
+        Fej2 = self.environment.joint_force(t)
+        return {
+            "F_handle_X": Fh[0], "F_handle_Y": Fh[1],
+            "F_human_0": J[0] * Fh[0] + J[2] * Fh[1], "F_human_1": J[1] * Fh[0] + J[3] * Fh[1],
+            "F_env_0": J[0] * Fe[0] + J[2] * Fe[1] + Fej2[0],
+            "F_env_1": J[1] * Fe[0] + J[3] * Fe[1] + Fej2[1],
+        }
+
     def exact_measurement(self, t: float, y: list[float]) -> Measurement:
         """Noise-free sensor values of state y."""
         return Measurement(t, (y[0], y[1]), (y[2], y[3]),

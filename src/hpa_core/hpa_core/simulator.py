@@ -25,10 +25,11 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from .arm import mtv2
 from .config import RigConfig, ScenarioConfig
 from .plant import STATE_NAMES, Plant, PlantModel
 from .sensors import Measurement, Sensors
+
+TRUTH_KEYS = ("F_handle_X", "F_handle_Y", "F_human_0", "F_human_1", "F_env_0", "F_env_1")
 
 
 class ControllerLike(Protocol):
@@ -104,8 +105,7 @@ def simulate(
     sensors = Sensors(rig.sensors, seed=sim.seed)
     fifo: deque[Measurement] = deque()
     rows: dict[str, list[float]] = {k: [] for k in STATE_NAMES}
-    extra_keys = ("F_handle_X", "F_handle_Y", "F_human_0", "F_human_1", "F_env_0", "F_env_1",
-                  "meas_theta", "meas_x", "meas_theta_dot", "meas_x_dot", "meas_P_theta",
+    extra_keys = (*TRUTH_KEYS, "meas_theta", "meas_x", "meas_theta_dot", "meas_x_dot", "meas_P_theta",
                   "meas_P_rod", "meas_P_m1", "meas_P_m2", "meas_F_X", "meas_F_Y",
                   "Q_theta_cmd", "Q_x_cmd", "F_guide_0", "F_guide_1")
     for k in extra_keys:
@@ -136,15 +136,8 @@ def simulate(
         # record the true state and forces at t_k
         for name, v in zip(STATE_NAMES, y, strict=True):
             rows[name].append(v)
-        J = model.arm.J_tip_f(y[0], y[1])
-        Fh = exact.F_handle
-        Fhj = mtv2(J, Fh)
-        tip = model.arm.tip_f(y[0], y[1])
-        tip_d = (J[0] * y[2] + J[1] * y[3], J[2] * y[2] + J[3] * y[3])
-        Fe = model.environment.tip_force(t, tip, tip_d)
-        Fej = mtv2(J, Fe)
-        Fej2 = model.environment.joint_force(t)
-        vals = (Fh[0], Fh[1], Fhj[0], Fhj[1], Fej[0] + Fej2[0], Fej[1] + Fej2[1],
+        gt = model.ground_truth(t, y)
+        vals = (*(gt[key] for key in TRUTH_KEYS),
                 *meas.q, *meas.qd, *meas.pressures, *meas.F_handle, Qc[0], Qc[1], *F_guide)
         for key, v in zip(extra_keys, vals, strict=True):
             rows[key].append(v)

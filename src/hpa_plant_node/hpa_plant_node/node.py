@@ -33,6 +33,7 @@ from geometry_msgs.msg import WrenchStamped
 from hpa_core.plant import STATE_NAMES, Plant, PlantModel
 from hpa_core.sensors import Measurement, Sensors
 from hpa_ros.convert import (
+    labelled,
     labelled_values,
     measurement_to_msgs,
     ns_to_time,
@@ -50,6 +51,7 @@ from hpa_ros.topics import (
     DATA_QOS,
     FLOW_COMMAND,
     FLOW_NAMES,
+    GROUND_TRUTH,
     HANDLE_WRENCH,
     JOINT_STATES,
     LATCHED_QOS,
@@ -128,6 +130,8 @@ class PlantNode(HpaNode):
         self.pub_pr = self.create_publisher(JointState, PRESSURES, DATA_QOS)
         self.pub_wr = self.create_publisher(WrenchStamped, HANDLE_WRENCH, DATA_QOS)
         self.pub_markers = self.create_publisher(MarkerArray, MARKERS, LATCHED_QOS)
+        self.pub_truth = (self.create_publisher(JointState, GROUND_TRUTH, DATA_QOS)
+                          if opts.ground_truth else None)
         self.sub_cmd = self.create_subscription(JointState, FLOW_COMMAND, self._on_command,
                                                 self.in_qos)
         self.csv = None
@@ -189,6 +193,10 @@ class PlantNode(HpaNode):
         self.emitted = k
         if self.lockstep:
             self.pub_clock.publish(Clock(clock=stamp))
+        if self.pub_truth is not None:
+            truth = self.model.ground_truth(t, y)
+            self.pub_truth.publish(labelled(stamp, (*STATE_NAMES, *truth),
+                                            (*y, *truth.values())))
         self._publish(msgs)
         if self.marker_every and k % self.marker_every == 0:
             tip = self.model.arm.tip_f(y[0], y[1])

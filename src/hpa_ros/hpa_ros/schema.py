@@ -58,6 +58,9 @@ class PlantNodeParams:
         0, 3600, lo_open=True, default=60.0)
     exit_at_end: bool = param(
         "-", "exit (code 0) after scenario.sim.duration instead of idling", default=True)
+    ground_truth: bool = param(
+        "-", "publish /hpa/sim/ground_truth every sample: true plant state and the forces no "
+        "sensor sees (F_env), for analysis of simulated runs", default=True)
     trajectory_csv: str = param(
         "-", "debug: write every sample's true state and applied command to this CSV file "
         "(empty: off)", default="")

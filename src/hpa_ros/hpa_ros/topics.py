@@ -12,7 +12,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 __all__ = [
     "NAMESPACE", "FRAME", "JOINT_STATES", "PRESSURES", "HANDLE_WRENCH", "FLOW_COMMAND",
-    "GUIDANCE_FORCE", "CONTROLLER_STATE", "GUIDANCE_STATE", "MARKERS", "DIAGNOSTICS", "CLOCK",
+    "GUIDANCE_FORCE", "CONTROLLER_STATE", "GUIDANCE_STATE", "GROUND_TRUTH", "MARKERS", "DIAGNOSTICS", "CLOCK",
     "JOINT_NAMES", "FLOW_NAMES", "PRESSURE_NAMES", "DATA_QOS", "LATCHED_QOS", "CLOCK_QOS",
     "REALTIME_INPUT_QOS", "input_qos",
 ]
@@ -27,6 +27,7 @@ FLOW_COMMAND = "flow_command"
 GUIDANCE_FORCE = "guidance_force"
 CONTROLLER_STATE = "controller_state"
 GUIDANCE_STATE = "guidance_state"
+GROUND_TRUTH = "sim/ground_truth"
 MARKERS = "markers"
 DIAGNOSTICS = "/diagnostics"
 CLOCK = "/clock"
