@@ -3,7 +3,7 @@
 # sets scenario.sim.guidance) (+ the hpa-record bag recorder with --record).
 #
 #   scripts/run_suite.sh SCENARIO [--mode lockstep|realtime] [--record DIR] [--domain N]
-#                        [--logs DIR] [-- EXTRA ROS ARGS...]
+#                        [--logs DIR] [--no-plant] [-- EXTRA ROS ARGS...]
 #
 # SCENARIO is a name under config/scenarios/ (hold, amplify_sine, ...) or a YAML path.
 # Every node gets the same parameter files, in this order (later files win):
@@ -15,6 +15,9 @@
 #   scenario.sim.duration simulated seconds (as fast as the machine allows), then every
 #   node is stopped. realtime: wall-clock 1 kHz loop; ends after the duration or Ctrl-C.
 # Node output goes to --logs DIR (default a new /tmp/hpa-suite.* folder).
+# --no-plant (real time only): start everything but the simulated plant, for a hardware
+#   driver that publishes the sensor topics and applies /hpa/flow_command (docs/driver.md);
+#   runs until Ctrl-C.
 #
 # With a full ROS 2 install (colcon build; . install/setup.bash) each line below maps to
 #   ros2 run hpa_plant_node hpa-plant --ros-args --params-file config/rig.yaml ...
@@ -26,13 +29,14 @@
 # install/<pkg>/lib/<pkg>/).
 set -uo pipefail
 
-usage() { sed -n '2,26p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,29p' "$0" | sed 's/^# \{0,1\}//'; }
 
 SCENARIO=""
 MODE=lockstep
 RECORD=""
 DOMAIN=""
 LOGDIR=""
+NO_PLANT=0
 EXTRA=()
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -44,6 +48,7 @@ while [ $# -gt 0 ]; do
     --domain=*) DOMAIN="${1#*=}"; shift ;;
     --logs) LOGDIR="${2:-}"; shift 2 ;;
     --logs=*) LOGDIR="${1#*=}"; shift ;;
+    --no-plant) NO_PLANT=1; MODE=realtime; shift ;;
     -h|--help) usage; exit 0 ;;
     --) shift; EXTRA=("$@"); break ;;
     -*) echo "run_suite: unknown option $1" >&2; usage >&2; exit 2 ;;
@@ -193,6 +198,17 @@ if [ "$RECORDING" = 1 ]; then
       sleep 0.1
     done
   done
+fi
+if [ "$NO_PLANT" = 1 ]; then
+  echo "run_suite: no plant: waiting for a driver on /hpa/joint_states, /hpa/pressures," \
+       "/hpa/handle_wrench; Ctrl-C stops"
+  CTRL_PID="${PIDS[1]:-${PIDS[0]}}"
+  [ "$RECORDING" = 1 ] || CTRL_PID="${PIDS[0]}"
+  wait "$CTRL_PID"
+  RC=$?
+  cleanup
+  echo "run_suite: done (controller exit code $RC)"
+  exit "$RC"
 fi
 EXE="$(find_exe hpa-plant hpa_plant_node)" || { echo "run_suite: hpa-plant not found" >&2; cleanup; exit 1; }
 start plant "$EXE" "${ROS_ARGS[@]}" -p "plant.wait_subscribers:=$SUBS"
