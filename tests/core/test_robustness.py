@@ -6,7 +6,6 @@ a 20 % flow-gain error (its velocity feed-forward turns into positive velocity f
 """
 
 import pytest
-
 from hpa_core.robustness import CONDITIONS, run_condition, to_markdown
 
 
