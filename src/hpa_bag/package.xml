@@ -10,6 +10,14 @@
   <exec_depend>hpa_ros</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>python3-mcap</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <!-- hpa-replay-check --mode ros starts hpa-controller and hpa-play -->
+  <exec_depend>hpa_controller_node</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

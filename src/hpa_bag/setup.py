@@ -28,6 +28,8 @@ setup(
             "hpa-record = hpa_bag.recorder:main",
             "hpa-play = hpa_bag.player:main",
             "hpa-recover = hpa_bag.recover:main",
+            "hpa-replay-check = hpa_bag.replay:main",
+            "hpa-report = hpa_bag.report:main",
         ]
     },
 )

@@ -8,6 +8,11 @@ SIGINT/SIGTERM finish the bag (index, summary, ``metadata.yaml``) and exit 0 aft
 a summary of received vs written messages per topic.
 
 Default selection: every topic under ``/hpa`` plus ``/clock`` and ``/diagnostics``.
+
+The parameters of the nodes under ``/hpa`` are fetched once per node and stored in the bag's
+``custom_data["hpa.parameters"]`` (see :mod:`hpa_bag.node_params`; ``--node-params``,
+``--no-node-params``), so ``hpa-report`` and ``hpa-replay-check`` know the configuration of
+the run.
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from ._cli import install_stop_handlers, split_ros_args
+from .node_params import DEFAULT_NODE_PATTERN, ParameterCapture
 from .writer import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_INTERVAL, BagWriter, BagWriterError
 
 DEFAULT_TOPICS = ("/clock", "/diagnostics")
@@ -375,6 +381,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--executor", choices=("events", "single"), default="events")
     p.add_argument("--node-name", default="hpa_recorder")
     p.add_argument(
+        "--node-params",
+        default=DEFAULT_NODE_PATTERN,
+        metavar="REGEX",
+        help="store the parameters of the nodes whose full name matches (default ^/hpa/)",
+    )
+    p.add_argument(
+        "--no-node-params", action="store_true", help="do not store node parameters in the bag"
+    )
+    p.add_argument(
         "--json", action="store_true", help="print the final summary as one JSON line on stdout"
     )
     return p
@@ -419,6 +434,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             exclude=args.exclude,
             include_hidden=args.include_hidden_topics,
         )
+        re.compile(args.node_params)
     except re.error as exc:
         print(f"hpa-record: invalid regular expression: {exc}", file=sys.stderr)
         return 2
@@ -443,8 +459,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     executor.add_node(node)
     recorder = Recorder(node, writer, selection, qos_depth=args.qos_depth)
     human_out = sys.stderr if args.json else sys.stdout
+    capture = None if args.no_node_params else ParameterCapture(node, args.node_params)
     try:
         recorder.discover()
+        if capture is not None:
+            capture.poll()
         print(
             f"{READY_PREFIX}, recording to {output} "
             f"({len(recorder.subscribed_topics)} topic(s) so far)",
@@ -466,10 +485,22 @@ def main(argv: Sequence[str] | None = None) -> int:
                         file=human_out,
                         flush=True,
                     )
+                if capture is not None:
+                    for name in capture.poll():
+                        print(
+                            f"hpa-record: parameters of {name} "
+                            f"({len(capture.parameters[name])})",
+                            file=human_out,
+                            flush=True,
+                        )
                 next_discovery = now + args.discovery_interval
     except KeyboardInterrupt:
         pass
     finally:
+        if capture is not None:
+            capture.poll()
+            writer.custom_data.update(capture.custom_data())
+            capture.close()
         summary = recorder.close()
         try:
             executor.shutdown(timeout_sec=1.0)

@@ -1,0 +1,492 @@
+"""``hpa-report``: turn a bag of the HPA suite into the paper's metrics, figures and a summary.
+
+::
+
+    hpa-report BAG [-o OUTDIR] [--json] [--scenario NAME] [--params-file FILE]... [-p N:=V]...
+
+Reads the bag into columns (:mod:`hpa_bag.columns`), resolves the run's configuration
+(:mod:`hpa_bag.runconfig`: the parameters recorded in the bag by default), computes the
+metrics with :mod:`hpa_core.analysis` (plus the guidance, obstacle and amplification figures
+below), draws the figures with :mod:`hpa_core.plots` and writes ``OUTDIR/report.md``,
+``OUTDIR/metrics.json`` and the PNGs. ``--json`` prints the metrics as one JSON object
+(keys documented in docs/report.md; NaN and infinities become ``null``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .columns import BagColumns, bag_columns
+from .reader import BagReader
+from .runconfig import ResolvedRun, detect_mode, resolve
+
+__all__ = ["compute_metrics", "make_figures", "write_markdown", "main", "UNITS"]
+
+#: unit and meaning of each metric (report.md table, docs/report.md)
+UNITS: dict[str, tuple[str, str]] = {
+    "duration_s": ("s", "time span of the samples used"),
+    "samples": ("-", "samples used for the metrics"),
+    "coordination_error_0": ("rad/s", "RMS of V_E = q̇ − q̇_v, pitch"),
+    "coordination_error_1": ("m/s", "RMS of V_E, reach"),
+    "force_error_0": ("N·m", "RMS of F_a − F_a,d (pressure-loop tracking), pitch"),
+    "force_error_1": ("N", "RMS of F_a − F_a,d, reach"),
+    "amplification_error_0": ("N·m", "RMS of F_a − (ρ F_human + G_comp): torque tracking"),
+    "amplification_error_1": ("N", "RMS of F_a − (ρ F_human + G_comp): force tracking"),
+    "rho_F_human_rms_0": ("N·m", "RMS of ρ F_human, pitch (scale of the tracking error)"),
+    "rho_F_human_rms_1": ("N", "RMS of ρ F_human, reach"),
+    "amplification_target": ("-", "ρ: F_a should be ρ F_human (+ G_comp)"),
+    "amplification_achieved_0": ("-", "least-squares gain of F_a − G_comp on F_human, pitch"),
+    "amplification_achieved_1": ("-", "least-squares gain of F_a − G_comp on F_human, reach"),
+    "human_force_rms_0": ("N·m", "RMS of F_human (J_tipᵀ F_handle), pitch"),
+    "human_force_rms_1": ("N", "RMS of F_human, reach"),
+    "apparent_inertia_0": ("kg·m²", "inertia felt at the handle (least-squares fit), pitch"),
+    "apparent_inertia_1": ("kg", "inertia felt at the handle, reach"),
+    "expected_apparent_inertia_0": ("kg·m²", "(M_p,11 + M_v,11)/(ρ + 1) at the mean pose"),
+    "expected_apparent_inertia_1": ("kg", "(M_p,22 + M_v,22)/(ρ + 1)"),
+    "passivity_margin_min_J": ("J", "min over time of S(t) + c² of (57) (≥ 0: passive)"),
+    "passivity_margin_final_J": ("J", "S(T) + c² at the last sample"),
+    "passivity_margin_min_t_s": ("s", "time of the minimum margin"),
+    "passivity_holds": ("-", "passivity_margin_min_J ≥ 0"),
+    "c2_J": ("J", "c² = W_total(0), the initial storage (56)"),
+    "dissipation_min_J": ("J", "min of S − ΔW_total (≥ 0 up to discretisation)"),
+    "human_energy_J": ("J", "∫ F_humanᵀ q̇ dt"),
+    "max_abs_V_E_end_0": ("rad/s", "max |V_E| over the last 10 % of the run, pitch"),
+    "max_abs_V_E_end_1": ("m/s", "max |V_E| over the last 10 %, reach"),
+    "pressure_max_Pa": ("Pa", "largest of P_θ, P_m1, P_m2"),
+    "pressure_min_Pa": ("Pa", "smallest of P_θ, P_m1, P_m2"),
+    "pvfc_velocity_error_0": ("rad/s", "RMS of V_L − β V̄ (PVFC velocity error), pitch"),
+    "pvfc_velocity_error_1": ("m/s", "RMS of V_L − β V̄, reach"),
+    "pvfc_velocity_error_F": ("rad/s", "RMS of q̇_F − β V̄_F (flywheel)"),
+    "pvfc_beta_mean": ("-", "mean of β = sign(γ)√(k/Ē): the speed scale along the field"),
+    "radial_error_rms": ("m", "RMS distance of the tip to the guidance path after the settle time"),
+    "radial_error_max": ("m", "max distance of the tip to the path after the settle time"),
+    "radial_error_settle_s": ("s", "settle time: radial errors count from here"),
+    "min_obstacle_clearance": ("m", "min over time and obstacles of |tip − c| − r_o"),
+    "min_obstacle_clearance_t_s": ("s", "time of the minimum clearance"),
+    "obstacle_penetrated": ("-", "the tip entered an obstacle (clearance < 0)"),
+}
+
+
+def _finite_or_none(v: Any) -> Any:
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        f = float(v)
+        return f if math.isfinite(f) else None
+    if isinstance(v, Mapping):
+        return {str(k): _finite_or_none(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_finite_or_none(x) for x in v]
+    return v
+
+
+def _rms(v: np.ndarray) -> float:
+    v = np.asarray(v, dtype=float)
+    v = v[np.isfinite(v)]
+    return float(np.sqrt(np.mean(v * v))) if v.size else math.nan
+
+
+def path_points(gp: Any, n: int = 2000) -> np.ndarray | None:
+    """Points (n, 2) of the guidance path in tip coordinates (None without PVFC)."""
+    if gp is None or not gp.enabled_pvfc:
+        return None
+    s = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    if gp.field == "circle":
+        (cx, cy), R = gp.circle.centre, gp.circle.radius
+        return np.column_stack([cx + R * np.cos(s), cy + R * np.sin(s)])
+    if gp.field == "ellipse":
+        (cx, cy), (a, b), ang = gp.ellipse.centre, gp.ellipse.semi_axes, gp.ellipse.angle
+        u, v = a * np.cos(s), b * np.sin(s)
+        return np.column_stack([cx + math.cos(ang) * u - math.sin(ang) * v,
+                                cy + math.sin(ang) * u + math.cos(ang) * v])
+    v = np.asarray(gp.polyline.vertices, dtype=float).reshape(-1, 2)
+    pts = []
+    for i in range(len(v)):
+        a, b = v[i], v[(i + 1) % len(v)]
+        w = np.linspace(0.0, 1.0, max(n // len(v), 2), endpoint=False)[:, None]
+        pts.append(a + w * (b - a))
+    return np.vstack(pts)
+
+
+def path_distance(X: np.ndarray, Y: np.ndarray, gp: Any) -> np.ndarray | None:
+    """Distance of each tip point to the guidance path [m] (circle: |r − R| exactly)."""
+    if gp is None or not gp.enabled_pvfc:
+        return None
+    if gp.field == "circle":
+        (cx, cy), R = gp.circle.centre, gp.circle.radius
+        return np.abs(np.hypot(X - cx, Y - cy) - R)
+    pts = path_points(gp)
+    out = np.empty(len(X))
+    for i0 in range(0, len(X), 256):
+        sl = slice(i0, i0 + 256)
+        d = np.hypot(X[sl, None] - pts[None, :, 0], Y[sl, None] - pts[None, :, 1])
+        out[sl] = d.min(axis=1)
+    return out
+
+
+def _tip(cols: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    return cols["x"] * np.cos(cols["theta"]), cols["x"] * np.sin(cols["theta"])
+
+
+def _analysis_rows(bc: BagColumns) -> np.ndarray:
+    need = ["theta", "x", "theta_dot", "x_dot", "P_theta", "P_m1", "P_m2", "F_human_0",
+            "F_human_1"]
+    if "ctrl_V_L_0" in bc:
+        need += ["ctrl_V_L_0", "ctrl_V_L_1", "ctrl_F_a_0", "ctrl_F_a_1", "ctrl_V_E_0",
+                 "ctrl_V_E_1", "ctrl_F_human_0", "ctrl_F_human_1"]
+    return bc.valid_rows(need)
+
+
+def compute_metrics(bc: BagColumns, rc: ResolvedRun, settle: float | None = None
+                    ) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The report's metrics.
+
+    Parameters
+    ----------
+    bc : BagColumns
+        The columns, already restricted to the rows to use.
+    rc : ResolvedRun
+        Configuration.
+    settle : float, optional
+        Radial path errors count from this time [s] (default min(5 s, half the run)).
+
+    Returns
+    -------
+    tuple of dict
+        ``(metrics, series)``: scalar metrics (JSON keys) and time series for the figures
+        (``margin``, ``path_distance``, ``clearance``).
+
+    """
+    from hpa_core.arm import Arm
+
+    from hpa_core import analysis
+
+    cp, rig = rc.run.controller, rc.run.rig
+    t, d = bc.t, bc.columns
+    m: dict[str, Any] = {"samples": len(t), "duration_s": float(t[-1] - t[0]) if len(t) > 1 else 0.0}
+    series: dict[str, Any] = {}
+    notes: list[str] = []
+    have_ctrl = "ctrl_V_E_0" in d and len(t) > 1
+    passive = rc.kind == "passive" and have_ctrl and np.all(np.isfinite(d.get("ctrl_W", [np.nan])))
+    if passive:
+        try:
+            m.update(analysis.summary(t, d, cp, rig))
+        except (ValueError, np.linalg.LinAlgError, IndexError) as exc:
+            notes.append(f"analysis.summary failed ({exc}); partial metrics")
+            m.update(analysis.coordination(d))
+            m.update(analysis.force_tracking(d, cp, rig))
+        ps = analysis.storage_and_supply(t, d, cp, rig)
+        margin = ps["margin"]
+        series["margin"] = margin
+        k = int(np.argmin(margin))
+        m["passivity_margin_min_J"] = float(margin[k])
+        m["passivity_margin_min_t_s"] = float(t[k])
+        m["passivity_margin_final_J"] = float(margin[-1])
+        m["passivity_holds"] = bool(margin[k] >= 0.0)
+    elif have_ctrl:
+        m.update(analysis.coordination(d))
+        m.update(analysis.force_tracking(d, cp, rig))
+        notes.append(f"controller {rc.kind!r}: no storage function, passivity (57) not evaluated")
+    else:
+        notes.append("no controller_state in the bag: controller metrics not available")
+    m["amplification_target"] = float(cp.rho)
+    if "ctrl_F_a_0" in d and len(t) > 1:
+        arm = Arm(rig.arm, rig.motor)
+        G = np.array([arm.G_f(a, b) for a, b in zip(d["theta"], d["x"], strict=True)])
+        for i in range(2):
+            Fh = d[f"ctrl_F_human_{i}"]
+            Fa = d[f"ctrl_F_a_{i}"] - (G[:, i] if cp.gravity_compensation else 0.0)
+            den = float(np.sum(Fh * Fh))
+            m[f"amplification_achieved_{i}"] = float(np.sum(Fa * Fh) / den) if den > 0 else math.nan
+    for i in range(2):
+        m[f"human_force_rms_{i}"] = _rms(d[f"F_human_{i}"])
+    gp = rc.guidance
+    X, Y = _tip(d)
+    circle = None
+    if gp is not None and gp.enabled_pvfc and gp.field == "circle":
+        circle = (gp.circle.centre[0], gp.circle.centre[1], gp.circle.radius)
+    if settle is None:
+        settle = min(5.0, 0.5 * m["duration_s"])
+    sel = t >= min(settle, float(t[-1]))
+    if "guide_beta_track" in d and "ctrl_V_L_0" in d:
+        # the same figures as hpa-sim (PVFC velocity errors, circle radial error, clearance)
+        m.update(analysis.guidance_metrics(t, d, circle, settle))
+        if gp is not None and gp.enabled_pvfc:
+            m["pvfc_beta_mean"] = float(np.nanmean(d["guide_beta_track"]))
+        else:  # no field: β = 0 and the "errors" would just be the velocities
+            for k in ("pvfc_velocity_error_0", "pvfc_velocity_error_1", "pvfc_velocity_error_F"):
+                m.pop(k, None)
+    dist = path_distance(X, Y, gp)
+    if dist is not None:
+        series["path_distance"] = dist
+        if circle is None:  # ellipse / polyline: distance to the sampled path, same keys
+            m["radial_error_rms"] = _rms(dist[sel])
+            m["radial_error_max"] = float(np.nanmax(dist[sel]))
+        m["radial_error_settle_s"] = float(settle)
+    if gp is not None and gp.enabled_obstacles and gp.obstacles:
+        rows = gp.obstacle_rows()
+        clr = np.min([np.hypot(X - o[0], Y - o[1]) - o[2] for o in rows], axis=0)
+        series["clearance"] = clr
+        k = int(np.nanargmin(clr))
+        if "min_obstacle_clearance" not in m:  # guidance_state not recorded: from the tip
+            m["min_obstacle_clearance"] = float(clr[k])
+        m["min_obstacle_clearance_t_s"] = float(t[k])
+        m["obstacle_penetrated"] = bool(m["min_obstacle_clearance"] < 0.0)
+    elif "min_obstacle_clearance" in m and not math.isfinite(m["min_obstacle_clearance"]):
+        m.pop("min_obstacle_clearance")  # no obstacles configured
+    return m, {"series": series, "notes": notes}
+
+
+def _margin_figure(t: np.ndarray, margin: np.ndarray, path: Path, env_note: str) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 3.6))
+    ax.plot(t, margin, lw=1.2, label="S(t) + c²")
+    ax.axhline(0.0, color="k", ls="--", lw=1, label="0: (57) violated below")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("margin [J]")
+    ax.set_title("Passivity margin of (57) over time" + (f" ({env_note})" if env_note else ""))
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _guidance_errors_figure(t: np.ndarray, series: Mapping[str, np.ndarray], path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = [k for k in ("path_distance", "clearance") if k in series]
+    fig, ax = plt.subplots(len(rows), 1, figsize=(8, 2.8 * len(rows)), sharex=True, squeeze=False)
+    for a, key in zip(ax[:, 0], rows, strict=True):
+        a.plot(t, series[key], lw=1.2)
+        if key == "clearance":
+            a.axhline(0.0, color="r", ls="--", lw=1)
+            a.set_ylabel("obstacle clearance [m]")
+        else:
+            a.set_ylabel("distance to path [m]")
+        a.grid(alpha=0.3)
+    ax[-1, 0].set_xlabel("time [s]")
+    ax[0, 0].set_title("Guidance: tip distance to the path / obstacle clearance")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def make_figures(bc: BagColumns, rc: ResolvedRun, extra: Mapping[str, Any], outdir: Path
+                 ) -> list[Path]:
+    """The PNG figures of the report (``hpa_core.plots`` plus the margin and guidance errors)."""
+    from hpa_core.plots import all_figures
+
+    cols = dict(bc.columns)
+    if rc.kind != "passive" or "margin" not in extra["series"]:
+        cols.pop("ctrl_W", None)  # no storage function: no passivity figure
+    gp = rc.guidance
+    circle = None
+    obstacles: list[tuple[float, float, float]] = []
+    if gp is not None and gp.enabled_pvfc and gp.field == "circle":
+        circle = (gp.circle.centre[0], gp.circle.centre[1], gp.circle.radius)
+    if gp is not None and gp.enabled_obstacles:
+        obstacles = [(o[0], o[1], o[2]) for o in gp.obstacle_rows()]
+    if "ctrl_F_a_0" not in cols:
+        cols.pop("ctrl_qd_v_0", None)
+    figs = list(all_figures(bc.t, cols, rc.run.controller, rc.run.rig, outdir, circle=circle,
+                            obstacles=obstacles))
+    series = extra["series"]
+    if "margin" in series:
+        env = "F_env taken as 0" if bc.env_force_source == "assumed_zero" else ""
+        figs.append(_margin_figure(bc.t, series["margin"], outdir / "passivity_margin.png", env))
+    if "path_distance" in series or "clearance" in series:
+        figs.append(_guidance_errors_figure(bc.t, series, outdir / "guidance_errors.png"))
+    return figs
+
+
+FIGURE_TITLES = {
+    "fig6_7_coordination.png": "Force tracking (top) and velocity coordination (bottom), "
+                               "the paper's Figs. 6–7",
+    "passivity.png": "Energetic passivity (57): supply integral against −c² and the storage",
+    "passivity_margin.png": "Passivity margin S(t) + c² of (57) over time",
+    "fig8_10_tip_path.png": "Tip path with the guidance path and obstacles (Figs. 8 and 10)",
+    "fig9_pvfc_velocity.png": "PVFC: actual against scaled desired velocity (Fig. 9)",
+    "tip_path.png": "Tip path",
+    "guidance_errors.png": "Distance to the guidance path / obstacle clearance over time",
+}
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "n/a"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)
+
+
+def write_markdown(path: Path, info: Mapping[str, Any], metrics: Mapping[str, Any],
+                   figures: Sequence[Path], notes: Sequence[str]) -> Path:
+    """Write ``report.md``: run facts, notes, metrics table and linked figures."""
+    lines = [f"# HPA run report: `{info['bag']}`", ""]
+    for key, label in (("scenario", "scenario"), ("controller_kind", "controller"),
+                       ("timing_mode", "timing mode"), ("samples", "samples used"),
+                       ("duration_s", "duration [s]"), ("config_source", "configuration"),
+                       ("env_force_source", "environment force")):
+        if key in info:
+            lines.append(f"- **{label}**: {_fmt(info[key])}")
+    lines.append("")
+    if notes:
+        lines += ["## Notes", ""] + [f"- {n}" for n in notes] + [""]
+    lines += ["## Metrics", "", "| key | value | unit | meaning |", "|---|---|---|---|"]
+    order = {k: i for i, k in enumerate(UNITS)}
+    for key, value in sorted(metrics.items(), key=lambda kv: order.get(kv[0], len(order))):
+        unit, meaning = UNITS.get(key, ("", ""))
+        lines.append(f"| `{key}` | {_fmt(value)} | {unit} | {meaning} |")
+    lines += ["", "## Figures", ""]
+    for fig in figures:
+        title = FIGURE_TITLES.get(fig.name, fig.stem)
+        lines += [f"### {title}", "", f"![{title}]({fig.name})", ""]
+    path.write_text("\n".join(lines))
+    return path
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the ``hpa-report`` argument parser."""
+    p = argparse.ArgumentParser(
+        prog="hpa-report",
+        description="Turn a bag of the HPA suite into the paper's metrics, PNG figures and a "
+                    "markdown summary OUTDIR/report.md.")
+    p.add_argument("bag", help="bag directory or .mcap file")
+    p.add_argument("-o", "--output", metavar="OUTDIR",
+                   help="output folder (default: <bag>_report next to the bag)")
+    p.add_argument("--json", action="store_true",
+                   help="print the metrics as one JSON object on stdout")
+    p.add_argument("--scenario", help="configuration from the workspace files of this scenario "
+                                      "instead of the parameters recorded in the bag")
+    p.add_argument("--params-file", action="append", default=[], metavar="FILE",
+                   help="extra ROS parameter file merged on top (repeatable)")
+    p.add_argument("-p", "--param", action="append", default=[], metavar="NAME:=VALUE",
+                   help="override one parameter (repeatable)")
+    p.add_argument("--namespace", default="/hpa", help="namespace of the recorded topics")
+    p.add_argument("--no-figures", action="store_true", help="metrics and report.md only")
+    p.add_argument("--settle", type=float, metavar="SECONDS",
+                   help="radial path errors count from this time (default: 5 s as hpa-sim, or "
+                        "half the run when it is shorter)")
+    prog = p.add_mutually_exclusive_group()
+    prog.add_argument("--progress", dest="progress", action="store_true", default=None,
+                      help="always show the reading progress on stderr")
+    prog.add_argument("--no-progress", dest="progress", action="store_false",
+                      help="never show it (default: only for bags of 50 000 messages or more)")
+    return p
+
+
+def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str | None = None,
+           params_files: Sequence[str] = (), overrides: Sequence[str] = (),
+           namespace: str = "/hpa", figures: bool = True, progress: bool | None = None,
+           settle: float | None = None) -> dict[str, Any]:
+    """Build the report of one bag; return the JSON object (also written to metrics.json).
+
+    Raises
+    ------
+    hpa_core.params.ConfigError, FileNotFoundError, ValueError
+        Configuration or bag problems.
+
+    """
+    reader = BagReader(bag)
+    rc = resolve(reader, scenario=scenario, params_files=params_files, overrides=overrides)
+    bc = bag_columns(reader, namespace=namespace, progress=progress,
+                     progress_label="hpa-report: reading bag")
+    out = Path(outdir) if outdir else Path(str(Path(bag)).rstrip("/") + "_report")
+    out.mkdir(parents=True, exist_ok=True)
+    rows = _analysis_rows(bc)
+    notes = list(rc.notes) + list(bc.notes)
+    dropped = int(len(rows) - rows.sum())
+    if dropped:
+        notes.append(f"{dropped} of {len(rows)} samples lack a sensor or controller_state value "
+                     "and are left out of the metrics")
+    used = bc.select(rows)
+    if len(used) < 2:
+        raise ValueError(f"only {len(used)} complete samples in {bag}: nothing to analyse")
+    metrics, extra = compute_metrics(used, rc, settle)
+    notes += extra["notes"]
+    if "theta_dot" not in bc.ground_truth and "apparent_inertia_0" in metrics:
+        notes.append("apparent_inertia_* and amplification_achieved_* are fitted on measured "
+                     "(noisy) velocities and forces: the force noise biases the inertia upwards "
+                     "and the achieved amplification downwards; compare them with a simulation "
+                     "or a ground-truth bag rather than with the expected values")
+    mode = rc.mode or detect_mode([int(s) for s in bc.stamps_ns[:50]], rc.control_rate)
+    info: dict[str, Any] = {
+        "bag": str(bag), "scenario": rc.run.scenario.name, "controller_kind": rc.kind,
+        "timing_mode": mode, "config_source": rc.source, "t0_ns": bc.t0_ns,
+        "samples_in_bag": len(bc), "env_force_source": bc.env_force_source,
+        "ground_truth": list(bc.ground_truth), "guidance": "guide_V_0" in bc or "guide_F_guide_0" in bc,
+        "missing": dict(bc.missing), "topics": dict(bc.counts),
+    }
+    figs = make_figures(used, rc, extra, out) if figures else []
+    info["figures"] = [f.name for f in figs]
+    info["report"] = str(out / "report.md")
+    info["outdir"] = str(out)
+    info["notes"] = notes
+    write_markdown(out / "report.md", {**info, **metrics}, metrics, figs, notes)
+    result = _finite_or_none({**info, **metrics})
+    (out / "metrics.json").write_text(json.dumps(result, indent=1, sort_keys=True) + "\n")
+    return result
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``hpa-report``. Exit 0 on success, 2 on a bag or configuration error, 130 on a signal."""
+    import signal
+
+    from hpa_core.params import ConfigError
+
+    args = build_parser().parse_args(list(sys.argv[1:] if argv is None else argv))
+
+    def _interrupt(_signum: int, _frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, _interrupt)
+    signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        result = report(args.bag, args.output, scenario=args.scenario,
+                        params_files=args.params_file, overrides=args.param,
+                        namespace=args.namespace, figures=not args.no_figures,
+                        progress=args.progress, settle=args.settle)
+    except KeyboardInterrupt:
+        print("hpa-report: interrupted", file=sys.stderr)
+        return 130
+    except (ConfigError, FileNotFoundError, ValueError, OSError, RuntimeError) as exc:
+        print(f"hpa-report: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(result, sort_keys=True))
+    else:
+        print(f"hpa-report: {result['samples']} samples of {args.bag} "
+              f"({result['scenario']}, {result['controller_kind']})")
+        for key in UNITS:
+            if key in result:
+                print(f"  {key:32s} {_fmt(result[key])} {UNITS[key][0]}")
+        for note in result["notes"]:
+            print(f"  note: {note}")
+        print(f"hpa-report: wrote {result['report']} and {len(result['figures'])} figure(s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,260 @@
+"""The configuration of a recorded run: from the bag's node parameters or the scenario files.
+
+``hpa-report`` and ``hpa-replay-check`` need the rig model, the controller gains and kind,
+the scenario (control rate, guidance on/off), the guidance field and ``timing.mode`` of the
+run. :func:`resolve` assembles them, in this order (later steps override earlier ones):
+
+1. **recorded parameters** (default): the parameters ``hpa-record`` stored in the bag
+   (:mod:`hpa_bag.node_params`): the plant's, then the controller's (its rig *model*, gains,
+   ``controller.kind``, scenario, ``timing.*``), then ``guidance.*`` of the guidance node;
+   **or**, with ``scenario=NAME`` (``--scenario``), or when the bag holds no parameters, the
+   workspace files ``config/rig.yaml config/controller.yaml [config/guidance.yaml]
+   config/scenarios/NAME.yaml`` exactly as ``scripts/run_suite.sh`` passes them;
+2. ``params_files`` (``--params-file``, repeatable): ROS parameter files merged on top;
+3. ``overrides`` (``-p name:=value``, repeatable, values parsed as ROS YAML), e.g. the
+   ``-p scenario.sim.duration:=2.0`` the run was started with, or a deliberately perturbed
+   gain.
+
+``timing.mode`` comes from the parameters; when they do not say it, it is detected from the
+stamps (lock-step stamps are exactly ``round(k / control_rate · 1e9)`` ns from 0).
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hpa_core.config import (
+    controller_from_tree,
+    deep_merge,
+    parse_yaml,
+    read_ros_params,
+    rig_from_tree,
+    scenario_from_tree,
+)
+from hpa_core.params import ConfigError
+from hpa_core.setup_run import RunConfig, default_files
+
+from .node_params import bag_parameters
+
+__all__ = ["ResolvedRun", "resolve", "parse_override", "controller_params_yaml", "NODE_ONLY"]
+
+#: node-only keys under ``controller.`` that the core's controller schema does not know
+NODE_ONLY = ("kind",)
+PLANT, CONTROLLER, GUIDANCE = "plant", "controller", "guidance"
+
+
+@dataclass
+class ResolvedRun:
+    """A run's configuration.
+
+    Attributes
+    ----------
+    run : hpa_core.setup_run.RunConfig
+        Rig (the controller's model), scenario, controller gains, merged tree.
+    kind : str
+        Effective controller kind (``passive``, ``baseline`` or ``none``).
+    mode : str or None
+        ``lockstep`` / ``realtime`` when the parameters say it, else None (see
+        :func:`detect_mode`).
+    guidance : object or None
+        ``GuidanceParams`` when a valid ``guidance`` section exists.
+    source : str
+        Human-readable origin of the configuration.
+    tree : dict
+        The merged nested parameter tree (including ``timing``, ``controller.kind``).
+    notes : list of str
+        Warnings met while resolving.
+
+    """
+
+    run: RunConfig
+    kind: str
+    mode: str | None
+    guidance: Any
+    source: str
+    tree: dict[str, Any]
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def control_rate(self) -> float:
+        """Samples per second."""
+        return float(self.run.scenario.sim.control_rate)
+
+    @property
+    def max_input_age(self) -> float:
+        """``timing.max_input_age`` [s] (the node default 0.5 when not recorded)."""
+        return float((self.tree.get("timing") or {}).get("max_input_age", 0.5))
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Parse ``name:=value`` (value as ROS YAML: ``7.5``, ``[1, 2]``, ``true``).
+
+    Raises
+    ------
+    ValueError
+        Without ``:=``.
+
+    """
+    name, sep, value = text.partition(":=")
+    if not sep or not name.strip():
+        raise ValueError(f"invalid override {text!r}, expected name:=value")
+    return name.strip(), parse_yaml(value)
+
+
+def _set_dotted(tree: dict[str, Any], name: str, value: Any) -> None:
+    node = tree
+    parts = name.split(".")
+    for p in parts[:-1]:
+        nxt = node.get(p)
+        if not isinstance(nxt, dict):
+            nxt = node[p] = {}
+        node = nxt
+    node[parts[-1]] = value
+
+
+def _find(recorded: Mapping[str, Any], short: str) -> Mapping[str, Any] | None:
+    """The recorded parameters of the node ``.../<short>`` (``/hpa/controller``)."""
+    for name in sorted(recorded):
+        if name.rsplit("/", 1)[-1] == short:
+            return recorded[name]
+    return None
+
+
+def _recorded_tree(recorded: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
+    tree: dict[str, Any] = {}
+    plant, ctrl, guide = (_find(recorded, n) for n in (PLANT, CONTROLLER, GUIDANCE))
+    if plant:
+        deep_merge(tree, copy.deepcopy(dict(plant)))
+        tree.pop("plant", None)
+    if ctrl:
+        deep_merge(tree, copy.deepcopy(dict(ctrl)))
+    if guide and "guidance" in guide:
+        tree["guidance"] = copy.deepcopy(guide["guidance"])
+    if guide and not ctrl:
+        deep_merge(tree, copy.deepcopy(dict(guide)))
+    for key in ("use_sim_time", "start_type_description_service", "qos_overrides"):
+        tree.pop(key, None)
+    return tree
+
+
+def resolve(bag: Any = None, *, scenario: str | Path | None = None,
+            params_files: Sequence[str | Path] = (), overrides: Iterable[str] = (),
+            use_bag_parameters: bool = True) -> ResolvedRun:
+    """Assemble the configuration of a recorded run (see the module docstring).
+
+    Parameters
+    ----------
+    bag : path-like or BagReader, optional
+        The bag whose recorded parameters are used.
+    scenario : str or path, optional
+        Use the workspace files of this scenario instead of the recorded parameters.
+    params_files : sequence of path-like
+        Extra ROS parameter files.
+    overrides : iterable of str
+        ``name:=value`` overrides.
+    use_bag_parameters : bool
+        False ignores the recorded parameters.
+
+    Returns
+    -------
+    ResolvedRun
+
+    Raises
+    ------
+    ConfigError
+        Invalid or missing configuration (no recorded parameters and no scenario).
+    FileNotFoundError
+        Unknown scenario or parameter file.
+
+    """
+    notes: list[str] = []
+    recorded = bag_parameters(bag) if (bag is not None and use_bag_parameters) else {}
+    if scenario is not None:
+        files = default_files(scenario)
+        tree: dict[str, Any] = {}
+        for f in files:
+            deep_merge(tree, read_ros_params(f))
+        source = "scenario files " + " ".join(str(f) for f in files)
+        if recorded:
+            notes.append("--scenario given: the parameters recorded in the bag are ignored")
+    elif recorded:
+        tree = _recorded_tree(recorded)
+        source = "parameters recorded in the bag (" + ", ".join(sorted(recorded)) + ")"
+    else:
+        raise ConfigError(
+            "scenario",
+            "the bag holds no node parameters (recorded by an older hpa-record or with "
+            "--no-node-params): pass --scenario NAME and the -p overrides the run used")
+    for f in params_files:
+        deep_merge(tree, read_ros_params(f))
+        source += f" + {f}"
+    for text in overrides:
+        name, value = parse_override(text)
+        _set_dotted(tree, name, value)
+        source += f" + {name}:={value!r}"
+    core = copy.deepcopy(tree)
+    ctrl_sec = core.get("controller") or {}
+    kind = str(ctrl_sec.get("kind", "scenario"))
+    for k in NODE_ONLY:
+        ctrl_sec.pop(k, None)
+    run = RunConfig(rig_from_tree(core), scenario_from_tree(core), controller_from_tree(core), core)
+    if kind == "scenario":
+        kind = run.scenario.sim.controller
+    if kind not in ("passive", "baseline", "none"):
+        raise ConfigError("controller.kind", f"unknown controller kind {kind!r}")
+    mode = (tree.get("timing") or {}).get("mode")
+    guidance = None
+    if "guidance" in core:
+        try:
+            from hpa_core.guidance_config import guidance_from_tree
+
+            guidance = guidance_from_tree(core)
+        except ConfigError as exc:
+            if run.scenario.sim.guidance:
+                raise
+            notes.append(f"guidance parameters ignored: {exc}")
+    elif run.scenario.sim.guidance:
+        notes.append("scenario.sim.guidance is true but no guidance.* parameters are known")
+    return ResolvedRun(run, kind, mode, guidance, source, tree, notes)
+
+
+def _drop_empty(tree: Mapping[str, Any]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in tree.items():
+        if isinstance(v, Mapping):
+            sub = _drop_empty(v)
+            if sub:
+                out[k] = sub
+        elif isinstance(v, (list, tuple)) and len(v) == 0:
+            continue  # rclpy cannot type an empty array; the node's default applies
+        else:
+            out[k] = list(v) if isinstance(v, tuple) else v
+    return out
+
+
+def controller_params_yaml(resolved: ResolvedRun) -> str:
+    """A ``/**`` ROS parameter file with every section of the run (for a replayed node)."""
+    import yaml
+
+    tree = _drop_empty(resolved.tree)
+    for key in ("use_sim_time", "plant", "guidance_node"):
+        tree.pop(key, None)
+    return yaml.safe_dump({"/**": {"ros__parameters": tree}}, sort_keys=True,
+                          default_flow_style=None, width=100)
+
+
+def detect_mode(stamps_ns: Sequence[int], control_rate: float) -> str:
+    """``lockstep`` if the sample stamps are exactly the lock-step grid from 0, else ``realtime``."""
+    from hpa_ros.convert import sample_stamp_ns
+
+    if not stamps_ns:
+        return "lockstep"
+    k0 = round(stamps_ns[0] * control_rate / 1e9)
+    for i, ns in enumerate(stamps_ns[:50]):
+        if ns != sample_stamp_ns(k0 + i, control_rate):
+            return "realtime"
+    return "lockstep"

@@ -1,0 +1,258 @@
+"""hpa-report: metrics, figures and report.md from a bag.
+
+* on the golden amplify_sine bag (CLI): the documented JSON keys, the PNG figures (non-blank),
+  report.md linking them, metrics.json equal to the printed JSON;
+* on the golden guidance bag: the PVFC and path metrics and the guidance figures;
+* on a bag written from ``simulate()`` with a ground-truth topic: the report's metrics equal
+  ``hpa_core.analysis.summary`` of the simulation (columns aligned, F_human = J_tipᵀ F_handle,
+  ground truth and F_env used), and without it F_env is 0 and the report says so;
+* progress on stderr; missing configuration is an error; docs/report.md documents every key.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hpa_bag.columns import Progress, bag_columns
+from hpa_bag.node_params import CUSTOM_DATA_KEY, parameters_yaml
+from hpa_bag.report import UNITS, report
+from hpa_bag.writer import BagWriter
+
+from .conftest import tool
+
+ROOT = Path(__file__).resolve().parents[2]
+GOLDEN = ROOT / "tests" / "golden"
+HPA_REPORT = tool("hpa-report", "hpa_bag.report")
+
+INFO_KEYS = {"bag", "scenario", "controller_kind", "timing_mode", "config_source", "t0_ns",
+             "samples_in_bag", "env_force_source", "ground_truth", "guidance", "missing",
+             "topics", "figures", "report", "outdir", "notes"}
+PASSIVE_KEYS = {"samples", "duration_s", "coordination_error_0", "coordination_error_1",
+                "force_error_0", "force_error_1", "amplification_error_0",
+                "amplification_error_1", "amplification_target", "amplification_achieved_0",
+                "amplification_achieved_1", "human_force_rms_0", "human_force_rms_1",
+                "apparent_inertia_0", "apparent_inertia_1", "passivity_margin_min_J",
+                "passivity_margin_final_J", "passivity_margin_min_t_s", "passivity_holds",
+                "c2_J", "dissipation_min_J", "pressure_max_Pa", "pressure_min_Pa"}
+GUIDANCE_KEYS = {"pvfc_velocity_error_0", "pvfc_velocity_error_1", "pvfc_velocity_error_F",
+                 "pvfc_beta_mean", "radial_error_rms", "radial_error_max", "radial_error_settle_s"}
+
+
+def assert_png_drawn(path: Path) -> None:
+    import matplotlib.image as mpimg
+
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", path
+    img = mpimg.imread(path)
+    assert img.shape[0] > 200 and img.shape[1] > 400, (path, img.shape)
+    rgb = img[..., :3]
+    inked = np.mean(np.any(rgb < 0.9, axis=-1))
+    assert inked > 0.02, f"{path.name} looks blank ({inked:.3%} drawn)"
+
+
+def test_report_cli_on_golden_amplify(tmp_path):
+    out = tmp_path / "rep"
+    p = subprocess.run([*HPA_REPORT, str(GOLDEN / "amplify_sine_1s"), "-o", str(out), "--json"],
+                       capture_output=True, text=True, timeout=180)
+    assert p.returncode == 0, p.stderr
+    res = json.loads(p.stdout)
+    assert INFO_KEYS | PASSIVE_KEYS <= set(res), sorted(INFO_KEYS | PASSIVE_KEYS - set(res))
+    assert res["scenario"] == "amplify_sine" and res["controller_kind"] == "passive"
+    assert res["timing_mode"] == "lockstep" and res["samples"] == 1000
+    assert res["env_force_source"] == "assumed_zero" and res["guidance"] is False
+    assert res["passivity_holds"] is True and res["passivity_margin_min_J"] >= 0
+    assert res["amplification_target"] == 7.0
+    assert 3.0 < res["amplification_achieved_0"] < 9.0  # ρ = 7 tracked, roughly
+    assert 3.0 < res["amplification_achieved_1"] < 9.0
+    assert res["coordination_error_0"] > 0 and res["force_error_1"] > 0
+    assert json.loads((out / "metrics.json").read_text()) == res
+    figs = set(res["figures"])
+    assert {"fig6_7_coordination.png", "passivity.png", "passivity_margin.png",
+            "tip_path.png"} <= figs, figs
+    md = (out / "report.md").read_text()
+    assert any("F_env" in n for n in res["notes"]) and "F_env" in md
+    for name in figs:
+        assert f"]({name})" in md, name
+        assert_png_drawn(out / name)
+    assert "| `coordination_error_0` |" in md
+
+
+def test_report_text_output_and_default_outdir(tmp_path):
+    import shutil
+
+    bag = tmp_path / "hold"
+    shutil.copytree(GOLDEN / "hold_500ms", bag)
+    p = subprocess.run([*HPA_REPORT, str(bag), "--no-figures"], capture_output=True, text=True,
+                       timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert "passivity_margin_min_J" in p.stdout and "note: F_env" in p.stdout
+    assert (tmp_path / "hold_report" / "report.md").is_file()
+    res = json.loads((tmp_path / "hold_report" / "metrics.json").read_text())
+    assert res["figures"] == [] and res["scenario"] == "hold"
+
+
+def test_report_on_golden_guidance_bag(tmp_path):
+    res = report(GOLDEN / "guide_circle_250ms", tmp_path / "g")
+    assert GUIDANCE_KEYS <= set(res), sorted(GUIDANCE_KEYS - set(res))
+    assert res["guidance"] is True
+    # the run starts 0.05 m outside the circle (config/scenarios/guide_circle.yaml)
+    assert res["radial_error_settle_s"] == pytest.approx(0.125, abs=1e-3)  # half of 0.25 s
+    assert res["radial_error_max"] == pytest.approx(0.05, abs=0.005)
+    assert 0.0 < res["radial_error_rms"] <= res["radial_error_max"]
+    assert res["pvfc_beta_mean"] > 0
+    assert "min_obstacle_clearance" not in res  # obstacles are off in guide_circle
+    figs = set(res["figures"])
+    assert {"fig8_10_tip_path.png", "fig9_pvfc_velocity.png", "guidance_errors.png"} <= figs
+    for name in figs:
+        assert_png_drawn(tmp_path / "g" / name)
+
+
+def _bag_from_simulation(path: Path, ground_truth: bool, duration: float = 1.0,
+                         scenario: str = "amplify_sine", payload: float = 1.5):
+    """Write the messages the nodes would exchange in a lock-step run of ``simulate()``."""
+    from hpa_core.params import flatten
+    from hpa_core.sensors import Measurement
+    from hpa_core.setup_run import load_run, make_controller, make_guidance
+    from hpa_core.simulator import simulate
+    from hpa_ros.convert import (
+        controller_state,
+        flow_command,
+        labelled,
+        measurement_to_msgs,
+        ns_to_time,
+        sample_stamp_ns,
+    )
+
+    extra = path.parent / "payload.yaml"
+    extra.write_text("/**:\n  ros__parameters:\n    scenario:\n      environment:\n"
+                     f"        payload_mass: {payload}\n")
+    run = load_run(scenario, [extra])
+    res = simulate(run.rig, run.scenario, make_controller(run), make_guidance(run),
+                   duration=duration)
+    d = res.data
+    assert np.max(np.abs(d["F_env_0"])) + np.max(np.abs(d["F_env_1"])) > 1.0  # payload weight
+    flat = flatten(run.tree)
+    flat.update({"controller.kind": "scenario", "timing.mode": "lockstep"})
+    custom = {CUSTOM_DATA_KEY: parameters_yaml({"/hpa/controller": flat})}
+    ctrl_names = [k[5:] for k in d if k.startswith("ctrl_")]
+    guide_names = [k[6:] for k in d if k.startswith("guide_")]
+    gt_names = ["theta", "x", "theta_dot", "x_dot", "P_theta", "P_m1", "P_m2", "F_handle_X",
+                "F_handle_Y", "F_human_0", "F_human_1", "F_env_0", "F_env_1"]
+    rate = run.scenario.sim.control_rate
+    with BagWriter(path, custom_data=custom) as bag:
+        for k in range(len(res.t)):
+            ns = sample_stamp_ns(k, rate)
+            stamp = ns_to_time(ns)
+            m = Measurement(res.t[k], (d["meas_theta"][k], d["meas_x"][k]),
+                            (d["meas_theta_dot"][k], d["meas_x_dot"][k]),
+                            (d["meas_P_theta"][k], d["meas_P_rod"][k], d["meas_P_m1"][k],
+                             d["meas_P_m2"][k]), (d["meas_F_X"][k], d["meas_F_Y"][k]))
+            js, pr, wr = measurement_to_msgs(m, stamp, (d["ctrl_F_a_0"][k], d["ctrl_F_a_1"][k]))
+            for topic, msg in (("/hpa/joint_states", js), ("/hpa/pressures", pr),
+                               ("/hpa/handle_wrench", wr)):
+                bag.write_message(topic, msg, ns)
+            bag.write_message("/hpa/controller_state", controller_state(
+                stamp, {n: float(d["ctrl_" + n][k]) for n in ctrl_names}), ns)
+            bag.write_message("/hpa/flow_command", flow_command(
+                stamp, d["Q_theta_cmd"][k], d["Q_x_cmd"][k]), ns)
+            if guide_names:
+                bag.write_message("/hpa/guidance_state", labelled(
+                    stamp, guide_names, [float(d["guide_" + n][k]) for n in guide_names]), ns)
+            if ground_truth:
+                bag.write_message("/hpa/sim/ground_truth", labelled(
+                    stamp, gt_names, [float(d[n][k]) for n in gt_names]), ns)
+    return run, res
+
+
+def test_report_equals_simulation_summary_with_ground_truth(tmp_path):
+    from hpa_core.analysis import summary
+
+    run, res = _bag_from_simulation(tmp_path / "sim", ground_truth=True)
+    expected = summary(res.t, res.data, run.controller, run.rig)
+    got = report(tmp_path / "sim", tmp_path / "rep", figures=False)
+    assert got["env_force_source"] == "ground_truth"
+    assert set(got["ground_truth"]) >= {"F_env_0", "F_env_1", "theta", "F_human_0"}
+    for key, value in expected.items():
+        assert got[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+    assert not any("taken as 0" in n for n in got["notes"])
+
+
+def test_obstacle_report_equals_simulation(tmp_path):
+    from hpa_core.analysis import guidance_metrics
+
+    run, res = _bag_from_simulation(tmp_path / "sim", ground_truth=True, duration=0.6,
+                                    scenario="obstacle_push")
+    got = report(tmp_path / "sim", tmp_path / "rep")
+    expected = guidance_metrics(res.t, res.data, None)
+    assert got["min_obstacle_clearance"] == pytest.approx(expected["min_obstacle_clearance"])
+    assert got["min_obstacle_clearance"] > 0 and got["obstacle_penetrated"] is False
+    assert "pvfc_velocity_error_0" not in got  # PVFC is off in obstacle_push
+    assert 0.0 <= got["min_obstacle_clearance_t_s"] <= 0.6
+    assert "guidance_errors.png" in got["figures"] and "fig8_10_tip_path.png" in got["figures"]
+    assert_png_drawn(tmp_path / "rep" / "guidance_errors.png")
+
+
+def test_columns_without_ground_truth_are_the_measurements(tmp_path):
+    from hpa_core.arm import Arm, mtv2
+
+    _, res = _bag_from_simulation(tmp_path / "sim", ground_truth=False, duration=0.2)
+    bc = bag_columns(tmp_path / "sim")
+    d = res.data
+    assert len(bc) == len(res.t) and bc.t0_ns == 0
+    np.testing.assert_array_equal(bc["theta"], d["meas_theta"])
+    np.testing.assert_array_equal(bc["P_m2"], d["meas_P_m2"])
+    np.testing.assert_array_equal(bc["F_handle_Y"], d["meas_F_Y"])
+    np.testing.assert_array_equal(bc["Q_x_cmd"], d["Q_x_cmd"])
+    np.testing.assert_array_equal(bc["ctrl_W"], d["ctrl_W"])
+    # F_human = J_tip(q_measured)^T F_handle, bit for bit what the controller computed
+    np.testing.assert_array_equal(bc["F_human_0"], d["ctrl_F_human_0"])
+    k = 57
+    fh = mtv2(Arm.J_tip_f(d["meas_theta"][k], d["meas_x"][k]), (d["meas_F_X"][k], d["meas_F_Y"][k]))
+    assert (bc["F_human_0"][k], bc["F_human_1"][k]) == fh
+    assert bc.env_force_source == "assumed_zero"
+    assert not np.any(bc["F_env_0"]) and not np.any(bc["F_env_1"])
+    assert any("taken as 0" in n for n in bc.notes)
+    np.testing.assert_allclose(bc.t, res.t, rtol=0, atol=1e-15)
+
+
+def test_progress_on_stderr(tmp_path):
+    buf = io.StringIO()
+    prog = Progress(200, "reading", enabled=True, stream=buf)
+    for i in range(1, 201):
+        prog.update(i)
+    prog.finish()
+    lines = buf.getvalue().splitlines()
+    assert lines[0].startswith("reading:  10%") and lines[-1].startswith("reading: 100%")
+    assert len(lines) == 10
+    quiet = io.StringIO()
+    Progress(200, stream=quiet).update(200)  # short bag: silent by default
+    assert quiet.getvalue() == ""
+
+
+def test_progress_printed_for_a_bag(tmp_path, capfd):
+    bag_columns(GOLDEN / "hold_500ms", progress=True, progress_label="hpa-report: reading bag")
+    err = capfd.readouterr().err
+    assert "hpa-report: reading bag: 100% (2500/2500 messages)" in err
+
+
+def test_missing_configuration_is_an_error(tmp_path):
+    _bag_from_simulation(tmp_path / "sim", ground_truth=False, duration=0.05)
+    meta = tmp_path / "sim" / "metadata.yaml"
+    import yaml
+
+    doc = yaml.safe_load(meta.read_text())
+    doc["rosbag2_bagfile_information"]["custom_data"] = None
+    meta.write_text(yaml.safe_dump(doc))
+    p = subprocess.run([*HPA_REPORT, str(tmp_path / "sim"), "-o", str(tmp_path / "r")],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2 and "--scenario" in p.stderr
+
+
+def test_docs_describe_every_key():
+    doc = (ROOT / "docs" / "report.md").read_text()
+    for key in [*UNITS, *INFO_KEYS]:
+        assert f"`{key}`" in doc, key
