@@ -6,14 +6,14 @@ export HPA_ROOT
 HPA_VENV="${HPA_VENV:-$HPA_ROOT/.venv}"
 _hpa_setup() {
   local stamp="$HPA_VENV/.hpa-installed" want pkg
-  want="$(cat "$HPA_ROOT/requirements.txt" "$HPA_ROOT"/src/*/setup.py | sha256sum | cut -c1-16)"
+  want="$(cat "$HPA_ROOT/requirements.txt" "$HPA_ROOT"/src/*/setup.py "$HPA_ROOT/scripts/env.sh" | sha256sum | cut -c1-16)"
   if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then return 0; fi
   echo "[hpa] setting up $HPA_VENV (first use or requirements changed)" >&2
   python3 -m venv "$HPA_VENV" || return 1
   local pip=("$HPA_VENV/bin/python" -m pip -q --disable-pip-version-check)
   "${pip[@]}" install -r "$HPA_ROOT/requirements.txt" 2> >(grep -v '^WARNING: Location' >&2) || return 1
   for pkg in "$HPA_ROOT"/src/*/; do
-    "${pip[@]}" install --no-deps --no-build-isolation -e "$pkg" 2> >(grep -v '^WARNING: Location' >&2) || return 1
+    "${pip[@]}" install --no-deps --no-build-isolation --use-pep517 -e "$pkg" 2> >(grep -v '^WARNING: Location' >&2) || return 1
   done
   echo "$want" > "$stamp"
 }
