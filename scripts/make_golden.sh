@@ -21,7 +21,7 @@ OUT="$ROOT/tests/golden"
 # name | scenario | simulated duration [s]
 GOLDEN=(
   "amplify_sine_1s|amplify_sine|1.0"
-  "hold_500ms|hold|0.5"
+  "hold_300ms|hold|0.3"
   "guide_circle_250ms|guide_circle|0.25"
 )
 

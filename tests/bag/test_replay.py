@@ -39,7 +39,7 @@ def run_json(capsys, *args: str) -> tuple[int, dict]:
 
 def test_golden_bags_are_there_small_and_complete():
     names = {p.name for p in GOLDEN_BAGS}
-    assert {"amplify_sine_1s", "hold_500ms", "guide_circle_250ms"} <= names, names
+    assert {"amplify_sine_1s", "hold_300ms", "guide_circle_250ms"} <= names, names
     total = sum(f.stat().st_size for p in GOLDEN_BAGS for f in p.iterdir())
     assert total < 1_200_000, f"golden bags take {total} bytes"
     for bag in GOLDEN_BAGS:
@@ -63,11 +63,11 @@ def test_core_replay_of_golden_bag_is_bit_exact(capsys, bag):
 
 
 def test_core_replay_cli_prints_ok():
-    p = subprocess.run([*HPA_REPLAY, str(GOLDEN / "hold_500ms")], capture_output=True,
+    p = subprocess.run([*HPA_REPLAY, str(GOLDEN / "hold_300ms")], capture_output=True,
                        text=True, timeout=120)
     assert p.returncode == 0, p.stdout + p.stderr
     assert "OK (bit-exact)" in p.stdout
-    assert "500 samples, 500 controller_state and 500 flow_command" in p.stdout
+    assert "300 samples, 300 controller_state and 300 flow_command" in p.stdout
 
 
 @pytest.mark.parametrize("override, field", [

@@ -63,7 +63,9 @@ def test_report_cli_on_golden_amplify(tmp_path):
     assert INFO_KEYS | PASSIVE_KEYS <= set(res), sorted(INFO_KEYS | PASSIVE_KEYS - set(res))
     assert res["scenario"] == "amplify_sine" and res["controller_kind"] == "passive"
     assert res["timing_mode"] == "lockstep" and res["samples"] == 1000
-    assert res["env_force_source"] == "assumed_zero" and res["guidance"] is False
+    # the plant publishes /hpa/sim/ground_truth: true state and F_env are used
+    assert res["env_force_source"] == "ground_truth" and res["guidance"] is False
+    assert {"F_env_0", "F_env_1", "theta", "F_human_0"} <= set(res["ground_truth"])
     assert res["passivity_holds"] is True and res["passivity_margin_min_J"] >= 0
     assert res["amplification_target"] == 7.0
     assert 3.0 < res["amplification_achieved_0"] < 9.0  # ρ = 7 tracked, roughly
@@ -74,7 +76,8 @@ def test_report_cli_on_golden_amplify(tmp_path):
     assert {"fig6_7_coordination.png", "passivity.png", "passivity_margin.png",
             "tip_path.png"} <= figs, figs
     md = (out / "report.md").read_text()
-    assert any("F_env" in n for n in res["notes"]) and "F_env" in md
+    assert any("ground truth from /hpa/sim/ground_truth" in n for n in res["notes"])
+    assert "ground truth from /hpa/sim/ground_truth" in md
     for name in figs:
         assert f"]({name})" in md, name
         assert_png_drawn(out / name)
@@ -85,11 +88,11 @@ def test_report_text_output_and_default_outdir(tmp_path):
     import shutil
 
     bag = tmp_path / "hold"
-    shutil.copytree(GOLDEN / "hold_500ms", bag)
+    shutil.copytree(GOLDEN / "hold_300ms", bag)
     p = subprocess.run([*HPA_REPORT, str(bag), "--no-figures"], capture_output=True, text=True,
                        timeout=120)
     assert p.returncode == 0, p.stderr
-    assert "passivity_margin_min_J" in p.stdout and "note: F_env" in p.stdout
+    assert "passivity_margin_min_J" in p.stdout and "note: ground truth from" in p.stdout
     assert (tmp_path / "hold_report" / "report.md").is_file()
     res = json.loads((tmp_path / "hold_report" / "metrics.json").read_text())
     assert res["figures"] == [] and res["scenario"] == "hold"
@@ -234,9 +237,9 @@ def test_progress_on_stderr(tmp_path):
 
 
 def test_progress_printed_for_a_bag(tmp_path, capfd):
-    bag_columns(GOLDEN / "hold_500ms", progress=True, progress_label="hpa-report: reading bag")
+    bag_columns(GOLDEN / "hold_300ms", progress=True, progress_label="hpa-report: reading bag")
     err = capfd.readouterr().err
-    assert "hpa-report: reading bag: 100% (2500/2500 messages)" in err
+    assert "hpa-report: reading bag: 100% (1800/1800 messages)" in err
 
 
 def test_missing_configuration_is_an_error(tmp_path):

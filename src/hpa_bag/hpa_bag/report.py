@@ -43,7 +43,8 @@ UNITS: dict[str, tuple[str, str]] = {
     "rho_F_human_rms_0": ("N·m", "RMS of ρ F_human, pitch (scale of the tracking error)"),
     "rho_F_human_rms_1": ("N", "RMS of ρ F_human, reach"),
     "amplification_target": ("-", "ρ: F_a should be ρ F_human (+ G_comp)"),
-    "amplification_achieved_0": ("-", "least-squares gain of F_a − G_comp on F_human, pitch"),
+    "amplification_achieved_0": ("-", "least-squares gain of F_a − G_comp on F_human (true "
+                                 "with ground truth), pitch"),
     "amplification_achieved_1": ("-", "least-squares gain of F_a − G_comp on F_human, reach"),
     "human_force_rms_0": ("N·m", "RMS of F_human (J_tipᵀ F_handle), pitch"),
     "human_force_rms_1": ("N", "RMS of F_human, reach"),
@@ -204,7 +205,7 @@ def compute_metrics(bc: BagColumns, rc: ResolvedRun, settle: float | None = None
         arm = Arm(rig.arm, rig.motor)
         G = np.array([arm.G_f(a, b) for a, b in zip(d["theta"], d["x"], strict=True)])
         for i in range(2):
-            Fh = d[f"ctrl_F_human_{i}"]
+            Fh = d[f"F_human_{i}"]  # the true force with ground truth, else the measured one
             Fa = d[f"ctrl_F_a_{i}"] - (G[:, i] if cp.gravity_compensation else 0.0)
             den = float(np.sum(Fh * Fh))
             m[f"amplification_achieved_{i}"] = float(np.sum(Fa * Fh) / den) if den > 0 else math.nan
