@@ -249,10 +249,9 @@ def compute_metrics(bc: BagColumns, rc: ResolvedRun, settle: float | None = None
 
 
 def _margin_figure(t: np.ndarray, margin: np.ndarray, path: Path, env_note: str) -> Path:
-    import matplotlib
+    from hpa_core.plots import pyplot, save
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, ax = plt.subplots(figsize=(8, 3.6))
     ax.plot(t, margin, lw=1.2, label="S(t) + c²")
@@ -262,17 +261,13 @@ def _margin_figure(t: np.ndarray, margin: np.ndarray, path: Path, env_note: str)
     ax.set_title("Passivity margin of (57) over time" + (f" ({env_note})" if env_note else ""))
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def _guidance_errors_figure(t: np.ndarray, series: Mapping[str, np.ndarray], path: Path) -> Path:
-    import matplotlib
+    from hpa_core.plots import pyplot, save
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     rows = [k for k in ("path_distance", "clearance") if k in series]
     fig, ax = plt.subplots(len(rows), 1, figsize=(8, 2.8 * len(rows)), sharex=True, squeeze=False)
@@ -286,10 +281,7 @@ def _guidance_errors_figure(t: np.ndarray, series: Mapping[str, np.ndarray], pat
         a.grid(alpha=0.3)
     ax[-1, 0].set_xlabel("time [s]")
     ax[0, 0].set_title("Guidance: tip distance to the path / obstacle clearance")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def make_figures(bc: BagColumns, rc: ResolvedRun, extra: Mapping[str, Any], outdir: Path

@@ -17,7 +17,8 @@ from .arm import Arm
 from .config import ControllerParams, RigConfig
 
 
-def _plt():
+def pyplot():
+    """matplotlib.pyplot on the non-interactive Agg backend (no display needed)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -26,10 +27,18 @@ def _plt():
     return plt
 
 
+def save(fig, path: Path) -> Path:
+    """Lay out, write as PNG (110 dpi) and close a figure; returns ``path``."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    pyplot().close(fig)
+    return path
+
+
 def coordination_figure(t: np.ndarray, d: Mapping[str, np.ndarray], cp: ControllerParams,
                         model: RigConfig, path: Path) -> Path:
     """Figs. 6–7 analog: per DoF, force tracking (top) and velocity coordination (bottom)."""
-    plt = _plt()
+    plt = pyplot()
     arm = Arm(model.arm, model.motor)
     G = np.array([arm.G_f(a, b) for a, b in zip(d["theta"], d["x"], strict=True)])
     fig, ax = plt.subplots(2, 2, figsize=(11, 6.5), sharex=True)
@@ -50,16 +59,13 @@ def coordination_figure(t: np.ndarray, d: Mapping[str, np.ndarray], cp: Controll
         ax[1, i].legend(loc="best", fontsize=8)
         for a in ax[:, i]:
             a.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def passivity_figure(t: np.ndarray, d: Mapping[str, np.ndarray], cp: ControllerParams,
                      model: RigConfig, path: Path) -> Path:
     """Passivity (57) over time: supply integral, −c², storage W_total (56)."""
-    plt = _plt()
+    plt = pyplot()
     ps = storage_and_supply(t, d, cp, model)
     fig, ax = plt.subplots(figsize=(8, 4))
     ax.plot(t, ps["supply"], label="∫ V_Lᵀ[(ρ+1)F_h + F_env] dt")
@@ -70,10 +76,7 @@ def passivity_figure(t: np.ndarray, d: Mapping[str, np.ndarray], cp: ControllerP
     ax.set_title("Energetic passivity (57)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def tip_path_figure(t: np.ndarray, d: Mapping[str, np.ndarray], path: Path,
@@ -81,7 +84,7 @@ def tip_path_figure(t: np.ndarray, d: Mapping[str, np.ndarray], path: Path,
                     obstacles: list[tuple[float, float, float]] = (),
                     title: str = "Tip path") -> Path:
     """Figs. 8 and 10 analog: the tip path in Cartesian coordinates with the guide and obstacles."""
-    plt = _plt()
+    plt = pyplot()
     X = d["x"] * np.cos(d["theta"])
     Y = d["x"] * np.sin(d["theta"])
     fig, ax = plt.subplots(figsize=(6, 6))
@@ -100,15 +103,12 @@ def tip_path_figure(t: np.ndarray, d: Mapping[str, np.ndarray], path: Path,
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def pvfc_velocity_figure(t: np.ndarray, d: Mapping[str, np.ndarray], path: Path) -> Path:
     """Fig. 9 analog: actual velocity against the scaled desired velocity β V̄, per coordinate."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
     beta = d.get("guide_beta_track", np.ones_like(t))
     rows = (("Pitch [rad/s]", "ctrl_V_L_0", "guide_V_0"), ("Reach [m/s]", "ctrl_V_L_1", "guide_V_1"),
@@ -123,10 +123,7 @@ def pvfc_velocity_figure(t: np.ndarray, d: Mapping[str, np.ndarray], path: Path)
         a.legend(fontsize=8)
     ax[-1].set_xlabel("time [s]")
     ax[0].set_title("PVFC: actual vs scaled desired velocity")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def all_figures(t: np.ndarray, d: Mapping[str, np.ndarray], cp: ControllerParams, model: RigConfig,
