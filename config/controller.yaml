@@ -2,6 +2,7 @@
 /**:
   ros__parameters:
     controller:
+      kind: scenario                 # scenario = scenario.sim.controller; passive | baseline | none
       rho: 7.0                       # paper: rendered gain rho + 1 = 8
       M_v: [10.0, 0.0, 0.0, 15.0]    # kg*m^2, kg (parameters.md: diag(3, 6); see docs/design.md)
       shape_gain: [12.0, 0.0, 0.0, 22.5]   # ≈ M_E x 6 1/s

@@ -36,14 +36,11 @@ from hpa_core.config import (
     scenario_from_tree,
 )
 from hpa_core.params import ConfigError
-from hpa_core.setup_run import RunConfig, default_files
+from hpa_core.setup_run import RunConfig, controller_kind, default_files
 
 from .node_params import bag_parameters
 
-__all__ = ["ResolvedRun", "resolve", "parse_override", "controller_params_yaml", "NODE_ONLY"]
-
-#: node-only keys under ``controller.`` that the core's controller schema does not know
-NODE_ONLY = ("kind",)
+__all__ = ["ResolvedRun", "resolve", "parse_override", "controller_params_yaml"]
 PLANT, CONTROLLER, GUIDANCE = "plant", "controller", "guidance"
 
 
@@ -197,15 +194,8 @@ def resolve(bag: Any = None, *, scenario: str | Path | None = None,
         _set_dotted(tree, name, value)
         source += f" + {name}:={value!r}"
     core = copy.deepcopy(tree)
-    ctrl_sec = core.get("controller") or {}
-    kind = str(ctrl_sec.get("kind", "scenario"))
-    for k in NODE_ONLY:
-        ctrl_sec.pop(k, None)
     run = RunConfig(rig_from_tree(core), scenario_from_tree(core), controller_from_tree(core), core)
-    if kind == "scenario":
-        kind = run.scenario.sim.controller
-    if kind not in ("passive", "baseline", "none"):
-        raise ConfigError("controller.kind", f"unknown controller kind {kind!r}")
+    kind = controller_kind(run.controller, run.scenario)
     mode = (tree.get("timing") or {}).get("mode")
     guidance = None
     if "guidance" in core:

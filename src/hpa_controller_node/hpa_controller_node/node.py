@@ -61,8 +61,8 @@ from hpa_ros import sections
 SECTIONS = [
     sections.rig(read_only=True),       # the controller's model of the rig
     sections.scenario(read_only=True),  # control rate, sim.controller, sim.guidance
-    sections.controller(read_only=lambda n: n == "controller.watchdog_timeout"),
-    sections.controller_kind(),
+    sections.controller(read_only=lambda n: n in ("controller.watchdog_timeout",
+                                                  "controller.kind")),
     sections.timing(),
 ]
 

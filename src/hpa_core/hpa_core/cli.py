@@ -11,7 +11,7 @@ import numpy as np
 
 from .analysis import guidance_metrics, summary
 from .params import ConfigError
-from .setup_run import load_run, make_controller, make_guidance
+from .setup_run import controller_kind, load_run, make_controller, make_guidance
 from .simulator import simulate
 
 
@@ -51,7 +51,7 @@ def sim_main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     res = simulate(run.rig, run.scenario, ctrl, guide, duration=a.duration)
     wall = time.perf_counter() - t0
-    kind = a.controller or run.scenario.sim.controller
+    kind = a.controller or controller_kind(run.controller, run.scenario)
     out: dict[str, object] = {"scenario": run.scenario.name, "controller": kind,
                               "samples": len(res.t), "wall_time_s": round(wall, 3),
                               "real_time_factor": round(float(res.t[-1] + res.meta["dt"]) / wall, 2)}

@@ -435,6 +435,9 @@ class ControllerParams:
     gravity_compensation: bool = param("-", "add G(q) to w (32) so the person feels no gravity")
     pd_filter_tau: float = param("s", "time constant of the filtered numerical derivative of "
                                  "the desired pressures", 0, 1)
+    kind: str = param("-", "which controller: scenario = scenario.sim.controller, passive (the "
+                      "paper's), baseline (direct force), none (zero flow)",
+                      choices=("scenario", "passive", "baseline", "none"), default="scenario")
     limit_virtual_speed: bool = param(
         "-", "anti-windup: clip the virtual velocity to what the flow devices can deliver "
         "(Q_max / (A_1 J_A) and Q_rated r_m / D_m of the controller's model)", default=True)

@@ -61,10 +61,15 @@ def load_run(scenario: str | Path, extra: Sequence[str | Path] = ()) -> RunConfi
     return RunConfig(rig_from_tree(tree), scenario_from_tree(tree), controller_from_tree(tree), tree)
 
 
+def controller_kind(controller: ControllerParams, scenario: ScenarioConfig) -> str:
+    """The effective controller: ``controller.kind``, or ``scenario.sim.controller``."""
+    return scenario.sim.controller if controller.kind == "scenario" else controller.kind
+
+
 def make_controller(run: RunConfig, kind: str | None = None, model: RigConfig | None = None,
                     compute_storage: bool = True) -> Any:
-    """The controller named by ``kind`` (default ``scenario.sim.controller``), or None."""
-    kind = kind or run.scenario.sim.controller
+    """The controller named by ``kind`` (default :func:`controller_kind`), or None."""
+    kind = kind or controller_kind(run.controller, run.scenario)
     dt = 1.0 / run.scenario.sim.control_rate
     model = model or run.rig
     if kind == "passive":

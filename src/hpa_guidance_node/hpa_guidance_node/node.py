@@ -72,7 +72,6 @@ SECTIONS = [
     sections.rig(read_only=True),
     sections.scenario(read_only=True),
     sections.controller(read_only=True),
-    sections.controller_kind(),
     sections.guidance(),
     sections.guidance_node(),
     sections.timing(),

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 from hpa_core.params import param
 
-__all__ = ["TimingParams", "PlantNodeParams", "ControllerNodeParams", "GuidanceNodeParams",
+__all__ = ["TimingParams", "PlantNodeParams", "GuidanceNodeParams",
            "TIMING_MODES"]
 
 TIMING_MODES = ("realtime", "lockstep")
@@ -67,16 +67,6 @@ class PlantNodeParams:
 
 
 @dataclass(frozen=True)
-class ControllerNodeParams:
-    """Controller node settings (``controller.kind``; the gains are ``controller.*``)."""
-
-    kind: str = param(
-        "-", "which controller: scenario = scenario.sim.controller, passive (the paper's), "
-        "baseline (direct force), none (zero flow)",
-        choices=("scenario", "passive", "baseline", "none"), default="scenario")
-
-
-@dataclass(frozen=True)
 class GuidanceNodeParams:
     """Guidance node settings (``guidance_node.*``)."""
 
@@ -92,8 +82,6 @@ def node_sections() -> list[tuple[str, type, str]]:
     """(title, schema class, dotted prefix) of the node-only parameter sections."""
     return [("`timing.*` (every node)", TimingParams, "timing."),
             ("`plant.*` (hpa-plant)", PlantNodeParams, "plant."),
-            ("`controller.kind` (hpa-controller, hpa-guidance)", ControllerNodeParams,
-             "controller."),
             ("`guidance_node.*` (hpa-guidance)", GuidanceNodeParams, "guidance_node.")]
 
 

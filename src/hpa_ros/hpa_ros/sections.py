@@ -19,9 +19,9 @@ from hpa_core.config import (
 )
 
 from .parameters import Section
-from .schema import ControllerNodeParams, GuidanceNodeParams, PlantNodeParams, TimingParams
+from .schema import GuidanceNodeParams, PlantNodeParams, TimingParams
 
-__all__ = ["rig", "scenario", "controller", "controller_kind", "timing", "plant", "guidance",
+__all__ = ["rig", "scenario", "controller", "timing", "plant", "guidance",
            "guidance_node", "prefix_in", "effective_controller_kind"]
 
 
@@ -44,11 +44,6 @@ def controller(read_only: bool | Callable[[str], bool] = False) -> Section:
     """The controller gains (``controller.*``)."""
     return Section("controller", ControllerParams, "controller.", controller_from_tree,
                    read_only)
-
-
-def controller_kind() -> Section:
-    """``controller.kind`` (node-only, read-only)."""
-    return Section("controller_kind", ControllerNodeParams, "controller.", read_only=True)
 
 
 def timing() -> Section:
@@ -75,11 +70,12 @@ def guidance(read_only: bool | Callable[[str], bool] = False) -> Section:
 def effective_controller_kind(params: Any) -> str:
     """The effective controller kind: ``controller.kind``, or ``scenario.sim.controller``.
 
-    ``params`` is a :class:`hpa_ros.parameters.NodeParameters` with the ``controller_kind``
-    and ``scenario`` sections.
+    ``params`` is a :class:`hpa_ros.parameters.NodeParameters` with the ``controller`` and
+    ``scenario`` sections.
     """
-    kind = params["controller_kind"].kind
-    return params["scenario"].sim.controller if kind == "scenario" else kind
+    from hpa_core.setup_run import controller_kind
+
+    return controller_kind(params["controller"], params["scenario"])
 
 
 def guidance_node() -> Section:
