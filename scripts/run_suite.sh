@@ -211,7 +211,8 @@ if [ "$NO_PLANT" = 1 ]; then
   exit "$RC"
 fi
 EXE="$(find_exe hpa-plant hpa_plant_node)" || { echo "run_suite: hpa-plant not found" >&2; cleanup; exit 1; }
-start plant "$EXE" "${ROS_ARGS[@]}" -p "plant.wait_subscribers:=$SUBS"
+start plant "$EXE" "${ROS_ARGS[@]}" -p "plant.wait_subscribers:=$SUBS" \
+  -p "plant.wait_truth_subscribers:=$RECORDING"
 PLANT_PID="${PIDS[$(( ${#PIDS[@]} - 1 ))]}"
 wait_ready plant "hpa-plant: ready"
 

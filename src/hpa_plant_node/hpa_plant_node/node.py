@@ -243,10 +243,13 @@ class PlantNode(HpaNode):
 
     # ------------------------------------------------------------------ start, lock-step
     def _peers_present(self) -> bool:
-        need = self.params["plant"].wait_subscribers
+        opts = self.params["plant"]
+        need = opts.wait_subscribers
         pubs = (self.pub_js, self.pub_pr, self.pub_wr)
+        truth_ok = (self.pub_truth is None
+                    or self.pub_truth.get_subscription_count() >= opts.wait_truth_subscribers)
         return need == 0 or (min(p.get_subscription_count() for p in pubs) >= need
-                             and self.sub_cmd.get_publisher_count() >= 1)
+                             and self.sub_cmd.get_publisher_count() >= 1 and truth_ok)
 
     def _poll(self) -> None:
         """Start once the peers are matched; in lock-step, re-send a sample left unanswered."""

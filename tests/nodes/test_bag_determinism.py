@@ -1,0 +1,38 @@
+"""Two lock-step runs of the same scenario record identical bag contents (issue: node suite).
+
+Every data topic's messages (serialized CDR bytes, in order) must be equal between the runs.
+Excluded: /diagnostics and /rosout (wall-clock rates and timings), /hpa/markers (latched,
+published on a marker schedule) and /clock (the recorder may see a different subset of the
+keep-last-1 clock stream). Log times are not compared: they are receive times.
+"""
+
+from __future__ import annotations
+
+from hpa_bag.reader import read_raw_messages
+
+from .conftest import ROOT
+
+DATA_TOPICS = ("/hpa/joint_states", "/hpa/pressures", "/hpa/handle_wrench", "/hpa/flow_command",
+               "/hpa/controller_state", "/hpa/sim/ground_truth")
+
+
+def record(procs, tmp_path, name):
+    bag = tmp_path / name
+    p = procs.start(name, ["bash", str(ROOT / "scripts/run_suite.sh"), "amplify_sine",
+                           "--domain", procs.env["ROS_DOMAIN_ID"], "--record", str(bag),
+                           "--logs", str(procs.log_dir / name),
+                           "--", "-p", "scenario.sim.duration:=0.4"])
+    assert p.wait(timeout=180) == 0, p.stderr()
+    out: dict[str, list[bytes]] = {}
+    for m in read_raw_messages(bag, topics=DATA_TOPICS):
+        out.setdefault(m.topic, []).append(bytes(m.data))
+    return out
+
+
+def test_two_lockstep_runs_record_identical_bags(procs, tmp_path):
+    a = record(procs, tmp_path, "run_a")
+    b = record(procs, tmp_path, "run_b")
+    assert set(a) == set(DATA_TOPICS), sorted(a)
+    for topic in DATA_TOPICS:
+        assert len(a[topic]) == 400, (topic, len(a[topic]))
+        assert a[topic] == b[topic], topic
