@@ -207,3 +207,20 @@ def test_virtual_speed_limit_prevents_windup_at_the_stop(amplify_run):
     v_max = run.rig.transformer.Q_max / (run.rig.cylinder.A_1 * 0.12)  # J_A ≥ 0.12 m/rad
     assert peaks[True] <= v_max
     assert peaks[False] > 2 * peaks[True]
+
+
+def test_reset_restarts_from_the_next_sample(amplify_run):
+    """After reset() (the node calls it when samples resume after a watchdog gap) the virtual
+    inertia starts at the measured state and the adaptation and Ṗ_d filter are cleared."""
+    from hpa_core.sensors import Measurement
+
+    ctrl = make_controller(amplify_run)
+    m0 = Measurement(0.0, (0.0, 0.6), (0.0, 0.0), (8e5, 3e5, 3.6e6, 3.6e6), (1.0, 0.0))
+    for _ in range(50):
+        ctrl.step(m0)
+    assert ctrl.qd_v != (0.0, 0.0) and ctrl.F_E1_hat != (0.0, 0.0)
+    m1 = Measurement(0.5, (0.2, 0.7), (0.3, -0.1), (9e5, 3e5, 3.0e6, 4.0e6), (0.0, 0.0))
+    ctrl.reset()
+    out = ctrl.step(m1)
+    assert out.qd_v == (0.3, -0.1) and out.V_E == (0.0, 0.0)
+    assert out.F_E1_hat == (0.0, 0.0) and out.Pd_dot == (0.0, 0.0)

@@ -65,8 +65,10 @@ def energy_bookkeeping(res, cp):
       recomputed from the logged plant state with the plant's own model) and ``W_abs``, the
       same with the absolute value of every term (the energy throughput);
     - ``port`` = ∫ −V_Lᵀ F_guide dt with the V_L the guidance used (rectangle rule, as the
-      controller integrates); ``port_pvfc`` = ∫ −V_Lᵀ F_PVFC dt; ``port_oa_q`` = ∫ −q̇ᵀ F_OA dt
-      with the plant's q̇ (trapezoid); ``coord`` = ∫ (q̇ − V_L)ᵀ F_OA dt, the part of
+      controller integrates); ``port_ctrl`` the same with the controller's V_L of the sample
+      at which F_guide is applied (one sample newer); ``port_pvfc`` = ∫ −V_Lᵀ F_PVFC dt;
+      ``port_oa_q`` = ∫ −q̇ᵀ F_OA dt with the plant's q̇ (trapezoid);
+      ``coord`` = ∫ (q̇ − V_L)ᵀ F_OA dt, the part of
       ``port`` that is due to the coordination error V_E (q̇ − V_L = φ V_E).
     """
     d, t = res.data, res.t
@@ -101,6 +103,7 @@ def energy_bookkeeping(res, cp):
         "E_L": EL, "W_g": EL + storage, "storage": storage,
         "W_ext": cumint(sum(powers), dt), "W_abs": cumint(sum(np.abs(p) for p in powers), dt),
         "port": cumint(-np.sum(VLg * Fg, axis=1), dt),
+        "port_ctrl": cumint(-np.sum(VL * Fg, axis=1), dt),
         "port_pvfc": cumint(-np.sum(VLg * Fp, axis=1), dt),
         "port_oa_q": trapz_cum(-np.sum(qd * Fo, axis=1), dt),
         "coord": cumint(np.sum((qd - VLg) * Fo, axis=1), dt),
@@ -180,7 +183,10 @@ def test_guidance_port_is_passive_in_closed_loop(circle):
     """(12): ∫ −V_Lᵀ F_guide dt ≥ −c_g², c_g² = ½M_F q̇_F(0)² + U_oa(0) (the initial storage).
 
     With PVFC alone the flywheel update is exactly energy-consistent (see guidance.py), so the
-    port integral equals the change of storage to rounding.
+    port integral with the V_L the guidance used equals the change of storage to rounding.
+    The guidance sees the controller's V_L of the previous sample, the controller applies
+    F_guide with the current one: with the applied V_L the port integral matches the storage
+    change within 2 % of the energy that went through the port (measured 0.4 %).
     """
     run, res, g, cp = circle
     e = energy_bookkeeping(res, cp)
@@ -188,6 +194,11 @@ def test_guidance_port_is_passive_in_closed_loop(circle):
     assert c2 > 0.0
     assert np.min(e["port"] + c2) >= 0.0
     np.testing.assert_allclose(e["port"], e["storage"] - c2, atol=1e-9 * c2)
+    # the port as the machine actually experiences it (controller's V_L): passive too
+    assert np.min(e["port_ctrl"] + c2) >= 0.0
+    through = np.sum(np.abs(np.diff(e["port_ctrl"])))
+    assert through > 0.1
+    assert np.max(np.abs(e["port_ctrl"] - (e["storage"] - c2))) < 0.02 * through
 
 
 def test_total_guidance_energy_changes_only_by_external_work(circle):

@@ -212,6 +212,11 @@ class ControllerNode(HpaNode):
             state_msg = None
             flow = flow_command(stamp, 0.0, 0.0)
         else:
+            if self.tripped:
+                # the machine moved under zero flow while no samples came: the virtual
+                # inertia, F_E1_hat and the P_d derivative filter are stale; start afresh
+                # from this sample (q_v = q, q̇_v = q̇) instead of integrating across the gap
+                self.ctrl.reset()
             out = self.ctrl.step(meas, F_guide)
             state_msg = controller_state(stamp, out.flat())
             flow = flow_command(stamp, out.Q_theta, out.Q_x)

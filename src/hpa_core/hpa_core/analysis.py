@@ -82,11 +82,12 @@ def storage_and_supply(t: np.ndarray, d: Mapping[str, np.ndarray], cp: Controlle
     - ``supply``: S(t) = ∫₀ᵗ V_Lᵀ[(ρ+1) F_human + F_env] dτ [J] (true forces, the
       controller's V_L; rectangle rule at the samples);
     - ``W_total``: W (30) incl. the adaptation term with F̃_E1 = F̂_E1 − φᵀF_env, plus
-      ½V_LᵀM_L V_L, the flywheel ½M_F q̇_F² and U_oa when logged (``guide_*``), plus V_G
-      without gravity compensation [J];
+      ½V_LᵀM_L V_L, the flywheel ½M_F q̇_F² and U_oa when logged (``guide_*``), plus
+      V_G − min V_G over the travel without gravity compensation (so W_total ≥ 0 and
+      c² = W_total(0) bounds what the machine can return) [J];
     - ``margin``: S(t) + c² with c² = W_total(0): (57) requires margin ≥ 0;
-    - ``dissipation``: S(t) − (W_total(t) − W_total(0)) + ∫ V_Lᵀ F_guide,ext: the energy the
-      closed loop dissipated, ≥ 0 up to discretisation for a passive loop.
+    - ``dissipation``: S(t) − (W_total(t) − W_total(0)): the energy the closed loop
+      dissipated, ≥ 0 up to discretisation for a passive loop.
     """
     arm = Arm(model.arm, model.motor)
     Mv = cp.M_v
@@ -99,8 +100,9 @@ def storage_and_supply(t: np.ndarray, d: Mapping[str, np.ndarray], cp: Controlle
     supply = np.concatenate([[0.0], np.cumsum(power[:-1]) * dt])
     W_total = np.zeros(n)
     th, x = d["theta"], d["x"]
-    if "ctrl_theta_meas" in d:  # pragma: no cover - reserved for bag columns
-        th, x = d["ctrl_theta_meas"], d["ctrl_x_meas"]
+    a = model.arm
+    V_G_min = min(arm.V_G_f(float(p), float(r)) for p in np.linspace(a.theta_min, a.theta_max, 21)
+                  for r in np.linspace(a.x_min, a.x_max, 21))
     for k in range(n):
         m11, _, _, m22 = arm.M_f(float(th[k]), float(x[k]))
         ML = (m11 + Mv[0], Mv[1], Mv[2], m22 + Mv[3])
@@ -116,7 +118,7 @@ def storage_and_supply(t: np.ndarray, d: Mapping[str, np.ndarray], cp: Controlle
         kin = 0.5 * (v[0] * (ML[0] * v[0] + ML[1] * v[1]) + v[1] * (ML[2] * v[0] + ML[3] * v[1]))
         W_total[k] = (d["ctrl_W"][k] + (Ft[0] ** 2 + Ft[1] ** 2) / (2.0 * cp.sigma) + kin)
         if not cp.gravity_compensation:
-            W_total[k] += arm.V_G_f(float(th[k]), float(x[k]))
+            W_total[k] += arm.V_G_f(float(th[k]), float(x[k])) - V_G_min
     if "guide_flywheel_energy" in d:
         W_total = W_total + d["guide_flywheel_energy"]
     if "guide_U_oa" in d:
@@ -132,13 +134,14 @@ def storage_and_supply(t: np.ndarray, d: Mapping[str, np.ndarray], cp: Controlle
 
 
 def guidance_metrics(t: np.ndarray, d: Mapping[str, np.ndarray],
-                     circle: tuple[float, float, float] | None = None, settle: float = 5.0
-                     ) -> dict[str, float]:
+                     circle: tuple[float, float, float] | None = None,
+                     settle: float | None = None) -> dict[str, float]:
     """PVFC and obstacle figures (Figs. 8–10): velocity errors against β V̄, path and clearance.
 
     ``pvfc_velocity_error_{0,1,F}``: RMS of V_L − β V and q̇_F − β V_F [rad/s, m/s, rad/s];
-    ``radial_error_{rms,max}``: | |tip − c| − R | after ``settle`` seconds when a circle is
-    given [m]; ``min_obstacle_clearance``: smallest clearance to any obstacle boundary [m].
+    ``radial_error_{rms,max}``: | |tip − c| − R | after ``settle`` seconds (default 5 s, or
+    half the run when it is shorter) when a circle is given [m];
+    ``min_obstacle_clearance``: smallest clearance to any obstacle boundary [m].
     Needs the ``guide_*`` columns (GuidanceOutput.flat()) and ``ctrl_V_L_*``.
     """
     out: dict[str, float] = {}
@@ -151,7 +154,9 @@ def guidance_metrics(t: np.ndarray, d: Mapping[str, np.ndarray],
     if circle is not None:
         cx, cy, R = circle
         X, Y = d["x"] * np.cos(d["theta"]), d["x"] * np.sin(d["theta"])
-        sel = t >= min(settle, float(t[-1]))
+        if settle is None:
+            settle = min(5.0, 0.5 * float(t[-1] - t[0]))
+        sel = t >= t[0] + settle
         e = np.abs(np.hypot(X[sel] - cx, Y[sel] - cy) - R)
         out["radial_error_rms"] = rms(e)
         out["radial_error_max"] = float(np.max(e))
