@@ -15,8 +15,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .arm import Arm
+from .arm import Arm, mtv2, quad2
 from .config import ControllerParams, RigConfig
+from .decomposition import decompose_f
 
 
 def rms(v: np.ndarray) -> float:
@@ -103,19 +104,13 @@ def storage_and_supply(t: np.ndarray, d: Mapping[str, np.ndarray], cp: Controlle
     a = model.arm
     V_G_min = min(arm.V_G_f(float(p), float(r)) for p in np.linspace(a.theta_min, a.theta_max, 21)
                   for r in np.linspace(a.x_min, a.x_max, 21))
+    zero = (0.0, 0.0, 0.0, 0.0)
     for k in range(n):
-        m11, _, _, m22 = arm.M_f(float(th[k]), float(x[k]))
-        ML = (m11 + Mv[0], Mv[1], Mv[2], m22 + Mv[3])
-        S = ML
-        det = S[0] * S[3] - S[1] * S[2]
-        # φ = (M_p+M_v)⁻¹ M_v ; F_E1 = φᵀ F_env
-        Si = (S[3] / det, -S[1] / det, -S[2] / det, S[0] / det)
-        phi = (Si[0] * Mv[0] + Si[1] * Mv[2], Si[0] * Mv[1] + Si[1] * Mv[3],
-               Si[2] * Mv[0] + Si[3] * Mv[2], Si[2] * Mv[1] + Si[3] * Mv[3])
-        FE1 = (phi[0] * Fe[k, 0] + phi[2] * Fe[k, 1], phi[1] * Fe[k, 0] + phi[3] * Fe[k, 1])
+        # M_L and φ as the controller forms them (16)-(18); F_E1 = φᵀ F_env (22)
+        dec = decompose_f(arm.M_f(float(th[k]), float(x[k])), zero, zero, Mv)
+        FE1 = mtv2(dec.phi, (float(Fe[k, 0]), float(Fe[k, 1])))
         Ft = (d["ctrl_F_E1_hat_0"][k] - FE1[0], d["ctrl_F_E1_hat_1"][k] - FE1[1])
-        v = VL[k]
-        kin = 0.5 * (v[0] * (ML[0] * v[0] + ML[1] * v[1]) + v[1] * (ML[2] * v[0] + ML[3] * v[1]))
+        kin = 0.5 * quad2(dec.M_L, (float(VL[k, 0]), float(VL[k, 1])))
         W_total[k] = (d["ctrl_W"][k] + (Ft[0] ** 2 + Ft[1] ** 2) / (2.0 * cp.sigma) + kin)
         if not cp.gravity_compensation:
             W_total[k] += arm.V_G_f(float(th[k]), float(x[k])) - V_G_min

@@ -152,6 +152,11 @@ def mv2(m: Mat2, v: Vec2) -> Vec2:
     return (m[0] * v[0] + m[1] * v[1], m[2] * v[0] + m[3] * v[1])
 
 
+def quad2(m: Mat2, v: Vec2) -> float:
+    """Quadratic form vᵀ m v."""
+    return v[0] * (m[0] * v[0] + m[1] * v[1]) + v[1] * (m[2] * v[0] + m[3] * v[1])
+
+
 def mtv2(m: Mat2, v: Vec2) -> Vec2:
     """mᵀ v."""
     return (m[0] * v[0] + m[2] * v[1], m[1] * v[0] + m[3] * v[1])

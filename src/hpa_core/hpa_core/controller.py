@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .actuators import Actuators
-from .arm import Arm, inv2, mtv2, mv2
+from .arm import Arm, inv2, mtv2, mv2, quad2
 from .config import ControllerParams, RigConfig
 from .decomposition import F_E2_f, decompose_f, locked_shape_f
 from .fluid import Fluid, beta_scalar
@@ -70,10 +70,6 @@ class ControllerOutput:
     def flat(self) -> dict[str, float]:
         """Flat mapping ``name -> value`` with ``_0``/``_1`` suffixes for pairs."""
         return flat_fields(self)
-
-
-def _sym_quad(M: tuple[float, float, float, float], v: Vec2) -> float:
-    return v[0] * (M[0] * v[0] + M[1] * v[1]) + v[1] * (M[2] * v[0] + M[3] * v[1])
 
 
 class _Common:
@@ -192,7 +188,7 @@ class VirtualCoordinationController(_Common):
         F_ad = (-cel[0] - lam[0] - self.F_E1_hat[0] - F_E2[0],
                 -cel[1] - lam[1] - self.F_E1_hat[1] - F_E2[1])
         Q_th, Q_x, Pd, Pt, Pdd, V1 = self._pressure_loop(th, F_ad, P, self.qd_v[0], self.qd_v[1])
-        W_shape = 0.5 * _sym_quad(d.M_E, V_E)
+        W_shape = 0.5 * quad2(d.M_E, V_E)
         W_fluid = self._fluid_storage(Pd, Pt, V1, 0.5 * (P[2] + P[3]))
         out = ControllerOutput(
             t=m.t, Q_theta=Q_th, Q_x=Q_x, q_v=self.q_v, qd_v=self.qd_v, V_L=V_L, V_E=V_E,

@@ -9,7 +9,6 @@ All pressures are gauge [Pa]. Functions accept floats or numpy arrays (broadcast
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -56,14 +55,8 @@ class Fluid:
         if fp.model == "constant":
             return fp.beta_const + 0.0 * p
         if isinstance(p, float | int):
-            pa = fp.p_atm
-            pabs = max(pa + p, fp.p_vapor_abs)
-            z = (pa / pabs) ** (1.0 / fp.n)
-            return fp.E_l * (1.0 + fp.alpha * z) / (1.0 + fp.alpha * z * fp.E_l / (fp.n * pabs))
-        p = np.asarray(p, dtype=float)
-        pabs = np.maximum(fp.p_atm + p, fp.p_vapor_abs)
-        z = (fp.p_atm / pabs) ** (1.0 / fp.n)
-        return fp.E_l * (1.0 + fp.alpha * z) / (1.0 + fp.alpha * z * fp.E_l / (fp.n * pabs))
+            return _entrained_air(max(fp.p_atm + p, fp.p_vapor_abs), fp)
+        return _entrained_air(np.maximum(fp.p_atm + np.asarray(p, dtype=float), fp.p_vapor_abs), fp)
 
     def psi(self, p: ArrayLike, p0: ArrayLike = 0.0) -> np.ndarray:
         """ψ(p) − ψ(p0) = ∫_{p0}^{p} dr / β(r) [-] (equations.md §3.2)."""
@@ -159,6 +152,12 @@ def natural_storage_constant(beta: float, P_tilde: ArrayLike) -> np.ndarray:
     return beta * np.expm1(P_tilde / beta) - P_tilde
 
 
+def _entrained_air(pabs: ArrayLike, fp: FluidParams) -> ArrayLike:
+    """The entrained-air β at ABSOLUTE pressure ``pabs`` (already floored) [Pa]; floats or arrays."""
+    z = (fp.p_atm / pabs) ** (1.0 / fp.n)
+    return fp.E_l * (1.0 + fp.alpha * z) / (1.0 + fp.alpha * z * fp.E_l / (fp.n * pabs))
+
+
 def beta_scalar(params: FluidParams) -> Callable[[float], float]:
     """A fast scalar β(p) closure for the integrator hot path (plain floats)."""
     if params.model == "constant":
@@ -168,14 +167,10 @@ def beta_scalar(params: FluidParams) -> Callable[[float], float]:
             return b
 
         return beta_c
-    E_l, alpha, n, pa, pv = params.E_l, params.alpha, params.n, params.p_atm, params.p_vapor_abs
-    inv_n = 1.0 / n
+    pa, pv = params.p_atm, params.p_vapor_abs
 
     def beta_air(p: float) -> float:
         pabs = pa + p
-        if pabs < pv:
-            pabs = pv
-        z = math.pow(pa / pabs, inv_n)
-        return E_l * (1.0 + alpha * z) / (1.0 + alpha * z * E_l / (n * pabs))
+        return _entrained_air(pabs if pabs > pv else pv, params)
 
     return beta_air

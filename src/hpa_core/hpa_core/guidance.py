@@ -43,7 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .arm import Arm, Mat2, Vec2, mv2
+from .arm import Arm, Mat2, Vec2, mv2, quad2
 from .config import ControllerParams, RigConfig
 from .fields import VelocityField, field_from_params
 from .guidance_config import GuidanceParams
@@ -148,10 +148,6 @@ def flywheel_speed(E_bar: float, M_F: float, e_V: float) -> float:
     return math.sqrt(max(2.0 / M_F * (E_bar - e_V), VF2_FLOOR * 2.0 * E_bar / M_F))
 
 
-def _quad(M: Mat2, v: Vec2) -> float:
-    return v[0] * (M[0] * v[0] + M[1] * v[1]) + v[1] * (M[2] * v[0] + M[3] * v[1])
-
-
 def max_field_energy(field: VelocityField, arm: Arm, M_v: Mat2, theta_range: Vec2,
                      x_range: Vec2, n: int) -> tuple[float, Vec2]:
     """The largest ½ V(q)ᵀ M_L(q) V(q) over an n × n grid of the joint box, and where it is.
@@ -181,7 +177,7 @@ def max_field_energy(field: VelocityField, arm: Arm, M_v: Mat2, theta_range: Vec
             th_f, x_f = float(th), float(x)
             Mp = arm.M_f(th_f, x_f)
             ML = (Mp[0] + M_v[0], Mp[1] + M_v[1], Mp[2] + M_v[2], Mp[3] + M_v[3])
-            e = 0.5 * _quad(ML, field.V_f(th_f, x_f))
+            e = 0.5 * quad2(ML, field.V_f(th_f, x_f))
             if e > best:
                 best, where = e, (th_f, x_f)
     return best, where
@@ -262,7 +258,7 @@ class PVFC:
         MVd = mv2(ML, Vd)
         e_V = 0.5 * (V[0] * MV[0] + V[1] * MV[1])
         Md = self.arm.Mdot_f(theta, x, theta_d, x_d)
-        de_V = V[0] * MVd[0] + V[1] * MVd[1] + 0.5 * _quad(Md, V)
+        de_V = V[0] * MVd[0] + V[1] * MVd[1] + 0.5 * quad2(Md, V)
         M_F, E = self.M_F, self.E_bar
         vf2 = 2.0 / M_F * (E - e_V)
         floor = VF2_FLOOR * 2.0 * E / M_F
