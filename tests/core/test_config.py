@@ -54,6 +54,7 @@ def base_tree():
         ("fluid.model", "magic", "must be one of"),
         ("friction.enabled", "yes", "true/false"),
         ("arm.x_max", 0.3, "greater than x_min"),
+        ("cylinder.theta_0", 0.3, "J_A > 0"),
         ("controller.M_v", [3.0, 0.0, 0.0, -6.0], "positive definite"),
         ("controller.M_v", [3.0, 1.0, 0.0, 6.0], "symmetric"),
         ("controller.shape_gain", [1.0, 2.0, 2.0, 1.0], "positive definite"),

@@ -181,6 +181,15 @@ class RigConfig:
     stops: StopParams
     sensors: SensorParams
 
+    def validate(self, prefix: str) -> None:
+        """The cylinder must push the pitch the same way over the whole travel: J_A > 0."""
+        th0 = self.cylinder.theta_0
+        if not (self.arm.theta_min + th0 > 0.0 and self.arm.theta_max + th0 < math.pi):
+            raise ConfigError(prefix + "cylinder.theta_0",
+                              f"theta + theta_0 must stay in (0, pi) over the pitch travel "
+                              f"[{self.arm.theta_min}, {self.arm.theta_max}] rad (J_A > 0), got "
+                              f"theta_0 = {th0}")
+
 
 # --------------------------------------------------------------------------- scenario ------
 PROFILE_KINDS = ("none", "constant", "step", "sine", "chirp", "multisine")
