@@ -310,3 +310,18 @@ def test_field_from_params(kind):
     assert np.all(np.isfinite(f.V(np.array([0.1, 0.7]))))
     obs = obstacles_from_params(p)
     assert len(obs.obstacles) == 1 and obs.obstacles[0].strength == 40.0
+
+
+def test_path_points_lie_on_the_fields_limit_cycle():
+    """Each field's path_points is where its tip velocity is tangential (no radial pull)."""
+    import numpy as _np
+    from hpa_core.fields import CircleField, EllipseField, PolylineField
+
+    for f in (CircleField((0.6, 0.1), 0.1, 0.1, 3.0), EllipseField((0.6, 0.1), (0.1, 0.05), 0.3, 0.1, 3.0),
+              PolylineField([0.5, 0.0, 0.7, 0.0, 0.7, 0.2, 0.5, 0.2], 0.02, 0.1, 3.0)):
+        pts = f.path_points(40)
+        assert pts.shape == (40, 2)
+        for X, Y in pts[::4]:
+            v = _np.array(f.tip_velocity_f(float(X), float(Y)))
+            # the field's speed there is the tangential speed: the convergence term vanishes
+            assert abs(_np.hypot(*v) - f.v_t) < 0.02 * f.v_t, (type(f).__name__, X, Y, v)

@@ -101,22 +101,9 @@ def path_points(gp: Any, n: int = 2000) -> np.ndarray | None:
     """Points (n, 2) of the guidance path in tip coordinates (None without PVFC)."""
     if gp is None or not gp.enabled_pvfc:
         return None
-    s = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
-    if gp.field == "circle":
-        (cx, cy), R = gp.circle.centre, gp.circle.radius
-        return np.column_stack([cx + R * np.cos(s), cy + R * np.sin(s)])
-    if gp.field == "ellipse":
-        (cx, cy), (a, b), ang = gp.ellipse.centre, gp.ellipse.semi_axes, gp.ellipse.angle
-        u, v = a * np.cos(s), b * np.sin(s)
-        return np.column_stack([cx + math.cos(ang) * u - math.sin(ang) * v,
-                                cy + math.sin(ang) * u + math.cos(ang) * v])
-    v = np.asarray(gp.polyline.vertices, dtype=float).reshape(-1, 2)
-    pts = []
-    for i in range(len(v)):
-        a, b = v[i], v[(i + 1) % len(v)]
-        w = np.linspace(0.0, 1.0, max(n // len(v), 2), endpoint=False)[:, None]
-        pts.append(a + w * (b - a))
-    return np.vstack(pts)
+    from hpa_core.fields import field_from_params
+
+    return field_from_params(gp).path_points(n)
 
 
 def path_distance(X: np.ndarray, Y: np.ndarray, gp: Any) -> np.ndarray | None:

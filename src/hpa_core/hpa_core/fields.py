@@ -105,6 +105,12 @@ class VelocityField(ABC):
         return (Vt, Vx), (d1[0], d2[0], d1[1], d2[1])
 
     # --- numpy API -----------------------------------------------------------------------------
+    def path_points(self, n: int = 200) -> np.ndarray:
+        """Points (n, 2) [m] along the closed path the field converges to (tip X, Y), for
+        drawing and path-error metrics.
+        """
+        raise NotImplementedError
+
     def V(self, q: np.ndarray) -> np.ndarray:
         """V(q), shape (2,) [rad/s, m/s]."""
         return np.array(self.V_f(float(q[0]), float(q[1])))
@@ -150,6 +156,12 @@ class CircleField(VelocityField):
         self.k_r = float(k_r)
         self.direction = 1.0 if direction >= 0 else -1.0
         self.eps2 = float(core_radius) ** 2
+
+    def path_points(self, n: int = 200) -> np.ndarray:
+        """N points of the circle."""
+        s = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+        return np.column_stack([self.centre[0] + self.radius * np.cos(s),
+                                self.centre[1] + self.radius * np.sin(s)])
 
     def tip_velocity_f(self, X: float, Y: float) -> Vec2:
         """V_tip = v_t u_t − k_r (r − R) u_r [m/s]."""
@@ -219,6 +231,13 @@ class EllipseField(VelocityField):
         self.k_r = float(k_r)
         self.direction = 1.0 if direction >= 0 else -1.0
         self.eps_rho2 = float(core_radius) ** 2 / (a * b)
+
+    def path_points(self, n: int = 200) -> np.ndarray:
+        """N points of the ellipse."""
+        s = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+        u, v = self.semi_axes[0] * np.cos(s), self.semi_axes[1] * np.sin(s)
+        return np.column_stack([self.centre[0] + self.cos * u - self.sin * v,
+                                self.centre[1] + self.sin * u + self.cos * v])
 
     def _local(self, X: float, Y: float) -> tuple[Vec2, Mat2]:
         """Field and Jacobian in the ellipse frame at tip point (X, Y)."""
@@ -333,6 +352,16 @@ class PolylineField(VelocityField):
         self._w = np.concatenate(ws)
         self._k = 0.5 / self.sigma**2
         self.fd_step = 1e-4 * self.sigma
+
+    def path_points(self, n: int = 200) -> np.ndarray:
+        """The smoothed path: the kernel mean p̄ at n points resampled along the polyline."""
+        idx = np.linspace(0, len(self._p), n, endpoint=False).astype(int)
+        out = np.empty((n, 2))
+        for j, i in enumerate(idx):
+            d2 = np.sum((self._p - self._p[i]) ** 2, axis=1) * self._k
+            w = self._w * np.exp(-(d2 - d2.min()))
+            out[j] = w @ self._p / w.sum()
+        return out
 
     def tip_velocity_f(self, X: float, Y: float) -> Vec2:
         """V_tip = d v_t t̂ − k_r (I − t̂t̂ᵀ)(X − p̄) [m/s]."""

@@ -22,7 +22,6 @@ against the workspace) and the flywheel restarts.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 from geometry_msgs.msg import WrenchStamped
@@ -94,22 +93,10 @@ PATH_POINTS = 120
 
 
 def path_points(p: Any) -> list[tuple[float, float]]:
-    """Points (tip X, Y) [m] of the guidance path, for drawing only (closed)."""
-    if p.field == "circle":
-        c, r = p.circle.centre, p.circle.radius
-        return [(c[0] + r * math.cos(a), c[1] + r * math.sin(a))
-                for a in (2 * math.pi * i / PATH_POINTS for i in range(PATH_POINTS + 1))]
-    if p.field == "ellipse":
-        e = p.ellipse
-        ca, sa = math.cos(e.angle), math.sin(e.angle)
-        pts = []
-        for i in range(PATH_POINTS + 1):
-            a = 2 * math.pi * i / PATH_POINTS
-            u, v = e.semi_axes[0] * math.cos(a), e.semi_axes[1] * math.sin(a)
-            pts.append((e.centre[0] + ca * u - sa * v, e.centre[1] + sa * u + ca * v))
-        return pts
-    v = p.polyline.vertices
-    pts = list(zip(v[0::2], v[1::2], strict=True))
+    """Points (tip X, Y) [m] of the guidance path (the field's own, smoothed), closed, for drawing."""
+    from hpa_core.fields import field_from_params
+
+    pts = [(float(X), float(Y)) for X, Y in field_from_params(p).path_points(PATH_POINTS)]
     return [*pts, pts[0]]
 
 
