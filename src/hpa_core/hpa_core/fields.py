@@ -106,8 +106,9 @@ class VelocityField(ABC):
 
     # --- numpy API -----------------------------------------------------------------------------
     def path_points(self, n: int = 200) -> np.ndarray:
-        """Points (n, 2) [m] along the closed path the field converges to (tip X, Y), for
-        drawing and path-error metrics.
+        """Points (n, 2) [m] along the closed path the field converges to (tip X, Y).
+
+        Used for drawing (markers, figures) and path-error metrics.
         """
         raise NotImplementedError
 
