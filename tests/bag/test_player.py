@@ -32,7 +32,7 @@ def bag(tmp_path):
 
 def test_play_remap_rate_filter_clock(procs, bag):
     sub = procs.subscriber("sub", "float:/out/a", "float:/hpa/a", "string:/hpa/s", "clock:/clock")
-    sub.wait_for_line("ready", timeout=60)
+    sub.wait_line("ready", timeout=60)
     play = procs.start(
         "play",
         [
@@ -51,9 +51,9 @@ def test_play_remap_rate_filter_clock(procs, bag):
             "--json",
         ],
     )
-    ready = play.wait_for_line("hpa-play: ready", timeout=60)
+    ready = play.wait_line("hpa-play: ready", timeout=60)
     assert "/out/a" in ready
-    play.wait_for_line("hpa-play: done", timeout=60)
+    play.wait_line("hpa-play: done", timeout=60)
     assert play.wait(30) == 0, play.stderr()
     assert play.json_line()["published"] == N
     time.sleep(0.5)
@@ -75,10 +75,10 @@ def test_loop_until_sigterm_and_start_offset(procs, bag):
         "loop",
         [*HPA_PLAY, str(bag), "--loop", "--rate", "5", "--start-offset", "1.0", "--delay", "0"],
     )
-    play.wait_for_line("hpa-play: ready", timeout=60)
+    play.wait_line("hpa-play: ready", timeout=60)
     time.sleep(1.5)  # 0.5 s of bag at rate 5 = 0.1 s per pass
     assert play.stop(signal.SIGTERM, 30) == 0
-    done = play.wait_for_line("hpa-play: done", timeout=5)
+    done = play.wait_line("hpa-play: done", timeout=5)
     assert "interrupted" in done
     passes = int(done.split(" in ")[1].split()[0])
     assert passes >= 2

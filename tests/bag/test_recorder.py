@@ -31,7 +31,7 @@ def seq_of(topic, msg):
 
 def start_recorder(procs, bag, *extra):
     rec = procs.start("recorder", [*HPA_RECORD, "-o", str(bag), "--json", *extra])
-    rec.wait_for_line("hpa-record: ready", timeout=60)
+    rec.wait_line("hpa-record: ready", timeout=60)
     return rec
 
 
@@ -55,11 +55,11 @@ def test_every_published_message_is_recorded(procs, tmp_path, stop_signal):
     extra = ["--max-bag-size", "40000"] if stop_signal == signal.SIGTERM else ["--executor", "single"]
     rec = start_recorder(procs, bag, *extra)
     pub = procs.publisher("pub", "--count", str(n), "--rate", "300", *TOPICS)
-    pub.wait_for_line("matched", timeout=60)
+    pub.wait_line("matched", timeout=60)
     if stop_signal == signal.SIGINT:
         # a topic that appears later is picked up too
         late = procs.publisher("late", "--count", "50", "--rate", "200", "float:/hpa/late")
-        late.wait_for_line("matched", timeout=60)
+        late.wait_line("matched", timeout=60)
         assert late.wait(60) == 0
     assert pub.wait(60) == 0
     sent = pub.json_line()["sent"]
@@ -105,7 +105,7 @@ def test_sigkill_then_recover(procs, tmp_path):
     bag = tmp_path / "killed"
     rec = start_recorder(procs, bag)
     pub = procs.publisher("pub", "--forever", "--rate", "200", "float:/hpa/test/a", "joint:/hpa/test/b")
-    pub.wait_for_line("matched", timeout=60)
+    pub.wait_line("matched", timeout=60)
     time.sleep(2.0)
     kill_time = time.time()
     rec.send(signal.SIGKILL)
@@ -161,7 +161,7 @@ def test_sim_time_stamps_and_topic_selection(procs, tmp_path):
     pub = procs.publisher(
         "pub", "--count", str(n), "--rate", "200", "--sim-clock", "5000", "float:/hpa/test/a"
     )
-    pub.wait_for_line("matched", timeout=60)
+    pub.wait_line("matched", timeout=60)
     assert pub.wait(60) == 0
     time.sleep(0.3)
     assert rec.stop(signal.SIGTERM, 60) == 0, rec.stderr()

@@ -8,12 +8,8 @@ from __future__ import annotations
 
 import itertools
 import os
-import queue
 import shutil
-import signal
-import subprocess
 import sys
-import threading
 import time
 from collections import defaultdict
 from pathlib import Path
@@ -21,6 +17,8 @@ from typing import Any
 
 import pytest
 from hpa_core.setup_run import default_files
+
+from ..processes import Launcher
 
 ROOT = Path(__file__).resolve().parents[2]
 BIN = Path(sys.executable).parent
@@ -52,77 +50,6 @@ def domain_id() -> int:
     return 1 + (os.getpid() * 31 + next(_counter) * 7) % 99
 
 
-class Proc:
-    """A child process; stdout lines are collected by a thread, stderr goes to a file."""
-
-    def __init__(self, name: str, cmd: list[str], env: dict[str, str], log_dir: Path,
-                 ignore_sigint: bool = False):
-        self.name = name
-        self.cmd = cmd
-        self.stderr_path = log_dir / f"{name}.err"
-        self._err = open(self.stderr_path, "wb")  # noqa: SIM115
-
-        def _pre():  # what '&' in a non-interactive shell does to the child
-            signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-        self.popen = subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL,
-                                      stdout=subprocess.PIPE, stderr=self._err, text=True,
-                                      bufsize=1, preexec_fn=_pre if ignore_sigint else None,
-                                      cwd=ROOT)
-        self.lines: list[str] = []
-        self._q: queue.Queue[str | None] = queue.Queue()
-        self._t = threading.Thread(target=self._pump, daemon=True)
-        self._t.start()
-
-    def _pump(self) -> None:
-        assert self.popen.stdout is not None
-        for line in self.popen.stdout:
-            self.lines.append(line.rstrip("\n"))
-            self._q.put(self.lines[-1])
-        self._q.put(None)
-
-    def wait_line(self, prefix: str, timeout: float = 60.0) -> str:
-        deadline = time.monotonic() + timeout
-        while True:
-            left = deadline - time.monotonic()
-            if left <= 0:
-                raise AssertionError(f"{self.name}: no {prefix!r} in {timeout} s; "
-                                     f"stdout={self.lines}; stderr={self.stderr()[-3000:]}")
-            try:
-                line = self._q.get(timeout=min(left, 0.5))
-            except queue.Empty:
-                continue
-            if line is None:
-                raise AssertionError(f"{self.name} exited ({self.popen.poll()}) before "
-                                     f"{prefix!r}; stdout={self.lines}; "
-                                     f"stderr={self.stderr()[-3000:]}")
-            if line.startswith(prefix):
-                return line
-
-    def wait(self, timeout: float = 120.0) -> int:
-        rc = self.popen.wait(timeout=timeout)
-        self._t.join(timeout=5)
-        return rc
-
-    def stop(self, sig: int = signal.SIGTERM, timeout: float = 30.0) -> int:
-        if self.popen.poll() is None:
-            self.popen.send_signal(sig)
-        return self.wait(timeout)
-
-    def stderr(self) -> str:
-        self._err.flush()
-        return self.stderr_path.read_text(errors="replace")
-
-    def kill(self) -> None:
-        if self.popen.poll() is None:
-            self.popen.kill()
-            try:
-                self.popen.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                pass
-        self._err.close()
-
-
 @pytest.fixture
 def ros_env(monkeypatch, tmp_path) -> dict[str, str]:
     """Environment of this test's processes: a private domain, localhost discovery.
@@ -146,22 +73,9 @@ def ros_env(monkeypatch, tmp_path) -> dict[str, str]:
 def procs(ros_env, tmp_path):
     """``procs.start(name, cmd)`` starts a child; every child is killed at teardown."""
 
-    class Launcher:
-        def __init__(self) -> None:
-            self.env = ros_env
-            self.log_dir = tmp_path / "logs"
-            self.log_dir.mkdir(exist_ok=True)
-            self.started: list[Proc] = []
-
-        def start(self, name: str, cmd: list[str], **kw: Any) -> Proc:
-            p = Proc(name, cmd, self.env, self.log_dir, **kw)
-            self.started.append(p)
-            return p
-
-    launcher = Launcher()
+    launcher = Launcher(ros_env, tmp_path / "logs", cwd=ROOT)
     yield launcher
-    for p in launcher.started:
-        p.kill()
+    launcher.kill_all()
 
 
 class Probe:
