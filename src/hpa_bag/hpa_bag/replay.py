@@ -49,7 +49,13 @@ from typing import Any
 from ._cli import install_stop_handlers
 from .columns import FLOW_NAMES, topic_names
 from .reader import BagReader
-from .runconfig import ResolvedRun, controller_params_yaml, detect_mode, resolve
+from .runconfig import (
+    ResolvedRun,
+    add_config_arguments,
+    controller_params_yaml,
+    detect_mode,
+    resolve,
+)
 
 __all__ = ["ReplayInputs", "Comparison", "read_inputs", "core_replay", "ros_replay", "compare",
            "main", "DEFAULT_ROS_TOLERANCE"]
@@ -696,16 +702,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="allowed |replayed - recorded| relative to each field's largest recorded "
                         f"|value| (default: 0 = bit-exact for core, {DEFAULT_ROS_TOLERANCE:g} for "
                         "ros)")
-    p.add_argument("--scenario", help="take the configuration from the workspace files of this "
-                                      "scenario instead of the parameters recorded in the bag")
-    p.add_argument("--params-file", action="append", default=[], metavar="FILE",
-                   help="extra ROS parameter file merged on top (repeatable)")
-    p.add_argument("-p", "--param", action="append", default=[], metavar="NAME:=VALUE",
-                   help="override one parameter, e.g. -p controller.rho:=7.5 (repeatable)")
+    add_config_arguments(p)
     p.add_argument("--timing-mode", choices=("lockstep", "realtime"),
                    help="timing mode of the recorded run (default: recorded parameter, else "
                         "detected from the stamps)")
-    p.add_argument("--namespace", default="/hpa", help="namespace of the recorded topics")
     p.add_argument("--rate", type=float, default=0.5,
                    help="ros mode: hpa-play --rate (0.5: leaves the node time to answer every "
                         "sample on a loaded machine)")

@@ -26,7 +26,7 @@ import numpy as np
 
 from .columns import BagColumns, bag_columns
 from .reader import BagReader
-from .runconfig import ResolvedRun, detect_mode, resolve
+from .runconfig import ResolvedRun, add_config_arguments, detect_mode, resolve
 
 __all__ = ["compute_metrics", "make_figures", "write_markdown", "main", "UNITS"]
 
@@ -358,13 +358,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output folder (default: <bag>_report next to the bag)")
     p.add_argument("--json", action="store_true",
                    help="print the metrics as one JSON object on stdout")
-    p.add_argument("--scenario", help="configuration from the workspace files of this scenario "
-                                      "instead of the parameters recorded in the bag")
-    p.add_argument("--params-file", action="append", default=[], metavar="FILE",
-                   help="extra ROS parameter file merged on top (repeatable)")
-    p.add_argument("-p", "--param", action="append", default=[], metavar="NAME:=VALUE",
-                   help="override one parameter (repeatable)")
-    p.add_argument("--namespace", default="/hpa", help="namespace of the recorded topics")
+    add_config_arguments(p)
     p.add_argument("--no-figures", action="store_true", help="metrics and report.md only")
     p.add_argument("--settle", type=float, metavar="SECONDS",
                    help="radial path errors count from this time (default: 5 s as hpa-sim, or "

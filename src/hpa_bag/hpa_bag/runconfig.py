@@ -226,6 +226,21 @@ def _drop_empty(tree: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
+def add_config_arguments(p: Any) -> None:
+    """Add the configuration and topic options shared by hpa-report and hpa-replay-check.
+
+    ``--scenario``, ``--params-file`` and ``-p`` select the run's configuration (see
+    :func:`resolve`); ``--namespace`` the recorded topics.
+    """
+    p.add_argument("--scenario", help="take the configuration from the workspace files of this "
+                                      "scenario instead of the parameters recorded in the bag")
+    p.add_argument("--params-file", action="append", default=[], metavar="FILE",
+                   help="extra ROS parameter file merged on top (repeatable)")
+    p.add_argument("-p", "--param", action="append", default=[], metavar="NAME:=VALUE",
+                   help="override one parameter, e.g. -p controller.rho:=7.5 (repeatable)")
+    p.add_argument("--namespace", default="/hpa", help="namespace of the recorded topics")
+
+
 def controller_params_yaml(resolved: ResolvedRun) -> str:
     """A ``/**`` ROS parameter file with every section of the run (for a replayed node)."""
     import yaml
