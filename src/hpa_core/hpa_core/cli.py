@@ -9,22 +9,10 @@ import time
 
 import numpy as np
 
-from .analysis import guidance_metrics, summary
 from .params import ConfigError
+from .run_summary import guidance_geometry, run_summary
 from .setup_run import controller_kind, load_run, make_controller, make_guidance
 from .simulator import simulate
-
-
-def guidance_geometry(run) -> tuple[tuple[float, float, float] | None, list[tuple[float, float, float]]]:
-    """(circle centre X, Y and R, or None; obstacles as X, Y, radius) of a run with guidance."""
-    if not run.scenario.sim.guidance:
-        return None, []
-    from .guidance_config import guidance_from_tree
-
-    g = guidance_from_tree(run.tree)
-    circle = (*g.circle.centre, g.circle.radius) if g.enabled_pvfc and g.field == "circle" else None
-    obstacles = [tuple(o[:3]) for o in g.obstacle_rows()] if g.enabled_obstacles else []
-    return circle, obstacles
 
 
 def sim_main(argv: list[str] | None = None) -> int:
@@ -52,23 +40,16 @@ def sim_main(argv: list[str] | None = None) -> int:
     res = simulate(run.rig, run.scenario, ctrl, guide, duration=a.duration)
     wall = time.perf_counter() - t0
     kind = a.controller or controller_kind(run.controller, run.scenario)
-    out: dict[str, object] = {"scenario": run.scenario.name, "controller": kind,
-                              "samples": len(res.t), "wall_time_s": round(wall, 3),
-                              "real_time_factor": round(float(res.t[-1] + res.meta["dt"]) / wall, 2)}
-    circle, obstacles = guidance_geometry(run)
-    if kind == "passive":
-        out.update(summary(res.t, res.data, run.controller, run.rig))
-    out.update(guidance_metrics(res.t, res.data, circle))
-    from .plant import STATE_NAMES
-
-    finite = all(np.all(np.isfinite(res.data[k])) for k in (*STATE_NAMES, "Q_theta_cmd", "Q_x_cmd"))
-    out["finite"] = bool(finite)
+    out: dict[str, object] = run_summary(run, res, kind)
+    out.update({"wall_time_s": round(wall, 3),
+                "real_time_factor": round(float(res.t[-1] + res.meta["dt"]) / wall, 2)})
     if a.save:
         np.savez_compressed(a.save, t=res.t, **res.data)
         out["saved"] = a.save
     if a.plot and kind == "passive":
         from .plots import all_figures
 
+        circle, obstacles = guidance_geometry(run)
         figs = all_figures(res.t, res.data, run.controller, run.rig, a.plot, circle, obstacles)
         out["figures"] = [str(p) for p in figs]
     if a.json:

@@ -8,6 +8,7 @@ Pressures are gauge pressures [Pa] throughout.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
@@ -425,6 +426,29 @@ def default_rig() -> RigConfig:
 
 # --------------------------------------------------------------------------- controller ----
 @dataclass(frozen=True)
+class ModelErrorParams:
+    """How far the controller's model of the rig is off: scale factors on the true rig values.
+
+    The controller (and the baseline) computes its decomposition, gravity compensation, desired
+    pressures and flow feed-forward from ``rig`` with these factors applied
+    (:func:`hpa_core.setup_run.controller_model`); the simulated plant keeps the true values.
+    All 1 (the default) is a perfect model. Used by robustness studies and sweeps.
+    """
+
+    inertia: float = param("-", "controller's I_0 and m_x over the rig's", 0.1, 10, default=1.0)
+    bulk_modulus: float = param("-", "controller's E_l and beta_const over the rig's", 0.1, 10,
+                                default=1.0)
+    volumes: float = param("-", "controller's chamber volumes V_10 and V_m over the rig's",
+                           0.1, 10, default=1.0)
+    flow_gain: float = param("-", "controller's displacement-to-flow gains A_1 and D_m over the "
+                             "rig's (the velocity feed-forward)", 0.1, 10, default=1.0)
+
+    def is_exact(self) -> bool:
+        """True when every factor is 1."""
+        return all(getattr(self, f.name) == 1.0 for f in dataclasses.fields(self))
+
+
+@dataclass(frozen=True)
 class ControllerParams:
     """Virtual-coordination passivity-based controller, equations.md §3 (and the baseline)."""
 
@@ -452,6 +476,7 @@ class ControllerParams:
         "(Q_max / (A_1 J_A) and Q_rated r_m / D_m of the controller's model)", default=True)
     watchdog_timeout: float = param("s", "node: command zero flow if no state for this long",
                                     0, 10, lo_open=True, default=0.05)
+    model_error: ModelErrorParams = ModelErrorParams()
 
     def validate(self, prefix: str) -> None:
         """M_v and the shape gain must be SPD."""

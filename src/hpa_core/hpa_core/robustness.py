@@ -10,14 +10,15 @@ from __future__ import annotations
 
 import dataclasses as dc
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from .analysis import rms
-from .config import RigConfig, ScenarioConfig
+from .config import ControllerParams, ModelErrorParams, RigConfig, ScenarioConfig
 from .controller import DirectForceController, VirtualCoordinationController
-from .setup_run import RunConfig
+from .setup_run import RunConfig, controller_model
 from .simulator import simulate
 
 
@@ -26,14 +27,11 @@ def perturbed_model(rig: RigConfig, err: float, flow_err: float = 0.0) -> RigCon
 
     ``flow_err`` scales the displacement-to-flow gains (cap area A_1 and motor displacement
     D_m) by 1 + flow_err: the velocity feed-forward of both controllers then over-delivers.
+    The same as ``controller.model_error`` = {inertia: 1 + err, bulk_modulus: 1 − err,
+    volumes: 1 + err, flow_gain: 1 + flow_err} (:func:`hpa_core.setup_run.controller_model`).
     """
-    arm = dc.replace(rig.arm, I_0=rig.arm.I_0 * (1 + err), m_x=rig.arm.m_x * (1 + err))
-    fluid = dc.replace(rig.fluid, E_l=rig.fluid.E_l * (1 - err),
-                       beta_const=rig.fluid.beta_const * (1 - err))
-    cyl = dc.replace(rig.cylinder, V_10=rig.cylinder.V_10 * (1 + err),
-                     A_1=rig.cylinder.A_1 * (1 + flow_err))
-    mot = dc.replace(rig.motor, V_m=rig.motor.V_m * (1 + err), D_m=rig.motor.D_m * (1 + flow_err))
-    return dc.replace(rig, arm=arm, fluid=fluid, cylinder=cyl, motor=mot)
+    return controller_model(rig, ModelErrorParams(inertia=1 + err, bulk_modulus=1 - err,
+                                                  volumes=1 + err, flow_gain=1 + flow_err))
 
 
 def slow_devices(rig: RigConfig, factor: float) -> RigConfig:
@@ -130,25 +128,51 @@ def run_condition(run: RunConfig, kind: str, condition: str, duration: float = 4
     ctrl = (VirtualCoordinationController if kind == "passive" else DirectForceController)(
         run.controller, model, dt, compute_storage=False)
     res = simulate(plant, sc, ctrl, duration=duration)
+    m = port_metrics(res.t, res.data, plant, model, run.controller)
     d = res.data
-    rho = run.controller.rho
+    ferr = tuple(rms(d[f"ctrl_F_a_{i}"] - d[f"ctrl_F_a_d_{i}"]) for i in range(2))
+    qd = np.column_stack([d["theta_dot"], d["x_dot"]])
+    return Outcome(kind, condition, m["stable"], m["passive"], m["supply_min_J"],  # type: ignore[arg-type]
+                   m["static_error_bound_J"], ferr, (rms(qd[:, 0]), rms(qd[:, 1])),
+                   m["pressure_peak_Pa"] / 1e6)
+
+
+SPEED_LIMIT = 1.0
+"""|q̇| [rad/s, m/s] above which a run counts as run away (not stable)."""
+
+PASSIVITY_SLACK_J = 0.05
+"""[J] allowed for the sampled supply integral in the passivity check."""
+
+
+def port_metrics(t: np.ndarray, d: Mapping[str, np.ndarray], plant: RigConfig, model: RigConfig,
+                 cp: ControllerParams) -> dict[str, float | bool]:
+    """Stability and port passivity (57) of a run, for any controller.
+
+    ``stable``: finite, max |q̇| < :data:`SPEED_LIMIT` and pressures below 98 % of the relief
+    setting. ``supply_min_J``: min over t of S(t) = ∫₀ᵗ q̇ᵀ[(ρ+1)F_h + F_env] dτ (true forces
+    and velocities). ``static_error_bound_J``: :func:`static_error_bound` of the controller's
+    model. ``passive``: finite and S(t) > −(bound + :data:`PASSIVITY_SLACK_J`) throughout.
+    ``speed_max`` [rad/s or m/s], ``pressure_peak_Pa`` [Pa].
+    """
+    dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
+    rho = cp.rho
     qd = np.column_stack([d["theta_dot"], d["x_dot"]])
     Fh = np.column_stack([d["F_human_0"], d["F_human_1"]])
     Fe = np.column_stack([d["F_env_0"], d["F_env_1"]])
     supply = np.cumsum(np.sum(qd * ((rho + 1) * Fh + Fe), axis=1)) * dt
     finite = bool(np.all(np.isfinite(qd)) and np.all(np.isfinite(d["P_theta"])))
-    Pmax = float(max(np.max(d["P_theta"]), np.max(d["P_m1"]), np.max(d["P_m2"])))
+    P = np.concatenate([d["P_theta"], d["P_m1"], d["P_m2"]])
+    Pmax = float(np.max(P)) if finite else math.inf
     # stable: no state ran away (stops not hammered, pressures below relief, speeds moderate)
     vmax = float(np.max(np.abs(qd))) if finite else math.inf
-    stable = finite and vmax < 1.0 and Pmax < 0.98 * run.rig.supply.P_relief
+    stable = finite and vmax < SPEED_LIMIT and Pmax < 0.98 * plant.supply.P_relief
     # passive (57): the machine never gave back more than c²: zero storage at rest, plus the
     # static-model-error bound when the model is wrong; 0.05 J allows for the sampled integral
-    c2 = static_error_bound(plant, model, run.controller.gravity_compensation)
+    c2 = static_error_bound(plant, model, cp.gravity_compensation)
     margin = float(np.min(supply)) if finite else -math.inf
-    passive = finite and margin > -(c2 + 0.05)
-    ferr = tuple(rms(d[f"ctrl_F_a_{i}"] - d[f"ctrl_F_a_d_{i}"]) for i in range(2))
-    return Outcome(kind, condition, stable, passive, margin, c2, ferr,  # type: ignore[arg-type]
-                   (rms(qd[:, 0]), rms(qd[:, 1])), Pmax / 1e6)
+    passive = finite and margin > -(c2 + PASSIVITY_SLACK_J)
+    return {"stable": bool(stable), "passive": bool(passive), "supply_min_J": margin,
+            "static_error_bound_J": c2, "speed_max": vmax, "pressure_peak_Pa": Pmax}
 
 
 def comparison_table(run: RunConfig, duration: float = 4.0) -> list[Outcome]:

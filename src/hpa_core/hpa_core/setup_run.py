@@ -5,22 +5,26 @@ Used by ``hpa-sim``, the benchmarks, the tests and the nodes' lock-step referenc
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import dataclasses as dc
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from .config import (
     ControllerParams,
+    ModelErrorParams,
     RigConfig,
     ScenarioConfig,
     config_dir,
     controller_from_tree,
+    deep_merge,
     load_tree,
     rig_from_tree,
     scenario_from_tree,
 )
 from .controller import DirectForceController, VirtualCoordinationController
+from .params import ConfigError, as_dict, build, unflatten
 
 
 @dataclass(frozen=True)
@@ -55,10 +59,63 @@ def default_files(scenario: str | Path) -> list[Path]:
     return files
 
 
-def load_run(scenario: str | Path, extra: Sequence[str | Path] = ()) -> RunConfig:
-    """Load and validate rig, controller and scenario (extra files override)."""
+def load_run(scenario: str | Path, extra: Sequence[str | Path] = (),
+             overrides: Mapping[str, Any] | None = None) -> RunConfig:
+    """Load and validate rig, controller and scenario.
+
+    Parameters
+    ----------
+    scenario : str or Path
+        Scenario name under ``config/scenarios/`` or a YAML path.
+    extra : sequence of paths
+        ROS parameter files merged after the defaults (later files win).
+    overrides : mapping, optional
+        Dotted parameter names to values (``{"controller.rho": 5.0}``), merged last.
+
+    """
+    return run_from_tree(merged_tree(scenario, extra, overrides))
+
+
+def merged_tree(scenario: str | Path, extra: Sequence[str | Path] = (),
+                overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The unvalidated parameter tree :func:`load_run` validates: files, then ``overrides``."""
     tree = load_tree([*default_files(scenario), *extra])
+    if overrides:
+        deep_merge(tree, unflatten(dict(overrides)))
+    return tree
+
+
+def run_from_tree(tree: Mapping[str, Any]) -> RunConfig:
+    """Validate a merged parameter tree into a :class:`RunConfig` (raises ConfigError)."""
+    tree = dict(tree)
+    if "guidance" in tree:  # validated here too, so a bad guidance value stops every tool
+        from .guidance_config import guidance_from_tree
+
+        guidance_from_tree(tree)
     return RunConfig(rig_from_tree(tree), scenario_from_tree(tree), controller_from_tree(tree), tree)
+
+
+def controller_model(rig: RigConfig, error: ModelErrorParams) -> RigConfig:
+    """The controller's model of ``rig``: ``controller.model_error`` applied to its values.
+
+    ``inertia`` scales I_0 and m_x, ``bulk_modulus`` E_l and beta_const, ``volumes`` V_10 and
+    V_m, ``flow_gain`` A_1 and D_m. The result is validated like any rig.
+    """
+    if error.is_exact():
+        return rig
+    e = error
+    arm = dc.replace(rig.arm, I_0=rig.arm.I_0 * e.inertia, m_x=rig.arm.m_x * e.inertia)
+    fluid = dc.replace(rig.fluid, E_l=rig.fluid.E_l * e.bulk_modulus,
+                       beta_const=rig.fluid.beta_const * e.bulk_modulus)
+    cyl = dc.replace(rig.cylinder, V_10=rig.cylinder.V_10 * e.volumes,
+                     A_1=rig.cylinder.A_1 * e.flow_gain)
+    mot = dc.replace(rig.motor, V_m=rig.motor.V_m * e.volumes, D_m=rig.motor.D_m * e.flow_gain)
+    model = dc.replace(rig, arm=arm, fluid=fluid, cylinder=cyl, motor=mot)
+    try:  # e.g. a flow gain below 1 can make A_1 smaller than A_2
+        build(RigConfig, as_dict(model))
+    except ConfigError as exc:
+        raise ConfigError("controller.model_error", f"gives an invalid controller model: {exc}") from exc
+    return model
 
 
 def controller_kind(controller: ControllerParams, scenario: ScenarioConfig) -> str:
@@ -68,10 +125,13 @@ def controller_kind(controller: ControllerParams, scenario: ScenarioConfig) -> s
 
 def make_controller(run: RunConfig, kind: str | None = None, model: RigConfig | None = None,
                     compute_storage: bool = True) -> Any:
-    """The controller named by ``kind`` (default :func:`controller_kind`), or None."""
+    """The controller named by ``kind`` (default :func:`controller_kind`), or None.
+
+    Its model of the rig is ``model``, by default :func:`controller_model` of the run's rig.
+    """
     kind = kind or controller_kind(run.controller, run.scenario)
     dt = 1.0 / run.scenario.sim.control_rate
-    model = model or run.rig
+    model = model or controller_model(run.rig, run.controller.model_error)
     if kind == "passive":
         return VirtualCoordinationController(run.controller, model, dt, compute_storage)
     if kind == "baseline":

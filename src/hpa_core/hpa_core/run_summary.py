@@ -1,0 +1,71 @@
+"""The scalar summary of one closed-loop run: what ``hpa-sim --json`` prints.
+
+One function builds it, so every tool that reports a run (``hpa-sim``, the ``hpa-sweep``
+table) carries the same metrics, and a metric added here appears in all of them.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .analysis import guidance_metrics, summary
+from .plant import STATE_NAMES
+from .robustness import port_metrics
+from .setup_run import RunConfig, controller_model
+from .simulator import SimResult
+
+
+def guidance_geometry(run: RunConfig) -> tuple[tuple[float, float, float] | None,
+                                               list[tuple[float, float, float]]]:
+    """(circle centre X, Y and R, or None; obstacles as X, Y, radius) of a run with guidance."""
+    if not run.scenario.sim.guidance:
+        return None, []
+    from .guidance_config import guidance_from_tree
+
+    g = guidance_from_tree(run.tree)
+    circle = (*g.circle.centre, g.circle.radius) if g.enabled_pvfc and g.field == "circle" else None
+    obstacles = [tuple(o[:3]) for o in g.obstacle_rows()] if g.enabled_obstacles else []
+    return circle, obstacles
+
+
+def is_finite(res: SimResult) -> bool:
+    """True when every plant state and flow command stayed finite."""
+    return all(bool(np.all(np.isfinite(res.data[k]))) for k in (*STATE_NAMES, "Q_theta_cmd", "Q_x_cmd"))
+
+
+def run_summary(run: RunConfig, res: SimResult, kind: str) -> dict[str, Any]:
+    """Every scalar figure of a finished run (JSON-friendly).
+
+    Parameters
+    ----------
+    run : RunConfig
+        The validated configuration the run was built from.
+    res : SimResult
+        The run.
+    kind : str
+        The controller that closed the loop (``passive``, ``baseline`` or ``none``).
+
+    Returns
+    -------
+    dict
+        ``scenario``, ``controller``, ``samples``, ``finite``; for a closed loop the stability
+        and port-passivity figures of :func:`hpa_core.robustness.port_metrics`; for the passive
+        controller the storage-function figures of :func:`hpa_core.analysis.summary`; the
+        guidance figures when guidance ran. Figures that need a finite run are left out of a
+        run that diverged.
+
+    """
+    out: dict[str, Any] = {"scenario": run.scenario.name, "controller": kind, "samples": len(res.t)}
+    finite = is_finite(res)
+    model = controller_model(run.rig, run.controller.model_error)
+    if kind != "none" and len(res.t) > 1:
+        out.update(port_metrics(res.t, res.data, run.rig, model, run.controller))
+    if finite and len(res.t) > 1:
+        if kind == "passive":
+            out.update(summary(res.t, res.data, run.controller, model))
+        circle, _ = guidance_geometry(run)
+        out.update(guidance_metrics(res.t, res.data, circle))
+    out["finite"] = bool(finite)
+    return out
