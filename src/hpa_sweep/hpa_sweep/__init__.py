@@ -1,0 +1,1 @@
+"""hpa_sweep: parameter sweeps of the offline simulator (ROS-free)."""

@@ -1,0 +1,69 @@
+"""One sweep point: build the run from its tree, simulate, summarise. Never raises.
+
+A function of its payload only (no files, no globals), so it gives the same numbers in this
+process, in a pool worker and on a Dask worker on another machine.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import traceback
+from typing import Any
+
+import numpy as np
+from hpa_core.run_summary import run_summary
+from hpa_core.setup_run import make_controller, make_guidance, run_from_tree
+from hpa_core.simulator import simulate
+
+STATUSES = ("ok", "diverged", "failed")
+"""``ok``: the run finished with finite states; ``diverged``: a state or flow command became
+non-finite; ``failed``: building or running the point raised (``reason`` says what)."""
+
+
+def run_point(payload: dict[str, Any]) -> dict[str, Any]:
+    """Run one point.
+
+    Parameters
+    ----------
+    payload : dict
+        ``id``, ``tree`` (the merged parameter tree) and ``controller`` (``passive``,
+        ``baseline`` or ``none``), as :meth:`hpa_sweep.spec.Point.payload` gives.
+
+    Returns
+    -------
+    dict
+        ``point``, ``status``, ``reason``, ``wall_time_s`` [s] and every metric of
+        :func:`hpa_core.run_summary.run_summary` except ``scenario`` and ``controller``.
+
+    """
+    t0 = time.perf_counter()
+    row: dict[str, Any] = {"point": payload["id"]}
+    try:
+        with np.errstate(all="ignore"):  # a diverging run overflows; it becomes a row
+            run = run_from_tree(payload["tree"])
+            kind = payload["controller"]
+            res = simulate(run.rig, run.scenario, make_controller(run, kind), make_guidance(run))
+            summ = run_summary(run, res, kind)
+        for k in ("scenario", "controller"):
+            summ.pop(k, None)
+        row.update({k: _plain(v) for k, v in summ.items()})
+        if summ.get("finite", True):
+            row.update(status="ok", reason="")
+        else:
+            bad = ~np.isfinite(res.data["theta_dot"]) | ~np.isfinite(res.data["x_dot"])
+            t_bad = float(res.t[np.argmax(bad)]) if bad.any() else math.nan
+            row.update(status="diverged", reason=f"non-finite state at t = {t_bad:.4g} s")
+    except Exception as exc:  # noqa: BLE001 - a failed point is a row, never a crashed sweep
+        where = traceback.extract_tb(exc.__traceback__)[-1]
+        row.update(status="failed",
+                   reason=f"{type(exc).__name__}: {exc} ({where.filename.rsplit('/', 1)[-1]}:{where.lineno})")
+    row["wall_time_s"] = time.perf_counter() - t0
+    return row
+
+
+def _plain(v: Any) -> Any:
+    """Turn numpy scalars into Python ones (JSON and Parquet friendly)."""
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
