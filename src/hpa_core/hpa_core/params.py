@@ -11,6 +11,7 @@ the ROS nodes use to declare parameters with descriptors, and the docs use to pr
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import types
 import typing
@@ -160,9 +161,14 @@ def param(
     return field(default=default, metadata={"param": meta})
 
 
+@functools.cache
+def _type_hints(cls: type) -> dict[str, Any]:
+    # resolving the string annotations costs ~0.1 ms per field; a sweep validates thousands
+    return typing.get_type_hints(cls)
+
+
 def _field_type(cls: type, f: dataclasses.Field) -> Any:
-    hints = typing.get_type_hints(cls)
-    return hints[f.name]
+    return _type_hints(cls)[f.name]
 
 
 def _scalar_type(tp: Any) -> type:
