@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 import yaml
-from hpa_core.config import config_dir
+from hpa_core.config import config_dir, parse_yaml
 from hpa_core.guidance_config import guidance_from_tree
 from hpa_core.paramdoc import schema_sections
 from hpa_core.params import ConfigError, ParamSpec, iter_specs, unflatten
@@ -361,9 +361,11 @@ def load_sweep(path: str | Path) -> Sweep:
     if not path.exists():
         raise FileNotFoundError(f"no sweep file {path}")
     try:
-        doc = yaml.safe_load(path.read_text())
+        doc = parse_yaml(path.read_text())  # reads 2.0e5 as a number, as the config files
     except yaml.YAMLError as exc:
-        raise SweepError(f"{path.name}: not valid YAML: {str(exc).splitlines()[0]}") from None
+        mark = getattr(exc, "problem_mark", None)
+        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise SweepError(f"{path.name}: not valid YAML{at}: {getattr(exc, 'problem', None) or exc}") from None
     if not isinstance(doc, Mapping):
         raise SweepError(f"{path.name}: expected a mapping")
     unknown = sorted(set(doc) - _TOP_KEYS)
