@@ -43,7 +43,8 @@ def same(a: dict[str, list], b: dict[str, list]) -> list[str]:
     bad = sorted(set(a) ^ set(b))
     for k in set(a) & set(b):
         for u, v in zip(a[k], b[k], strict=True):
-            if not (u == v or (isinstance(u, float) and isinstance(v, float) and math.isnan(u) and math.isnan(v))):
+            nan = isinstance(u, float) and isinstance(v, float) and math.isnan(u) and math.isnan(v)
+            if not (u == v or nan):
                 bad.append(k)
                 break
         if len(a[k]) != len(b[k]):

@@ -75,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
         for f in store.dir.glob("*.json"):
             f.unlink()
     done = store.done(sweep.points)
-    todo = [p for p in sweep.points if p.id not in done]
+    todo = list({p.id: p for p in sweep.points if p.id not in done}.values())  # each run once
     if a.limit is not None:
         todo = todo[:a.limit]
     if a.serial:
@@ -84,7 +84,8 @@ def main(argv: list[str] | None = None) -> int:
         engine, rows = "dask", engines.dask([p.payload() for p in todo], a.scheduler)
     else:
         engine, rows = "pool", engines.pool([p.payload() for p in todo], a.jobs)
-    bar = _progress(len(sweep.points), len(done), enabled=not a.json and sys.stderr.isatty())
+    runs = {p.id for p in sweep.points}  # a run shared by two blocks is two rows
+    bar = _progress(len(runs), len(done), enabled=not a.json and sys.stderr.isatty())
     old = signal.signal(signal.SIGTERM, _on_sigterm)
     t0 = time.perf_counter()
     failures = ran = 0
@@ -92,8 +93,8 @@ def main(argv: list[str] | None = None) -> int:
         failures, ran = _drain(rows, store, bar)
     except (KeyboardInterrupt, _TerminatedError):
         bar.close()
-        print(f"hpa-sweep: interrupted: {len(store.done(sweep.points))} of {len(sweep.points)} "
-              f"points done in {out}; run the same command again to resume", file=sys.stderr)
+        print(f"hpa-sweep: interrupted: {len(store.done(sweep.points))} of {len(runs)} "
+              f"runs done in {out}; run the same command again to resume", file=sys.stderr)
         return 130
     except engines.EngineError as exc:
         bar.close()
@@ -107,7 +108,8 @@ def main(argv: list[str] | None = None) -> int:
     paths = write_table(table_rows, sweep, out, csv=a.csv)
     n_bad = sum(r["status"] != "ok" for r in table_rows)
     complete = len(table_rows) == len(sweep.points)
-    info = {"sweep": sweep.name, "engine": engine, "points": len(sweep.points), "finished": len(table_rows),
+    info = {"sweep": sweep.name, "engine": engine, "points": len(sweep.points), "runs": len(runs),
+            "finished": len(table_rows),
             "ran_now": ran, "skipped": len(done), "not_ok": n_bad, "complete": complete,
             "wall_s": round(wall, 3), "points_per_s": round(ran / wall, 4) if ran and wall > 0 else None,
             "table": [str(p) for p in paths]}

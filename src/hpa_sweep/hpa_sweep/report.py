@@ -91,13 +91,19 @@ def region_figure(rows: list[dict[str, Any]], x: str, y: str | None, title: str,
     from matplotlib.colors import LinearSegmentedColormap
 
     cmap = LinearSegmentedColormap.from_list("region", ["#c0392b", "#f1c40f", "#27ae60"])
+    if y is None:  # one axis: it goes up, the controllers across, in one panel
+        rows = [{**r, "_ctrl": r["controller"], "controller": "all"} for r in rows]
+        x, y, panels = "_ctrl", x, ["all"]
+    else:
+        panels = list(controllers)
     xs = _ordered([r.get(x) for r in rows])
-    ys = _ordered([r.get(y) for r in rows]) if y else ["all"]
-    scatter = y is not None and (len(xs) > 12 or len(ys) > 12)
-    fig, axs = plt.subplots(1, len(controllers), figsize=(0.2 + 4.4 * len(controllers), 4.2),
-                            squeeze=False, constrained_layout=True)
+    ys = _ordered([r.get(y) for r in rows])
+    scatter = len(xs) > 12 or len(ys) > 12
+    single = panels == ["all"]
+    size = (2.5 + 1.6 * len(xs), 1.2 + 0.42 * len(ys)) if single else (0.2 + 4.4 * len(panels), 4.2)
+    fig, axs = plt.subplots(1, len(panels), figsize=size, squeeze=False, constrained_layout=True)
     im = None
-    for ax, ctrl in zip(axs[0], controllers, strict=True):
+    for ax, ctrl in zip(axs[0], panels, strict=True):
         sub = [r for r in rows if r["controller"] == ctrl]
         if scatter:
             for r in sub:
@@ -112,7 +118,7 @@ def region_figure(rows: list[dict[str, Any]], x: str, y: str | None, title: str,
             grid = np.full((len(ys), len(xs)), np.nan)
             for j, yv in enumerate(ys):
                 for i, xv in enumerate(xs):
-                    cell = [r for r in sub if r.get(x) == xv and (y is None or r.get(y) == yv)]
+                    cell = [r for r in sub if r.get(x) == xv and r.get(y) == yv]
                     if not cell:
                         continue
                     good = sum(_good(r) for r in cell)
@@ -127,17 +133,19 @@ def region_figure(rows: list[dict[str, Any]], x: str, y: str | None, title: str,
                           rotation=30 if any(isinstance(v, str) for v in xs) or len(xs) > 6 else 0,
                           ha="right" if any(isinstance(v, str) for v in xs) else "center")
             ax.set_yticks(range(len(ys)), [_fmt(v) for v in ys])
-            ax.set_xlabel(_label(x))
-            if y:
-                ax.set_ylabel(_label(y))
-        ax.set_title(f"{ctrl}")
+            if any(isinstance(v, str) for v in ys):
+                ax.invert_yaxis()  # cases read top to bottom in file order
+            ax.set_xlabel("controller" if single else _label(x))
+            ax.set_ylabel(_label(y))
+        if not single:
+            ax.set_title(f"{ctrl}")
     if scatter:
         from matplotlib.lines import Line2D
 
         handles = [Line2D([], [], marker=m, color=c, linestyle="", label=lab) for m, c, lab in (
             ("o", "#27ae60", "stable, passive"), ("^", "#f39c12", "stable, not passive"),
             ("x", "#c0392b", "unstable"), ("s", "#7f8c8d", "diverged / failed"))]
-        axs[0][-1].legend(handles=handles, fontsize=7, loc="best")
+        fig.legend(handles=handles, fontsize=7, loc="outside lower center", ncols=4)
     elif im is not None:
         fig.colorbar(im, ax=axs[0].tolist(), shrink=0.9, label="share stable and passive (57)")
     fig.suptitle(title, fontsize=10)
@@ -166,8 +174,9 @@ def lines_figure(rows: list[dict[str, Any]], axes: Sequence[str], metrics: Seque
     metrics = [m for m in metrics if any(_is_num(r.get(m)) for r in rows)]
     if not axes or not metrics:
         return None
-    fig, axs = plt.subplots(len(metrics), len(axes), figsize=(0.5 + 3.6 * len(axes), 0.6 + 2.4 * len(metrics)),
-                            squeeze=False, constrained_layout=True)
+    size = (0.5 + 3.6 * len(axes), 0.6 + 2.4 * len(metrics))
+    fig, axs = plt.subplots(len(metrics), len(axes), figsize=size, squeeze=False,
+                            constrained_layout=True)
     for j, a in enumerate(axes):
         for i, m in enumerate(metrics):
             ax = axs[i][j]
@@ -220,14 +229,15 @@ def controllers_figure(rows: list[dict[str, Any]], blocks: Sequence[str], contro
                         if sub else np.nan)
         xs = np.arange(len(blocks)) + (k - (len(controllers) - 1) / 2) * w
         bars = ax.bar(xs, stab, w * 0.95, alpha=0.35, label=f"{ctrl}: stable")
-        ax.bar(xs, shares, w * 0.95, color=bars.patches[0].get_facecolor()[:3], label=f"{ctrl}: stable and passive")
+        ax.bar(xs, shares, w * 0.95, color=bars.patches[0].get_facecolor()[:3],
+               label=f"{ctrl}: stable and passive")
         for xv, s in zip(xs, shares, strict=True):
             if not math.isnan(s):
                 ax.text(xv, s + 0.02, f"{100 * s:.0f}%", ha="center", fontsize=7)
     ax.set_xticks(range(len(blocks)), blocks, rotation=15, ha="right", fontsize=8)
     ax.set_ylim(0, 1.12)
     ax.set_ylabel("share of points")
-    ax.legend(fontsize=7, ncols=2, loc="lower left")
+    fig.legend(fontsize=7, ncols=4, loc="outside lower center")
     ax.set_title("controller comparison", fontsize=10)
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -243,7 +253,8 @@ def _md_table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[str]
 def _outcome(r: dict[str, Any]) -> str:
     if r.get("status") != "ok":
         return f"{r.get('status')}"
-    return ("stable" if r.get("stable") else "UNSTABLE") + ", " + ("passive" if r.get("passive") else "NOT passive")
+    stable = "stable" if r.get("stable") else "UNSTABLE"
+    return stable + ", " + ("passive" if r.get("passive") else "NOT passive")
 
 
 def make_report(table: str | Path, out: str | Path | None = None,
@@ -281,11 +292,12 @@ def make_report(table: str | Path, out: str | Path | None = None,
            f"stable and passive (57): "
            + ", ".join(f"{c} {sum(_good(r) for r in rows if r['controller'] == c)}/"
                        f"{sum(r['controller'] == c for r in rows)}" for c in controllers) + ".", ""]
-    summary = [[b, c, sum(1 for r in rows if r["block"] == b and r["controller"] == c),
-                sum(r["status"] == "ok" and bool(r.get("stable")) for r in rows if r["block"] == b and r["controller"] == c),
-                sum(_good(r) for r in rows if r["block"] == b and r["controller"] == c),
-                sum(r["status"] != "ok" for r in rows if r["block"] == b and r["controller"] == c)]
-               for b in blocks for c in controllers]
+    summary = []
+    for b in blocks:
+        for c in controllers:
+            sub = [r for r in rows if r["block"] == b and r["controller"] == c]
+            summary.append([b, c, len(sub), sum(r["status"] == "ok" and bool(r.get("stable")) for r in sub),
+                            sum(_good(r) for r in sub), sum(r["status"] != "ok" for r in sub)])
     md += _md_table(["block", "controller", "points", "stable", "stable and passive", "diverged/failed"],
                     summary) + [""]
     written.append(controllers_figure(rows, blocks, controllers, out / "controllers.png"))

@@ -225,7 +225,7 @@ def _parse_axis(name: str, raw: Any, known: Mapping[str, ParamSpec], where: str)
             raise SweepError(f"{where}: logspace bounds must be > 0")
         vals = (np.linspace(lo, hi, int(n)) if kind == "linspace"
                 else np.geomspace(lo, hi, int(n)))
-        vals = [_cast(one, float(v)) for v in vals]
+        vals = [_cast(one, float(f"{v:.12g}")) for v in vals]  # 2e5, not 200000.00000000003
         return Axis(name, kind, tuple(_check_value(one, v, f"{where} value {v!r}") for v in vals))
     lo, hi = _numbers(body, 2, where + " [lo, hi]")
     if not lo < hi:
@@ -408,8 +408,8 @@ def load_sweep(path: str | Path) -> Sweep:
 
     axis_columns: list[str] = []
     points: list[Point] = []
-    seen: set[str] = set()
     for bi, blk in enumerate(blocks):
+        seen: set[str] = set()  # a run in two blocks is a row of each (and runs once)
         if not isinstance(blk, Mapping):
             raise SweepError(f"{path.name}: block {bi} must be a mapping")
         bname = str(blk.get("name", f"block{bi}"))
@@ -455,7 +455,7 @@ def load_sweep(path: str | Path) -> Sweep:
             run = _validate(tree, where, labels)
             pid = point_id(tree, ctrl)
             if pid in seen:
-                continue  # the same run twice (e.g. an axis that changes nothing): run once
+                continue  # the same run twice in a block (an axis that changes nothing)
             seen.add(pid)
             points.append(Point(pid, bname, ctrl, run.scenario.sim.seed, run.scenario.operator.profile.seed
                                 if op_seed is not None else None, labels, tree))
