@@ -16,7 +16,8 @@ from hpa_core.setup_run import load_run
 
 
 def shipped_files():
-    files = sorted(config_dir().rglob("*.yaml"))
+    # ROS parameter files; config/sweeps/ holds sweep files (tests/sweep/test_spec.py)
+    files = sorted(f for f in config_dir().rglob("*.yaml") if f.parent.name != "sweeps")
     assert len(files) >= 4
     return files
 

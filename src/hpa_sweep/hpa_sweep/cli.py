@@ -54,6 +54,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--limit", type=int, metavar="N",
                     help="run at most N new points, then stop (resume later)")
     ap.add_argument("--dry-run", action="store_true", help="validate and count the points, run nothing")
+    ap.add_argument("--report", metavar="DIR", help="then write the hpa-sweep-report figures and "
+                    "summary.md of the table to DIR")
     ap.add_argument("--json", action="store_true", help="no progress bar; print a JSON summary")
     a = ap.parse_args(argv)
     if a.jobs is not None and a.jobs < 1:
@@ -113,13 +115,21 @@ def main(argv: list[str] | None = None) -> int:
             "ran_now": ran, "skipped": len(done), "not_ok": n_bad, "complete": complete,
             "wall_s": round(wall, 3), "points_per_s": round(ran / wall, 4) if ran and wall > 0 else None,
             "table": [str(p) for p in paths]}
+    if a.report:
+        from .report import ReportError, make_report
+
+        try:
+            info["report"] = [str(p) for p in make_report(paths[0], a.report)]
+        except ReportError as exc:
+            print(f"hpa-sweep: report: {exc}", file=sys.stderr)
+            return 2
     if a.json:
         print(json.dumps(info))
     else:
         rate = f", {info['points_per_s']:.3g} points/s" if info["points_per_s"] else ""
         print(f"hpa-sweep: {sweep.name}: {len(table_rows)}/{len(sweep.points)} points "
               f"({ran} run now on {engine}, {len(done)} from an earlier run{rate}); "
-              f"{n_bad} not ok; table {paths[0]}")
+              f"{n_bad} not ok; table {paths[0]}" + (f"; report {a.report}" if a.report else ""))
     del failures
     return 0 if complete else 1
 
