@@ -13,7 +13,8 @@ from .conftest import ROOT
 
 pytestmark = [pytest.mark.colcon, pytest.mark.integration]
 
-PACKAGES = ("hpa_core", "hpa_ros", "hpa_plant_node", "hpa_controller_node", "hpa_guidance_node")
+PACKAGES = ("hpa_core", "hpa_ros", "hpa_plant_node", "hpa_controller_node", "hpa_guidance_node",
+            "hpa_sweep")
 
 
 def test_colcon_build_and_installed_executable(tmp_path, ros_env):
@@ -27,7 +28,8 @@ def test_colcon_build_and_installed_executable(tmp_path, ros_env):
     for pkg in PACKAGES:
         assert (install / pkg / "share" / pkg / "package.xml").exists(), pkg
     for pkg, exe in (("hpa_plant_node", "hpa-plant"), ("hpa_controller_node", "hpa-controller"),
-                     ("hpa_guidance_node", "hpa-guidance")):
+                     ("hpa_guidance_node", "hpa-guidance"), ("hpa_sweep", "hpa-sweep"),
+                     ("hpa_sweep", "hpa-sweep-report")):
         assert (install / pkg / "lib" / pkg / exe).exists(), f"ros2 run {pkg} {exe}"
     # colcon writes setup.bash only with the colcon-bash extension; setup.sh always
     setup = install / "setup.bash"

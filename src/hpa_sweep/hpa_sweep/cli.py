@@ -90,9 +90,9 @@ def main(argv: list[str] | None = None) -> int:
     bar = _progress(len(runs), len(done), enabled=not a.json and sys.stderr.isatty())
     old = signal.signal(signal.SIGTERM, _on_sigterm)
     t0 = time.perf_counter()
-    failures = ran = 0
+    ran = 0
     try:
-        failures, ran = _drain(rows, store, bar)
+        ran = _drain(rows, store, bar)
     except (KeyboardInterrupt, _TerminatedError):
         bar.close()
         print(f"hpa-sweep: interrupted: {len(store.done(sweep.points))} of {len(runs)} "
@@ -130,11 +130,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hpa-sweep: {sweep.name}: {len(table_rows)}/{len(sweep.points)} points "
               f"({ran} run now on {engine}, {len(done)} from an earlier run{rate}); "
               f"{n_bad} not ok; table {paths[0]}" + (f"; report {a.report}" if a.report else ""))
-    del failures
     return 0 if complete else 1
 
 
-def _drain(rows: Iterator[dict[str, Any]], store: ShardStore, bar: Any) -> tuple[int, int]:
+def _drain(rows: Iterator[dict[str, Any]], store: ShardStore, bar: Any) -> int:
+    """Store each row as it arrives and advance the bar; the number of rows stored."""
     failures = ran = 0
     try:
         for row in rows:
@@ -147,7 +147,7 @@ def _drain(rows: Iterator[dict[str, Any]], store: ShardStore, bar: Any) -> tuple
         close = getattr(rows, "close", None)
         if close is not None:
             close()
-    return failures, ran
+    return ran
 
 
 if __name__ == "__main__":  # pragma: no cover
