@@ -64,3 +64,41 @@ def test_killed_sweep_resumes_to_the_same_table(sweep_file, uninterrupted, tmp_p
     info = json.loads(r.stdout)
     assert info["skipped"] == done and info["ran_now"] == n - done and info["complete"]
     assert same(table(out / "table.parquet"), uninterrupted) == []
+
+
+def _children(pid: int) -> list[int]:
+    """Pids of the direct children of ``pid`` (from /proc)."""
+    from pathlib import Path
+
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def test_lost_pool_worker_stops_cleanly_and_resumes(sweep_file, uninterrupted, tmp_path):
+    out = tmp_path / "out"
+    proc = subprocess.Popen([str(BIN / "hpa-sweep"), str(sweep_file), "-o", str(out), "--jobs", "2"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    shards = out / "points"
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline and proc.poll() is None:
+        if shards.is_dir() and len(list(shards.glob("*.json"))) >= 2:
+            break
+        time.sleep(0.05)
+    workers = _children(proc.pid)
+    assert proc.poll() is None and workers, "no pool worker to lose"
+    import os
+
+    os.kill(workers[0], signal.SIGKILL)  # a pool worker this test started dies
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 3, err
+    assert "a pool worker died" in err and "resume" in err and "Traceback" not in err
+    r = run_tool("hpa-sweep", str(sweep_file), "-o", str(out), "--jobs", "2")
+    assert r.returncode == 0, r.stderr
+    assert same(table(out / "table.parquet"), uninterrupted) == []

@@ -154,13 +154,13 @@ def _split_index(name: str) -> tuple[str, int | None]:
     return (m["name"], int(m["index"])) if m else (name, None)
 
 
-def _check_name(name: str, known: Mapping[str, ParamSpec], where: str) -> ParamSpec:
+def _check_name(name: str, known: Mapping[str, ParamSpec], where: str, what: str = "") -> ParamSpec:
     base, index = _split_index(name)
     spec = known.get(base)
     if spec is None:
         close = difflib.get_close_matches(base, list(known), n=1)
         hint = f" (did you mean {close[0]}?)" if close else " (see docs/parameters.md)"
-        raise SweepError(f"{where}: {name!r} is not a parameter{hint}")
+        raise SweepError(f"{where}: {what}{name!r} is not a parameter{hint}")
     if index is not None:
         if spec.type is not tuple:
             raise SweepError(f"{where}: {base} is not a vector, {name!r} has no element")
@@ -206,7 +206,7 @@ def _parse_axis(name: str, raw: Any, known: Mapping[str, ParamSpec], where: str)
             cases[str(case)] = _parse_overrides(ov or {}, known, f"{where} case {case}")
         return Axis(name, "cases", tuple(cases), cases=cases)
     base, index = _split_index(name)
-    spec = _check_name(name, known, where.rsplit(" axis ", 1)[0] + " axis")
+    spec = _check_name(name, known, where.rsplit(" axis ", 1)[0], "axis ")
     one = _element_spec(spec, index is not None)
     numeric = one.type in (float, int)
     if kind != "values" and not numeric:

@@ -37,6 +37,8 @@ class ShardStore:
 
     def done(self, points: Iterable[Point]) -> set[str]:
         """Ids of the points that already have a (readable) shard."""
+        for stale in self.dir.glob("*.tmp*"):  # from a process killed mid-write
+            stale.unlink(missing_ok=True)
         out = set()
         for p in points:
             f = self.path(p.id)
@@ -52,8 +54,11 @@ class ShardStore:
         """Store one finished point atomically."""
         f = self.path(row["point"])
         tmp = f.with_suffix(f".tmp{os.getpid()}")
-        tmp.write_text(json.dumps(_json_safe(row), sort_keys=True))
-        os.replace(tmp, f)
+        try:
+            tmp.write_text(json.dumps(_json_safe(row), sort_keys=True))
+            os.replace(tmp, f)
+        finally:  # an interrupt between the two leaves no partial file behind
+            tmp.unlink(missing_ok=True)
 
     def read(self, pid: str) -> dict[str, Any]:
         """One stored row."""
