@@ -14,7 +14,10 @@
 # lockstep (default): the plant is the /clock; the run is deterministic, ends after
 #   scenario.sim.duration simulated seconds (as fast as the machine allows), then every
 #   node is stopped. realtime: wall-clock 1 kHz loop; ends after the duration or Ctrl-C.
-# Node output goes to --logs DIR (default a new /tmp/hpa-suite.* folder).
+# Node output goes to --logs DIR (kept); without --logs to a temporary folder that is removed
+#   when the run succeeds and kept (its path printed) when it fails.
+# DDS domain: --domain N, else an exported ROS_DOMAIN_ID, else one derived from the process id
+#   (printed): a recorder or a tool in another terminal must use the same ROS_DOMAIN_ID.
 # --no-plant (real time only): start everything but the simulated plant, for a hardware
 #   driver that publishes the sensor topics and applies /hpa/flow_command (docs/driver.md);
 #   runs until Ctrl-C.
@@ -65,7 +68,7 @@ if [ "${HPA_NO_VENV:-0}" != 1 ]; then
   . "$HERE/env.sh" || exit 1
 fi
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-export ROS_DOMAIN_ID="${DOMAIN:-$(( ($$ % 230) + 1 ))}"
+export ROS_DOMAIN_ID="${DOMAIN:-${ROS_DOMAIN_ID:-$(( ($$ % 230) + 1 ))}}"
 export PYTHONUNBUFFERED=1
 
 # Parameter files and whether the scenario wants guidance, from the core's run assembly.
@@ -90,9 +93,20 @@ PARAMS=()
 while IFS= read -r f; do PARAMS+=(--params-file "$f"); done < <(echo "$INFO" | sed -n '2,$p')
 ROS_ARGS=(--ros-args "${PARAMS[@]}" -p "timing.mode:=$MODE" "${EXTRA[@]}")
 
-LOGDIR="${LOGDIR:-$(mktemp -d /tmp/hpa-suite.XXXXXX)}"
+TMPLOGS=0
+if [ -z "$LOGDIR" ]; then LOGDIR="$(mktemp -d /tmp/hpa-suite.XXXXXX)"; TMPLOGS=1; fi
 mkdir -p "$LOGDIR"
-echo "run_suite: scenario $SCENARIO, mode $MODE, ROS_DOMAIN_ID=$ROS_DOMAIN_ID, logs in $LOGDIR"
+if [ "$TMPLOGS" = 1 ]; then
+  echo "run_suite: scenario $SCENARIO, mode $MODE, ROS_DOMAIN_ID=$ROS_DOMAIN_ID, logs in $LOGDIR (temporary: removed after a clean run; --logs DIR keeps them)"
+else
+  echo "run_suite: scenario $SCENARIO, mode $MODE, ROS_DOMAIN_ID=$ROS_DOMAIN_ID, logs in $LOGDIR"
+fi
+finish() {  # $1 = exit code: a temporary log folder goes after a clean run, stays after a failure
+  if [ "$TMPLOGS" = 1 ]; then
+    if [ "$1" = 0 ]; then rm -rf "$LOGDIR"; else echo "run_suite: logs kept in $LOGDIR" >&2; fi
+  fi
+  exit "$1"
+}
 
 find_exe() {  # $1 = executable, $2 = package: PATH first, then a colcon install tree
   if command -v "$1" >/dev/null 2>&1; then command -v "$1"; return 0; fi
@@ -126,7 +140,7 @@ cleanup() {
 on_signal() {
   echo "run_suite: interrupted, stopping the nodes"
   cleanup
-  exit 0
+  finish 0
 }
 trap on_signal INT TERM
 
@@ -146,11 +160,11 @@ wait_ready() {  # $1 = name, $2 = ready line; waits for every started node's rea
       echo "run_suite: $1 exited before it was ready:" >&2
       cat "$LOGDIR/$1.err" >&2
       cleanup
-      exit 1
+      finish 1
     fi
     t=$(( t + 1 ))
     if [ "$t" -gt 600 ]; then
-      echo "run_suite: $1 not ready after 60 s" >&2; cleanup; exit 1
+      echo "run_suite: $1 not ready after 60 s" >&2; cleanup; finish 1
     fi
     sleep 0.1
   done
@@ -172,11 +186,11 @@ if [ -n "$RECORD" ]; then
   fi
 fi
 
-EXE="$(find_exe hpa-controller hpa_controller_node)" || { echo "run_suite: hpa-controller not found" >&2; exit 1; }
+EXE="$(find_exe hpa-controller hpa_controller_node)" || { echo "run_suite: hpa-controller not found" >&2; finish 1; }
 start controller "$EXE" "${ROS_ARGS[@]}"
 wait_ready controller "hpa-controller: ready"
 if [ "$GUIDANCE" = guidance ]; then
-  EXE="$(find_exe hpa-guidance hpa_guidance_node)" || { echo "run_suite: hpa-guidance not found" >&2; cleanup; exit 1; }
+  EXE="$(find_exe hpa-guidance hpa_guidance_node)" || { echo "run_suite: hpa-guidance not found" >&2; cleanup; finish 1; }
   start guidance "$EXE" "${ROS_ARGS[@]}"
   wait_ready guidance "hpa-guidance: ready"
   SUBS=$(( SUBS + 1 ))  # ... and the guidance
@@ -208,9 +222,9 @@ if [ "$NO_PLANT" = 1 ]; then
   RC=$?
   cleanup
   echo "run_suite: done (controller exit code $RC)"
-  exit "$RC"
+  finish "$RC"
 fi
-EXE="$(find_exe hpa-plant hpa_plant_node)" || { echo "run_suite: hpa-plant not found" >&2; cleanup; exit 1; }
+EXE="$(find_exe hpa-plant hpa_plant_node)" || { echo "run_suite: hpa-plant not found" >&2; cleanup; finish 1; }
 start plant "$EXE" "${ROS_ARGS[@]}" -p "plant.wait_subscribers:=$SUBS" \
   -p "plant.wait_truth_subscribers:=$RECORDING"
 PLANT_PID="${PIDS[$(( ${#PIDS[@]} - 1 ))]}"
@@ -226,4 +240,4 @@ fi
 [ "$RECORDING" = 1 ] && sleep 0.5  # let the recorder take the last samples
 cleanup
 echo "run_suite: done (plant exit code $RC)"
-exit "$RC"
+finish "$RC"

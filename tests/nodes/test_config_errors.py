@@ -45,6 +45,7 @@ def test_params_file_with_a_wrong_value(text, needle, ros_env, tmp_path):
         return
     assert r.returncode == 2, (r.stdout, r.stderr)
     assert "invalid parameter arm.I_0" in r.stderr and needle in r.stderr
+    assert r.stderr.count("arm.I_0") == 1, r.stderr  # the name once, not twice
     assert "Traceback" not in r.stderr
 
 
@@ -59,6 +60,7 @@ def test_core_validation_names_the_parameter(node, override, name, ros_env):
     r = run([exe(node), *ros_args("guide_circle", override)], ros_env)
     assert r.returncode == 2, (r.stdout, r.stderr)
     assert f"invalid parameter {name}" in r.stderr
+    assert r.stderr.count(f"{name}:") == 1, r.stderr
     assert "Traceback" not in r.stderr
 
 

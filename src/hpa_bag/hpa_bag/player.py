@@ -298,6 +298,29 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def nothing_to_play(bag: BagReader, topics: Sequence[str]) -> str:
+    """Why a bag (with a ``--topics`` filter) gives nothing to publish: one line.
+
+    Parameters
+    ----------
+    bag : BagReader
+        The bag.
+    topics : sequence of str
+        The ``--topics`` filter (empty: all).
+
+    Returns
+    -------
+    str
+        The reason, naming what the bag holds.
+
+    """
+    if bag.message_count == 0:
+        return (f"{bag.path} holds no messages ({len(bag.topics)} topic(s)): nothing was "
+                "recorded; was the recorder on the publishers' ROS_DOMAIN_ID?")
+    held = ", ".join(sorted(bag.topics))
+    return f"none of the topics {' '.join(topics)} is in {bag.path} (it holds {held})"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``hpa-play``.
 
@@ -352,6 +375,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                     file=sys.stderr,
                     flush=True,
                 )
+        if not player.topics or bag.message_count == 0:
+            print(f"hpa-play: {nothing_to_play(bag, args.topics)}", file=sys.stderr)
+            return 2
         player.idle(max(args.delay, 0.0), stop)
         names = [remap.get(t, t) for t in player.topics]
         print(

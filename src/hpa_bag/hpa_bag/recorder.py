@@ -337,6 +337,36 @@ def format_summary(summary: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def nothing_recorded_warning(recorder: Recorder, now: float) -> str:
+    """The line printed while a recorder has written no message yet.
+
+    Parameters
+    ----------
+    recorder : Recorder
+        The running recorder.
+    now : float
+        ``time.monotonic()`` [s].
+
+    Returns
+    -------
+    str
+        One line naming the DDS domain and discovery range, the usual cause of an empty bag.
+
+    """
+    import os
+
+    waited = now - recorder.started_monotonic
+    domain = os.environ.get("ROS_DOMAIN_ID", "0 (unset)")
+    scope = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "SUBNET (unset)")
+    topics = len(recorder.subscribed_topics)
+    what = "no matching topic" if topics == 0 else f"{topics} topic(s) but no message"
+    return (
+        f"hpa-record: WARNING: {what} after {waited:.0f} s on ROS_DOMAIN_ID={domain}, "
+        f"ROS_AUTOMATIC_DISCOVERY_RANGE={scope}; the publishers must use the same domain "
+        "(scripts/run_suite.sh prints its ROS_DOMAIN_ID; set it with --domain N)"
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the ``hpa-record`` argument parser."""
     p = argparse.ArgumentParser(
@@ -377,6 +407,13 @@ def build_parser() -> argparse.ArgumentParser:
         default=0.5,
         metavar="SECONDS",
         help="how often to look for new topics",
+    )
+    p.add_argument(
+        "--warn-after",
+        type=float,
+        default=10.0,
+        metavar="SECONDS",
+        help="warn (and again every SECONDS) while nothing has been recorded (0: never)",
     )
     p.add_argument("--executor", choices=("events", "single"), default="events")
     p.add_argument("--node-name", default="hpa_recorder")
@@ -472,6 +509,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         for topic, type_name in recorder.subscribed_topics.items():
             print(f"hpa-record: subscribed {topic} [{type_name}]", file=human_out, flush=True)
         next_discovery = time.monotonic() + args.discovery_interval
+        next_warning = time.monotonic() + args.warn_after if args.warn_after > 0 else None
         # Wake often enough to honour the flush interval when messages stop arriving.
         spin_timeout = min(0.05, max(args.flush_interval / 4, 0.005))
         while not flag.stop:
@@ -494,6 +532,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                             flush=True,
                         )
                 next_discovery = now + args.discovery_interval
+            if next_warning is not None and now >= next_warning:
+                next_warning = now + args.warn_after
+                if recorder.summary()["written"] == 0:
+                    print(nothing_recorded_warning(recorder, now), file=sys.stderr, flush=True)
     except KeyboardInterrupt:
         pass
     finally:

@@ -138,6 +138,27 @@ def _recorded_tree(recorded: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
     return tree
 
 
+def _no_parameters_reason(bag: str | Path | Any | None) -> str:
+    """Why a bag gives no configuration, naming what it lacks."""
+    held = ""
+    if bag is not None:
+        from .reader import BagReader
+
+        try:
+            reader = bag if isinstance(bag, BagReader) else BagReader(bag)
+            count, topics = reader.message_count, sorted(reader.topics)
+        except Exception:  # noqa: BLE001 - the reason is about parameters; the bag is read later
+            count, topics = None, []
+        if count == 0:
+            return ("the bag holds no messages and no node parameters: nothing was recorded "
+                    "(was hpa-record on the suite's ROS_DOMAIN_ID?)")
+        if count is not None:
+            held = f" (it holds {count} messages on {', '.join(topics)})"
+    return (f"the bag holds no node parameters{held}: hpa-record stores them when it sees "
+            "the /hpa nodes while recording (not with --no-node-params); pass --scenario "
+            "NAME and the -p overrides the run used")
+
+
 def resolve(bag: Any = None, *, scenario: str | Path | None = None,
             params_files: Sequence[str | Path] = (), overrides: Iterable[str] = (),
             use_bag_parameters: bool = True) -> ResolvedRun:
@@ -182,10 +203,7 @@ def resolve(bag: Any = None, *, scenario: str | Path | None = None,
         tree = _recorded_tree(recorded)
         source = "parameters recorded in the bag (" + ", ".join(sorted(recorded)) + ")"
     else:
-        raise ConfigError(
-            "scenario",
-            "the bag holds no node parameters (recorded by an older hpa-record or with "
-            "--no-node-params): pass --scenario NAME and the -p overrides the run used")
+        raise ConfigError("scenario", _no_parameters_reason(bag))
     for f in params_files:
         deep_merge(tree, read_ros_params(f))
         source += f" + {f}"

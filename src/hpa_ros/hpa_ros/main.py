@@ -112,7 +112,7 @@ def run_node(name: str, factory: Callable[[], HpaNode], sections: Sequence[Secti
         try:
             node = factory()
         except ConfigError as exc:
-            sys.stderr.write(f"hpa-{name}: invalid parameter {exc.name}: {exc}\n")
+            sys.stderr.write(f"hpa-{name}: invalid parameter {exc}\n")
             sys.stderr.flush()
             return 2
         from rclpy.experimental import EventsExecutor
