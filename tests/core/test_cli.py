@@ -14,7 +14,21 @@ def test_sim_json_has_the_documented_keys(capsys, tmp_path):
                 "passivity_margin_min_J", "real_time_factor", "finite", "figures"):
         assert key in out, key
     assert out["finite"] is True
-    assert (tmp_path / "fig6_7_coordination.png").stat().st_size > 10_000
+    # file names carry the scenario (interface change: was fig6_7_coordination.png)
+    assert (tmp_path / "amplify_sine_fig6_7_coordination.png").stat().st_size > 10_000
+
+
+def test_sim_plot_default_folder_and_names_per_scenario(capsys, tmp_path, monkeypatch):
+    """--plot alone writes under runs/figures; two scenarios in one folder keep their files."""
+    monkeypatch.chdir(tmp_path)
+    assert sim_main(["guide_circle", "--duration", "0.3", "--json", "--plot"]) == 0
+    first = set(json.loads(capsys.readouterr().out)["figures"])
+    assert sim_main(["obstacle_push", "--duration", "0.3", "--json", "--plot"]) == 0
+    second = set(json.loads(capsys.readouterr().out)["figures"])
+    assert first and second and not first & second
+    written = {p.name for p in (tmp_path / "runs" / "figures").iterdir()}
+    assert {"guide_circle_fig8_10_tip_path.png", "obstacle_push_fig8_10_tip_path.png"} <= written
+    assert all(p.startswith("runs/figures/") for p in first | second)
 
 
 def test_sim_guidance_metrics(capsys):

@@ -15,6 +15,9 @@ from .setup_run import controller_kind, load_run, make_controller, make_guidance
 from .simulator import simulate
 
 
+DEFAULT_PLOT_DIR = "runs/figures"
+
+
 def guidance_geometry(run) -> tuple[tuple[float, float, float] | None, list[tuple[float, float, float]]]:
     """(circle centre X, Y and R, or None; obstacles as X, Y, radius) of a run with guidance."""
     if not run.scenario.sim.guidance:
@@ -38,7 +41,9 @@ def sim_main(argv: list[str] | None = None) -> int:
                     help="override scenario.sim.controller")
     ap.add_argument("--duration", type=float, help="override scenario.sim.duration [s]")
     ap.add_argument("--save", help="write all time series to this .npz file")
-    ap.add_argument("--plot", metavar="DIR", help="write the figures (PNG) to this folder")
+    ap.add_argument("--plot", metavar="DIR", nargs="?", const=DEFAULT_PLOT_DIR,
+                    help="write the figures (PNG, named <scenario>_<figure>.png) to DIR "
+                         f"(default {DEFAULT_PLOT_DIR})")
     ap.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     a = ap.parse_args(argv)
     try:
@@ -66,10 +71,11 @@ def sim_main(argv: list[str] | None = None) -> int:
     if a.save:
         np.savez_compressed(a.save, t=res.t, **res.data)
         out["saved"] = a.save
-    if a.plot and kind == "passive":
+    if a.plot:
         from .plots import all_figures
 
-        figs = all_figures(res.t, res.data, run.controller, run.rig, a.plot, circle, obstacles)
+        figs = all_figures(res.t, res.data, run.controller, run.rig, a.plot, circle, obstacles,
+                           prefix=f"{run.scenario.name}_")
         out["figures"] = [str(p) for p in figs]
     if a.json:
         print(json.dumps(out, sort_keys=True))

@@ -128,19 +128,40 @@ def pvfc_velocity_figure(t: np.ndarray, d: Mapping[str, np.ndarray], path: Path)
 
 def all_figures(t: np.ndarray, d: Mapping[str, np.ndarray], cp: ControllerParams, model: RigConfig,
                 outdir: Path, circle: tuple[float, float, float] | None = None,
-                obstacles: list[tuple[float, float, float]] = ()) -> list[Path]:
-    """Every figure the columns allow, written to ``outdir``."""
+                obstacles: list[tuple[float, float, float]] = (), prefix: str = "") -> list[Path]:
+    """Every figure the columns allow, written to ``outdir`` as ``<prefix><figure>.png``.
+
+    Parameters
+    ----------
+    t, d
+        Sample times [s] and the run's columns.
+    cp, model
+        Controller gains and the controller's rig model (for W and the rendered dynamics).
+    outdir : Path
+        Folder, created if missing.
+    circle, obstacles
+        Guidance geometry to draw on the tip path, if any.
+    prefix : str
+        Put before every file name (``hpa-sim`` uses ``"<scenario>_"`` so that scenarios
+        written to one folder do not overwrite each other).
+
+    Returns
+    -------
+    list of Path
+        The files written.
+
+    """
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     out = []
     if "ctrl_F_a_0" in d and "ctrl_qd_v_0" in d:
-        out.append(coordination_figure(t, d, cp, model, outdir / "fig6_7_coordination.png"))
+        out.append(coordination_figure(t, d, cp, model, outdir / f"{prefix}fig6_7_coordination.png"))
     if "ctrl_W" in d and "F_env_0" in d:
-        out.append(passivity_figure(t, d, cp, model, outdir / "passivity.png"))
+        out.append(passivity_figure(t, d, cp, model, outdir / f"{prefix}passivity.png"))
     if "guide_F_guide_0" in d or circle is not None or obstacles:
-        out.append(tip_path_figure(t, d, outdir / "fig8_10_tip_path.png", circle, obstacles,
-                                   "Guidance: tip path"))
-        out.append(pvfc_velocity_figure(t, d, outdir / "fig9_pvfc_velocity.png"))
+        out.append(tip_path_figure(t, d, outdir / f"{prefix}fig8_10_tip_path.png", circle,
+                                   obstacles, "Guidance: tip path"))
+        out.append(pvfc_velocity_figure(t, d, outdir / f"{prefix}fig9_pvfc_velocity.png"))
     else:
-        out.append(tip_path_figure(t, d, outdir / "tip_path.png"))
+        out.append(tip_path_figure(t, d, outdir / f"{prefix}tip_path.png"))
     return out
