@@ -9,7 +9,7 @@ import time
 
 import pytest
 import yaml
-from hpa_bag.reader import read_messages
+from hpa_bag.reader import read_messages, read_raw_messages
 from hpa_bag.recover import is_complete
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
@@ -99,6 +99,16 @@ def test_every_published_message_is_recorded(procs, tmp_path, stop_signal):
     # log times are receive times on the recorder's (wall) clock, after the publish times
     first = next(m for m in read_messages(bag, topics=["/hpa/test/a"]))
     assert first.log_time_ns >= int(first.msg.data[1] * 1e9) - 50_000_000
+    # publish time = the publisher's DDS source timestamp, as rosbag2 stores it: not the
+    # receive time, never after it, and within the publish-to-receive latency of it
+    raws = list(read_raw_messages(bag, topics=["/hpa/test/a"]))
+    msgs = list(read_messages(bag, topics=["/hpa/test/a"]))
+    lags = [r.log_time_ns - r.publish_time_ns for r in raws]
+    assert all(0 <= lag < 1_000_000_000 for lag in lags), (min(lags), max(lags))
+    assert sum(1 for lag in lags if lag > 0) >= 0.9 * len(lags)
+    # the publisher stamped data[1] (its wall time) just before publishing
+    assert all(abs(r.publish_time_ns - m.msg.data[1] * 1e9) < 50_000_000
+               for r, m in zip(raws, msgs, strict=True))
 
 
 def test_sigkill_then_recover(procs, tmp_path):
@@ -177,6 +187,10 @@ def test_sim_time_stamps_and_topic_selection(procs, tmp_path):
     # (0 only for messages that arrived before the first /clock sample)
     assert all(t == 0 or start <= t <= end for t in stamps)
     assert sum(1 for t in stamps if t >= start) >= 0.9 * n
+    # publish times stay the publishers' wall-clock source timestamps (rosbag2 does the same)
+    now = time.time_ns()
+    publish = [m.publish_time_ns for m in read_raw_messages(bag, topics=["/hpa/test/a"])]
+    assert all(abs(p - now) < 300 * 10**9 for p in publish)
     clocks = list(read_messages(bag, topics=["/clock"]))
     assert clocks and all(start <= m.msg.clock.sec * 10**9 + m.msg.clock.nanosec < end for m in clocks)
 

@@ -8,6 +8,8 @@ keep-last-1 clock stream). Log times are not compared: they are receive times.
 
 from __future__ import annotations
 
+from hpa_bag.columns import topic_names
+from hpa_bag.golden import KEEP_ROLES, copy_topics
 from hpa_bag.reader import read_raw_messages
 
 from .conftest import ROOT
@@ -23,7 +25,9 @@ def record(procs, tmp_path, name):
                            "--logs", str(procs.log_dir / name),
                            "--", "-p", "scenario.sim.duration:=0.4"])
     assert p.wait(timeout=180) == 0, p.stderr()
-    out: dict[str, list[bytes]] = {}
+    golden = tmp_path / f"golden_{name}" / "golden"
+    copy_topics(bag, golden, [topic_names()[r] for r in KEEP_ROLES])
+    out: dict[str, list[bytes]] = {"golden": [f.read_bytes() for f in sorted(golden.iterdir())]}
     for m in read_raw_messages(bag, topics=DATA_TOPICS):
         out.setdefault(m.topic, []).append(bytes(m.data))
     return out
@@ -32,6 +36,8 @@ def record(procs, tmp_path, name):
 def test_two_lockstep_runs_record_identical_bags(procs, tmp_path):
     a = record(procs, tmp_path, "run_a")
     b = record(procs, tmp_path, "run_b")
+    # scripts/make_golden.sh's copy of two recordings: byte-identical files (stamp order)
+    assert a.pop("golden") == b.pop("golden")
     assert set(a) == set(DATA_TOPICS), sorted(a)
     for topic in DATA_TOPICS:
         assert len(a[topic]) == 400, (topic, len(a[topic]))

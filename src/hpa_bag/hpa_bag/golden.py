@@ -66,21 +66,52 @@ def check_golden(path: str | Path, namespace: str = "/hpa") -> list[str]:
 
 def copy_topics(src: str | Path, dst: str | Path, topics: Sequence[str],
                 chunk_size: int = 1 << 20) -> dict:
-    """Copy the given topics of ``src`` into a new bag ``dst`` (replaced if it exists)."""
+    """Copy the given topics of ``src`` into a new bag ``dst`` (replaced if it exists).
+
+    The copy is reproducible: messages are written in the order of their header stamps (ties
+    in the order of ``topics``, then as recorded), with log and publish time set to the
+    header stamp. A lock-step run's stamps and payloads are deterministic, its receive and
+    publish times are not (they depend on scheduling), so two recordings of the same run
+    give byte-identical golden bags. Messages without a header keep their recorded times.
+
+    Parameters
+    ----------
+    src, dst : path-like
+        Recorded bag; the golden bag to write.
+    topics : sequence of str
+        Topics to keep (those not in ``src`` are skipped).
+    chunk_size : int
+        MCAP chunk size [bytes].
+
+    Returns
+    -------
+    dict
+        The new bag's metadata.
+
+    """
+    from hpa_ros.convert import time_to_ns
+
     reader = BagReader(src)
     infos = reader.topics
     keep = [t for t in topics if t in infos]
     dst = Path(dst)
     if dst.exists():
         shutil.rmtree(dst)
+    rows = []
+    for i, raw in enumerate(reader.read_raw(topics=keep)):
+        header = getattr(reader.deserialize(raw), "header", None)
+        stamp = time_to_ns(header.stamp) if header is not None else None
+        times = (stamp, stamp) if stamp is not None else (raw.log_time_ns, raw.publish_time_ns)
+        rows.append(((times[0], keep.index(raw.topic), i), raw, times))
+    rows.sort(key=lambda row: row[0])
     custom = dict((reader.metadata or {}).get("custom_data") or {})
     with BagWriter(dst, chunk_size=chunk_size, flush_interval=1e9, custom_data=custom) as out:
         for t in keep:
             info = infos[t]
             out.add_topic(t, info.type_name, qos_profiles=info.offered_qos_profiles or None,
                           type_hash=info.type_hash or None, schema_text=info.schema or None)
-        for raw in reader.read_raw(topics=keep):
-            out.write(raw.topic, raw.data, raw.log_time_ns, raw.publish_time_ns)
+        for _, raw, (log_ns, publish_ns) in rows:
+            out.write(raw.topic, raw.data, log_ns, publish_ns)
     return BagReader(dst).metadata or {}
 
 

@@ -32,9 +32,15 @@ from ._cli import install_stop_handlers, split_ros_args
 from .node_params import DEFAULT_NODE_PATTERN, ParameterCapture
 from .writer import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_INTERVAL, BagWriter, BagWriterError
 
-DEFAULT_TOPICS = ("/clock", "/diagnostics")
+CLOCK_TOPIC = "/clock"
+DEFAULT_TOPICS = (CLOCK_TOPIC, "/diagnostics")
 DEFAULT_PREFIX = "/hpa"
 READY_PREFIX = "hpa-record: ready"
+#: how often the recorder's own node is spun [s] (parameter answers; an idle spin costs
+#: ~90 us here, too much for every wake-up of the take loop)
+EXECUTOR_PERIOD = 0.005
+#: how often new /hpa nodes are looked for to store their parameters [s]
+PARAMETER_POLL_PERIOD = 0.1
 
 
 def default_bag_name() -> str:
@@ -164,13 +170,20 @@ class Recorder:
         selection: TopicSelection,
         *,
         qos_depth: int = 1000,
+        take_node: Any = None,
+        sim_time: bool = False,
     ) -> None:
         self.node = node
+        self.take_node = take_node if take_node is not None else node
+        self.sim_time = bool(sim_time)
+        self._sim_now_ns = 0  # latest /clock [ns]; 0 before the first one, as a ROS clock
+        self._clock_sub: Any = None
         self.writer = writer
         self.selection = selection
         self.qos_depth = int(qos_depth)
         self.counters: dict[str, TopicCounter] = {}
         self._subscriptions: dict[str, Any] = {}
+        self._wait_set: Any = None
         self._warned: set[str] = set()
         self.write_errors = 0
         self.started_monotonic = time.monotonic()
@@ -241,24 +254,101 @@ class Recorder:
                 DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE
             ),
         )
-        counter = self.counters.setdefault(topic, TopicCounter(type_name))
-
-        def callback(data: bytes, _topic: str = topic, _counter: TopicCounter = counter) -> None:
-            _counter.received += 1
-            stamp = self.node.get_clock().now().nanoseconds
-            try:
-                self.writer.write(_topic, data, stamp)
-            except (BagWriterError, OSError, ValueError) as exc:
-                self.write_errors += 1
-                if self.write_errors <= 5:
-                    self.node.get_logger().error(f"write failed on {_topic}: {exc}")
-                return
-            _counter.written += 1
-
-        self._subscriptions[topic] = self.node.create_subscription(
-            msg_class, topic, callback, qos, raw=True
+        self.counters.setdefault(topic, TopicCounter(type_name))
+        # Never called: take_ready() takes the messages with their message info.
+        self._subscriptions[topic] = self.take_node.create_subscription(
+            msg_class, topic, _never_called, qos, raw=True
         )
+        self._wait_set = None  # rebuilt with the new subscription
+        if topic == CLOCK_TOPIC and self._clock_sub is not None:
+            self.take_node.destroy_subscription(self._clock_sub)  # the recorded one serves
+            self._clock_sub = None
         return True
+
+    def _subscribe_clock(self) -> Any:
+        """The /clock subscription of the sim-time base (when /clock is not recorded)."""
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from rosgraph_msgs.msg import Clock
+
+        if CLOCK_TOPIC in self._subscriptions:
+            return self._subscriptions[CLOCK_TOPIC]
+        qos = QoSProfile(depth=self.qos_depth, reliability=ReliabilityPolicy.BEST_EFFORT)
+        return self.take_node.create_subscription(Clock, CLOCK_TOPIC, _never_called, qos,
+                                                  raw=True)
+
+    # -- taking messages ----------------------------------------------------------------------
+    def take_ready(self, timeout_s: float) -> int:
+        """Wait up to ``timeout_s`` for messages, then take and write every one that is ready.
+
+        The subscriptions live on :attr:`take_node`, which no executor spins: a wait set over
+        them (as :func:`rclpy.wait_for_message.wait_for_message` does) and
+        ``take_message`` give each message with its DDS message info, so the bag stores, as
+        rosbag2 does, log time = receive time on :attr:`node`'s clock (sim time under
+        ``use_sim_time``) and publish time = the publisher's source timestamp.
+
+        Parameters
+        ----------
+        timeout_s : float
+            Longest wait [s] when nothing is ready.
+
+        Returns
+        -------
+        int
+            Messages taken.
+
+        """
+        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+
+        if self.sim_time and self._clock_sub is None:
+            self._clock_sub = self._subscribe_clock()
+        if self._wait_set is None:
+            subs = list(self._subscriptions.items())
+            if self._clock_sub is not None and CLOCK_TOPIC not in self._subscriptions:
+                subs.append((CLOCK_TOPIC, self._clock_sub))
+            # /clock first: the messages of one wake-up get the newest sim time
+            subs.sort(key=lambda item: item[0] != CLOCK_TOPIC)
+            if not subs:
+                time.sleep(timeout_s)
+                return 0
+            self._wait_set = (
+                _rclpy.WaitSet(len(subs), 0, 0, 0, 0, 0, self.take_node.context.handle),
+                subs,
+            )
+        wait_set, subs = self._wait_set
+        wait_set.clear_entities()
+        for _, sub in subs:
+            wait_set.add_subscription(sub.handle)
+        wait_set.wait(int(timeout_s * 1e9))
+        ready = set(wait_set.get_ready_entities("subscription"))
+        taken = 0
+        clock = self.node.get_clock()
+        for topic, sub in subs:
+            if sub.handle.pointer not in ready:
+                continue
+            counter = self.counters.get(topic)
+            while True:
+                with sub.handle:
+                    got = sub.handle.take_message(sub.msg_type, sub.raw)
+                if got is None:
+                    break
+                data, info = got
+                if topic == CLOCK_TOPIC and self.sim_time:
+                    self._sim_now_ns = _clock_ns(data)
+                if counter is None:
+                    continue  # /clock taken for the time base only
+                taken += 1
+                counter.received += 1
+                stamp = self._sim_now_ns if self.sim_time else clock.now().nanoseconds
+                sent = int(info.get("source_timestamp") or 0) or stamp
+                try:
+                    self.writer.write(topic, data, stamp, sent)
+                except (BagWriterError, OSError, ValueError) as exc:
+                    self.write_errors += 1
+                    if self.write_errors <= 5:
+                        self.node.get_logger().error(f"write failed on {topic}: {exc}")
+                    continue
+                counter.written += 1
+        return taken
 
     @property
     def subscribed_topics(self) -> dict[str, str]:
@@ -298,9 +388,13 @@ class Recorder:
 
     def close(self) -> dict[str, Any]:
         """Destroy the subscriptions, finish the bag, and return :meth:`summary`."""
+        self._wait_set = None
+        if self._clock_sub is not None and CLOCK_TOPIC not in self._subscriptions:
+            self.take_node.destroy_subscription(self._clock_sub)
+        self._clock_sub = None
         for sub in self._subscriptions.values():
             try:
-                self.node.destroy_subscription(sub)
+                self.take_node.destroy_subscription(sub)
             except Exception:  # noqa: BLE001,S110 - shutting down anyway
                 pass
         self._subscriptions.clear()
@@ -335,6 +429,19 @@ def format_summary(summary: dict[str, Any]) -> str:
         f"dropped {summary['dropped']}"
     )
     return "\n".join(lines)
+
+
+def _clock_ns(data: bytes) -> int:
+    """The time of a serialized ``rosgraph_msgs/msg/Clock`` [ns]."""
+    from rclpy.serialization import deserialize_message
+    from rosgraph_msgs.msg import Clock
+
+    c = deserialize_message(data, Clock).clock
+    return c.sec * 1_000_000_000 + c.nanosec
+
+
+def _never_called(_msg: bytes) -> None:  # pragma: no cover - no executor spins take_node
+    raise AssertionError("recorder subscriptions are taken by Recorder.take_ready")
 
 
 def nothing_recorded_warning(recorder: Recorder, now: float) -> str:
@@ -492,9 +599,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     rclpy.init(args=["hpa-record", *ros_args], signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node(args.node_name)
+    # The subscriptions' node is in no executor: Recorder.take_ready takes its messages.
+    take_node = rclpy.create_node(args.node_name + "_subscriptions")
     executor = make_executor(args.executor)
     executor.add_node(node)
-    recorder = Recorder(node, writer, selection, qos_depth=args.qos_depth)
+    sim_time = bool(node.get_parameter("use_sim_time").value)
+    recorder = Recorder(node, writer, selection, qos_depth=args.qos_depth, take_node=take_node,
+                        sim_time=sim_time)
     human_out = sys.stderr if args.json else sys.stdout
     capture = None if args.no_node_params else ParameterCapture(node, args.node_params)
     try:
@@ -510,11 +621,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"hpa-record: subscribed {topic} [{type_name}]", file=human_out, flush=True)
         next_discovery = time.monotonic() + args.discovery_interval
         next_warning = time.monotonic() + args.warn_after if args.warn_after > 0 else None
+        next_spin = next_capture = time.monotonic()
         # Wake often enough to honour the flush interval when messages stop arriving.
         spin_timeout = min(0.05, max(args.flush_interval / 4, 0.005))
         while not flag.stop:
-            executor.spin_once(timeout_sec=spin_timeout)
+            recorder.take_ready(spin_timeout)
             now = time.monotonic()
+            if now >= next_spin:  # the node's own events (parameter answers) at their rate
+                executor.spin_once(timeout_sec=0.0)
+                next_spin = now + EXECUTOR_PERIOD
             writer.flush_if_due(now)
             if now >= next_discovery:
                 for topic in recorder.discover():
@@ -523,15 +638,16 @@ def main(argv: Sequence[str] | None = None) -> int:
                         file=human_out,
                         flush=True,
                     )
-                if capture is not None:
-                    for name in capture.poll():
-                        print(
-                            f"hpa-record: parameters of {name} "
-                            f"({len(capture.parameters[name])})",
-                            file=human_out,
-                            flush=True,
-                        )
                 next_discovery = now + args.discovery_interval
+            if capture is not None and now >= next_capture:
+                # often: a short lock-step run's plant is gone within a second
+                next_capture = now + PARAMETER_POLL_PERIOD
+                for name in capture.poll():
+                    print(
+                        f"hpa-record: parameters of {name} ({len(capture.parameters[name])})",
+                        file=human_out,
+                        flush=True,
+                    )
             if next_warning is not None and now >= next_warning:
                 next_warning = now + args.warn_after
                 if recorder.summary()["written"] == 0:
@@ -549,6 +665,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         except Exception:  # noqa: BLE001,S110 - best effort at exit
             pass
         try:
+            take_node.destroy_node()
             node.destroy_node()
         finally:
             if rclpy.ok():
