@@ -35,6 +35,7 @@ import argparse
 import json
 import math
 import os
+import shutil
 import struct
 import subprocess
 import sys
@@ -573,8 +574,10 @@ def ros_replay(reader: BagReader, inp: ReplayInputs, rc: ResolvedRun, mode: str,
     if domain is not None:
         env["ROS_DOMAIN_ID"] = str(domain)
     env["PYTHONUNBUFFERED"] = "1"
-    tmp = tempfile.TemporaryDirectory(prefix="hpa-replay-")
-    work = Path(log_dir) if log_dir else Path(tmp.name)
+    # --logs DIR is kept; a temporary folder goes after a clean run and stays after a failure
+    work = Path(log_dir) if log_dir else Path(tempfile.mkdtemp(prefix="hpa-replay-"))
+    where = f"logs in {work}" if log_dir else (
+        f"logs in {work}: removed after a clean run, --logs DIR keeps them")
     work.mkdir(parents=True, exist_ok=True)
     params = work / "controller_params.yaml"
     params.write_text(controller_params_yaml(rc))
@@ -614,6 +617,7 @@ def ros_replay(reader: BagReader, inp: ReplayInputs, rc: ResolvedRun, mode: str,
 
     children: list[_Child] = []
     node = None
+    clean = False
     try:
         from rclpy.experimental import EventsExecutor
 
@@ -633,7 +637,7 @@ def ros_replay(reader: BagReader, inp: ReplayInputs, rc: ResolvedRun, mode: str,
                     raise ReplayError("interrupted")
                 executor.spin_once(timeout_sec=min(0.05, max(end - time.monotonic(), 0.001)))
 
-        log(f"starting hpa-controller in {private} (logs in {work})")
+        log(f"starting hpa-controller in {private} ({where})")
         ctrl = _Child("controller", ctrl_cmd, env, work)
         children.append(ctrl)
         deadline = time.monotonic() + 60.0
@@ -670,6 +674,7 @@ def ros_replay(reader: BagReader, inp: ReplayInputs, rc: ResolvedRun, mode: str,
                 break  # nothing new for 5 s: the rest is not coming
             spin(0.1)
         spin(0.2)
+        clean = True
     finally:
         for child in reversed(children):
             child.stop()
@@ -678,7 +683,11 @@ def ros_replay(reader: BagReader, inp: ReplayInputs, rc: ResolvedRun, mode: str,
         rclpy.try_shutdown(context=ctx)
         if old_range is None:
             os.environ.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
-        tmp.cleanup()
+        if not log_dir:
+            if clean:
+                shutil.rmtree(work, ignore_errors=True)
+            else:
+                log(f"logs kept in {work}")
     replayed: dict[int, tuple[dict[str, float] | None, tuple[float, float] | None]] = {}
     for ns in seq:
         if ns in states or ns in flows:
