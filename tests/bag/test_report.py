@@ -223,23 +223,26 @@ def test_columns_without_ground_truth_are_the_measurements(tmp_path):
 
 
 def test_progress_on_stderr(tmp_path):
+    # a tqdm bar since the newcomer issue (was: a line per 10 %)
     buf = io.StringIO()
     prog = Progress(200, "reading", enabled=True, stream=buf)
     for i in range(1, 201):
         prog.update(i)
     prog.finish()
-    lines = buf.getvalue().splitlines()
-    assert lines[0].startswith("reading:  10%") and lines[-1].startswith("reading: 100%")
-    assert len(lines) == 10
+    out = buf.getvalue()
+    assert "reading" in out and "100%" in out and "200/200" in out
     quiet = io.StringIO()
     Progress(200, stream=quiet).update(200)  # short bag: silent by default
+    assert quiet.getvalue() == ""
+    quiet = io.StringIO()
+    Progress(10**6, stream=quiet).update(10)  # long bag, but not a terminal: silent
     assert quiet.getvalue() == ""
 
 
 def test_progress_printed_for_a_bag(tmp_path, capfd):
     bag_columns(GOLDEN / "hold_300ms", progress=True, progress_label="hpa-report: reading bag")
     err = capfd.readouterr().err
-    assert "hpa-report: reading bag: 100% (1800/1800 messages)" in err
+    assert "hpa-report: reading bag: 100%" in err and "1800/1800" in err
 
 
 def test_missing_configuration_is_an_error(tmp_path):
@@ -259,3 +262,39 @@ def test_docs_describe_every_key():
     doc = (ROOT / "docs" / "report.md").read_text()
     for key in [*UNITS, *INFO_KEYS]:
         assert f"`{key}`" in doc, key
+
+
+def test_html_report_is_self_contained(tmp_path):
+    """--html: one file whose images are the report's PNGs, inlined; no link leaves the file."""
+    import base64
+    from html.parser import HTMLParser
+
+    out = tmp_path / "rep"
+    r = subprocess.run([*HPA_REPORT, str(GOLDEN / "hold_300ms"), "-o", str(out),
+                        "--html"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "report.html" in r.stdout
+
+    class Collect(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.srcs, self.hrefs, self.cells = [], [], []
+
+        def handle_starttag(self, tag, attrs):
+            a = dict(attrs)
+            if tag == "img":
+                self.srcs.append(a["src"])
+            if "href" in a:
+                self.hrefs.append(a["href"])
+
+        def handle_data(self, data):
+            self.cells.append(data)
+
+    page = Collect()
+    page.feed((out / "report.html").read_text())
+    pngs = sorted(p.read_bytes() for p in out.glob("*.png"))
+    assert pngs and not page.hrefs
+    assert all(s.startswith("data:image/png;base64,") for s in page.srcs)
+    assert sorted(base64.b64decode(s.split(",", 1)[1]) for s in page.srcs) == pngs
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert "passivity_margin_min_J" in page.cells and metrics["scenario"] in " ".join(page.cells)

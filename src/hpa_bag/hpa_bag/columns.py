@@ -35,7 +35,6 @@ Times: ``t`` [s] is the stamp relative to the first sample (``t0_ns``).
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
@@ -64,45 +63,41 @@ def topic_names(namespace: str = "/hpa") -> dict[str, str]:
 
 
 class Progress:
-    """Percentage on stderr while reading a long bag.
+    """Progress of reading a long bag: a bar on stderr (:func:`hpa_core.progress.progress_bar`).
 
     Parameters
     ----------
     total : int
         Messages to read.
     label : str
-        Prefix of the lines.
+        Label of the bar.
     enabled : bool or None
-        Force on/off; None: on when ``total`` ≥ ``threshold``.
+        Force on/off; None: on when ``total`` ≥ ``threshold`` and the stream is a terminal.
     threshold : int
         Message count from which a bag counts as long.
+    stream : file, optional
+        Where to draw (stderr).
 
     """
 
     def __init__(self, total: int, label: str = "reading bag", enabled: bool | None = None,
                  threshold: int = 50_000, stream: Any = None) -> None:
+        from hpa_core.progress import progress_bar
+
         self.total = max(int(total), 1)
-        self.label = label
-        self.enabled = (total >= threshold) if enabled is None else bool(enabled)
-        self.stream = stream if stream is not None else sys.stderr
-        self._next = 10
-        self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        on = enabled if enabled is not None else (None if total >= threshold else False)
+        self._bar = progress_bar(self.total, label, unit="msg", enabled=on,
+                                 stream=stream)
 
     def update(self, done: int) -> None:
-        """Report ``done`` messages read (prints at every 10 %)."""
-        if not self.enabled:
-            return
-        pct = 100 * done // self.total
-        if pct >= self._next:
-            self._next = (pct // 10 + 1) * 10
-            end = "\r" if self._tty and pct < 100 else "\n"
-            self.stream.write(f"{self.label}: {pct:3d}% ({done}/{self.total} messages){end}")
-            self.stream.flush()
+        """Report ``done`` messages read so far."""
+        if done > self._bar.n:
+            self._bar.update(done - self._bar.n)
 
     def finish(self) -> None:
-        """Print 100 % if not printed yet."""
-        if self.enabled and self._next <= 100:
-            self.update(self.total)
+        """Complete and close the bar."""
+        self.update(self.total)
+        self._bar.close()
 
 
 @dataclass

@@ -48,7 +48,7 @@ from pathlib import Path
 from typing import Any
 
 from ._cli import install_stop_handlers
-from .columns import FLOW_NAMES, topic_names
+from .columns import FLOW_NAMES, Progress, topic_names
 from .reader import BagReader
 from .runconfig import (
     ResolvedRun,
@@ -119,7 +119,8 @@ def _bits(v: float) -> bytes:
     return struct.pack("<d", float(v))
 
 
-def read_inputs(reader: BagReader, namespace: str = "/hpa") -> ReplayInputs:
+def read_inputs(reader: BagReader, namespace: str = "/hpa",
+                progress: bool | None = None) -> ReplayInputs:
     """Collect the controller's recorded inputs and outputs from a bag.
 
     Parameters
@@ -128,6 +129,8 @@ def read_inputs(reader: BagReader, namespace: str = "/hpa") -> ReplayInputs:
         The bag.
     namespace : str
         Namespace of the suite's topics.
+    progress : bool or None
+        Reading progress on stderr (None: for a long bag on a terminal).
 
     Returns
     -------
@@ -150,7 +153,11 @@ def read_inputs(reader: BagReader, namespace: str = "/hpa") -> ReplayInputs:
     }
     out = ReplayInputs(topics={v: k for k, v in role.items()})
     seen_raw: dict[tuple[str, int], bytes] = {}
-    for raw in reader.read_raw(topics=set(role)):
+    infos = reader.topics
+    prog = Progress(sum(infos[t].message_count for t in role if t in infos),
+                    "hpa-replay-check: reading bag", progress)
+    for done, raw in enumerate(reader.read_raw(topics=set(role)), 1):
+        prog.update(done)
         r = role[raw.topic]
         msg = reader.deserialize(raw)
         ns = time_to_ns(msg.header.stamp)
@@ -183,6 +190,7 @@ def read_inputs(reader: BagReader, namespace: str = "/hpa") -> ReplayInputs:
             if list(msg.name) and len(msg.position) == len(msg.name):
                 q = labelled_values(msg, FLOW_NAMES, "position")
                 out.flows[ns] = (q[0], q[1])
+    prog.finish()
     return out
 
 
@@ -805,7 +813,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise ReplayError(str(exc)) from exc
         for note in rc.notes:
             human.write(f"hpa-replay-check: note: {note}\n")
-        inp = read_inputs(reader, args.namespace)
+        inp = read_inputs(reader, args.namespace, progress=False if args.json else None)
         if not inp.samples:
             raise ReplayError(f"no sensor samples under {args.namespace} in {args.bag}")
         mode = args.timing_mode or rc.mode or detect_mode(sorted(inp.samples), rc.control_rate)

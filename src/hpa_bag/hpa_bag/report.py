@@ -321,29 +321,76 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
+_FACTS = (("scenario", "scenario"), ("controller_kind", "controller"),
+          ("timing_mode", "timing mode"), ("samples", "samples used"),
+          ("duration_s", "duration [s]"), ("config_source", "configuration"),
+          ("env_force_source", "environment force"))
+
+
+def _report_content(info: Mapping[str, Any], metrics: Mapping[str, Any],
+                    figures: Sequence[Path]) -> tuple[list, list, list]:
+    """What both report formats show: facts, metric rows and figures, in order."""
+    facts = [(label, _fmt(info[key])) for key, label in _FACTS if key in info]
+    order = {k: i for i, k in enumerate(UNITS)}
+    rows = []
+    for key, value in sorted(metrics.items(), key=lambda kv: order.get(kv[0], len(order))):
+        unit, meaning = UNITS.get(key, ("", ""))
+        rows.append((key, _fmt(value), unit, meaning))
+    figs = [(FIGURE_TITLES.get(fig.name, fig.stem), fig) for fig in figures]
+    return facts, rows, figs
+
+
 def write_markdown(path: Path, info: Mapping[str, Any], metrics: Mapping[str, Any],
                    figures: Sequence[Path], notes: Sequence[str]) -> Path:
     """Write ``report.md``: run facts, notes, metrics table and linked figures."""
+    facts, rows, figs = _report_content(info, metrics, figures)
     lines = [f"# HPA run report: `{info['bag']}`", ""]
-    for key, label in (("scenario", "scenario"), ("controller_kind", "controller"),
-                       ("timing_mode", "timing mode"), ("samples", "samples used"),
-                       ("duration_s", "duration [s]"), ("config_source", "configuration"),
-                       ("env_force_source", "environment force")):
-        if key in info:
-            lines.append(f"- **{label}**: {_fmt(info[key])}")
+    lines += [f"- **{label}**: {value}" for label, value in facts]
     lines.append("")
     if notes:
         lines += ["## Notes", ""] + [f"- {n}" for n in notes] + [""]
     lines += ["## Metrics", "", "| key | value | unit | meaning |", "|---|---|---|---|"]
-    order = {k: i for i, k in enumerate(UNITS)}
-    for key, value in sorted(metrics.items(), key=lambda kv: order.get(kv[0], len(order))):
-        unit, meaning = UNITS.get(key, ("", ""))
-        lines.append(f"| `{key}` | {_fmt(value)} | {unit} | {meaning} |")
+    lines += [f"| `{key}` | {value} | {unit} | {meaning} |" for key, value, unit, meaning in rows]
     lines += ["", "## Figures", ""]
-    for fig in figures:
-        title = FIGURE_TITLES.get(fig.name, fig.stem)
+    for title, fig in figs:
         lines += [f"### {title}", "", f"![{title}]({fig.name})", ""]
     path.write_text("\n".join(lines))
+    return path
+
+
+def write_html(path: Path, info: Mapping[str, Any], metrics: Mapping[str, Any],
+               figures: Sequence[Path], notes: Sequence[str]) -> Path:
+    """Write a self-contained ``report.html``: the content of ``report.md``, figures embedded.
+
+    The PNG figures are inlined as base64 ``data:`` URIs, so the one file can be mailed or
+    attached to a lab notebook and opens in any browser without the run folder.
+    """
+    import base64
+    from html import escape
+
+    facts, rows, figs = _report_content(info, metrics, figures)
+    title = f"HPA run report: {info['bag']}"
+    out = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+           f"<title>{escape(title)}</title>",
+           "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}"
+           "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 8px;"
+           "text-align:left}code{background:#f4f4f4}img{max-width:100%}</style></head><body>",
+           f"<h1>{escape(title)}</h1>", "<ul>"]
+    out += [f"<li><b>{escape(label)}</b>: {escape(value)}</li>" for label, value in facts]
+    out.append("</ul>")
+    if notes:
+        out += ["<h2>Notes</h2>", "<ul>"] + [f"<li>{escape(n)}</li>" for n in notes] + ["</ul>"]
+    out += ["<h2>Metrics</h2>", "<table><tr><th>key</th><th>value</th><th>unit</th>"
+            "<th>meaning</th></tr>"]
+    out += [f"<tr><td><code>{escape(k)}</code></td><td>{escape(v)}</td><td>{escape(u)}</td>"
+            f"<td>{escape(m)}</td></tr>" for k, v, u, m in rows]
+    out += ["</table>", "<h2>Figures</h2>"]
+    for fig_title, fig in figs:
+        data = base64.b64encode(Path(fig).read_bytes()).decode("ascii")
+        out += [f"<h3>{escape(fig_title)}</h3>",
+                f'<img alt="{escape(fig_title)}" src="data:image/png;base64,{data}">']
+    out.append("</body></html>")
+    path.write_text("\n".join(out) + "\n")
     return path
 
 
@@ -360,6 +407,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="print the metrics as one JSON object on stdout")
     add_config_arguments(p)
     p.add_argument("--no-figures", action="store_true", help="metrics and report.md only")
+    p.add_argument("--html", action="store_true",
+                   help="also write OUTDIR/report.html: one self-contained file, figures embedded")
     p.add_argument("--settle", type=float, metavar="SECONDS",
                    help="radial path errors count from this time (default: 5 s as hpa-sim, or "
                         "half the run when it is shorter)")
@@ -374,7 +423,7 @@ def build_parser() -> argparse.ArgumentParser:
 def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str | None = None,
            params_files: Sequence[str] = (), overrides: Sequence[str] = (),
            namespace: str = "/hpa", figures: bool = True, progress: bool | None = None,
-           settle: float | None = None) -> dict[str, Any]:
+           settle: float | None = None, html: bool = False) -> dict[str, Any]:
     """Build the report of one bag; return the JSON object (also written to metrics.json).
 
     Raises
@@ -418,7 +467,11 @@ def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str |
     info["report"] = str(out / "report.md")
     info["outdir"] = str(out)
     info["notes"] = notes
+    if html:
+        info["report_html"] = str(out / "report.html")
     write_markdown(out / "report.md", {**info, **metrics}, metrics, figs, notes)
+    if html:
+        write_html(out / "report.html", {**info, **metrics}, metrics, figs, notes)
     result = _finite_or_none({**info, **metrics})
     (out / "metrics.json").write_text(json.dumps(result, indent=1, sort_keys=True) + "\n")
     return result
@@ -441,7 +494,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         result = report(args.bag, args.output, scenario=args.scenario,
                         params_files=args.params_file, overrides=args.param,
                         namespace=args.namespace, figures=not args.no_figures,
-                        progress=args.progress, settle=args.settle)
+                        progress=False if args.json and args.progress is None else args.progress,
+                        settle=args.settle, html=args.html)
     except KeyboardInterrupt:
         print("hpa-report: interrupted", file=sys.stderr)
         return 130
@@ -458,7 +512,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 print(f"  {key:32s} {_fmt(result[key])} {UNITS[key][0]}")
         for note in result["notes"]:
             print(f"  note: {note}")
-        print(f"hpa-report: wrote {result['report']} and {len(result['figures'])} figure(s)")
+        also = f", {result['report_html']}" if "report_html" in result else ""
+        print(f"hpa-report: wrote {result['report']}{also} and {len(result['figures'])} "
+              "figure(s)")
     return 0
 
 

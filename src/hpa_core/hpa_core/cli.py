@@ -11,9 +11,9 @@ import numpy as np
 
 from .analysis import guidance_metrics, summary
 from .params import ConfigError
+from .progress import progress_bar
 from .setup_run import controller_kind, load_run, make_controller, make_guidance
 from .simulator import simulate
-
 
 DEFAULT_PLOT_DIR = "runs/figures"
 
@@ -53,9 +53,16 @@ def sim_main(argv: list[str] | None = None) -> int:
     except (ConfigError, FileNotFoundError) as exc:
         print(f"hpa-sim: {exc}", file=sys.stderr)
         return 2
+    sim = run.scenario.sim
+    n = int(round((sim.duration if a.duration is None else a.duration) * sim.control_rate))
+    bar = progress_bar(n, f"hpa-sim {run.scenario.name}", unit="sample",
+                       enabled=False if a.json else None)
     t0 = time.perf_counter()
-    res = simulate(run.rig, run.scenario, ctrl, guide, duration=a.duration)
+    res = simulate(run.rig, run.scenario, ctrl, guide, duration=a.duration,
+                   progress=lambda k, _n: bar.update(k - bar.n))
     wall = time.perf_counter() - t0
+    bar.update(n - bar.n)
+    bar.close()
     kind = a.controller or controller_kind(run.controller, run.scenario)
     out: dict[str, object] = {"scenario": run.scenario.name, "controller": kind,
                               "samples": len(res.t), "wall_time_s": round(wall, 3),
