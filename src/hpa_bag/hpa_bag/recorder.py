@@ -608,6 +608,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                         sim_time=sim_time)
     human_out = sys.stderr if args.json else sys.stdout
     capture = None if args.no_node_params else ParameterCapture(node, args.node_params)
+    from hpa_core.progress import progress_bar
+
+    # messages written so far, on a terminal only
+    bar = progress_bar(None, "hpa-record", unit="msg", enabled=False if args.json else None,
+                       mininterval=0.5)
     try:
         recorder.discover()
         if capture is not None:
@@ -648,6 +653,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         file=human_out,
                         flush=True,
                     )
+            if not bar.disable and now - bar.last_print_t >= 0.5:
+                bar.update(sum(c.written for c in recorder.counters.values()) - bar.n)
             if next_warning is not None and now >= next_warning:
                 next_warning = now + args.warn_after
                 if recorder.summary()["written"] == 0:
@@ -655,6 +662,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         pass
     finally:
+        bar.close()
         if capture is not None:
             capture.poll()
             writer.custom_data.update(capture.custom_data())
