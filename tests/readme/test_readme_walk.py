@@ -1,0 +1,135 @@
+"""The README walked as a newcomer would: every command in its shell blocks runs and exits 0.
+
+A fresh ``git clone`` of the committed tree is made, then every command of every ```bash
+block of the README runs there in order, each in ``bash`` with ``scripts/env.sh`` sourced (the
+workspace's venv; the clone reuses it through ``HPA_VENV``). A command whose trailing comment
+says ``(long ...)`` is skipped; one that says ``(until Ctrl-C)`` runs for a few seconds, gets
+SIGINT, and must exit 0 then. Afterwards every file, folder or figure the README names (links,
+images and back-quoted repository paths) must exist in the clone.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+README = ROOT / "README.md"
+BLOCK = re.compile(r"^```(\w*)[^\n]*\n(.*?)^```", re.S | re.M)
+REPO_PATH = re.compile(r"`((?:config|docs|scripts|src|tests)/[\w./-]+)`")
+LINK = re.compile(r"\]\(([^)#:\s]+)\)")
+INTERRUPT_AFTER_S = 8.0
+
+
+@dataclass(frozen=True)
+class Command:
+    """One README command: its text, and how the walk treats it (run, skip, interrupt)."""
+
+    text: str
+    how: str
+
+
+def readme_commands(text: str) -> list[Command]:
+    """The commands of the ``bash``/``sh`` blocks of a README, in order.
+
+    Parameters
+    ----------
+    text : str
+        Markdown.
+
+    Returns
+    -------
+    list of Command
+        Continuation lines joined; comment-only and blank lines dropped.
+
+    """
+    out = []
+    for lang, body in BLOCK.findall(text):
+        if lang not in ("bash", "sh", "shell", "console"):
+            continue
+        joined = re.sub(r"\s*\\\n\s*", " ", body)
+        for line in joined.splitlines():
+            stripped = line.strip()
+            if not stripped or stripped.startswith("#"):
+                continue
+            cmd, _, comment = stripped.partition(" #")
+            how = "run"
+            if re.search(r"\(long\b", comment):
+                how = "skip"
+            elif "(until Ctrl-C)" in comment:
+                how = "interrupt"
+            out.append(Command(cmd.strip(), how))
+    return out
+
+
+def test_parser_reads_markers():
+    text = ("intro\n```bash\nhpa-sim hold   # the hold scenario\n./scripts/test.sh  # (long: 4 min)\n"
+            "hpa-record -o x   # (until Ctrl-C) record\n# a comment\n\nhpa-a \\\n  --b\n```\n"
+            "```yaml\nnot: a command\n```\n")
+    assert readme_commands(text) == [Command("hpa-sim hold", "run"),
+                                     Command("./scripts/test.sh", "skip"),
+                                     Command("hpa-record -o x", "interrupt"),
+                                     Command("hpa-a --b", "run")]
+
+
+def test_the_readme_starts_with_the_main_job_and_the_test_command():
+    first = readme_commands(README.read_text())[:2]
+    assert [c.text for c in first] == ["./scripts/main.sh", "./scripts/test.sh"]
+    assert "./scripts/test.sh" in (ROOT / ".ci" / "run").read_text()
+
+
+def _named_paths(text: str) -> set[str]:
+    names = set(REPO_PATH.findall(text)) | set(LINK.findall(text))
+    return {n.rstrip(".,") for n in names if not re.search(r"[<>*{}]|\.\.\.", n)}
+
+
+@pytest.mark.integration
+def test_every_readme_command_runs_from_a_fresh_clone(tmp_path):
+    clone = tmp_path / "hpa"
+    subprocess.run(["git", "clone", "--quiet", str(ROOT), str(clone)], check=True, timeout=120)
+    env = dict(os.environ)
+    env["HPA_VENV"] = str(ROOT / ".venv")
+    env.pop("HPA_CONFIG", None)
+    env.pop("HPA_ROOT", None)
+    # The clone must not make env.sh reinstall the shared venv (uncommitted set-up changes).
+    check = subprocess.run(["bash", "-c", ". scripts/env.sh >/dev/null && echo ok"], cwd=clone,
+                           env=env, capture_output=True, text=True, timeout=600)
+    assert "setting up" not in check.stderr, "commit the set-up files before walking the README"
+    text = (clone / "README.md").read_text()
+    commands = readme_commands(text)
+    assert len(commands) >= 20
+    failures = []
+    for c in commands:
+        if c.how == "skip":
+            continue
+        t0 = time.monotonic()
+        p = subprocess.Popen(["bash", "-c", f". scripts/env.sh && {c.text}"], cwd=clone,
+                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             start_new_session=True)
+        try:
+            if c.how == "interrupt":
+                try:
+                    out, err = p.communicate(timeout=INTERRUPT_AFTER_S)
+                except subprocess.TimeoutExpired:
+                    os.killpg(p.pid, signal.SIGINT)
+                    out, err = p.communicate(timeout=60)
+            else:
+                out, err = p.communicate(timeout=600)
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+            out, err = p.communicate()
+            failures.append(f"{c.text}: timed out")
+            continue
+        if p.returncode != 0 or "Traceback" in err:
+            failures.append(f"{c.text}: exit {p.returncode} after {time.monotonic() - t0:.0f} s\n"
+                            f"{err[-1500:]}")
+    assert not failures, "\n\n".join(failures)
+    missing = sorted(n for n in _named_paths(text) if not (clone / n).exists())
+    assert not missing, f"the README names files that do not exist: {missing}"
