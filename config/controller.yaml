@@ -1,16 +1,37 @@
 # Virtual-coordination controller gains (equations.md §3). ROS 2 parameter file.
+# Tuned for the reference rig of config/rig.yaml (15 ms transformer, 100 Hz valve) with
+# M_v = diag(3, 6); M_E = (M_p^-1 + M_v^-1)^-1 ≈ diag(1.6 to 2.3 kg*m^2, 3.76 kg) over the
+# travel. Measured rationale in docs/design.md ("Tuning on the reference rig").
 /**:
   ros__parameters:
     controller:
       kind: scenario                 # scenario = scenario.sim.controller; passive | baseline | none
       rho: 7.0                       # paper: rendered gain rho + 1 = 8
-      M_v: [10.0, 0.0, 0.0, 15.0]    # kg*m^2, kg (parameters.md: diag(3, 6); see docs/design.md)
-      shape_gain: [12.0, 0.0, 0.0, 22.5]   # ≈ M_E x 6 1/s
-      lambda_p_theta: 1.0e-10        # m^3/(s*Pa) ≈ V_1/(beta tau_p), tau_p ≈ 2 ms
-      lambda_p_x: 2.1e-12            # m^3/(s*Pa) ≈ V_m/(beta_e tau_p), tau_p ≈ 3 ms
-      sigma: 200.0                   # adaptation gain
-      F_E1_bound: [50.0, 50.0]       # N*m, N
+      M_v: [3.0, 0.0, 0.0, 6.0]      # kg*m^2, kg: the reference value, same order as M_p
+      # lambda/M_E ≈ 17 to 25 1/s pitch, 20 1/s reach (reference range 10 to 30 1/s); the
+      # coordination error barely depends on it (V_E RMS 0.0042 rad/s for 20 to 60 N*m*s/rad)
+      shape_gain: [40.0, 0.0, 0.0, 75.0]
+      # tau_p = V_1/(beta lambda_p) ≈ 2e-4 m^3 / (7e8 Pa x 1e-10) ≈ 3 ms: below the reference
+      # 5 to 20 ms. Nominally 4e-11 (7 ms) to 2e-10 is stable (3e-11 oscillates), but with one
+      # sample of sensor delay 6e-11 (5 ms) leaves a 42 N*m RMS pitch force limit cycle and
+      # 1e-10 3 N*m: the faster pressure loop is the robust choice (docs/design.md)
+      lambda_p_theta: 1.0e-10        # m^3/(s*Pa)
+      # tau_p = V_m/(beta_e lambda_p) ≈ 2e-5 / (2.7e9 x 1.5e-12) ≈ 5 ms (reference 5 to 20 ms);
+      # with the valve lead below, one sample of sensor delay costs 3.4 N RMS reach force error
+      lambda_p_x: 1.5e-12            # m^3/(s*Pa)
+      sigma: 200.0                   # N/m: adaptation gain of (29)
+      F_E1_margin: 1.5               # F_E1_hat bound = 1.5 x the rated payload's phi^T F_env (+ friction)
       gravity_compensation: true
-      pd_filter_tau: 0.003           # s
+      pd_filter_tau: 0.003           # s: filtered numerical derivative of P_d (2 to 5 ms: no difference)
       limit_virtual_speed: true      # anti-windup at the flow-device limits
+      # device-lag lead (lagcomp.py), inverting the model's 15 ms transformer lag and 100 Hz
+      # valve spool. Transformer: HF gain 8 (lead pole 15 ms / 8 ≈ 1.9 ms); 4 gives pitch V_E
+      # RMS 0.0063 rad/s instead of 0.0057 and oscillates with one sample of delay, 2 is
+      # unstable. Valve: HF gain 32 (spool poles moved to sqrt(32) x 100 Hz; 7.4 at Nyquist
+      # after discretisation): with 4, one sample of sensor delay leaves a reach force
+      # limit cycle of 121 N RMS, with 32 it is 7 N
+      lag_compensation: true
+      lag_comp_max_gain_theta: 8.0
+      lag_comp_max_gain_x: 32.0
+      friction_feedforward: false    # not in the paper; config/scenarios/amplify_sine_friction_ff.yaml
       watchdog_timeout: 0.05         # s

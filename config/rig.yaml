@@ -1,4 +1,4 @@
-# Reference rig (shared/paper/parameters.md): a lab-scale 2-DoF hydraulic HPA.
+# Reference rig: a lab-scale 2-DoF hydraulic HPA (plausible values; the paper publishes none).
 # ROS 2 parameter file: used by the offline simulator, the plant node (the physics) and the
 # controller node (its model of the physics). SI units, gauge pressures. Every key is
 # documented with units and range in docs/parameters.md (generated from the schema).
@@ -14,6 +14,7 @@
       theta_max: 0.6      # rad
       x_min: 0.4          # m
       x_max: 0.9          # m
+      rated_payload: 15.0 # kg at the tip (project choice: 1.8 MPa pitch holding pressure at full reach)
     cylinder:
       A_1: 1.14e-3        # m^2 (1.5 in bore)
       A_2: 0.63e-3        # m^2
@@ -39,12 +40,12 @@
       P_relief: 1.0e7     # Pa
       relief_gain: 2.0e-11  # m^3/(s*Pa): 1.2 L/min per 0.1 MPa above cracking
     transformer:
-      tau: 0.005          # s (parameters.md: 15 ms; a 15 ms lag destabilises the ~50 Hz shape mode, see docs/design.md)
+      tau: 0.015          # s: the reference value; stable only with controller.lag_compensation (docs/design.md)
       Q_max: 8.333e-5     # m^3/s (5 L/min)
     valve:
       Q_rated: 1.6667e-4  # m^3/s (10 L/min)
       dp_rated: 7.0e6     # Pa
-      omega_n: 1257.0     # rad/s (200 Hz; parameters.md: 100 Hz, which limit-cycles with the motor friction, see docs/design.md)
+      omega_n: 628.32     # rad/s (100 Hz, the reference value)
       zeta: 0.7
       dp_min: 2.0e5       # Pa
     friction:

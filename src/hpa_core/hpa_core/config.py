@@ -44,6 +44,10 @@ class ArmParams:
     theta_max: float = param("rad", "upper pitch hard stop", -1.5, 1.5)
     x_min: float = param("m", "shortest reach (hard stop)", 0, 5, lo_open=True)
     x_max: float = param("m", "longest reach (hard stop)", 0, 5, lo_open=True)
+    rated_payload: float = param(
+        "kg", "rated payload at the tip: the controller's F_E1_hat bound is derived from it, so "
+        "any payload up to it is held with V_E -> 0 (a heavier one saturates the estimate)",
+        0, 1e3, default=15.0)
 
     def validate(self, prefix: str) -> None:
         """Cross-field checks."""
@@ -439,8 +443,10 @@ class ControllerParams:
                               0, 1e-6, lo_open=True)
     sigma: float = param("N/m", "adaptation gain sigma of (29): d/dt F_E1_hat = sigma V_E",
                          0, 1e7, lo_open=True)
-    F_E1_bound: tuple = param("N*m | N", "bound on |F_E1_hat| per axis (projection)", 0, 1e5,
-                              length=2)
+    F_E1_margin: float = param(
+        "-", "projection bound of F_E1_hat = this factor x the largest |phi^T F_env| of the "
+        "rated payload (arm.rated_payload) over the travel, plus the model's Coulomb friction "
+        "share when friction_feedforward is off", 1, 100)
     gravity_compensation: bool = param("-", "add G(q) to w (32) so the person feels no gravity")
     pd_filter_tau: float = param("s", "time constant of the filtered numerical derivative of "
                                  "the desired pressures", 0, 1)
@@ -450,6 +456,19 @@ class ControllerParams:
     limit_virtual_speed: bool = param(
         "-", "anti-windup: clip the virtual velocity to what the flow devices can deliver "
         "(Q_max / (A_1 J_A) and Q_rated r_m / D_m of the controller's model)", default=True)
+    lag_compensation: bool = param(
+        "-", "device-lag compensation: lead on the flow commands inverting the model's "
+        "transformer lag (transformer.tau) and valve spool (valve.omega_n, valve.zeta)",
+        default=True)
+    lag_comp_max_gain_theta: float = param(
+        "-", "high-frequency gain bound N of the transformer lead (1 + tau s)/(1 + tau s/N) "
+        "(1: no lead)", 1, 1000, default=8.0)
+    lag_comp_max_gain_x: float = param(
+        "-", "high-frequency gain bound N of the valve lead (its spool poles moved to "
+        "sqrt(N) omega_n; 1: no lead)", 1, 1000, default=32.0)
+    friction_feedforward: bool = param(
+        "-", "add the model's friction at the virtual velocity to F_E1_hat (phi^T F_fric(qd_v)); "
+        "not in the paper", default=False)
     watchdog_timeout: float = param("s", "node: command zero flow if no state for this long",
                                     0, 10, lo_open=True, default=0.05)
 

@@ -13,7 +13,16 @@ Per sample k (period dt), from the measurement (q, q̇, pressures, F_handle) and
    Q_θ = A_1 J_A θ̇_v + V_1/β(P_d,θ) Ṗ_d,θ − λ_pθ P̃_θ,
    Q_x = (D_m/r_m) ẋ_v + V_m/β_e(P_d,x) Ṗ_d,x − λ_px P̃_x,
    β_e(P_d,x) = β(P̄ + P_d,x/2) + β(P̄ − P_d,x/2), P̄ the measured mean motor-side pressure.
-7. Adaptation (29) with Ḟ*_E1 = 0, projected on the box |F̂_E1,i| ≤ bound_i.
+   With ``lag_compensation`` both flows then pass through a lead that inverts the model's
+   transformer lag and valve spool up to a bounded high-frequency gain (:mod:`.lagcomp`):
+   the paper leaves achieving the commanded flow to the devices; the lead is what makes the
+   reference rig (15 ms, 100 Hz, M_v = diag(3, 6)) stable (docs/design.md).
+7. Adaptation (29), projected on the box |F̂_E1,i| ≤ bound_i; the bound is derived from the
+   rig model's rated payload (:func:`F_E1_bound`). With ``friction_feedforward`` the
+   estimate used in (24) is F̂_E1 + F*_E1, F*_E1 = φᵀ F_fric(q̇_v) the model's friction at the
+   virtual velocity: this is (29) with Ḟ*_E1 = dF*_E1/dt (the known part integrated exactly),
+   the adaptive part then only learns the residual. ``F_E1_at_bound`` flags a sample on
+   which the projection was active (a payload beyond the rating: V_E cannot converge).
 8. Virtual inertia (11), semi-implicit Euler: M_v q̈_v = F_d − F_a + w + F_guide; with
    ``limit_virtual_speed`` the virtual velocity is then clipped to what the flow devices can
    deliver (anti-windup: a saturated transformer or valve cannot follow a faster q̇_v, so V_E
@@ -35,6 +44,8 @@ from .arm import Arm, inv2, mtv2, mv2, quad2
 from .config import ControllerParams, RigConfig
 from .decomposition import F_E2_f, decompose_f, locked_shape_f
 from .fluid import Fluid, beta_scalar
+from .friction import coulomb_level, friction_force
+from .lagcomp import DeviceLagCompensator
 from .records import flat_fields
 from .sensors import Measurement
 
@@ -47,6 +58,10 @@ class ControllerOutput:
 
     ``W`` is the Lyapunov function (30) without the adaptation term (F̃_E1 is unknown to the
     controller): W = ½ V_Eᵀ M_E V_E + V_1 W_V(P̃_θ, P_d,θ) + V_m W_V(P̃_x, P_d,x).
+    ``Q_theta``, ``Q_x`` are the commands sent to the devices (after the lag compensation),
+    ``Q_des`` the flows (25)-(26) the devices should deliver. ``F_E1_ff`` is the friction
+    feed-forward part of the estimate used in (24) (zero when off); ``F_E1_at_bound`` is 1 on
+    an axis whose adaptive estimate sits on its projection bound this sample, else 0.
     """
 
     t: float
@@ -66,6 +81,9 @@ class ControllerOutput:
     W: float
     W_shape: float
     W_fluid: float
+    Q_des: Vec2 = (0.0, 0.0)
+    F_E1_ff: Vec2 = (0.0, 0.0)
+    F_E1_at_bound: Vec2 = (0.0, 0.0)
 
     def flat(self) -> dict[str, float]:
         """Flat mapping ``name -> value`` with ``_0``/``_1`` suffixes for pairs."""
@@ -87,6 +105,10 @@ class _Common:
         self.fluid = Fluid(model.fluid)
         self._beta = beta_scalar(model.fluid)
         self.compute_storage = compute_storage
+        self.lag_comp = (DeviceLagCompensator(model.transformer.tau, model.valve.omega_n,
+                                              model.valve.zeta, params.lag_comp_max_gain_theta,
+                                              params.lag_comp_max_gain_x, dt)
+                         if params.lag_compensation else None)
         self.reset()
 
     def reset(self) -> None:
@@ -94,6 +116,14 @@ class _Common:
         self._init = False
         self._Pd_prev = (0.0, 0.0)
         self._Pd_dot = (0.0, 0.0)
+        if getattr(self, "lag_comp", None) is not None:
+            self.lag_comp.reset()
+
+    def _compensate(self, Q_th: float, Q_x: float) -> Vec2:
+        """Device commands for the desired delivered flows (identity without compensation)."""
+        if self.lag_comp is None:
+            return Q_th, Q_x
+        return self.lag_comp.step(Q_th, Q_x)
 
     def _beta_x(self, P_dx: float, P_mean: float) -> float:
         return self._beta(P_mean + 0.5 * P_dx) + self._beta(P_mean - 0.5 * P_dx)
@@ -138,6 +168,36 @@ class _Common:
         return self.fluid.beta(P_mean + 0.5 * r) + self.fluid.beta(P_mean - 0.5 * r)
 
 
+def F_E1_bound(params: ControllerParams, model: RigConfig, n: int = 13) -> Vec2:
+    """Projection bound of F̂_E1 [N·m, N] from the model's rated payload.
+
+    A payload m at the tip is the environment force F_env = J_tipᵀ [0, −m g] (22), so the
+    estimate must reach F_E1 = φᵀ F_env. The bound is ``F_E1_margin`` times the largest
+    |φᵀ F_env|_i over an n×n grid of the travel at m = ``arm.rated_payload``, plus (when the
+    friction feed-forward is off, so the adaptation has to absorb friction too) the largest
+    Σ_j |φ_ji| F_c,j of the model's Coulomb friction F_c. φ (16) at rest, with the model's M_p.
+    """
+    arm = Arm(model.arm, model.motor)
+    act = Actuators.from_config(model.cylinder, model.motor, model.arm)
+    a = model.arm
+    w = a.rated_payload * a.g
+    zero = (0.0, 0.0, 0.0, 0.0)
+    best = [0.0, 0.0]
+    for th in np.linspace(a.theta_min, a.theta_max, n):
+        for x in np.linspace(a.x_min, a.x_max, n):
+            th_f, x_f = float(th), float(x)
+            phi = decompose_f(arm.M_f(th_f, x_f), zero, zero, params.M_v).phi
+            F_env = mtv2(arm.J_tip_f(th_f, x_f), (0.0, -w))
+            pay = mtv2(phi, F_env)
+            fc = ((0.0, 0.0) if params.friction_feedforward
+                  else coulomb_level(model.friction, model.motor.r_m, act.cylinder.J_A(th_f)))
+            # |φᵀ|·F_c: column i of φ dotted with |F_c|
+            fr = (abs(phi[0]) * fc[0] + abs(phi[2]) * fc[1], abs(phi[1]) * fc[0] + abs(phi[3]) * fc[1])
+            for i in range(2):
+                best[i] = max(best[i], abs(pay[i]) + fr[i])
+    return (params.F_E1_margin * best[0], params.F_E1_margin * best[1])
+
+
 class VirtualCoordinationController(_Common):
     """The paper's controller, equations.md §3.
 
@@ -154,9 +214,17 @@ class VirtualCoordinationController(_Common):
 
     """
 
+    def __init__(self, params: ControllerParams, model: RigConfig, dt: float,
+                 compute_storage: bool = True):
+        #: projection bound of F̂_E1 [N·m, N], from the rated payload (:func:`F_E1_bound`)
+        self.F_E1_bound = F_E1_bound(params, model)
+        super().__init__(params, model, dt, compute_storage)
+
     def reset(self) -> None:
         """Forget all state; the next sample re-initialises q_v = q, q̇_v = q̇."""
         super().reset()
+        #: samples on which the F̂_E1 projection was active (payload beyond the rating)
+        self.F_E1_saturated_samples = 0
         self._init_pd = False
         self.q_v = (0.0, 0.0)
         self.qd_v = (0.0, 0.0)
@@ -185,27 +253,39 @@ class VirtualCoordinationController(_Common):
         F_E2 = F_E2_f(d, F_h, G, F_d, w, F_guide)
         cel = mv2(d.C_EL, V_L)
         lam = mv2(p.shape_gain, V_E)
-        F_ad = (-cel[0] - lam[0] - self.F_E1_hat[0] - F_E2[0],
-                -cel[1] - lam[1] - self.F_E1_hat[1] - F_E2[1])
-        Q_th, Q_x, Pd, Pt, Pdd, V1 = self._pressure_loop(th, F_ad, P, self.qd_v[0], self.qd_v[1])
+        x_th, J_A, _ = self.act.cylinder.geometry(th)
+        if p.friction_feedforward:  # F*_E1 = φᵀ F_fric(q̇_v), the known part of F_E1 (22)
+            ff = mtv2(d.phi, friction_force(self.model.friction, self.model.motor.r_m, J_A,
+                                            self.qd_v[0], self.qd_v[1]))
+        else:
+            ff = (0.0, 0.0)
+        FE1 = (self.F_E1_hat[0] + ff[0], self.F_E1_hat[1] + ff[1])
+        F_ad = (-cel[0] - lam[0] - FE1[0] - F_E2[0],
+                -cel[1] - lam[1] - FE1[1] - F_E2[1])
+        Q_th_d, Q_x_d, Pd, Pt, Pdd, V1 = self._pressure_loop(th, F_ad, P, self.qd_v[0], self.qd_v[1])
+        Q_th, Q_x = self._compensate(Q_th_d, Q_x_d)
         W_shape = 0.5 * quad2(d.M_E, V_E)
         W_fluid = self._fluid_storage(Pd, Pt, V1, 0.5 * (P[2] + P[3]))
+        # adaptation (29), projected on the rated-payload box
+        dt = self.dt
+        b = self.F_E1_bound
+        fe = [self.F_E1_hat[i] + dt * p.sigma * V_E[i] for i in range(2)]
+        at = (1.0 if abs(fe[0]) >= b[0] else 0.0, 1.0 if abs(fe[1]) >= b[1] else 0.0)
+        if at[0] or at[1]:
+            self.F_E1_saturated_samples += 1
         out = ControllerOutput(
             t=m.t, Q_theta=Q_th, Q_x=Q_x, q_v=self.q_v, qd_v=self.qd_v, V_L=V_L, V_E=V_E,
-            F_human=F_h, F_a=F_a, F_a_d=F_ad, F_E1_hat=self.F_E1_hat, P_d=Pd, P_tilde=Pt,
+            F_human=F_h, F_a=F_a, F_a_d=F_ad, F_E1_hat=FE1, P_d=Pd, P_tilde=Pt,
             Pd_dot=Pdd, W=W_shape + W_fluid, W_shape=W_shape, W_fluid=W_fluid,
+            Q_des=(Q_th_d, Q_x_d), F_E1_ff=ff, F_E1_at_bound=at,
         )
-        # adaptation (29), projected
-        dt = self.dt
-        b = p.F_E1_bound
-        fe = [self.F_E1_hat[i] + dt * p.sigma * V_E[i] for i in range(2)]
         self.F_E1_hat = (min(max(fe[0], -b[0]), b[0]), min(max(fe[1], -b[1]), b[1]))
         # virtual inertia (11)
         acc = mv2(inv2(p.M_v), (F_d[0] - F_a[0] + w[0] + F_guide[0],
                                 F_d[1] - F_a[1] + w[1] + F_guide[1]))
         self.qd_v = (self.qd_v[0] + dt * acc[0], self.qd_v[1] + dt * acc[1])
         if p.limit_virtual_speed:
-            v0 = self.model.transformer.Q_max / (self.model.cylinder.A_1 * self.act.cylinder.J_A(th))
+            v0 = self.model.transformer.Q_max / (self.model.cylinder.A_1 * J_A)
             v1 = self.model.valve.Q_rated / self.act.motor.flow_per_speed
             self.qd_v = (min(max(self.qd_v[0], -v0), v0), min(max(self.qd_v[1], -v1), v1))
         self.q_v = (self.q_v[0] + dt * self.qd_v[0], self.q_v[1] + dt * self.qd_v[1])
@@ -218,6 +298,8 @@ class DirectForceController(_Common):
     F_a,d = ρ F_human (+ G(q) with gravity compensation), the same desired pressures (27)-(28)
     and pressure loop as the passive controller, but the flow feed-forward uses the MEASURED
     velocity (the positive velocity feedback of direct force control): Q_θ = A_1 J_A θ̇ + ...
+    It gets the same device-lag compensation (``lag_compensation``), so a comparison of the
+    two isolates the control law.
     """
 
     def reset(self) -> None:
@@ -237,10 +319,11 @@ class DirectForceController(_Common):
         if p.gravity_compensation:
             G = arm.G_f(th, x)
             F_ad = (F_ad[0] + G[0], F_ad[1] + G[1])
-        Q_th, Q_x, Pd, Pt, Pdd, V1 = self._pressure_loop(th, F_ad, P, m.qd[0], m.qd[1])
+        Q_th_d, Q_x_d, Pd, Pt, Pdd, V1 = self._pressure_loop(th, F_ad, P, m.qd[0], m.qd[1])
+        Q_th, Q_x = self._compensate(Q_th_d, Q_x_d)
         nan2 = (math.nan, math.nan)
         return ControllerOutput(
             t=m.t, Q_theta=Q_th, Q_x=Q_x, q_v=m.q, qd_v=m.qd, V_L=m.qd, V_E=(0.0, 0.0),
             F_human=F_h, F_a=F_a, F_a_d=F_ad, F_E1_hat=nan2, P_d=Pd, P_tilde=Pt, Pd_dot=Pdd,
-            W=math.nan, W_shape=math.nan, W_fluid=math.nan,
+            W=math.nan, W_shape=math.nan, W_fluid=math.nan, Q_des=(Q_th_d, Q_x_d),
         )

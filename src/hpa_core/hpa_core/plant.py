@@ -22,6 +22,7 @@ import numpy as np
 
 from .actuators import Actuators
 from .arm import Arm
+from .friction import friction_force
 from .config import InitialParams, RigConfig, ScenarioConfig
 from .devices import ServoValve, Transformer, relief_flow
 from .environment import Environment
@@ -86,16 +87,8 @@ class PlantModel:
 
     def friction_f(self, theta: float, theta_d: float, x_d: float, J_A: float
                    ) -> tuple[float, float]:
-        """Generalized friction force [N·m, N] (always opposes motion)."""
-        f = self.rig.friction
-        if not f.enabled:
-            return (0.0, 0.0)
-        v = J_A * theta_d
-        F_cyl = -(f.cyl_coulomb * math.tanh(v / f.v_smooth) + f.cyl_viscous * v)
-        r = self.rig.motor.r_m
-        w = x_d / r
-        T_mot = -(f.motor_coulomb * math.tanh(w / f.w_smooth) + f.motor_viscous * w)
-        return (J_A * F_cyl, T_mot / r)
+        """Generalized friction force [N·m, N] (always opposes motion), :mod:`hpa_core.friction`."""
+        return friction_force(self.rig.friction, self.rig.motor.r_m, J_A, theta_d, x_d)
 
     def stop_f(self, theta: float, x: float, theta_d: float, x_d: float) -> tuple[float, float]:
         """Hard-stop force [N·m, N]: unilateral spring-damper beyond the travel limits."""
