@@ -24,6 +24,10 @@
       gravity_compensation: true
       pd_filter_tau: 0.003           # s: filtered numerical derivative of P_d (2 to 5 ms: no difference)
       limit_virtual_speed: true      # anti-windup at the flow-device limits
+      # clip q̇_v at 80 % of the device-limited speed: at 100 % the saturated transformer
+      # cannot deliver the lead's extra flow, the loop falls back to the uncompensated one and
+      # obstacle_push limit-cycles in pitch after the reach stop (V_E RMS 0.5 rad/s; 0.08 at 80 %)
+      virtual_speed_fraction: 0.8
       # device-lag lead (lagcomp.py), inverting the model's 15 ms transformer lag and 100 Hz
       # valve spool. Transformer: HF gain 8 (lead pole 15 ms / 8 ≈ 1.9 ms); 4 gives pitch V_E
       # RMS 0.0063 rad/s instead of 0.0057 and oscillates with one sample of delay, 2 is

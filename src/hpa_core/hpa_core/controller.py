@@ -123,7 +123,10 @@ class _Common:
         """Device commands for the desired delivered flows (identity without compensation)."""
         if self.lag_comp is None:
             return Q_th, Q_x
-        return self.lag_comp.step(Q_th, Q_x)
+        # the lead acts on flows the devices can deliver: a demand beyond the model's limits
+        # (a P_d step) would otherwise ring in the filter long after the device saturated
+        qt, qx = self.model.transformer.Q_max, self.model.valve.Q_rated
+        return self.lag_comp.step(min(max(Q_th, -qt), qt), min(max(Q_x, -qx), qx))
 
     def _beta_x(self, P_dx: float, P_mean: float) -> float:
         return self._beta(P_mean + 0.5 * P_dx) + self._beta(P_mean - 0.5 * P_dx)
@@ -285,8 +288,9 @@ class VirtualCoordinationController(_Common):
                                 F_d[1] - F_a[1] + w[1] + F_guide[1]))
         self.qd_v = (self.qd_v[0] + dt * acc[0], self.qd_v[1] + dt * acc[1])
         if p.limit_virtual_speed:
-            v0 = self.model.transformer.Q_max / (self.model.cylinder.A_1 * J_A)
-            v1 = self.model.valve.Q_rated / self.act.motor.flow_per_speed
+            k = p.virtual_speed_fraction
+            v0 = k * self.model.transformer.Q_max / (self.model.cylinder.A_1 * J_A)
+            v1 = k * self.model.valve.Q_rated / self.act.motor.flow_per_speed
             self.qd_v = (min(max(self.qd_v[0], -v0), v0), min(max(self.qd_v[1], -v1), v1))
         self.q_v = (self.q_v[0] + dt * self.qd_v[0], self.q_v[1] + dt * self.qd_v[1])
         return out
