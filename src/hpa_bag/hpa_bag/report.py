@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from hpa_core.analysis import json_safe
 
 from .columns import BagColumns, bag_columns
 from .reader import BagReader
@@ -42,17 +43,24 @@ UNITS: dict[str, tuple[str, str]] = {
     "amplification_error_1": ("N", "RMS of F_a − (ρ F_human + G_comp): force tracking"),
     "rho_F_human_rms_0": ("N·m", "RMS of ρ F_human, pitch (scale of the tracking error)"),
     "rho_F_human_rms_1": ("N", "RMS of ρ F_human, reach"),
-    "amplification_target": ("-", "ρ: F_a should be ρ F_human (+ G_comp)"),
-    "amplification_achieved_0": ("-", "least-squares gain of F_a − G_comp on F_human (true "
-                                 "with ground truth), pitch"),
-    "amplification_achieved_1": ("-", "least-squares gain of F_a − G_comp on F_human, reach"),
+    "amplification_target": ("-", "ρ: by (11) F_a − G_comp + M_v q̈_v should be ρ F_human"),
+    "rendered_gain_0": ("-", "least-squares gain of F_a − G_comp + M_v q̈_v on F_human (true "
+                        "with ground truth), pitch: ρ when (11) is rendered (passive only)"),
+    "rendered_gain_1": ("-", "least-squares gain of F_a − G_comp + M_v q̈_v on F_human, reach"),
+    "raw_force_ratio_0": ("-", "least-squares gain of F_a − G_comp on F_human, pitch: below ρ "
+                          "by the virtual inertia's share M_v q̈_v"),
+    "raw_force_ratio_1": ("-", "least-squares gain of F_a − G_comp on F_human, reach"),
+    "supply_min_J": ("J", "min over time of S(t) of (57) without allowance (c² = 0)"),
+    "F_E1_at_bound_fraction": ("-", "fraction of samples with F̂_E1 on its projection bound "
+                               "(payload beyond the rating)"),
     "human_force_rms_0": ("N·m", "RMS of F_human (J_tipᵀ F_handle), pitch"),
     "human_force_rms_1": ("N", "RMS of F_human, reach"),
     "apparent_inertia_0": ("kg·m²", "inertia felt at the handle (least-squares fit), pitch"),
     "apparent_inertia_1": ("kg", "inertia felt at the handle, reach"),
     "expected_apparent_inertia_0": ("kg·m²", "(M_p,11 + M_v,11)/(ρ + 1) at the mean pose"),
     "expected_apparent_inertia_1": ("kg", "(M_p,22 + M_v,22)/(ρ + 1)"),
-    "passivity_margin_min_J": ("J", "min over time of S(t) + c² of (57) (≥ 0: passive)"),
+    "passivity_margin_min_J": ("J", "min over time of S(t) + c² of (57), with the allowance "
+                               "c² (≥ 0: passive)"),
     "passivity_margin_final_J": ("J", "S(T) + c² at the last sample"),
     "passivity_margin_min_t_s": ("s", "time of the minimum margin"),
     "passivity_holds": ("-", "passivity_margin_min_J ≥ 0"),
@@ -74,21 +82,6 @@ UNITS: dict[str, tuple[str, str]] = {
     "min_obstacle_clearance_t_s": ("s", "time of the minimum clearance"),
     "obstacle_penetrated": ("-", "the tip entered an obstacle (clearance < 0)"),
 }
-
-
-def _finite_or_none(v: Any) -> Any:
-    if isinstance(v, (bool, np.bool_)):
-        return bool(v)
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        f = float(v)
-        return f if math.isfinite(f) else None
-    if isinstance(v, Mapping):
-        return {str(k): _finite_or_none(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_finite_or_none(x) for x in v]
-    return v
 
 
 def _rms(v: np.ndarray) -> float:
@@ -155,8 +148,6 @@ def compute_metrics(bc: BagColumns, rc: ResolvedRun, settle: float | None = None
         (``margin``, ``path_distance``, ``clearance``).
 
     """
-    from hpa_core.arm import Arm
-
     from hpa_core import analysis
 
     cp, rig = rc.run.controller, rc.run.rig
@@ -168,7 +159,7 @@ def compute_metrics(bc: BagColumns, rc: ResolvedRun, settle: float | None = None
     passive = rc.kind == "passive" and have_ctrl and np.all(np.isfinite(d.get("ctrl_W", [np.nan])))
     if passive:
         try:
-            m.update(analysis.summary(t, d, cp, rig))
+            m.update(analysis.summary(t, d, cp, rig, "passive"))
         except (ValueError, np.linalg.LinAlgError, IndexError) as exc:
             notes.append(f"analysis.summary failed ({exc}); partial metrics")
             m.update(analysis.coordination(d))
@@ -182,20 +173,12 @@ def compute_metrics(bc: BagColumns, rc: ResolvedRun, settle: float | None = None
         m["passivity_margin_final_J"] = float(margin[-1])
         m["passivity_holds"] = bool(margin[k] >= 0.0)
     elif have_ctrl:
-        m.update(analysis.coordination(d))
-        m.update(analysis.force_tracking(d, cp, rig))
-        notes.append(f"controller {rc.kind!r}: no storage function, passivity (57) not evaluated")
+        m.update(analysis.summary(t, d, cp, rig, rc.kind))
+        notes.append(f"controller {rc.kind!r}: no storage function, (57) only without allowance "
+                     "(supply_min_J)")
     else:
         notes.append("no controller_state in the bag: controller metrics not available")
     m["amplification_target"] = float(cp.rho)
-    if "ctrl_F_a_0" in d and len(t) > 1:
-        arm = Arm(rig.arm, rig.motor)
-        G = np.array([arm.G_f(a, b) for a, b in zip(d["theta"], d["x"], strict=True)])
-        for i in range(2):
-            Fh = d[f"F_human_{i}"]  # the true force with ground truth, else the measured one
-            Fa = d[f"ctrl_F_a_{i}"] - (G[:, i] if cp.gravity_compensation else 0.0)
-            den = float(np.sum(Fh * Fh))
-            m[f"amplification_achieved_{i}"] = float(np.sum(Fa * Fh) / den) if den > 0 else math.nan
     for i in range(2):
         m[f"human_force_rms_{i}"] = _rms(d[f"F_human_{i}"])
     gp = rc.guidance
@@ -401,7 +384,7 @@ def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str |
     metrics, extra = compute_metrics(used, rc, settle)
     notes += extra["notes"]
     if "theta_dot" not in bc.ground_truth and "apparent_inertia_0" in metrics:
-        notes.append("apparent_inertia_* and amplification_achieved_* are fitted on measured "
+        notes.append("apparent_inertia_*, rendered_gain_* and raw_force_ratio_* are fitted on measured "
                      "(noisy) velocities and forces: the force noise biases the inertia upwards "
                      "and the achieved amplification downwards; compare them with a simulation "
                      "or a ground-truth bag rather than with the expected values")
@@ -419,7 +402,7 @@ def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str |
     info["outdir"] = str(out)
     info["notes"] = notes
     write_markdown(out / "report.md", {**info, **metrics}, metrics, figs, notes)
-    result = _finite_or_none({**info, **metrics})
+    result = json_safe({**info, **metrics})
     (out / "metrics.json").write_text(json.dumps(result, indent=1, sort_keys=True) + "\n")
     return result
 

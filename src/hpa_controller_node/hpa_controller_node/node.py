@@ -105,6 +105,8 @@ class ControllerNode(HpaNode):
         self.cached: tuple[Any, ...] = ()
         self.guide: tuple[int, tuple[float, float]] | None = None  # realtime: latest
         self.guide_stale = 0
+        self.F_E1_at_bound = 0  # samples with F_E1_hat on its projection bound
+        self.F_E1_at_bound_reported = 0
         self.incomplete = 0
         self.resent = 0
         self.last_state_ns: int | None = None
@@ -218,6 +220,12 @@ class ControllerNode(HpaNode):
                 # from this sample (q_v = q, q̇_v = q̇) instead of integrating across the gap
                 self.ctrl.reset()
             out = self.ctrl.step(meas, F_guide)
+            if any(getattr(out, "F_E1_at_bound", (0.0, 0.0))):
+                self.F_E1_at_bound += 1
+                if self.F_E1_at_bound == 1:
+                    self.get_logger().warning(
+                        "F_E1_hat reached its projection bound: the payload exceeds "
+                        "arm.rated_payload, V_E cannot converge (the virtual coordinate drifts)")
             state_msg = controller_state(stamp, out.flat())
             flow = flow_command(stamp, out.Q_theta, out.Q_x)
         self.cached = (state_msg, flow)
@@ -262,6 +270,9 @@ class ControllerNode(HpaNode):
             level, message = WARN, "watchdog: no state samples, commanding zero flow"
         elif self.gate.n_rejected:
             level, message = WARN, f"{self.gate.n_rejected} inputs rejected"
+        elif self.F_E1_at_bound > self.F_E1_at_bound_reported:
+            level, message = WARN, "F_E1_hat at its bound: payload beyond arm.rated_payload"
+        self.F_E1_at_bound_reported = self.F_E1_at_bound
         kv = [
             ("mode", "lockstep" if self.lockstep else "realtime"),
             ("controller", self.kind),
@@ -274,6 +285,7 @@ class ControllerNode(HpaNode):
             ("incomplete samples dropped", str(self.incomplete)),
             ("resent answers", str(self.resent)),
             ("stale guidance ignored", str(self.guide_stale)),
+            ("F_E1_hat at bound samples", str(self.F_E1_at_bound)),
             *self.gate.key_values(),
         ]
         return level, message, kv

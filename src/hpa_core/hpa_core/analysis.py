@@ -60,17 +60,109 @@ def apparent_inertia(t: np.ndarray, d: Mapping[str, np.ndarray], skip: float = 0
     ``skip`` seconds), with q̈ from central differences of the sampled velocities. Regressing
     q̈ on the force (not the reverse) keeps the estimate unbiased when sensor noise makes the
     machine jitter. The rendered tool (10) gives m_i = M_L,ii/(ρ+1) when gravity is compensated.
+    Without an operator force (or fewer than 10 samples after ``skip``) the inertia is not
+    identifiable: the value is NaN and ``apparent_inertia_{i}_reason`` says why.
     """
-    dt = float(t[1] - t[0])
+    dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
     sel = t >= skip
-    out = {}
+    out: dict[str, float | str] = {}
     for i, (v, f) in enumerate((("theta_dot", "F_human_0"), ("x_dot", "F_human_1"))):
+        key = f"apparent_inertia_{i}"
+        if sel.sum() < 10 or dt <= 0.0:
+            out[key], out[key + "_reason"] = math.nan, f"fewer than 10 samples after {skip} s"
+            continue
+        if not np.any(np.abs(d[f][sel]) > 1e-6):
+            out[key], out[key + "_reason"] = math.nan, "no operator force: not identifiable"
+            continue
         qd = d[v]
         qdd = np.gradient(qd, dt)
         vs = 0.01 if i == 0 else 0.002  # rad/s, m/s: Coulomb regressor smoothing
         A = np.column_stack([d[f][sel], qd[sel], np.tanh(qd[sel] / vs), np.ones(sel.sum())])
         coef, *_ = np.linalg.lstsq(A, qdd[sel], rcond=None)
-        out[f"apparent_inertia_{i}"] = float(1.0 / coef[0]) if coef[0] != 0 else math.inf
+        if coef[0] > 0.0 and math.isfinite(coef[0]):
+            out[key] = float(1.0 / coef[0])
+        else:
+            out[key], out[key + "_reason"] = math.nan, "the force does not accelerate the handle"
+    return out
+
+
+def gains(t: np.ndarray, d: Mapping[str, np.ndarray], cp: ControllerParams, model: RigConfig,
+          virtual: bool = True) -> dict[str, float | str]:
+    """Amplification figures per DoF: what the actuators and the virtual inertia render.
+
+    By (11), F_a − G_comp = ρ F_human − M_v q̈_v + w' (+ F_guide), so the actuator force alone
+    equals ρ F_human only when the virtual inertia is not accelerated:
+
+    - ``rendered_gain_{i}``: least-squares gain of (F_a − G_comp + M_v q̈_v)_i on F_human,i
+      (q̈_v by central differences of the virtual velocity): ρ when the controller renders
+      (11); only with a virtual inertia (``virtual``);
+    - ``raw_force_ratio_{i}``: least-squares gain of (F_a − G_comp)_i on F_human,i, the raw
+      actuator-to-human force ratio, below ρ by the virtual inertia's share.
+
+    G_comp = G(q) with gravity compensation, else 0; F_human is the ``F_human_*`` column (the
+    true force in simulation). NaN with a ``*_reason`` when there is no operator force.
+    """
+    arm = Arm(model.arm, model.motor)
+    G = np.array([arm.G_f(a, b) for a, b in zip(d["theta"], d["x"], strict=True)])
+    out: dict[str, float | str] = {}
+    dt = float(t[1] - t[0]) if len(t) > 2 else 0.0
+    acc = None
+    if virtual and dt > 0.0 and "ctrl_qd_v_0" in d:
+        qdd_v = np.column_stack([np.gradient(d["ctrl_qd_v_0"], dt), np.gradient(d["ctrl_qd_v_1"], dt)])
+        Mv = np.array(cp.M_v).reshape(2, 2)
+        acc = qdd_v @ Mv.T
+    for i in range(2):
+        Fh = d[f"F_human_{i}"]
+        Fa = d[f"ctrl_F_a_{i}"] - (G[:, i] if cp.gravity_compensation else 0.0)
+        den = float(np.sum(Fh * Fh))
+        keys = [f"raw_force_ratio_{i}"] + ([f"rendered_gain_{i}"] if acc is not None else [])
+        if not den > 0.0:
+            for k in keys:
+                out[k], out[k + "_reason"] = math.nan, "no operator force"
+            continue
+        out[f"raw_force_ratio_{i}"] = float(np.sum(Fa * Fh) / den)
+        if acc is not None:
+            out[f"rendered_gain_{i}"] = float(np.sum((Fa + acc[:, i]) * Fh) / den)
+    return out
+
+
+def supply_without_allowance(d: Mapping[str, np.ndarray], cp: ControllerParams, dt: float
+                             ) -> np.ndarray:
+    """S(t) = ∫₀ᵗ V_Lᵀ[(ρ+1) F_human + F_env] dτ [J] (rectangle rule), no allowance c².
+
+    (57) with c² = 0: min S ≥ 0 says the machine never returned energy at all. V_L is the
+    controller's (the measured q̇ for the baseline).
+    """
+    VL = np.column_stack([d["ctrl_V_L_0"], d["ctrl_V_L_1"]])
+    Fh = np.column_stack([d["F_human_0"], d["F_human_1"]])
+    Fe = np.column_stack([d["F_env_0"], d["F_env_1"]])
+    power = np.sum(VL * ((cp.rho + 1.0) * Fh + Fe), axis=1)
+    return np.concatenate([[0.0], np.cumsum(power[:-1]) * dt])
+
+
+def json_safe(m: Mapping[str, object]) -> dict[str, object]:
+    """A copy of ``m`` without NaN/Infinity, for JSON.
+
+    Each non-finite float becomes None with a ``<key>_reason`` (kept when present, else
+    "not finite").
+    """
+    out: dict[str, object] = {}
+    for k, v in m.items():
+        if isinstance(v, (bool, np.bool_)):
+            out[k] = bool(v)
+        elif isinstance(v, (float, np.floating)) and not math.isfinite(float(v)):
+            out[k] = None
+            out.setdefault(k + "_reason", m.get(k + "_reason", "not finite"))
+        elif isinstance(v, np.floating):
+            out[k] = float(v)
+        elif isinstance(v, np.integer):
+            out[k] = int(v)
+        elif isinstance(v, Mapping):
+            out[k] = json_safe(v)
+        elif isinstance(v, (list, tuple)):
+            out[k] = [None if isinstance(x, float) and not math.isfinite(x) else x for x in v]
+        else:
+            out[k] = v
     return out
 
 
@@ -95,21 +187,22 @@ def storage_and_supply(t: np.ndarray, d: Mapping[str, np.ndarray], cp: Controlle
     n = len(t)
     dt = float(t[1] - t[0]) if n > 1 else 0.0
     VL = np.column_stack([d["ctrl_V_L_0"], d["ctrl_V_L_1"]])
-    Fh = np.column_stack([d["F_human_0"], d["F_human_1"]])
     Fe = np.column_stack([d["F_env_0"], d["F_env_1"]])
-    power = np.sum(VL * ((cp.rho + 1.0) * Fh + Fe), axis=1)
-    supply = np.concatenate([[0.0], np.cumsum(power[:-1]) * dt])
+    supply = supply_without_allowance(d, cp, dt)
     W_total = np.zeros(n)
     th, x = d["theta"], d["x"]
     a = model.arm
     V_G_min = min(arm.V_G_f(float(p), float(r)) for p in np.linspace(a.theta_min, a.theta_max, 21)
                   for r in np.linspace(a.x_min, a.x_max, 21))
     zero = (0.0, 0.0, 0.0, 0.0)
+    # the adaptive state of (29): the estimate used in (24) minus the friction feed-forward
+    FE1_hat = np.column_stack([d["ctrl_F_E1_hat_0"] - d.get("ctrl_F_E1_ff_0", 0.0),
+                               d["ctrl_F_E1_hat_1"] - d.get("ctrl_F_E1_ff_1", 0.0)])
     for k in range(n):
         # M_L and φ as the controller forms them (16)-(18); F_E1 = φᵀ F_env (22)
         dec = decompose_f(arm.M_f(float(th[k]), float(x[k])), zero, zero, Mv)
         FE1 = mtv2(dec.phi, (float(Fe[k, 0]), float(Fe[k, 1])))
-        Ft = (d["ctrl_F_E1_hat_0"][k] - FE1[0], d["ctrl_F_E1_hat_1"][k] - FE1[1])
+        Ft = (FE1_hat[k, 0] - FE1[0], FE1_hat[k, 1] - FE1[1])
         kin = 0.5 * quad2(dec.M_L, (float(VL[k, 0]), float(VL[k, 1])))
         W_total[k] = (d["ctrl_W"][k] + (Ft[0] ** 2 + Ft[1] ** 2) / (2.0 * cp.sigma) + kin)
         if not cp.gravity_compensation:
@@ -161,26 +254,43 @@ def guidance_metrics(t: np.ndarray, d: Mapping[str, np.ndarray],
     return out
 
 
-def summary(t: np.ndarray, d: Mapping[str, np.ndarray], cp: ControllerParams, model: RigConfig
-            ) -> dict[str, float]:
-    """All scalar figures of a run with the passive controller (JSON-friendly)."""
-    out: dict[str, float] = {"duration_s": float(t[-1] - t[0]) if len(t) > 1 else 0.0}
-    out.update(coordination(d))
+def summary(t: np.ndarray, d: Mapping[str, np.ndarray], cp: ControllerParams, model: RigConfig,
+            kind: str = "passive") -> dict[str, float | str]:
+    """All scalar figures of a run (NaN where not defined; :func:`json_safe` before JSON).
+
+    Every controller: force tracking, raw force ratio, apparent inertia, passivity without
+    allowance (``supply_min_J``: min of (57)'s S(t), c² = 0), energy and pressures. With the
+    passive controller (``kind``) also: coordination error, rendered gain, (57) with the
+    allowance c² = W_total(0) (``passivity_margin_min_J``), dissipation, F̂_E1 saturation.
+    """
+    out: dict[str, float | str] = {"duration_s": float(t[-1] - t[0]) if len(t) > 1 else 0.0}
+    passive = kind == "passive"
+    dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
+    if passive:
+        out.update(coordination(d))
     out.update(force_tracking(d, cp, model))
+    out.update(gains(t, d, cp, model, virtual=passive))
     out.update(apparent_inertia(t, d))
     arm = Arm(model.arm, model.motor)
     th_mean, x_mean = float(np.mean(d["theta"])), float(np.mean(d["x"]))
     m11, _, _, m22 = arm.M_f(th_mean, x_mean)
-    out["expected_apparent_inertia_0"] = (m11 + cp.M_v[0]) / (cp.rho + 1.0)
-    out["expected_apparent_inertia_1"] = (m22 + cp.M_v[3]) / (cp.rho + 1.0)
-    ps = storage_and_supply(t, d, cp, model)
-    out["passivity_margin_min_J"] = float(np.min(ps["margin"]))
-    out["c2_J"] = float(ps["c2"][0])
-    out["dissipation_min_J"] = float(np.min(ps["dissipation"]))
+    Mv = cp.M_v if passive else (0.0, 0.0, 0.0, 0.0)
+    out["expected_apparent_inertia_0"] = (m11 + Mv[0]) / (cp.rho + 1.0)
+    out["expected_apparent_inertia_1"] = (m22 + Mv[3]) / (cp.rho + 1.0)
+    S = supply_without_allowance(d, cp, dt)
+    out["supply_min_J"] = float(np.min(S)) if np.all(np.isfinite(S)) else math.nan
+    if passive:
+        ps = storage_and_supply(t, d, cp, model)
+        out["passivity_margin_min_J"] = float(np.min(ps["margin"]))
+        out["c2_J"] = float(ps["c2"][0])
+        out["dissipation_min_J"] = float(np.min(ps["dissipation"]))
+        out["max_abs_V_E_end_0"] = float(np.max(np.abs(d["ctrl_V_E_0"][-len(t) // 10:])))
+        out["max_abs_V_E_end_1"] = float(np.max(np.abs(d["ctrl_V_E_1"][-len(t) // 10:])))
+        if "ctrl_F_E1_at_bound_0" in d:
+            at = np.maximum(d["ctrl_F_E1_at_bound_0"], d["ctrl_F_E1_at_bound_1"])
+            out["F_E1_at_bound_fraction"] = float(np.mean(at > 0.5))
     out["human_energy_J"] = float(np.sum(d["F_human_0"] * d["theta_dot"] + d["F_human_1"] * d["x_dot"])
-                                  * (t[1] - t[0]))
-    out["max_abs_V_E_end_0"] = float(np.max(np.abs(d["ctrl_V_E_0"][-len(t) // 10:])))
-    out["max_abs_V_E_end_1"] = float(np.max(np.abs(d["ctrl_V_E_1"][-len(t) // 10:])))
+                                  * dt)
     out["pressure_max_Pa"] = float(max(np.max(d["P_theta"]), np.max(d["P_m1"]), np.max(d["P_m2"])))
     out["pressure_min_Pa"] = float(min(np.min(d["P_theta"]), np.min(d["P_m1"]), np.min(d["P_m2"])))
     return out

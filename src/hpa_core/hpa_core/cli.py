@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 
-from .analysis import guidance_metrics, summary
+from .analysis import guidance_metrics, json_safe, summary
 from .params import ConfigError
 from .setup_run import controller_kind, load_run, make_controller, make_guidance
 from .simulator import simulate
@@ -56,8 +56,8 @@ def sim_main(argv: list[str] | None = None) -> int:
                               "samples": len(res.t), "wall_time_s": round(wall, 3),
                               "real_time_factor": round(float(res.t[-1] + res.meta["dt"]) / wall, 2)}
     circle, obstacles = guidance_geometry(run)
-    if kind == "passive":
-        out.update(summary(res.t, res.data, run.controller, run.rig))
+    if kind in ("passive", "baseline"):
+        out.update(summary(res.t, res.data, run.controller, run.rig, kind))
     out.update(guidance_metrics(res.t, res.data, circle))
     from .plant import STATE_NAMES
 
@@ -72,7 +72,7 @@ def sim_main(argv: list[str] | None = None) -> int:
         figs = all_figures(res.t, res.data, run.controller, run.rig, a.plot, circle, obstacles)
         out["figures"] = [str(p) for p in figs]
     if a.json:
-        print(json.dumps(out, sort_keys=True))
+        print(json.dumps(json_safe(out), sort_keys=True, allow_nan=False))
     else:
         print(f"hpa-sim: scenario {run.scenario.name} ({run.scenario.description})")
         for k, v in out.items():

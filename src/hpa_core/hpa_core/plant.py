@@ -22,11 +22,11 @@ import numpy as np
 
 from .actuators import Actuators
 from .arm import Arm
-from .friction import friction_force
 from .config import InitialParams, RigConfig, ScenarioConfig
 from .devices import ServoValve, Transformer, relief_flow
 from .environment import Environment
 from .fluid import Fluid, beta_scalar
+from .friction import friction_force
 from .operator import Operator
 from .sensors import Measurement
 
