@@ -19,15 +19,20 @@
       # tau_p = V_m/(beta_e lambda_p) ≈ 2e-5 / (2.7e9 x 1.5e-12) ≈ 5 ms (reference 5 to 20 ms);
       # with the valve lead below, one sample of sensor delay costs 3.4 N RMS reach force error
       lambda_p_x: 1.5e-12            # m^3/(s*Pa)
-      sigma: 200.0                   # N/m: adaptation gain of (29)
+      # adaptation (29): M_E s^2 + lambda s + sigma, sigma = 2000 N/m: F_E1_hat follows a 15 kg
+      # tip payload within 0.9 s (200: still 20 % short after 3 s, the virtual coordinate drifts
+      # meanwhile) and tracks the friction reversals of amplify_sine (pitch V_E RMS 0.0036
+      # rad/s against 0.0057 with 200)
+      sigma: 2000.0
       F_E1_margin: 1.5               # F_E1_hat bound = 1.5 x the rated payload's phi^T F_env (+ friction)
       gravity_compensation: true
       pd_filter_tau: 0.003           # s: filtered numerical derivative of P_d (2 to 5 ms: no difference)
       limit_virtual_speed: true      # anti-windup at the flow-device limits
-      # clip q̇_v at 80 % of the device-limited speed: at 100 % the saturated transformer
-      # cannot deliver the lead's extra flow, the loop falls back to the uncompensated one and
-      # obstacle_push limit-cycles in pitch after the reach stop (V_E RMS 0.5 rad/s; 0.08 at 80 %)
-      virtual_speed_fraction: 0.8
+      # clip q̇_v at 60 % of the device-limited speed (0.29 rad/s pitch, 0.2 m/s reach): at 100 %
+      # the saturated transformer cannot deliver the lead's extra flow, the loop falls back to
+      # the uncompensated one and obstacle_push limit-cycles in pitch after the reach stop
+      # (V_E RMS after 1 s: 0.5 rad/s at 100 %; with sigma = 2000 0.30 at 80 %, 0.08 at 60 %)
+      virtual_speed_fraction: 0.6
       # device-lag lead (lagcomp.py), inverting the model's 15 ms transformer lag and 100 Hz
       # valve spool. Transformer: HF gain 8 (lead pole 15 ms / 8 ≈ 1.9 ms); 4 gives pitch V_E
       # RMS 0.0063 rad/s instead of 0.0057 and oscillates with one sample of delay, 2 is
