@@ -3,7 +3,10 @@
 Both controllers run the same scenario under the same perturbations: sensor noise, one
 sample of sensor delay, a slower transformer (2x lag), and a controller model that is off by
 ±20 % in the arm inertia, the fluid bulk modulus and the chamber volumes. Each run reports
-stability (finite, bounded coordination and pressures) and passivity (57).
+stability (finite, bounded coordination and pressures) and passivity (57), both without an
+allowance (c² = 0) and with the static-model-error allowance c² of
+:func:`static_error_bound`. The lag conditions slow the plant's devices only: the controller's
+lag compensation keeps the nominal device model, so they measure a model error.
 """
 
 from __future__ import annotations
@@ -97,6 +100,7 @@ class Outcome:
     condition: str
     stable: bool
     passive: bool
+    passive_no_allowance: bool
     margin_min_J: float
     c2_J: float
     rms_force_error: tuple[float, float]
@@ -146,8 +150,10 @@ def run_condition(run: RunConfig, kind: str, condition: str, duration: float = 4
     c2 = static_error_bound(plant, model, run.controller.gravity_compensation)
     margin = float(np.min(supply)) if finite else -math.inf
     passive = finite and margin > -(c2 + 0.05)
+    passive_strict = finite and margin > -0.05  # c² = 0: no static-error allowance
     ferr = tuple(rms(d[f"ctrl_F_a_{i}"] - d[f"ctrl_F_a_d_{i}"]) for i in range(2))
-    return Outcome(kind, condition, stable, passive, margin, c2, ferr,  # type: ignore[arg-type]
+    return Outcome(kind, condition, stable, passive, passive_strict, margin, c2,  # type: ignore[arg-type]
+                   ferr,
                    (rms(qd[:, 0]), rms(qd[:, 1])), Pmax / 1e6)
 
 
@@ -158,11 +164,13 @@ def comparison_table(run: RunConfig, duration: float = 4.0) -> list[Outcome]:
 
 def to_markdown(rows: list[Outcome]) -> str:
     """The comparison as a markdown table."""
-    out = ["| condition | controller | stable | passive (57) | min ∫ q̇ᵀ[(ρ+1)F_h+F_env] [J] | c² [J] | "
+    out = ["| condition | controller | stable | passive, c² = 0 | passive with allowance c² | "
+           "min ∫ q̇ᵀ[(ρ+1)F_h+F_env] [J] | c² [J] | "
            "RMS q̇ pitch, reach | RMS F_a − F_a,d | max pressure [MPa] |",
-           "|---|---|---|---|---|---|---|---|---|"]
+           "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         out.append(f"| {r.condition} | {r.controller} | {'yes' if r.stable else 'NO'} | "
+                   f"{'yes' if r.passive_no_allowance else 'NO'} | "
                    f"{'yes' if r.passive else 'NO'} | {r.margin_min_J:.3g} | {r.c2_J:.3g} | "
                    f"{r.rms_velocity[0]:.3g}, {r.rms_velocity[1]:.3g} | "
                    f"{r.rms_force_error[0]:.3g}, {r.rms_force_error[1]:.3g} | {r.max_pressure_MPa:.3g} |")
