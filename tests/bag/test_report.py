@@ -34,8 +34,9 @@ INFO_KEYS = {"bag", "scenario", "controller_kind", "timing_mode", "config_source
              "topics", "figures", "report", "outdir", "notes"}
 PASSIVE_KEYS = {"samples", "duration_s", "coordination_error_0", "coordination_error_1",
                 "force_error_0", "force_error_1", "amplification_error_0",
-                "amplification_error_1", "amplification_target", "amplification_achieved_0",
-                "amplification_achieved_1", "human_force_rms_0", "human_force_rms_1",
+                "amplification_error_1", "amplification_target", "rendered_gain_0",
+                "rendered_gain_1", "raw_force_ratio_0", "raw_force_ratio_1", "supply_min_J",
+                "human_force_rms_0", "human_force_rms_1",
                 "apparent_inertia_0", "apparent_inertia_1", "passivity_margin_min_J",
                 "passivity_margin_final_J", "passivity_margin_min_t_s", "passivity_holds",
                 "c2_J", "dissipation_min_J", "pressure_max_Pa", "pressure_min_Pa"}
@@ -68,8 +69,9 @@ def test_report_cli_on_golden_amplify(tmp_path):
     assert {"F_env_0", "F_env_1", "theta", "F_human_0"} <= set(res["ground_truth"])
     assert res["passivity_holds"] is True and res["passivity_margin_min_J"] >= 0
     assert res["amplification_target"] == 7.0
-    assert 3.0 < res["amplification_achieved_0"] < 9.0  # ρ = 7 tracked, roughly
-    assert 3.0 < res["amplification_achieved_1"] < 9.0
+    # by (11) F_a − G + M_v q̈_v renders ρ F_human (ρ = 7; 1 s of ground truth)
+    assert res["rendered_gain_0"] == pytest.approx(7.0, rel=0.05)
+    assert res["rendered_gain_1"] == pytest.approx(7.0, rel=0.05)
     assert res["coordination_error_0"] > 0 and res["force_error_1"] > 0
     assert json.loads((out / "metrics.json").read_text()) == res
     figs = set(res["figures"])
