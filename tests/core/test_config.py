@@ -59,7 +59,9 @@ def base_tree():
         ("controller.M_v", [3.0, 1.0, 0.0, 6.0], "symmetric"),
         ("controller.shape_gain", [1.0, 2.0, 2.0, 1.0], "positive definite"),
         ("controller.sigma", -1.0, "outside the allowed range"),
-        ("controller.F_E1_bound", [1.0], "expected 2 numbers"),
+        ("controller.M_v", [1.0], "expected 4 numbers"),
+        ("controller.F_E1_margin", 0.5, "outside the allowed range"),
+        ("controller.virtual_speed_fraction", 0.0, "outside the allowed range"),
         ("sensors.noise_force", float("nan"), "finite"),
     ],
 )

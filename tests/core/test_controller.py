@@ -90,8 +90,10 @@ def pressure_error_start(run):
 def test_coordination_converges_and_W_decreases(amplify_run):
     """Noise-free, no friction or environment (F_E1 = 0): W (30) is non-increasing and → 0.
 
-    Checked every 10 ms with a tolerance of 1 % of W(0) for the sampled-data implementation
-    (the pressure loop runs at 1 kHz against a 5 ms transformer lag); V_E and P̃ vanish.
+    Checked every 10 ms with a tolerance of 10 % of W(0) for the sampled-data implementation
+    and the devices: (30) assumes ideal flow sources, the rig's are a 15 ms transformer lag and
+    a 100 Hz valve behind a bounded-gain lead, and W rises by 5 % of W(0) in the first 10 ms
+    before it decays (1 % sufficed with the former 5 ms lag); V_E and P̃ vanish.
     """
     run = dc.replace(amplify_run, rig=frictionless(quiet(amplify_run.rig)))
     res = simulate(run.rig, pressure_error_start(run), make_controller(run), duration=1.5)
@@ -99,7 +101,7 @@ def test_coordination_converges_and_W_decreases(amplify_run):
     W = d["ctrl_W"]
     assert W[0] > 1e-3
     k = slice(0, None, 10)
-    assert np.all(np.diff(W[k]) <= 1e-2 * W[0]), np.diff(W[k]).max() / W[0]
+    assert np.all(np.diff(W[k]) <= 1e-1 * W[0]), np.diff(W[k]).max() / W[0]
     assert W[-1] < 1e-3 * W[0]
     VE = np.hypot(d["ctrl_V_E_0"], d["ctrl_V_E_1"])
     assert VE.max() > 1e-3 and VE[-100:].max() < 1e-2 * VE.max()
@@ -114,7 +116,7 @@ def test_flipped_pressure_feedback_breaks_W(amplify_run):
     ctrl.params = bad  # bypass validation on purpose
     res = simulate(run.rig, pressure_error_start(run), ctrl, duration=1.5)
     W = res.data["ctrl_W"]
-    assert not (np.all(np.diff(W[::10]) <= 1e-2 * W[0]) and W[-1] < 1e-3 * W[0])
+    assert not (np.all(np.diff(W[::10]) <= 1e-1 * W[0]) and W[-1] < 1e-3 * W[0])
 
 
 def test_amplification_renders_the_tool(amplify_run):
