@@ -34,8 +34,9 @@ INFO_KEYS = {"bag", "scenario", "controller_kind", "timing_mode", "config_source
              "topics", "figures", "report", "outdir", "notes"}
 PASSIVE_KEYS = {"samples", "duration_s", "coordination_error_0", "coordination_error_1",
                 "force_error_0", "force_error_1", "amplification_error_0",
-                "amplification_error_1", "amplification_target", "amplification_achieved_0",
-                "amplification_achieved_1", "human_force_rms_0", "human_force_rms_1",
+                "amplification_error_1", "amplification_target", "rendered_gain_0",
+                "rendered_gain_1", "raw_force_ratio_0", "raw_force_ratio_1", "supply_min_J",
+                "human_force_rms_0", "human_force_rms_1",
                 "apparent_inertia_0", "apparent_inertia_1", "passivity_margin_min_J",
                 "passivity_margin_final_J", "passivity_margin_min_t_s", "passivity_holds",
                 "c2_J", "dissipation_min_J", "pressure_max_Pa", "pressure_min_Pa"}
@@ -68,8 +69,9 @@ def test_report_cli_on_golden_amplify(tmp_path):
     assert {"F_env_0", "F_env_1", "theta", "F_human_0"} <= set(res["ground_truth"])
     assert res["passivity_holds"] is True and res["passivity_margin_min_J"] >= 0
     assert res["amplification_target"] == 7.0
-    assert 3.0 < res["amplification_achieved_0"] < 9.0  # ρ = 7 tracked, roughly
-    assert 3.0 < res["amplification_achieved_1"] < 9.0
+    # by (11) F_a − G + M_v q̈_v renders ρ F_human (ρ = 7; 1 s of ground truth)
+    assert res["rendered_gain_0"] == pytest.approx(7.0, rel=0.05)
+    assert res["rendered_gain_1"] == pytest.approx(7.0, rel=0.05)
     assert res["coordination_error_0"] > 0 and res["force_error_1"] > 0
     assert json.loads((out / "metrics.json").read_text()) == res
     figs = set(res["figures"])
@@ -223,23 +225,26 @@ def test_columns_without_ground_truth_are_the_measurements(tmp_path):
 
 
 def test_progress_on_stderr(tmp_path):
+    # a tqdm bar since the newcomer issue (was: a line per 10 %)
     buf = io.StringIO()
     prog = Progress(200, "reading", enabled=True, stream=buf)
     for i in range(1, 201):
         prog.update(i)
     prog.finish()
-    lines = buf.getvalue().splitlines()
-    assert lines[0].startswith("reading:  10%") and lines[-1].startswith("reading: 100%")
-    assert len(lines) == 10
+    out = buf.getvalue()
+    assert "reading" in out and "100%" in out and "200/200" in out
     quiet = io.StringIO()
     Progress(200, stream=quiet).update(200)  # short bag: silent by default
+    assert quiet.getvalue() == ""
+    quiet = io.StringIO()
+    Progress(10**6, stream=quiet).update(10)  # long bag, but not a terminal: silent
     assert quiet.getvalue() == ""
 
 
 def test_progress_printed_for_a_bag(tmp_path, capfd):
     bag_columns(GOLDEN / "hold_300ms", progress=True, progress_label="hpa-report: reading bag")
     err = capfd.readouterr().err
-    assert "hpa-report: reading bag: 100% (1800/1800 messages)" in err
+    assert "hpa-report: reading bag: 100%" in err and "1800/1800" in err
 
 
 def test_missing_configuration_is_an_error(tmp_path):
@@ -259,3 +264,39 @@ def test_docs_describe_every_key():
     doc = (ROOT / "docs" / "report.md").read_text()
     for key in [*UNITS, *INFO_KEYS]:
         assert f"`{key}`" in doc, key
+
+
+def test_html_report_is_self_contained(tmp_path):
+    """--html: one file whose images are the report's PNGs, inlined; no link leaves the file."""
+    import base64
+    from html.parser import HTMLParser
+
+    out = tmp_path / "rep"
+    r = subprocess.run([*HPA_REPORT, str(GOLDEN / "hold_300ms"), "-o", str(out),
+                        "--html"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "report.html" in r.stdout
+
+    class Collect(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.srcs, self.hrefs, self.cells = [], [], []
+
+        def handle_starttag(self, tag, attrs):
+            a = dict(attrs)
+            if tag == "img":
+                self.srcs.append(a["src"])
+            if "href" in a:
+                self.hrefs.append(a["href"])
+
+        def handle_data(self, data):
+            self.cells.append(data)
+
+    page = Collect()
+    page.feed((out / "report.html").read_text())
+    pngs = sorted(p.read_bytes() for p in out.glob("*.png"))
+    assert pngs and not page.hrefs
+    assert all(s.startswith("data:image/png;base64,") for s in page.srcs)
+    assert sorted(base64.b64decode(s.split(",", 1)[1]) for s in page.srcs) == pngs
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert "passivity_margin_min_J" in page.cells and metrics["scenario"] in " ".join(page.cells)

@@ -25,6 +25,10 @@ def test_factors_scale_the_named_values(rig):
     assert m.cylinder.A_1 == pytest.approx(0.9 * rig.cylinder.A_1)
     assert m.motor.D_m == pytest.approx(0.9 * rig.motor.D_m)
     assert m.cylinder.A_2 == rig.cylinder.A_2 and m.arm.J_m == rig.arm.J_m  # the rest untouched
+    assert m.transformer == rig.transformer and m.valve == rig.valve
+    lag = controller_model(rig, ModelErrorParams(transformer_lag=0.5, valve_bandwidth=2.0))
+    assert lag.transformer.tau == pytest.approx(0.5 * rig.transformer.tau)
+    assert lag.valve.omega_n == pytest.approx(2.0 * rig.valve.omega_n) and lag.arm == rig.arm
     assert perturbed_model(rig, 0.2, -0.1) == controller_model(
         rig, ModelErrorParams(inertia=1.2, bulk_modulus=0.8, volumes=1.2, flow_gain=0.9))
 

@@ -42,7 +42,7 @@ def test_grid_lhs_elements_cases_and_seeds(tmp_path):
     base = load_run("amplify_sine")
     for p in s.points:
         run = run_from_tree(p.tree)
-        assert run.controller.M_v == (10.0, 0.0, 0.0, p.axes["controller.M_v[3]"])  # one element set
+        assert run.controller.M_v == (*base.controller.M_v[:3], p.axes["controller.M_v[3]"])  # one element
         assert run.controller.model_error.flow_gain == p.axes["controller.model_error.flow_gain"]
         assert run.rig.valve.omega_n == p.axes["valve.omega_n"]
         slow = p.axes["c"] == "slow"
@@ -83,3 +83,21 @@ def test_shipped_sweep_files_are_valid(path):
     s = load_sweep(path)
     assert s.name == path.stem and s.points
     assert len({(p.block, p.id) for p in s.points}) == len(s.points)
+
+
+def test_scale_axis_moves_linked_parameters(tmp_path, amplify_run):
+    # a plant transformer f times slower whose controller keeps the nominal device model
+    f = write_sweep(tmp_path / "s.yaml", """\
+        scenario: amplify_sine
+        axes:
+          transformer.tau: {scale: [0.5, 2.0], with: {controller.model_error.transformer_lag: -1}}
+    """)
+    from hpa_core.setup_run import controller_model
+
+    tau = amplify_run.rig.transformer.tau
+    for p in load_sweep(f).points:
+        k = p.axes["transformer.tau:scale"]
+        run = run_from_tree(p.tree)
+        assert run.rig.transformer.tau == pytest.approx(k * tau)
+        assert run.controller.model_error.transformer_lag == pytest.approx(1 / k)
+        assert controller_model(run.rig, run.controller.model_error).transformer.tau == pytest.approx(tau)

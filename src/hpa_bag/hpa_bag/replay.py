@@ -35,6 +35,7 @@ import argparse
 import json
 import math
 import os
+import shutil
 import struct
 import subprocess
 import sys
@@ -47,7 +48,7 @@ from pathlib import Path
 from typing import Any
 
 from ._cli import install_stop_handlers
-from .columns import FLOW_NAMES, topic_names
+from .columns import FLOW_NAMES, Progress, topic_names
 from .reader import BagReader
 from .runconfig import (
     ResolvedRun,
@@ -118,7 +119,8 @@ def _bits(v: float) -> bytes:
     return struct.pack("<d", float(v))
 
 
-def read_inputs(reader: BagReader, namespace: str = "/hpa") -> ReplayInputs:
+def read_inputs(reader: BagReader, namespace: str = "/hpa",
+                progress: bool | None = None) -> ReplayInputs:
     """Collect the controller's recorded inputs and outputs from a bag.
 
     Parameters
@@ -127,6 +129,8 @@ def read_inputs(reader: BagReader, namespace: str = "/hpa") -> ReplayInputs:
         The bag.
     namespace : str
         Namespace of the suite's topics.
+    progress : bool or None
+        Reading progress on stderr (None: for a long bag on a terminal).
 
     Returns
     -------
@@ -149,7 +153,11 @@ def read_inputs(reader: BagReader, namespace: str = "/hpa") -> ReplayInputs:
     }
     out = ReplayInputs(topics={v: k for k, v in role.items()})
     seen_raw: dict[tuple[str, int], bytes] = {}
-    for raw in reader.read_raw(topics=set(role)):
+    infos = reader.topics
+    prog = Progress(sum(infos[t].message_count for t in role if t in infos),
+                    "hpa-replay-check: reading bag", progress)
+    for done, raw in enumerate(reader.read_raw(topics=set(role)), 1):
+        prog.update(done)
         r = role[raw.topic]
         msg = reader.deserialize(raw)
         ns = time_to_ns(msg.header.stamp)
@@ -182,6 +190,7 @@ def read_inputs(reader: BagReader, namespace: str = "/hpa") -> ReplayInputs:
             if list(msg.name) and len(msg.position) == len(msg.name):
                 q = labelled_values(msg, FLOW_NAMES, "position")
                 out.flows[ns] = (q[0], q[1])
+    prog.finish()
     return out
 
 
@@ -573,8 +582,10 @@ def ros_replay(reader: BagReader, inp: ReplayInputs, rc: ResolvedRun, mode: str,
     if domain is not None:
         env["ROS_DOMAIN_ID"] = str(domain)
     env["PYTHONUNBUFFERED"] = "1"
-    tmp = tempfile.TemporaryDirectory(prefix="hpa-replay-")
-    work = Path(log_dir) if log_dir else Path(tmp.name)
+    # --logs DIR is kept; a temporary folder goes after a clean run and stays after a failure
+    work = Path(log_dir) if log_dir else Path(tempfile.mkdtemp(prefix="hpa-replay-"))
+    where = f"logs in {work}" if log_dir else (
+        f"logs in {work}: removed after a clean run, --logs DIR keeps them")
     work.mkdir(parents=True, exist_ok=True)
     params = work / "controller_params.yaml"
     params.write_text(controller_params_yaml(rc))
@@ -614,6 +625,7 @@ def ros_replay(reader: BagReader, inp: ReplayInputs, rc: ResolvedRun, mode: str,
 
     children: list[_Child] = []
     node = None
+    clean = False
     try:
         from rclpy.experimental import EventsExecutor
 
@@ -633,7 +645,7 @@ def ros_replay(reader: BagReader, inp: ReplayInputs, rc: ResolvedRun, mode: str,
                     raise ReplayError("interrupted")
                 executor.spin_once(timeout_sec=min(0.05, max(end - time.monotonic(), 0.001)))
 
-        log(f"starting hpa-controller in {private} (logs in {work})")
+        log(f"starting hpa-controller in {private} ({where})")
         ctrl = _Child("controller", ctrl_cmd, env, work)
         children.append(ctrl)
         deadline = time.monotonic() + 60.0
@@ -670,6 +682,7 @@ def ros_replay(reader: BagReader, inp: ReplayInputs, rc: ResolvedRun, mode: str,
                 break  # nothing new for 5 s: the rest is not coming
             spin(0.1)
         spin(0.2)
+        clean = True
     finally:
         for child in reversed(children):
             child.stop()
@@ -678,7 +691,11 @@ def ros_replay(reader: BagReader, inp: ReplayInputs, rc: ResolvedRun, mode: str,
         rclpy.try_shutdown(context=ctx)
         if old_range is None:
             os.environ.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
-        tmp.cleanup()
+        if not log_dir:
+            if clean:
+                shutil.rmtree(work, ignore_errors=True)
+            else:
+                log(f"logs kept in {work}")
     replayed: dict[int, tuple[dict[str, float] | None, tuple[float, float] | None]] = {}
     for ns in seq:
         if ns in states or ns in flows:
@@ -796,7 +813,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise ReplayError(str(exc)) from exc
         for note in rc.notes:
             human.write(f"hpa-replay-check: note: {note}\n")
-        inp = read_inputs(reader, args.namespace)
+        inp = read_inputs(reader, args.namespace, progress=False if args.json else None)
         if not inp.samples:
             raise ReplayError(f"no sensor samples under {args.namespace} in {args.bag}")
         mode = args.timing_mode or rc.mode or detect_mode(sorted(inp.samples), rc.control_rate)

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from hpa_core.analysis import json_safe
 
 from .columns import BagColumns, bag_columns
 from .reader import BagReader
@@ -42,17 +43,24 @@ UNITS: dict[str, tuple[str, str]] = {
     "amplification_error_1": ("N", "RMS of F_a − (ρ F_human + G_comp): force tracking"),
     "rho_F_human_rms_0": ("N·m", "RMS of ρ F_human, pitch (scale of the tracking error)"),
     "rho_F_human_rms_1": ("N", "RMS of ρ F_human, reach"),
-    "amplification_target": ("-", "ρ: F_a should be ρ F_human (+ G_comp)"),
-    "amplification_achieved_0": ("-", "least-squares gain of F_a − G_comp on F_human (true "
-                                 "with ground truth), pitch"),
-    "amplification_achieved_1": ("-", "least-squares gain of F_a − G_comp on F_human, reach"),
+    "amplification_target": ("-", "ρ: by (11) F_a − G_comp + M_v q̈_v should be ρ F_human"),
+    "rendered_gain_0": ("-", "least-squares gain of F_a − G_comp + M_v q̈_v on F_human (true "
+                        "with ground truth), pitch: ρ when (11) is rendered (passive only)"),
+    "rendered_gain_1": ("-", "least-squares gain of F_a − G_comp + M_v q̈_v on F_human, reach"),
+    "raw_force_ratio_0": ("-", "least-squares gain of F_a − G_comp on F_human, pitch: below ρ "
+                          "by the virtual inertia's share M_v q̈_v"),
+    "raw_force_ratio_1": ("-", "least-squares gain of F_a − G_comp on F_human, reach"),
+    "supply_min_J": ("J", "min over time of S(t) of (57) without allowance (c² = 0)"),
+    "F_E1_at_bound_fraction": ("-", "fraction of samples with F̂_E1 on its projection bound "
+                               "(payload beyond the rating)"),
     "human_force_rms_0": ("N·m", "RMS of F_human (J_tipᵀ F_handle), pitch"),
     "human_force_rms_1": ("N", "RMS of F_human, reach"),
     "apparent_inertia_0": ("kg·m²", "inertia felt at the handle (least-squares fit), pitch"),
     "apparent_inertia_1": ("kg", "inertia felt at the handle, reach"),
     "expected_apparent_inertia_0": ("kg·m²", "(M_p,11 + M_v,11)/(ρ + 1) at the mean pose"),
     "expected_apparent_inertia_1": ("kg", "(M_p,22 + M_v,22)/(ρ + 1)"),
-    "passivity_margin_min_J": ("J", "min over time of S(t) + c² of (57) (≥ 0: passive)"),
+    "passivity_margin_min_J": ("J", "min over time of S(t) + c² of (57), with the allowance "
+                               "c² (≥ 0: passive)"),
     "passivity_margin_final_J": ("J", "S(T) + c² at the last sample"),
     "passivity_margin_min_t_s": ("s", "time of the minimum margin"),
     "passivity_holds": ("-", "passivity_margin_min_J ≥ 0"),
@@ -74,21 +82,6 @@ UNITS: dict[str, tuple[str, str]] = {
     "min_obstacle_clearance_t_s": ("s", "time of the minimum clearance"),
     "obstacle_penetrated": ("-", "the tip entered an obstacle (clearance < 0)"),
 }
-
-
-def _finite_or_none(v: Any) -> Any:
-    if isinstance(v, (bool, np.bool_)):
-        return bool(v)
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        f = float(v)
-        return f if math.isfinite(f) else None
-    if isinstance(v, Mapping):
-        return {str(k): _finite_or_none(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_finite_or_none(x) for x in v]
-    return v
 
 
 def _rms(v: np.ndarray) -> float:
@@ -155,8 +148,6 @@ def compute_metrics(bc: BagColumns, rc: ResolvedRun, settle: float | None = None
         (``margin``, ``path_distance``, ``clearance``).
 
     """
-    from hpa_core.arm import Arm
-
     from hpa_core import analysis
 
     cp, rig = rc.run.controller, rc.run.rig
@@ -168,7 +159,7 @@ def compute_metrics(bc: BagColumns, rc: ResolvedRun, settle: float | None = None
     passive = rc.kind == "passive" and have_ctrl and np.all(np.isfinite(d.get("ctrl_W", [np.nan])))
     if passive:
         try:
-            m.update(analysis.summary(t, d, cp, rig))
+            m.update(analysis.summary(t, d, cp, rig, "passive"))
         except (ValueError, np.linalg.LinAlgError, IndexError) as exc:
             notes.append(f"analysis.summary failed ({exc}); partial metrics")
             m.update(analysis.coordination(d))
@@ -182,20 +173,12 @@ def compute_metrics(bc: BagColumns, rc: ResolvedRun, settle: float | None = None
         m["passivity_margin_final_J"] = float(margin[-1])
         m["passivity_holds"] = bool(margin[k] >= 0.0)
     elif have_ctrl:
-        m.update(analysis.coordination(d))
-        m.update(analysis.force_tracking(d, cp, rig))
-        notes.append(f"controller {rc.kind!r}: no storage function, passivity (57) not evaluated")
+        m.update(analysis.summary(t, d, cp, rig, rc.kind))
+        notes.append(f"controller {rc.kind!r}: no storage function, (57) only without allowance "
+                     "(supply_min_J)")
     else:
         notes.append("no controller_state in the bag: controller metrics not available")
     m["amplification_target"] = float(cp.rho)
-    if "ctrl_F_a_0" in d and len(t) > 1:
-        arm = Arm(rig.arm, rig.motor)
-        G = np.array([arm.G_f(a, b) for a, b in zip(d["theta"], d["x"], strict=True)])
-        for i in range(2):
-            Fh = d[f"F_human_{i}"]  # the true force with ground truth, else the measured one
-            Fa = d[f"ctrl_F_a_{i}"] - (G[:, i] if cp.gravity_compensation else 0.0)
-            den = float(np.sum(Fh * Fh))
-            m[f"amplification_achieved_{i}"] = float(np.sum(Fa * Fh) / den) if den > 0 else math.nan
     for i in range(2):
         m[f"human_force_rms_{i}"] = _rms(d[f"F_human_{i}"])
     gp = rc.guidance
@@ -321,29 +304,76 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
+_FACTS = (("scenario", "scenario"), ("controller_kind", "controller"),
+          ("timing_mode", "timing mode"), ("samples", "samples used"),
+          ("duration_s", "duration [s]"), ("config_source", "configuration"),
+          ("env_force_source", "environment force"))
+
+
+def _report_content(info: Mapping[str, Any], metrics: Mapping[str, Any],
+                    figures: Sequence[Path]) -> tuple[list, list, list]:
+    """What both report formats show: facts, metric rows and figures, in order."""
+    facts = [(label, _fmt(info[key])) for key, label in _FACTS if key in info]
+    order = {k: i for i, k in enumerate(UNITS)}
+    rows = []
+    for key, value in sorted(metrics.items(), key=lambda kv: order.get(kv[0], len(order))):
+        unit, meaning = UNITS.get(key, ("", ""))
+        rows.append((key, _fmt(value), unit, meaning))
+    figs = [(FIGURE_TITLES.get(fig.name, fig.stem), fig) for fig in figures]
+    return facts, rows, figs
+
+
 def write_markdown(path: Path, info: Mapping[str, Any], metrics: Mapping[str, Any],
                    figures: Sequence[Path], notes: Sequence[str]) -> Path:
     """Write ``report.md``: run facts, notes, metrics table and linked figures."""
+    facts, rows, figs = _report_content(info, metrics, figures)
     lines = [f"# HPA run report: `{info['bag']}`", ""]
-    for key, label in (("scenario", "scenario"), ("controller_kind", "controller"),
-                       ("timing_mode", "timing mode"), ("samples", "samples used"),
-                       ("duration_s", "duration [s]"), ("config_source", "configuration"),
-                       ("env_force_source", "environment force")):
-        if key in info:
-            lines.append(f"- **{label}**: {_fmt(info[key])}")
+    lines += [f"- **{label}**: {value}" for label, value in facts]
     lines.append("")
     if notes:
         lines += ["## Notes", ""] + [f"- {n}" for n in notes] + [""]
     lines += ["## Metrics", "", "| key | value | unit | meaning |", "|---|---|---|---|"]
-    order = {k: i for i, k in enumerate(UNITS)}
-    for key, value in sorted(metrics.items(), key=lambda kv: order.get(kv[0], len(order))):
-        unit, meaning = UNITS.get(key, ("", ""))
-        lines.append(f"| `{key}` | {_fmt(value)} | {unit} | {meaning} |")
+    lines += [f"| `{key}` | {value} | {unit} | {meaning} |" for key, value, unit, meaning in rows]
     lines += ["", "## Figures", ""]
-    for fig in figures:
-        title = FIGURE_TITLES.get(fig.name, fig.stem)
+    for title, fig in figs:
         lines += [f"### {title}", "", f"![{title}]({fig.name})", ""]
     path.write_text("\n".join(lines))
+    return path
+
+
+def write_html(path: Path, info: Mapping[str, Any], metrics: Mapping[str, Any],
+               figures: Sequence[Path], notes: Sequence[str]) -> Path:
+    """Write a self-contained ``report.html``: the content of ``report.md``, figures embedded.
+
+    The PNG figures are inlined as base64 ``data:`` URIs, so the one file can be mailed or
+    attached to a lab notebook and opens in any browser without the run folder.
+    """
+    import base64
+    from html import escape
+
+    facts, rows, figs = _report_content(info, metrics, figures)
+    title = f"HPA run report: {info['bag']}"
+    out = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+           f"<title>{escape(title)}</title>",
+           "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}"
+           "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 8px;"
+           "text-align:left}code{background:#f4f4f4}img{max-width:100%}</style></head><body>",
+           f"<h1>{escape(title)}</h1>", "<ul>"]
+    out += [f"<li><b>{escape(label)}</b>: {escape(value)}</li>" for label, value in facts]
+    out.append("</ul>")
+    if notes:
+        out += ["<h2>Notes</h2>", "<ul>"] + [f"<li>{escape(n)}</li>" for n in notes] + ["</ul>"]
+    out += ["<h2>Metrics</h2>", "<table><tr><th>key</th><th>value</th><th>unit</th>"
+            "<th>meaning</th></tr>"]
+    out += [f"<tr><td><code>{escape(k)}</code></td><td>{escape(v)}</td><td>{escape(u)}</td>"
+            f"<td>{escape(m)}</td></tr>" for k, v, u, m in rows]
+    out += ["</table>", "<h2>Figures</h2>"]
+    for fig_title, fig in figs:
+        data = base64.b64encode(Path(fig).read_bytes()).decode("ascii")
+        out += [f"<h3>{escape(fig_title)}</h3>",
+                f'<img alt="{escape(fig_title)}" src="data:image/png;base64,{data}">']
+    out.append("</body></html>")
+    path.write_text("\n".join(out) + "\n")
     return path
 
 
@@ -360,6 +390,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="print the metrics as one JSON object on stdout")
     add_config_arguments(p)
     p.add_argument("--no-figures", action="store_true", help="metrics and report.md only")
+    p.add_argument("--html", action="store_true",
+                   help="also write OUTDIR/report.html: one self-contained file, figures embedded")
     p.add_argument("--settle", type=float, metavar="SECONDS",
                    help="radial path errors count from this time (default: 5 s as hpa-sim, or "
                         "half the run when it is shorter)")
@@ -374,7 +406,7 @@ def build_parser() -> argparse.ArgumentParser:
 def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str | None = None,
            params_files: Sequence[str] = (), overrides: Sequence[str] = (),
            namespace: str = "/hpa", figures: bool = True, progress: bool | None = None,
-           settle: float | None = None) -> dict[str, Any]:
+           settle: float | None = None, html: bool = False) -> dict[str, Any]:
     """Build the report of one bag; return the JSON object (also written to metrics.json).
 
     Raises
@@ -401,7 +433,7 @@ def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str |
     metrics, extra = compute_metrics(used, rc, settle)
     notes += extra["notes"]
     if "theta_dot" not in bc.ground_truth and "apparent_inertia_0" in metrics:
-        notes.append("apparent_inertia_* and amplification_achieved_* are fitted on measured "
+        notes.append("apparent_inertia_*, rendered_gain_* and raw_force_ratio_* are fitted on measured "
                      "(noisy) velocities and forces: the force noise biases the inertia upwards "
                      "and the achieved amplification downwards; compare them with a simulation "
                      "or a ground-truth bag rather than with the expected values")
@@ -418,8 +450,12 @@ def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str |
     info["report"] = str(out / "report.md")
     info["outdir"] = str(out)
     info["notes"] = notes
+    if html:
+        info["report_html"] = str(out / "report.html")
     write_markdown(out / "report.md", {**info, **metrics}, metrics, figs, notes)
-    result = _finite_or_none({**info, **metrics})
+    if html:
+        write_html(out / "report.html", {**info, **metrics}, metrics, figs, notes)
+    result = json_safe({**info, **metrics})
     (out / "metrics.json").write_text(json.dumps(result, indent=1, sort_keys=True) + "\n")
     return result
 
@@ -441,7 +477,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         result = report(args.bag, args.output, scenario=args.scenario,
                         params_files=args.params_file, overrides=args.param,
                         namespace=args.namespace, figures=not args.no_figures,
-                        progress=args.progress, settle=args.settle)
+                        progress=False if args.json and args.progress is None else args.progress,
+                        settle=args.settle, html=args.html)
     except KeyboardInterrupt:
         print("hpa-report: interrupted", file=sys.stderr)
         return 130
@@ -458,7 +495,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 print(f"  {key:32s} {_fmt(result[key])} {UNITS[key][0]}")
         for note in result["notes"]:
             print(f"  note: {note}")
-        print(f"hpa-report: wrote {result['report']} and {len(result['figures'])} figure(s)")
+        also = f", {result['report_html']}" if "report_html" in result else ""
+        print(f"hpa-report: wrote {result['report']}{also} and {len(result['figures'])} "
+              "figure(s)")
     return 0
 
 

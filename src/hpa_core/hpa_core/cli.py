@@ -9,10 +9,14 @@ import time
 
 import numpy as np
 
+from .analysis import json_safe
 from .params import ConfigError
+from .progress import progress_bar
 from .run_summary import guidance_geometry, run_summary
 from .setup_run import controller_kind, load_run, make_controller, make_guidance
 from .simulator import simulate
+
+DEFAULT_PLOT_DIR = "runs/figures"
 
 
 def sim_main(argv: list[str] | None = None) -> int:
@@ -26,7 +30,9 @@ def sim_main(argv: list[str] | None = None) -> int:
                     help="override scenario.sim.controller")
     ap.add_argument("--duration", type=float, help="override scenario.sim.duration [s]")
     ap.add_argument("--save", help="write all time series to this .npz file")
-    ap.add_argument("--plot", metavar="DIR", help="write the figures (PNG) to this folder")
+    ap.add_argument("--plot", metavar="DIR", nargs="?", const=DEFAULT_PLOT_DIR,
+                    help="write the figures (PNG, named <scenario>_<figure>.png) to DIR "
+                         f"(default {DEFAULT_PLOT_DIR})")
     ap.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     a = ap.parse_args(argv)
     try:
@@ -36,24 +42,32 @@ def sim_main(argv: list[str] | None = None) -> int:
     except (ConfigError, FileNotFoundError) as exc:
         print(f"hpa-sim: {exc}", file=sys.stderr)
         return 2
+    sim = run.scenario.sim
+    n = int(round((sim.duration if a.duration is None else a.duration) * sim.control_rate))
+    bar = progress_bar(n, f"hpa-sim {run.scenario.name}", unit="sample",
+                       enabled=False if a.json else None)
     t0 = time.perf_counter()
-    res = simulate(run.rig, run.scenario, ctrl, guide, duration=a.duration)
+    res = simulate(run.rig, run.scenario, ctrl, guide, duration=a.duration,
+                   progress=lambda k, _n: bar.update(k - bar.n))
     wall = time.perf_counter() - t0
+    bar.update(n - bar.n)
+    bar.close()
     kind = a.controller or controller_kind(run.controller, run.scenario)
     out: dict[str, object] = run_summary(run, res, kind)
     out.update({"wall_time_s": round(wall, 3),
                 "real_time_factor": round(float(res.t[-1] + res.meta["dt"]) / wall, 2)})
+    circle, obstacles = guidance_geometry(run)
     if a.save:
         np.savez_compressed(a.save, t=res.t, **res.data)
         out["saved"] = a.save
-    if a.plot and kind == "passive":
+    if a.plot:
         from .plots import all_figures
 
-        circle, obstacles = guidance_geometry(run)
-        figs = all_figures(res.t, res.data, run.controller, run.rig, a.plot, circle, obstacles)
+        figs = all_figures(res.t, res.data, run.controller, run.rig, a.plot, circle, obstacles,
+                           prefix=f"{run.scenario.name}_")
         out["figures"] = [str(p) for p in figs]
     if a.json:
-        print(json.dumps(out, sort_keys=True))
+        print(json.dumps(json_safe(out), sort_keys=True, allow_nan=False))
     else:
         print(f"hpa-sim: scenario {run.scenario.name} ({run.scenario.description})")
         for k, v in out.items():

@@ -3,7 +3,10 @@
 Both controllers run the same scenario under the same perturbations: sensor noise, one
 sample of sensor delay, a slower transformer (2x lag), and a controller model that is off by
 ±20 % in the arm inertia, the fluid bulk modulus and the chamber volumes. Each run reports
-stability (finite, bounded coordination and pressures) and passivity (57).
+stability (finite, bounded coordination and pressures) and passivity (57), both without an
+allowance (c² = 0) and with the static-model-error allowance c² of
+:func:`static_error_bound`. The lag conditions slow the plant's devices only: the controller's
+lag compensation keeps the nominal device model, so they measure a model error.
 """
 
 from __future__ import annotations
@@ -95,6 +98,7 @@ class Outcome:
     condition: str
     stable: bool
     passive: bool
+    passive_no_allowance: bool
     margin_min_J: float
     c2_J: float
     rms_force_error: tuple[float, float]
@@ -132,16 +136,16 @@ def run_condition(run: RunConfig, kind: str, condition: str, duration: float = 4
     d = res.data
     ferr = tuple(rms(d[f"ctrl_F_a_{i}"] - d[f"ctrl_F_a_d_{i}"]) for i in range(2))
     qd = np.column_stack([d["theta_dot"], d["x_dot"]])
-    return Outcome(kind, condition, m["stable"], m["passive"], m["supply_min_J"],  # type: ignore[arg-type]
-                   m["static_error_bound_J"], ferr, (rms(qd[:, 0]), rms(qd[:, 1])),
-                   m["pressure_peak_Pa"] / 1e6)
+    return Outcome(kind, condition, m["stable"], m["passive"], m["passive_no_allowance"],  # type: ignore[arg-type]
+                   m["port_supply_min_J"], m["static_error_bound_J"], ferr,
+                   (rms(qd[:, 0]), rms(qd[:, 1])), m["pressure_peak_Pa"] / 1e6)
 
 
 SPEED_LIMIT = 1.0
 """|q̇| [rad/s, m/s] above which a run counts as run away (not stable)."""
 
 PASSIVITY_SLACK_J = 0.05
-"""[J] allowed for the sampled supply integral in the passivity check."""
+"""[J] allowed for the sampled supply integral in the passivity checks."""
 
 
 def port_metrics(t: np.ndarray, d: Mapping[str, np.ndarray], plant: RigConfig, model: RigConfig,
@@ -149,9 +153,11 @@ def port_metrics(t: np.ndarray, d: Mapping[str, np.ndarray], plant: RigConfig, m
     """Stability and port passivity (57) of a run, for any controller.
 
     ``stable``: finite, max |q̇| < :data:`SPEED_LIMIT` and pressures below 98 % of the relief
-    setting. ``supply_min_J``: min over t of S(t) = ∫₀ᵗ q̇ᵀ[(ρ+1)F_h + F_env] dτ (true forces
-    and velocities). ``static_error_bound_J``: :func:`static_error_bound` of the controller's
-    model. ``passive``: finite and S(t) > −(bound + :data:`PASSIVITY_SLACK_J`) throughout.
+    setting. ``port_supply_min_J``: min over t of S(t) = ∫₀ᵗ q̇ᵀ[(ρ+1)F_h + F_env] dτ with the
+    true velocities and forces (the analysis summary's ``supply_min_J`` uses the controller's
+    V_L). ``static_error_bound_J``: :func:`static_error_bound` of the controller's model.
+    ``passive``: finite and S(t) > −(bound + :data:`PASSIVITY_SLACK_J`) throughout;
+    ``passive_no_allowance``: the same with no static-error allowance (c² = 0).
     ``speed_max`` [rad/s or m/s], ``pressure_peak_Pa`` [Pa].
     """
     dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
@@ -161,8 +167,7 @@ def port_metrics(t: np.ndarray, d: Mapping[str, np.ndarray], plant: RigConfig, m
     Fe = np.column_stack([d["F_env_0"], d["F_env_1"]])
     supply = np.cumsum(np.sum(qd * ((rho + 1) * Fh + Fe), axis=1)) * dt
     finite = bool(np.all(np.isfinite(qd)) and np.all(np.isfinite(d["P_theta"])))
-    P = np.concatenate([d["P_theta"], d["P_m1"], d["P_m2"]])
-    Pmax = float(np.max(P)) if finite else math.inf
+    Pmax = float(max(np.max(d["P_theta"]), np.max(d["P_m1"]), np.max(d["P_m2"])))
     # stable: no state ran away (stops not hammered, pressures below relief, speeds moderate)
     vmax = float(np.max(np.abs(qd))) if finite else math.inf
     stable = finite and vmax < SPEED_LIMIT and Pmax < 0.98 * plant.supply.P_relief
@@ -171,8 +176,10 @@ def port_metrics(t: np.ndarray, d: Mapping[str, np.ndarray], plant: RigConfig, m
     c2 = static_error_bound(plant, model, cp.gravity_compensation)
     margin = float(np.min(supply)) if finite else -math.inf
     passive = finite and margin > -(c2 + PASSIVITY_SLACK_J)
-    return {"stable": bool(stable), "passive": bool(passive), "supply_min_J": margin,
-            "static_error_bound_J": c2, "speed_max": vmax, "pressure_peak_Pa": Pmax}
+    passive_strict = finite and margin > -PASSIVITY_SLACK_J  # c² = 0: no static-error allowance
+    return {"stable": bool(stable), "passive": bool(passive), "passive_no_allowance": bool(passive_strict),
+            "port_supply_min_J": margin, "static_error_bound_J": c2, "speed_max": vmax,
+            "pressure_peak_Pa": Pmax}
 
 
 def comparison_table(run: RunConfig, duration: float = 4.0) -> list[Outcome]:
@@ -182,11 +189,13 @@ def comparison_table(run: RunConfig, duration: float = 4.0) -> list[Outcome]:
 
 def to_markdown(rows: list[Outcome]) -> str:
     """The comparison as a markdown table."""
-    out = ["| condition | controller | stable | passive (57) | min ∫ q̇ᵀ[(ρ+1)F_h+F_env] [J] | c² [J] | "
+    out = ["| condition | controller | stable | passive, c² = 0 | passive with allowance c² | "
+           "min ∫ q̇ᵀ[(ρ+1)F_h+F_env] [J] | c² [J] | "
            "RMS q̇ pitch, reach | RMS F_a − F_a,d | max pressure [MPa] |",
-           "|---|---|---|---|---|---|---|---|---|"]
+           "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         out.append(f"| {r.condition} | {r.controller} | {'yes' if r.stable else 'NO'} | "
+                   f"{'yes' if r.passive_no_allowance else 'NO'} | "
                    f"{'yes' if r.passive else 'NO'} | {r.margin_min_J:.3g} | {r.c2_J:.3g} | "
                    f"{r.rms_velocity[0]:.3g}, {r.rms_velocity[1]:.3g} | "
                    f"{r.rms_force_error[0]:.3g}, {r.rms_force_error[1]:.3g} | {r.max_pressure_MPa:.3g} |")

@@ -36,7 +36,7 @@ def is_finite(res: SimResult) -> bool:
 
 
 def run_summary(run: RunConfig, res: SimResult, kind: str) -> dict[str, Any]:
-    """Every scalar figure of a finished run (JSON-friendly).
+    """Every scalar figure of a finished run (NaN where not defined; ``json_safe`` for JSON).
 
     Parameters
     ----------
@@ -50,21 +50,21 @@ def run_summary(run: RunConfig, res: SimResult, kind: str) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``scenario``, ``controller``, ``samples``, ``finite``; for a closed loop the stability
-        and port-passivity figures of :func:`hpa_core.robustness.port_metrics`; for the passive
-        controller the storage-function figures of :func:`hpa_core.analysis.summary`; the
-        guidance figures when guidance ran. Figures that need a finite run are left out of a
-        run that diverged.
+        ``scenario``, ``controller``, ``samples``, ``finite``; for a closed loop the figures
+        of :func:`hpa_core.analysis.summary` (computed with the controller's model of the rig)
+        and the stability and port-passivity figures of :func:`hpa_core.robustness.port_metrics`;
+        the guidance figures when guidance ran. Figures that need a finite run are left out
+        of a run that diverged.
 
     """
     out: dict[str, Any] = {"scenario": run.scenario.name, "controller": kind, "samples": len(res.t)}
     finite = is_finite(res)
     model = controller_model(run.rig, run.controller.model_error)
-    if kind != "none" and len(res.t) > 1:
+    if kind in ("passive", "baseline") and len(res.t) > 1:
+        if finite:
+            out.update(summary(res.t, res.data, run.controller, model, kind))
         out.update(port_metrics(res.t, res.data, run.rig, model, run.controller))
     if finite and len(res.t) > 1:
-        if kind == "passive":
-            out.update(summary(res.t, res.data, run.controller, model))
         circle, _ = guidance_geometry(run)
         out.update(guidance_metrics(res.t, res.data, circle))
     out["finite"] = bool(finite)

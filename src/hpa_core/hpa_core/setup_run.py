@@ -99,7 +99,8 @@ def controller_model(rig: RigConfig, error: ModelErrorParams) -> RigConfig:
     """The controller's model of ``rig``: ``controller.model_error`` applied to its values.
 
     ``inertia`` scales I_0 and m_x, ``bulk_modulus`` E_l and beta_const, ``volumes`` V_10 and
-    V_m, ``flow_gain`` A_1 and D_m. The result is validated like any rig.
+    V_m, ``flow_gain`` A_1 and D_m, ``transformer_lag`` the transformer's tau and
+    ``valve_bandwidth`` the valve's omega_n. The result is validated like any rig.
     """
     if error.is_exact():
         return rig
@@ -110,7 +111,9 @@ def controller_model(rig: RigConfig, error: ModelErrorParams) -> RigConfig:
     cyl = dc.replace(rig.cylinder, V_10=rig.cylinder.V_10 * e.volumes,
                      A_1=rig.cylinder.A_1 * e.flow_gain)
     mot = dc.replace(rig.motor, V_m=rig.motor.V_m * e.volumes, D_m=rig.motor.D_m * e.flow_gain)
-    model = dc.replace(rig, arm=arm, fluid=fluid, cylinder=cyl, motor=mot)
+    tr = dc.replace(rig.transformer, tau=rig.transformer.tau * e.transformer_lag)
+    valve = dc.replace(rig.valve, omega_n=rig.valve.omega_n * e.valve_bandwidth)
+    model = dc.replace(rig, arm=arm, fluid=fluid, cylinder=cyl, motor=mot, transformer=tr, valve=valve)
     try:  # e.g. a flow gain below 1 can make A_1 smaller than A_2
         build(RigConfig, as_dict(model))
     except ConfigError as exc:

@@ -27,10 +27,10 @@ import numpy as np
 
 from .store import read_table
 
-DEFAULT_METRICS = ("supply_min_J", "speed_max", "pressure_peak_Pa")
+DEFAULT_METRICS = ("port_supply_min_J", "speed_max", "pressure_peak_Pa")
 """Metrics every closed-loop row has (:func:`hpa_core.robustness.port_metrics`)."""
 
-_LABELS = {"supply_min_J": "min supply ∫q̇ᵀ[(ρ+1)F_h+F_env] [J]",
+_LABELS = {"port_supply_min_J": "min supply ∫q̇ᵀ[(ρ+1)F_h+F_env] [J]",
            "speed_max": "max |q̇| [rad/s or m/s]",
            "pressure_peak_Pa": "peak pressure [MPa]"}
 
@@ -254,7 +254,9 @@ def _outcome(r: dict[str, Any]) -> str:
     if r.get("status") != "ok":
         return f"{r.get('status')}"
     stable = "stable" if r.get("stable") else "UNSTABLE"
-    return stable + ", " + ("passive" if r.get("passive") else "NOT passive")
+    passive = ("passive" if r.get("passive_no_allowance") else "passive with c² only"
+               ) if r.get("passive") else "NOT passive"
+    return stable + ", " + passive
 
 
 def make_report(table: str | Path, out: str | Path | None = None,
@@ -297,9 +299,11 @@ def make_report(table: str | Path, out: str | Path | None = None,
         for c in controllers:
             sub = [r for r in rows if r["block"] == b and r["controller"] == c]
             summary.append([b, c, len(sub), sum(r["status"] == "ok" and bool(r.get("stable")) for r in sub),
-                            sum(_good(r) for r in sub), sum(r["status"] != "ok" for r in sub)])
-    md += _md_table(["block", "controller", "points", "stable", "stable and passive", "diverged/failed"],
-                    summary) + [""]
+                            sum(_good(r) for r in sub),
+                            sum(_good(r) and bool(r.get("passive_no_allowance")) for r in sub),
+                            sum(r["status"] != "ok" for r in sub)])
+    md += _md_table(["block", "controller", "points", "stable", "stable and passive",
+                     "... also with c² = 0", "diverged/failed"], summary) + [""]
     written.append(controllers_figure(rows, blocks, controllers, out / "controllers.png"))
     md += [f"![controller comparison]({written[-1].name})", ""]
     for b in blocks:
@@ -327,15 +331,17 @@ def make_report(table: str | Path, out: str | Path | None = None,
                 line: list[Any] = [v]
                 for c in controllers:
                     cell = [r for r in sub if r.get(a) == v and r["controller"] == c]
-                    line.append("; ".join(f"{_outcome(r)} ({_fmt(r.get('supply_min_J'))} J)" for r in cell))
+                    line.append("; ".join(f"{_outcome(r)} ({_fmt(r.get('port_supply_min_J'))} J)"
+                                          for r in cell))
                 body.append(line)
             md += _md_table([a, *controllers], body) + [""]
         bad = [r for r in sub if not _good(r)]
         if bad:
             md += [f"Not stable and passive ({len(bad)} of {len(sub)}):", ""]
             md += _md_table(["controller", *var, "outcome", "supply min [J]", "max speed", "reason"],
-                            [[r["controller"], *[r.get(a) for a in var], _outcome(r), r.get("supply_min_J"),
-                              r.get("speed_max"), r.get("reason") or ""] for r in bad[:30]])
+                            [[r["controller"], *[r.get(a) for a in var], _outcome(r),
+                              r.get("port_supply_min_J"), r.get("speed_max"), r.get("reason") or ""]
+                             for r in bad[:30]])
             if len(bad) > 30:
                 md += [f"| … {len(bad) - 30} more | |"]
             md += [""]

@@ -13,8 +13,10 @@ A sweep file is plain YAML (paths relative to the file)::
     axes:                           # one grid over every non-sampled axis ...
       controller.rho: {values: [3.0, 7.0]}
       transformer.tau: {scale: [1.0, 2.0]}        # factors on the base value
+      valve.omega_n: {scale: [1.0, 2.0], with: {controller.model_error.valve_bandwidth: -1}}
+                                    # ... moving others by factor ** exponent
       controller.M_v[0]: {linspace: [5.0, 15.0, 3]}   # one element of a vector
-      valve.omega_n: {logspace: [300.0, 3000.0, 3]}
+      valve.zeta: {logspace: [0.3, 3.0, 3]}
       controller.model_error.inertia: {range: [0.8, 1.2]}   # ... crossed with N samples
       condition:                    # a named set of cases, each a mapping of overrides
         cases: {nominal: {}, slow: {transformer.tau: {scale: 2.0}}}
@@ -90,6 +92,8 @@ class Axis:
         Bounds of a sampled axis.
     cases : dict
         Case name to its overrides (``cases`` axes).
+    linked : dict
+        Parameters a ``scale`` axis moves with it: name to exponent (factor ** exponent).
 
     """
 
@@ -99,6 +103,7 @@ class Axis:
     lo: float = math.nan
     hi: float = math.nan
     cases: dict[str, dict[str, Any]] = field(default_factory=dict)
+    linked: dict[str, float] = field(default_factory=dict)
 
     @property
     def column(self) -> str:
@@ -195,8 +200,13 @@ def _numbers(raw: Any, n: int | None, where: str) -> list[float]:
 
 def _parse_axis(name: str, raw: Any, known: Mapping[str, ParamSpec], where: str) -> Axis:
     where = f"{where} axis {name}"
+    linked: dict[str, float] = {}
+    if isinstance(raw, Mapping) and "with" in raw and "scale" in raw:
+        linked = _parse_linked(raw["with"], known, where)
+        raw = {k: v for k, v in raw.items() if k != "with"}
     if not isinstance(raw, Mapping) or len(raw) != 1 or next(iter(raw)) not in _AXIS_KINDS:
-        raise SweepError(f"{where}: expected one of {{{', '.join(_AXIS_KINDS)}}}: ..., got {raw!r}")
+        raise SweepError(f"{where}: expected one of {{{', '.join(_AXIS_KINDS)}}}: ... "
+                         f"(and with: for a scale axis), got {raw!r}")
     kind, body = next(iter(raw.items()))
     if kind == "cases":
         if not isinstance(body, Mapping) or not body:
@@ -216,7 +226,7 @@ def _parse_axis(name: str, raw: Any, known: Mapping[str, ParamSpec], where: str)
             raise SweepError(f"{where}: values must be a non-empty list, got {body!r}")
         return Axis(name, kind, tuple(_check_value(one, v, f"{where} value {v!r}") for v in body))
     if kind == "scale":
-        return Axis(name, kind, tuple(_numbers(body, None, where)))
+        return Axis(name, kind, tuple(_numbers(body, None, where)), linked=linked)
     if kind in ("linspace", "logspace"):
         lo, hi, n = _numbers(body, 3, where + " [lo, hi, n]")
         if n < 1 or n != int(n):
@@ -233,6 +243,21 @@ def _parse_axis(name: str, raw: Any, known: Mapping[str, ParamSpec], where: str)
     for v in (lo, hi):
         _check_value(one, _cast(one, v), f"{where} bound {v:g}")
     return Axis(name, "range", lo=lo, hi=hi)
+
+
+def _parse_linked(raw: Any, known: Mapping[str, ParamSpec], where: str) -> dict[str, float]:
+    """``with: {name: exponent}``: parameters scaled by factor ** exponent with a scale axis."""
+    if not isinstance(raw, Mapping) or not raw:
+        raise SweepError(f"{where}: with must map parameter names to exponents, got {raw!r}")
+    out = {}
+    for name, e in raw.items():
+        spec = _check_name(str(name), known, f"{where} with")
+        if _element_spec(spec, _split_index(str(name))[1] is not None).type not in (float, int):
+            raise SweepError(f"{where} with: {name} is not numeric")
+        if isinstance(e, bool) or not isinstance(e, (int, float)):
+            raise SweepError(f"{where} with: {name}: expected an exponent (a number), got {e!r}")
+        out[str(name)] = float(e)
+    return out
 
 
 def _cast(spec: ParamSpec, v: float) -> Any:
@@ -439,6 +464,8 @@ def load_sweep(path: str | Path) -> Sweep:
                     overrides.update(a.cases[v])
                 elif a.kind == "scale":
                     overrides[a.name] = {"scale": v}
+                    for other, e in a.linked.items():
+                        overrides[other] = {"scale": v ** e}
                 else:
                     overrides[a.name] = v
             for a in axes:

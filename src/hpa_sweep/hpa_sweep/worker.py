@@ -12,6 +12,7 @@ import traceback
 from typing import Any
 
 import numpy as np
+from hpa_core.analysis import json_safe
 from hpa_core.run_summary import run_summary
 from hpa_core.setup_run import make_controller, make_guidance, run_from_tree
 from hpa_core.simulator import simulate
@@ -34,7 +35,8 @@ def run_point(payload: dict[str, Any]) -> dict[str, Any]:
     -------
     dict
         ``point``, ``status``, ``reason``, ``wall_time_s`` [s] and every metric of
-        :func:`hpa_core.run_summary.run_summary` except ``scenario`` and ``controller``.
+        :func:`hpa_core.run_summary.run_summary` except ``scenario`` and ``controller``, as
+        ``hpa-sim --json`` prints them (:func:`hpa_core.analysis.json_safe`).
 
     """
     t0 = time.perf_counter()
@@ -47,7 +49,8 @@ def run_point(payload: dict[str, Any]) -> dict[str, Any]:
             summ = run_summary(run, res, kind)
         for k in ("scenario", "controller"):
             summ.pop(k, None)
-        row.update({k: _plain(v) for k, v in summ.items()})
+        # exactly what hpa-sim --json prints: no NaN/inf, a <key>_reason beside a None
+        row.update({k: _plain(v) for k, v in json_safe(summ).items()})
         if summ.get("finite", True):
             row.update(status="ok", reason="")
         else:
