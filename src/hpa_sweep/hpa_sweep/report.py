@@ -3,8 +3,9 @@
 For every block of the sweep:
 
 - ``region_<block>.png``: the stability/passivity region over two axes as a heatmap, one
-  panel per controller (a scatter for sampled axes). A cell's colour is the fraction of its
-  points that are stable *and* passive (57); its text says how many of each;
+  panel per controller (a scatter for sampled axes). A cell is green when its runs are stable
+  *and* passive (57), amber when stable only, red when not stable (the mean of 1, ½, 0 over
+  its runs); with several runs its text says how many are both;
 - ``lines_<block>.png``: metrics against each axis, one line per controller (median over
   the other axes and seeds, the band spans min to max).
 
@@ -124,7 +125,7 @@ def region_figure(rows: list[dict[str, Any]], x: str, y: str | None, title: str,
                     good = sum(_good(r) for r in cell)
                     stable = sum(r.get("status") == "ok" and bool(r.get("stable")) for r in cell)
                     bad = sum(r.get("status") != "ok" for r in cell)
-                    grid[j, i] = good / len(cell)
+                    grid[j, i] = (good + 0.5 * (stable - good)) / len(cell)  # amber: stable only
                     text = f"{good}/{len(cell)}" if len(cell) > 1 else (
                         "ok" if good else "not\npassive" if stable else "unstable" if not bad else "failed")
                     ax.text(i, j, text, ha="center", va="center", fontsize=7 if len(xs) > 6 else 8)
@@ -147,7 +148,9 @@ def region_figure(rows: list[dict[str, Any]], x: str, y: str | None, title: str,
             ("x", "#c0392b", "unstable"), ("s", "#7f8c8d", "diverged / failed"))]
         fig.legend(handles=handles, fontsize=7, loc="outside lower center", ncols=4)
     elif im is not None:
-        fig.colorbar(im, ax=axs[0].tolist(), shrink=0.9, label="share stable and passive (57)")
+        cb = fig.colorbar(im, ax=axs[0].tolist(), shrink=0.9, ticks=[0, 0.5, 1])
+        cb.ax.set_yticklabels(["unstable /\nfailed", "stable,\nnot passive", "stable and\npassive"],
+                              fontsize=7)
     fig.suptitle(title, fontsize=10)
     fig.savefig(path, dpi=110)
     plt.close(fig)
