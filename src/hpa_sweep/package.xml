@@ -10,9 +10,8 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- pip: pyarrow, tqdm, dask[distributed] (pinned in requirements.txt) -->
+  <!-- pip: pyarrow, dask[distributed] (pinned in requirements.txt); the progress bar is hpa_core.progress -->
   <exec_depend>python3-pyarrow</exec_depend>
-  <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-distributed</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>

@@ -13,7 +13,7 @@ import hpa_sweep
 PKG = Path(hpa_sweep.__file__).parent
 # import name -> the package.xml key that provides it
 KEYS = {"numpy": "python3-numpy", "yaml": "python3-yaml", "matplotlib": "python3-matplotlib",
-        "pyarrow": "python3-pyarrow", "tqdm": "python3-tqdm", "distributed": "python3-distributed",
+        "pyarrow": "python3-pyarrow", "distributed": "python3-distributed",
         "hpa_core": "hpa_core"}
 
 
@@ -32,7 +32,7 @@ def test_package_xml_declares_every_import():
     xml = (PKG.parent / "package.xml").read_text()
     declared = set(re.findall(r"<exec_depend>([^<]+)</exec_depend>", xml))
     found = imports()
-    assert {"numpy", "pyarrow", "tqdm", "distributed", "hpa_core"} <= found  # not vacuous
+    assert {"numpy", "pyarrow", "distributed", "hpa_core"} <= found  # not vacuous
     missing = {m for m in found if KEYS.get(m) not in declared}
     assert missing == set(), f"imported but not in package.xml: {missing}"
 

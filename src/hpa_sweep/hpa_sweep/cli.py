@@ -31,11 +31,12 @@ def _on_sigterm(signum: int, frame: Any) -> None:
     raise _TerminatedError()
 
 
-def _progress(total: int, initial: int, enabled: bool) -> Any:
-    from tqdm import tqdm
+def _progress(total: int, initial: int, quiet: bool) -> Any:
+    """Points done of the whole sweep, failures, rate and time left; on a terminal only."""
+    from hpa_core.progress import progress_bar
 
-    return tqdm(total=total, initial=initial, unit="pt", file=sys.stderr, disable=not enabled,
-                dynamic_ncols=True, desc="hpa-sweep", smoothing=0.1)
+    return progress_bar(total, "hpa-sweep", unit="pt", enabled=False if quiet else None,
+                        initial=initial, smoothing=0.1)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -87,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         engine, rows = "pool", engines.pool([p.payload() for p in todo], a.jobs)
     runs = {p.id for p in sweep.points}  # a run shared by two blocks is two rows
-    bar = _progress(len(runs), len(done), enabled=not a.json and sys.stderr.isatty())
+    bar = _progress(len(runs), len(done), quiet=a.json)
     old = signal.signal(signal.SIGTERM, _on_sigterm)
     t0 = time.perf_counter()
     ran = 0
