@@ -87,9 +87,16 @@ def tip_path_figure(t: np.ndarray, d: Mapping[str, np.ndarray], path: Path,
     plt = pyplot()
     X = d["x"] * np.cos(d["theta"])
     Y = d["x"] * np.sin(d["theta"])
-    fig, ax = plt.subplots(figsize=(6, 6))
+    # figure shaped like the drawn region (tip path, circle, obstacles) at equal axis scales
+    xs, ys = [X.min(), X.max()], [Y.min(), Y.max()]
+    for cx, cy, R in ([circle] if circle is not None else []) + list(obstacles):
+        xs += [cx - R, cx + R]
+        ys += [cy - R, cy + R]
+    ratio = (max(ys) - min(ys) + 0.02) / (max(xs) - min(xs) + 0.02)
+    fig, ax = plt.subplots(figsize=(7, min(max(7 * ratio, 3.2), 9) + 0.6))
     ax.plot(X, Y, lw=1.2, label="HPA tip")
     ax.plot(X[0], Y[0], "go", label="start")
+    ax.plot(X[-1], Y[-1], "ks", ms=5, label="end")
     s = np.linspace(0, 2 * np.pi, 200)
     if circle is not None:
         cx, cy, R = circle
@@ -103,6 +110,7 @@ def tip_path_figure(t: np.ndarray, d: Mapping[str, np.ndarray], path: Path,
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
+    fig.tight_layout()
     return save(fig, path)
 
 
