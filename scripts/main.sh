@@ -3,7 +3,7 @@
 # run is deterministic) while recording a rosbag2-compatible MCAP bag, then turn the bag into
 # the analysis report and print it.
 # Usage: scripts/main.sh [SCENARIO [DURATION_S]]   (default amplify_sine, its own duration)
-# Output: runs/<scenario>-<time>/bag (the bag) and runs/<scenario>-<time>/report (report.md,
+# Output: runs/<scenario>-<time>/bag (the bag) and runs/<scenario>-<time>/report (report.md, report.html,
 # metrics.json, PNG figures).
 set -euo pipefail
 . "$(dirname "$0")/env.sh"
@@ -16,7 +16,7 @@ mkdir -p "$run"
 echo "== running the suite: $scenario (lock-step), recording $run/bag"
 scripts/run_suite.sh "$scenario" --mode lockstep --record "$run/bag" --logs "$run/logs" "${extra[@]}"
 echo "== report"
-hpa-report "$run/bag" -o "$run/report" > "$run/report.log"
+hpa-report "$run/bag" -o "$run/report" --html > "$run/report.log"
 cat "$run/report/report.md"
 echo
 echo "== bag: $run/bag   report: $run/report/report.md   figures: $run/report/*.png"

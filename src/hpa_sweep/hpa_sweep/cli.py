@@ -44,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="hpa-sweep", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("sweep", help="sweep file (YAML), or a name under config/sweeps/")
-    ap.add_argument("-o", "--out", help="output folder (default: sweep-<name> in the current folder)")
+    ap.add_argument("-o", "--out", help="output folder (default: runs/sweep-<name>)")
     eng = ap.add_mutually_exclusive_group()
     eng.add_argument("--serial", action="store_true", help="run in this process, one point at a time")
     eng.add_argument("--scheduler", metavar="ADDRESS",
@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     except (SweepError, ConfigError, FileNotFoundError) as exc:
         print(f"hpa-sweep: {exc}", file=sys.stderr)
         return 2
-    out = Path(a.out or f"sweep-{sweep.name}")
+    out = Path(a.out or Path("runs") / f"sweep-{sweep.name}")
     if a.dry_run:
         info = {"sweep": sweep.name, "points": len(sweep.points), "axes": sweep.axis_columns}
         over = ", ".join(sweep.axis_columns) or "no axes"
