@@ -3,7 +3,8 @@
 A fresh ``git clone`` of the committed tree is made, then every command of every ```bash
 block of the README runs there in order, each in ``bash`` with ``scripts/env.sh`` sourced (the
 workspace's venv; the clone reuses it through ``HPA_VENV``). A command whose trailing comment
-says ``(long ...)`` is skipped; one that says ``(until Ctrl-C)`` runs for a few seconds, gets
+says ``(long ...)`` is skipped, and so is the README's test command (it is the suite that runs
+this walk); one that says ``(until Ctrl-C)`` runs for a few seconds, gets
 SIGINT, and must exit 0 then. Afterwards every file, folder or figure the README names (links,
 images and back-quoted repository paths) must exist in the clone.
 """
@@ -26,6 +27,7 @@ BLOCK = re.compile(r"^```(\w*)[^\n]*\n(.*?)^```", re.S | re.M)
 REPO_PATH = re.compile(r"`((?:config|docs|scripts|src|tests)/[\w./-]+)`")
 LINK = re.compile(r"\]\(([^)#:\s]+)\)")
 INTERRUPT_AFTER_S = 8.0
+TEST_COMMAND = "./scripts/test.sh"
 
 
 @dataclass(frozen=True)
@@ -81,8 +83,8 @@ def test_parser_reads_markers():
 
 def test_the_readme_starts_with_the_main_job_and_the_test_command():
     first = readme_commands(README.read_text())[:2]
-    assert [c.text for c in first] == ["./scripts/main.sh", "./scripts/test.sh"]
-    assert "./scripts/test.sh" in (ROOT / ".ci" / "run").read_text()
+    assert [c.text for c in first] == ["./scripts/main.sh", TEST_COMMAND]
+    assert TEST_COMMAND in (ROOT / ".ci" / "run").read_text()
 
 
 def _named_paths(text: str) -> set[str]:
@@ -91,11 +93,13 @@ def _named_paths(text: str) -> set[str]:
 
 
 @pytest.mark.integration
+@pytest.mark.skipif(os.environ.get("HPA_README_WALK") == "1", reason="inside a README walk")
 def test_every_readme_command_runs_from_a_fresh_clone(tmp_path):
     clone = tmp_path / "hpa"
     subprocess.run(["git", "clone", "--quiet", str(ROOT), str(clone)], check=True, timeout=120)
     env = dict(os.environ)
     env["HPA_VENV"] = str(ROOT / ".venv")
+    env["HPA_README_WALK"] = "1"
     env.pop("HPA_CONFIG", None)
     env.pop("HPA_ROOT", None)
     # The clone must not make env.sh reinstall the shared venv (uncommitted set-up changes).
@@ -107,7 +111,7 @@ def test_every_readme_command_runs_from_a_fresh_clone(tmp_path):
     assert len(commands) >= 20
     failures = []
     for c in commands:
-        if c.how == "skip":
+        if c.how == "skip" or c.text == TEST_COMMAND:
             continue
         t0 = time.monotonic()
         p = subprocess.Popen(["bash", "-c", f". scripts/env.sh && {c.text}"], cwd=clone,
