@@ -47,13 +47,13 @@ for entry in "${GOLDEN[@]}"; do
       echo "make_golden: $name: run_suite.sh failed (logs in $TMP/logs.$name.$attempt)" >&2
       continue
     fi
-    if python -m hpa_bag.golden check "$bag"; then ok=1; break; fi
+    if python -m hpa_analysis.golden check "$bag"; then ok=1; break; fi
   done
   if [ "$ok" != 1 ]; then
     echo "make_golden: $name: no complete recording after 3 attempts (see $TMP)" >&2
     exit 1
   fi
-  python -m hpa_bag.golden copy "$bag" "$OUT/$name"
+  python -m hpa_analysis.golden copy "$bag" "$OUT/$name"
   hpa-replay-check "$OUT/$name" >/dev/null || { echo "make_golden: $name: core replay fails" >&2; exit 1; }
   rm -rf "$TMP/$name".* "$TMP/logs.$name".*
 done

@@ -26,7 +26,7 @@
 #   ros2 run hpa_plant_node hpa-plant --ros-args --params-file config/rig.yaml ...
 #   ros2 run hpa_controller_node hpa-controller --ros-args ...
 #   ros2 run hpa_guidance_node hpa-guidance --ros-args ...
-#   ros2 run hpa_bag hpa-record -o DIR
+#   ros2 run hpa_bag_tools hpa-record -o DIR
 # with exactly the same --ros-args; set HPA_NO_VENV=1 to use the sourced ROS environment
 # instead of the workspace's .venv (the executables are then found on PATH or under
 # install/<pkg>/lib/<pkg>/).
@@ -174,7 +174,7 @@ wait_ready() {  # $1 = name, $2 = ready line; waits for every started node's rea
 RECORDING=0
 SUBS=1  # joint_states subscriptions the plant waits for in lock-step: the controller...
 if [ -n "$RECORD" ]; then
-  if REC="$(find_exe hpa-record hpa_bag)"; then
+  if REC="$(find_exe hpa-record hpa_bag_tools)"; then
     REC_ARGS=(-o "$RECORD")
     [ "$MODE" = lockstep ] && REC_ARGS+=(--ros-args -p use_sim_time:=true)
     start record "$REC" "${REC_ARGS[@]}"
@@ -182,7 +182,7 @@ if [ -n "$RECORD" ]; then
     SUBS=$(( SUBS + 1 ))  # ... the recorder ...
     RECORDING=1
   else
-    echo "run_suite: WARNING: hpa-record not found (src/hpa_bag not installed?): not recording" >&2
+    echo "run_suite: WARNING: hpa-record not found (src/hpa_bag_tools not installed?): not recording" >&2
   fi
 fi
 

@@ -3,21 +3,16 @@
 <package format="3">
   <name>hpa_bag</name>
   <version>0.1.0</version>
-  <description>rosbag2-compatible MCAP recorder, player, recovery, bag-replay checks and analysis report.</description>
+  <description>Storage of rosbag2-compatible MCAP bags: writer, reader, recovery, schemas, CDR, QoS. No HPA knowledge.</description>
   <maintainer email="hpa@example.com">hpa developers</maintainer>
   <license>Apache-2.0</license>
-  <exec_depend>hpa_core</exec_depend>
-  <exec_depend>hpa_ros</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rosidl_parser</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-mcap</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>geometry_msgs</exec_depend>
-  <!-- hpa-replay-check --mode ros starts hpa-controller and hpa-play -->
-  <exec_depend>hpa_controller_node</exec_depend>
+  <exec_depend>python3-zstandard</exec_depend>
+  <exec_depend>python3-lz4</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

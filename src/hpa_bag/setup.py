@@ -1,6 +1,6 @@
 """ament_python package hpa_bag.
 
-rosbag2-compatible MCAP recorder, player, recovery, bag-replay checks and analysis report.
+Storage of rosbag2-compatible MCAP bags: writer, reader, recovery, schemas, CDR, QoS.
 """
 
 from setuptools import find_packages, setup
@@ -19,17 +19,11 @@ setup(
     zip_safe=True,
     maintainer="hpa developers",
     maintainer_email="hpa@example.com",
-    description=(
-        "rosbag2-compatible MCAP recorder, player, recovery, bag-replay checks and analysis report."
-    ),
+    description="Storage of rosbag2-compatible MCAP bags: writer, reader, recovery, schemas, CDR, QoS.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "hpa-record = hpa_bag.recorder:main",
-            "hpa-play = hpa_bag.player:main",
             "hpa-recover = hpa_bag.recover:main",
-            "hpa-replay-check = hpa_bag.replay:main",
-            "hpa-report = hpa_bag.report:main",
         ]
     },
 )

@@ -24,8 +24,8 @@ def tool(name: str, module: str) -> list[str]:
     return [sys.executable, "-m", module]
 
 
-HPA_RECORD = tool("hpa-record", "hpa_bag.recorder")
-HPA_PLAY = tool("hpa-play", "hpa_bag.player")
+HPA_RECORD = tool("hpa-record", "hpa_bag_tools.recorder")
+HPA_PLAY = tool("hpa-play", "hpa_bag_tools.player")
 HPA_RECOVER = tool("hpa-recover", "hpa_bag.recover")
 
 

@@ -8,8 +8,8 @@ keep-last-1 clock stream). Log times are not compared: they are receive times.
 
 from __future__ import annotations
 
-from hpa_bag.columns import topic_names
-from hpa_bag.golden import KEEP_ROLES, copy_topics
+from hpa_analysis.columns import topic_names
+from hpa_analysis.golden import KEEP_ROLES, copy_topics
 from hpa_bag.reader import read_raw_messages
 
 from .conftest import ROOT

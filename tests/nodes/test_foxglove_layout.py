@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 import re
 
-from hpa_bag.foxglove import DEFAULT_OUTPUT, PASSIVITY_TOPIC, layout, layout_paths
+from hpa_analysis.foxglove import DEFAULT_OUTPUT, PASSIVITY_TOPIC, layout, layout_paths
 from hpa_bag.reader import BagReader
 
 from .conftest import ROOT
@@ -20,7 +20,7 @@ SHIPPED = ROOT / DEFAULT_OUTPUT
 
 def test_shipped_layout_is_the_generated_one():
     assert json.loads(SHIPPED.read_text()) == layout(), (
-        "config/foxglove/hpa_layout.json is stale: run python -m hpa_bag.foxglove")
+        "config/foxglove/hpa_layout.json is stale: run python -m hpa_analysis.foxglove")
 
 
 def _first(reader: BagReader, topic: str):

@@ -58,7 +58,7 @@ def test_run_suite_lockstep_finishes(procs, tmp_path):
         assert line in out, out
     assert "hpa-guidance" not in out  # hold has no guidance
     assert "end of scenario after 300 samples" in (procs.log_dir / "suite/plant.err").read_text()
-    if record:  # the recorder (src/hpa_bag) got every sample of the run
+    if record:  # the recorder (src/hpa_bag_tools) got every sample of the run
         import yaml
 
         assert "hpa-record: ready" in out

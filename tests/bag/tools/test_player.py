@@ -7,11 +7,11 @@ import subprocess
 import time
 
 import pytest
-from hpa_bag.player import parse_remaps
 from hpa_bag.writer import BagWriter
+from hpa_bag_tools.player import parse_remaps
 from std_msgs.msg import Float64MultiArray, String
 
-from .conftest import HPA_PLAY
+from ..conftest import HPA_PLAY
 
 pytestmark = pytest.mark.integration
 

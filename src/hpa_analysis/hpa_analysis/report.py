@@ -4,8 +4,8 @@
 
     hpa-report BAG [-o OUTDIR] [--json] [--scenario NAME] [--params-file FILE]... [-p N:=V]...
 
-Reads the bag into columns (:mod:`hpa_bag.columns`), resolves the run's configuration
-(:mod:`hpa_bag.runconfig`: the parameters recorded in the bag by default), computes the
+Reads the bag into columns (:mod:`hpa_analysis.columns`), resolves the run's configuration
+(:mod:`hpa_analysis.runconfig`: the parameters recorded in the bag by default), computes the
 metrics with :mod:`hpa_core.analysis` (plus the guidance, obstacle and amplification figures
 below), draws the figures with :mod:`hpa_core.plots` and writes ``OUTDIR/report.md``,
 ``OUTDIR/metrics.json`` and the PNGs. ``--json`` prints the metrics as one JSON object
@@ -23,10 +23,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from hpa_bag.reader import BagReader
 from hpa_core.analysis import json_safe
 
 from .columns import BagColumns, bag_columns
-from .reader import BagReader
 from .runconfig import ResolvedRun, add_config_arguments, detect_mode, resolve
 
 __all__ = ["compute_metrics", "make_figures", "write_markdown", "main", "UNITS"]

@@ -10,7 +10,7 @@ a summary of received vs written messages per topic.
 Default selection: every topic under ``/hpa`` plus ``/clock`` and ``/diagnostics``.
 
 The parameters of the nodes under ``/hpa`` are fetched once per node and stored in the bag's
-``custom_data["hpa.parameters"]`` (see :mod:`hpa_bag.node_params`; ``--node-params``,
+``custom_data["hpa.parameters"]`` (see :mod:`hpa_bag_tools.node_params`; ``--node-params``,
 ``--no-node-params``), so ``hpa-report`` and ``hpa-replay-check`` know the configuration of
 the run.
 """
@@ -28,9 +28,10 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from ._cli import install_stop_handlers, split_ros_args
+from hpa_bag.writer import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_INTERVAL, BagWriter, BagWriterError
+
+from .cli import install_stop_handlers, split_ros_args
 from .node_params import DEFAULT_NODE_PATTERN, ParameterCapture
-from .writer import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_INTERVAL, BagWriter, BagWriterError
 
 CLOCK_TOPIC = "/clock"
 DEFAULT_TOPICS = (CLOCK_TOPIC, "/diagnostics")
@@ -214,9 +215,8 @@ class Recorder:
         return new
 
     def _subscribe(self, topic: str, type_name: str) -> bool:
+        from hpa_bag.schema import get_message_class
         from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-        from .schema import get_message_class
 
         try:
             publishers = self.node.get_publishers_info_by_topic(topic)

@@ -5,7 +5,7 @@ the scenario (control rate, guidance on/off), the guidance field and ``timing.mo
 run. :func:`resolve` assembles them, in this order (later steps override earlier ones):
 
 1. **recorded parameters** (default): the parameters ``hpa-record`` stored in the bag
-   (:mod:`hpa_bag.node_params`): the plant's, then the controller's (its rig *model*, gains,
+   (:mod:`hpa_bag_tools.node_params`): the plant's, then the controller's (its rig *model*, gains,
    ``controller.kind``, scenario, ``timing.*``), then ``guidance.*`` of the guidance node;
    **or**, with ``scenario=NAME`` (``--scenario``), or when the bag holds no parameters, the
    workspace files ``config/rig.yaml config/controller.yaml [config/guidance.yaml]
@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from hpa_bag_tools.node_params import bag_parameters
 from hpa_core.config import (
     controller_from_tree,
     deep_merge,
@@ -37,8 +38,6 @@ from hpa_core.config import (
 )
 from hpa_core.params import ConfigError
 from hpa_core.setup_run import RunConfig, controller_kind, default_files
-
-from .node_params import bag_parameters
 
 __all__ = ["ResolvedRun", "resolve", "parse_override", "controller_params_yaml"]
 PLANT, CONTROLLER, GUIDANCE = "plant", "controller", "guidance"
@@ -142,7 +141,7 @@ def _no_parameters_reason(bag: str | Path | Any | None) -> str:
     """Why a bag gives no configuration, naming what it lacks."""
     held = ""
     if bag is not None:
-        from .reader import BagReader
+        from hpa_bag.reader import BagReader
 
         try:
             reader = bag if isinstance(bag, BagReader) else BagReader(bag)

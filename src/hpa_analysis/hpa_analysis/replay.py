@@ -47,9 +47,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ._cli import install_stop_handlers
+from hpa_bag.reader import BagReader
+from hpa_bag_tools.cli import install_stop_handlers
+
 from .columns import FLOW_NAMES, Progress, topic_names
-from .reader import BagReader
 from .runconfig import (
     ResolvedRun,
     add_config_arguments,
@@ -596,7 +597,7 @@ def ros_replay(reader: BagReader, inp: ReplayInputs, rc: ResolvedRun, mode: str,
                 "--params-file", str(params), "-p", "timing.mode:=lockstep",
                 "-p", f"controller.kind:={rc.kind}", "-r", f"__ns:={private}",
                 "-r", f"/diagnostics:={private}/diagnostics"]
-    play_cmd = [*_exe("hpa-play", "hpa_bag.player"), str(reader.path), "--rate", f"{rate:g}",
+    play_cmd = [*_exe("hpa-play", "hpa_bag_tools.player"), str(reader.path), "--rate", f"{rate:g}",
                 "--topics", *play_topics, "--wait-for-subscribers", "1", "--delay", "0.5",
                 "--wait-timeout", "30"]
     for t in play_topics:

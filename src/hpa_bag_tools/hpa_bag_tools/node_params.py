@@ -216,7 +216,7 @@ def bag_parameters(bag: str | Path | Any) -> dict[str, dict[str, Any]]:
         Empty when the bag holds no parameters.
 
     """
-    from .reader import BagReader
+    from hpa_bag.reader import BagReader
 
     reader = bag if isinstance(bag, BagReader) else BagReader(bag)
     info = reader.metadata

@@ -40,9 +40,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from hpa_bag.reader import BagReader
 from hpa_core.arm import Arm, mtv2
-
-from .reader import BagReader
 
 __all__ = ["BagColumns", "bag_columns", "topic_names", "GROUND_TRUTH", "Progress"]
 

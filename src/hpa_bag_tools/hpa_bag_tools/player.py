@@ -21,10 +21,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from ._cli import install_stop_handlers, split_ros_args
-from .qos import qos_profile_for_replay
-from .reader import BagReader
-from .schema import get_message_class
+from hpa_bag.qos import qos_profile_for_replay
+from hpa_bag.reader import BagReader
+from hpa_bag.schema import get_message_class
+
+from .cli import install_stop_handlers, split_ros_args
 
 READY_PREFIX = "hpa-play: ready"
 DONE_PREFIX = "hpa-play: done"

@@ -17,7 +17,7 @@ from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 from std_msgs.msg import Float64MultiArray, String
 
-from .conftest import HPA_RECOVER
+from ..conftest import HPA_RECOVER
 
 T0 = 1_000_000_000
 

@@ -15,20 +15,20 @@ import sys
 from pathlib import Path
 
 import pytest
-from hpa_bag.golden import check_golden
-from hpa_bag.node_params import bag_parameters
+from hpa_analysis.golden import check_golden
+from hpa_analysis.replay import DEFAULT_ROS_TOLERANCE, main
+from hpa_analysis.runconfig import parse_override, resolve
 from hpa_bag.reader import BagReader
-from hpa_bag.replay import DEFAULT_ROS_TOLERANCE, main
-from hpa_bag.runconfig import parse_override, resolve
 from hpa_bag.writer import BagWriter
+from hpa_bag_tools.node_params import bag_parameters
 
-from .conftest import tool
+from ..conftest import tool
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 GOLDEN = ROOT / "tests" / "golden"
 GOLDEN_BAGS = sorted(p for p in GOLDEN.iterdir() if (p / "metadata.yaml").is_file())
 AMPLIFY = GOLDEN / "amplify_sine_1s"
-HPA_REPLAY = tool("hpa-replay-check", "hpa_bag.replay")
+HPA_REPLAY = tool("hpa-replay-check", "hpa_analysis.replay")
 
 
 def run_json(capsys, *args: str) -> tuple[int, dict]:

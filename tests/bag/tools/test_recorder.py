@@ -14,7 +14,7 @@ from hpa_bag.recover import is_complete
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
-from .conftest import HPA_RECORD, HPA_RECOVER
+from ..conftest import HPA_RECORD, HPA_RECOVER
 
 pytestmark = pytest.mark.integration
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import pytest
 import yaml
-from hpa_bag._cli import split_ros_args
 from hpa_bag.metadata import bag_files, sorted_mcap_files
 from hpa_bag.qos import (
     default_qos_dict,
@@ -13,7 +12,8 @@ from hpa_bag.qos import (
     qos_profile_for_replay,
     qos_to_dict,
 )
-from hpa_bag.recorder import TopicSelection
+from hpa_bag_tools.cli import split_ros_args
+from hpa_bag_tools.recorder import TopicSelection
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 

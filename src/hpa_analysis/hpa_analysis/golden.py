@@ -3,12 +3,12 @@
 ``scripts/make_golden.sh`` records each golden scenario with ``scripts/run_suite.sh
 --record`` and then calls this module:
 
-* ``python -m hpa_bag.golden check BAG`` — exit 0 if the bag is a complete lock-step
+* ``python -m hpa_analysis.golden check BAG`` — exit 0 if the bag is a complete lock-step
   recording (node parameters stored; every sample 0 … N−1 of ``scenario.sim.duration`` has
   its three sensor messages, its ``controller_state`` and ``flow_command``, and, with
   guidance, its ``guidance_force``), else print what is missing and exit 1 (the script then
   records again: a recorder subscription can match a publisher a moment too late);
-* ``python -m hpa_bag.golden copy SRC DST [--keep TOPIC ...]`` — write DST with only the
+* ``python -m hpa_analysis.golden copy SRC DST [--keep TOPIC ...]`` — write DST with only the
   topics the replay and the report use (raw CDR bytes, recorded QoS, type hashes, schemas
   and ``custom_data`` kept), in larger chunks so it compresses better.
 """
@@ -21,10 +21,11 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from hpa_bag.reader import BagReader
+from hpa_bag.writer import BagWriter
+
 from .columns import topic_names
-from .reader import BagReader
 from .runconfig import resolve
-from .writer import BagWriter
 
 __all__ = ["KEEP_ROLES", "check_golden", "copy_topics", "main"]
 
@@ -116,8 +117,8 @@ def copy_topics(src: str | Path, dst: str | Path, topics: Sequence[str],
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m hpa_bag.golden check|copy ...`` (see the module docstring)."""
-    p = argparse.ArgumentParser(prog="python -m hpa_bag.golden", description=__doc__.split("\n")[0])
+    """``python -m hpa_analysis.golden check|copy ...`` (see the module docstring)."""
+    p = argparse.ArgumentParser(prog="python -m hpa_analysis.golden", description=__doc__.split("\n")[0])
     sub = p.add_subparsers(dest="cmd", required=True)
     c = sub.add_parser("check", help="is BAG a complete lock-step recording?")
     c.add_argument("bag")

@@ -1,6 +1,6 @@
 """A Foxglove layout for the suite's bags: force tracking, coordination, pressures, passivity, 3D.
 
-``python -m hpa_bag.foxglove [-o FILE]`` writes ``config/foxglove/hpa_layout.json`` (the
+``python -m hpa_analysis.foxglove [-o FILE]`` writes ``config/foxglove/hpa_layout.json`` (the
 shipped copy; a test keeps it equal to what this module generates, and checks every topic and
 field path it names against a recorded bag). In Foxglove: open the bag's ``.mcap`` file, then
 *Layouts → Import from file…* and pick the layout.
@@ -194,15 +194,15 @@ def layout_paths(doc: dict[str, Any]) -> list[tuple[str, str, str]]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m hpa_bag.foxglove [-o FILE]``: write the layout."""
-    p = argparse.ArgumentParser(prog="python -m hpa_bag.foxglove",
+    """``python -m hpa_analysis.foxglove [-o FILE]``: write the layout."""
+    p = argparse.ArgumentParser(prog="python -m hpa_analysis.foxglove",
                                 description="Write the suite's Foxglove layout (JSON).")
     p.add_argument("-o", "--output", default=str(DEFAULT_OUTPUT), help=f"default {DEFAULT_OUTPUT}")
     a = p.parse_args(argv)
     out = Path(a.output)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(layout(), indent=2) + "\n")
-    print(f"hpa_bag.foxglove: wrote {out}")
+    print(f"hpa_analysis.foxglove: wrote {out}")
     return 0
 
 

@@ -18,16 +18,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hpa_bag.columns import Progress, bag_columns
-from hpa_bag.node_params import CUSTOM_DATA_KEY, parameters_yaml
-from hpa_bag.report import UNITS, report
+from hpa_analysis.columns import Progress, bag_columns
+from hpa_analysis.report import UNITS, report
 from hpa_bag.writer import BagWriter
+from hpa_bag_tools.node_params import CUSTOM_DATA_KEY, parameters_yaml
 
-from .conftest import tool
+from ..conftest import tool
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 GOLDEN = ROOT / "tests" / "golden"
-HPA_REPORT = tool("hpa-report", "hpa_bag.report")
+HPA_REPORT = tool("hpa-report", "hpa_analysis.report")
 
 INFO_KEYS = {"bag", "scenario", "controller_kind", "timing_mode", "config_source", "t0_ns",
              "samples_in_bag", "env_force_source", "ground_truth", "guidance", "missing",

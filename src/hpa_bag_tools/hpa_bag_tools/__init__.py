@@ -1,0 +1,9 @@
+"""ROS 2 command-line tools for bags (see ``docs/bags.md``).
+
+- :class:`hpa_bag_tools.recorder.Recorder` (``hpa-record``): record topics into a bag.
+- :class:`hpa_bag_tools.player.Player` (``hpa-play``): publish a bag again.
+- :mod:`hpa_bag_tools.node_params`: the node parameters ``hpa-record`` stores in a bag.
+
+Storage (writing, reading, recovering bags) is :mod:`hpa_bag`; the HPA analysis of a bag is
+:mod:`hpa_analysis`.
+"""
