@@ -21,9 +21,4 @@ setup(
     maintainer_email="hpa@example.com",
     description="Storage of rosbag2-compatible MCAP bags: writer, reader, recovery, schemas, CDR, QoS.",
     license="Apache-2.0",
-    entry_points={
-        "console_scripts": [
-            "hpa-recover = hpa_bag.recover:main",
-        ]
-    },
 )

@@ -25,6 +25,7 @@ setup(
         "console_scripts": [
             "hpa-record = hpa_bag_tools.recorder:main",
             "hpa-play = hpa_bag_tools.player:main",
+            "hpa-recover = hpa_bag_tools.recover:main",
         ]
     },
 )

@@ -26,7 +26,7 @@ def tool(name: str, module: str) -> list[str]:
 
 HPA_RECORD = tool("hpa-record", "hpa_bag_tools.recorder")
 HPA_PLAY = tool("hpa-play", "hpa_bag_tools.player")
-HPA_RECOVER = tool("hpa-recover", "hpa_bag.recover")
+HPA_RECOVER = tool("hpa-recover", "hpa_bag_tools.recover")
 
 
 def _domain_id() -> int:

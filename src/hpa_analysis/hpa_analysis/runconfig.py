@@ -5,7 +5,7 @@ the scenario (control rate, guidance on/off), the guidance field and ``timing.mo
 run. :func:`resolve` assembles them, in this order (later steps override earlier ones):
 
 1. **recorded parameters** (default): the parameters ``hpa-record`` stored in the bag
-   (:mod:`hpa_bag_tools.node_params`): the plant's, then the controller's (its rig *model*, gains,
+   (:mod:`hpa_analysis.node_params`): the plant's, then the controller's (its rig *model*, gains,
    ``controller.kind``, scenario, ``timing.*``), then ``guidance.*`` of the guidance node;
    **or**, with ``scenario=NAME`` (``--scenario``), or when the bag holds no parameters, the
    workspace files ``config/rig.yaml config/controller.yaml [config/guidance.yaml]
@@ -27,7 +27,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hpa_bag_tools.node_params import bag_parameters
 from hpa_core.config import (
     controller_from_tree,
     deep_merge,
@@ -38,6 +37,8 @@ from hpa_core.config import (
 )
 from hpa_core.params import ConfigError
 from hpa_core.setup_run import RunConfig, controller_kind, default_files
+
+from .node_params import bag_parameters
 
 __all__ = ["ResolvedRun", "resolve", "parse_override", "controller_params_yaml"]
 PLANT, CONTROLLER, GUIDANCE = "plant", "controller", "guidance"

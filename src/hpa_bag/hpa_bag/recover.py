@@ -4,22 +4,17 @@ A file that lacks its summary/footer is read record by record from the start; ev
 complete record is kept (each chunk is checked against its CRC and decompressed) and
 reading stops at the first truncated or damaged record. The kept schemas, channels and
 messages are written to a new, fully indexed file that replaces the damaged one (kept as
-``<file>.truncated`` unless ``--no-backup``), and ``metadata.yaml`` is rebuilt from all the
+``<file>.truncated`` unless ``backup=False``), and ``metadata.yaml`` is rebuilt from all the
 files of the bag.
 
-Usage::
-
-    hpa-recover BAGDIR_OR_MCAP [-o OUTPUT_DIR] [--force] [--no-backup] [--json]
+The command line ``hpa-recover`` is :mod:`hpa_bag_tools.recover`.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
 import shutil
 import struct
-import sys
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field
 from io import BytesIO
@@ -400,60 +395,3 @@ def recover_bag(
     write_metadata_yaml(out_dir, info)
     result.messages = int(info["message_count"])
     return result
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Run ``hpa-recover``.
-
-    Parameters
-    ----------
-    argv : list of str, optional
-        Arguments (default ``sys.argv[1:]``).
-
-    Returns
-    -------
-    int
-        Exit status: 0 when every file is readable afterwards, 1 otherwise.
-
-    """
-    parser = argparse.ArgumentParser(
-        prog="hpa-recover",
-        description="Rewrite truncated/unindexed MCAP files of a bag as valid indexed files "
-        "and rebuild metadata.yaml.",
-    )
-    parser.add_argument("bag", help="bag directory or .mcap file")
-    parser.add_argument("-o", "--output", help="write the recovered bag to this directory")
-    parser.add_argument("--force", action="store_true", help="rewrite complete files too")
-    parser.add_argument(
-        "--no-backup", action="store_true", help="do not keep damaged originals (*.truncated)"
-    )
-    parser.add_argument("--json", action="store_true", help="print the report as JSON")
-    args = parser.parse_args(argv)
-    try:
-        result = recover_bag(args.bag, args.output, force=args.force, backup=not args.no_backup)
-    except (FileNotFoundError, NotADirectoryError) as exc:
-        print(f"hpa-recover: {exc}", file=sys.stderr)
-        return 1
-    if args.json:
-        print(json.dumps(result.to_dict(), indent=2))
-    else:
-        for f in result.files:
-            if f.status == "ok":
-                print(f"hpa-recover: {f.path}: complete, {f.messages} messages (kept)")
-            elif f.status == "recovered":
-                print(
-                    f"hpa-recover: {f.path}: recovered {f.messages} messages from "
-                    f"{f.chunks} chunks ({f.bytes_used} of {f.bytes_total} bytes; {f.stopped})"
-                )
-            else:
-                print(f"hpa-recover: {f.path}: FAILED: {f.stopped}")
-        print(
-            f"hpa-recover: done, {result.messages} messages in {len(result.files)} files, "
-            f"{result.recovered_messages} recovered; metadata.yaml written to {result.bag}"
-        )
-    sys.stdout.flush()
-    return 0 if all(f.status != "failed" for f in result.files) else 1
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -539,6 +539,34 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def progress_bar(enabled: bool | None = None, stream: Any = None) -> Any:
+    """The counter of messages written so far: a tqdm bar on stderr.
+
+    The rule of every hpa tool (``hpa_core.progress``; the bag tools do not depend on the
+    core): drawn on ``stream`` (stderr), only when it is a terminal, never with ``--json``.
+
+    Parameters
+    ----------
+    enabled : bool or None
+        True: always; False: never (``--json``); None: when ``stream`` is a terminal.
+    stream : file, optional
+        Where to draw (default ``sys.stderr``).
+
+    Returns
+    -------
+    tqdm.tqdm
+        A disabled bar accepts ``update``/``close`` and prints nothing.
+
+    """
+    from tqdm import tqdm
+
+    stream = sys.stderr if stream is None else stream
+    if enabled is None:
+        enabled = bool(getattr(stream, "isatty", lambda: False)())
+    return tqdm(total=None, desc="hpa-record", unit="msg", file=stream, disable=not enabled,
+                dynamic_ncols=True, leave=True, mininterval=0.5)
+
+
 def make_executor(kind: str) -> Any:
     """Return an rclpy executor: ``events`` (EventsExecutor) or ``single``."""
     if kind == "events":
@@ -608,11 +636,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                         sim_time=sim_time)
     human_out = sys.stderr if args.json else sys.stdout
     capture = None if args.no_node_params else ParameterCapture(node, args.node_params)
-    from hpa_core.progress import progress_bar
-
-    # messages written so far, on a terminal only
-    bar = progress_bar(None, "hpa-record", unit="msg", enabled=False if args.json else None,
-                       mininterval=0.5)
+    bar = progress_bar(enabled=False if args.json else None)
     try:
         recorder.discover()
         if capture is not None:

@@ -16,11 +16,11 @@ from pathlib import Path
 
 import pytest
 from hpa_analysis.golden import check_golden
+from hpa_analysis.node_params import bag_parameters
 from hpa_analysis.replay import DEFAULT_ROS_TOLERANCE, main
 from hpa_analysis.runconfig import parse_override, resolve
 from hpa_bag.reader import BagReader
 from hpa_bag.writer import BagWriter
-from hpa_bag_tools.node_params import bag_parameters
 
 from ..conftest import tool
 

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import json
 import os
-import subprocess
 
 import pytest
 import yaml
@@ -16,8 +14,6 @@ from hypothesis import strategies as st
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 from std_msgs.msg import Float64MultiArray, String
-
-from ..conftest import HPA_RECOVER
 
 T0 = 1_000_000_000
 
@@ -102,31 +98,6 @@ def test_split_bag_with_dead_last_file(tmp_path):
     with AnyReader([tmp_path / "out"]) as reader:
         assert reader.message_count == 600
     assert not is_complete(path / files[-1])  # the source was left alone
-
-
-def test_cli_json_and_single_file(tmp_path, ros_env):
-    path = tmp_path / "cli"
-    unfinished_bag(path, n=50)
-    out = subprocess.run(
-        [*HPA_RECOVER, str(path / "cli_0.mcap"), "--json"],
-        capture_output=True,
-        text=True,
-        env=ros_env,
-        timeout=120,
-        check=False,
-    )
-    assert out.returncode == 0, out.stderr
-    report = json.loads(out.stdout)
-    assert report["messages"] == 100
-    assert report["files"][0]["status"] == "recovered"
-    human = subprocess.run(
-        [*HPA_RECOVER, str(path)], capture_output=True, text=True, env=ros_env, timeout=120
-    )
-    assert human.returncode == 0 and "complete, 100 messages" in human.stdout
-    missing = subprocess.run(
-        [*HPA_RECOVER, str(tmp_path / "nothing")], capture_output=True, text=True, timeout=120
-    )
-    assert missing.returncode != 0
 
 
 def test_zero_byte_and_garbage_files(tmp_path):

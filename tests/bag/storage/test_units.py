@@ -1,4 +1,4 @@
-"""Small units: topic selection, argument splitting, QoS conversions, metadata files."""
+"""Small units of the storage: QoS conversions, metadata files."""
 
 from __future__ import annotations
 
@@ -12,35 +12,7 @@ from hpa_bag.qos import (
     qos_profile_for_replay,
     qos_to_dict,
 )
-from hpa_bag_tools.cli import split_ros_args
-from hpa_bag_tools.recorder import TopicSelection
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-
-
-def test_default_selection():
-    sel = TopicSelection()
-    assert sel.is_default
-    for topic in ["/hpa", "/hpa/x", "/hpa/a/b", "/clock", "/diagnostics"]:
-        assert sel.matches(topic)
-    for topic in ["/hpax", "/rosout", "/parameter_events", "/other/hpa", "/hpa/_hidden/x"]:
-        assert not sel.matches(topic)
-
-
-def test_explicit_selection():
-    sel = TopicSelection(topics=("a", "/b"), regex="^/r/", exclude="skip")
-    assert sel.topics == ("/a", "/b")
-    assert sel.matches("/a") and sel.matches("/b") and sel.matches("/r/x")
-    assert not sel.matches("/hpa/x") and not sel.matches("/r/skip")
-    every = TopicSelection(all_topics=True)
-    assert every.matches("/rosout") and not every.matches("/x/_private")
-    assert TopicSelection(all_topics=True, include_hidden=True).matches("/x/_private")
-
-
-def test_split_ros_args():
-    own, ros = split_ros_args(["bag", "--remap", "a:=b", "--ros-args", "-p", "x:=1", "--", "-l"])
-    assert own == ["bag", "--remap", "a:=b", "-l"]
-    assert ros == ["--ros-args", "-p", "x:=1"]
-    assert split_ros_args(["x"]) == (["x"], [])
 
 
 def test_qos_round_trip_and_rosbag2_spelling():

@@ -206,3 +206,34 @@ def test_bad_arguments(tmp_path, ros_env):
         timeout=60,
     )
     assert out.returncode == 2 and "already exists" in out.stderr
+
+
+def test_node_parameters_are_stored(procs, tmp_path):
+    """hpa-record fetches the parameters of the /hpa nodes (rclpy's AsyncParameterClient) and
+    stores them as a ROS 2 parameter file in custom_data, every type as plain YAML."""
+    import sys
+
+    from ..conftest import HELPERS
+
+    sys.path.insert(0, str(HELPERS))
+    try:
+        from param_node import PARAMETERS
+    finally:
+        sys.path.remove(str(HELPERS))
+    bag = tmp_path / "params"
+    rec = procs.start("recorder", [*HPA_RECORD, "-o", str(bag)])  # human lines on stdout
+    rec.wait_line("hpa-record: ready", timeout=60)
+    probe = procs.start("probe", [sys.executable, str(HELPERS / "param_node.py")])
+    probe.wait_line("ready", timeout=60)
+    rec.wait_line("hpa-record: parameters of /hpa/probe", timeout=60)
+    assert rec.stop(signal.SIGTERM, timeout=60) == 0, rec.stderr()
+    probe.stop(signal.SIGTERM, timeout=30)
+    info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    text = info["custom_data"]["hpa.parameters"]
+    assert "!!" not in text
+    stored = yaml.safe_load(text)["/hpa/probe"]["ros__parameters"]
+    assert stored["gain"] == {"rho": PARAMETERS["gain.rho"], "M_v": PARAMETERS["gain.M_v"]}
+    for name in ("kind", "count", "flags", "ids", "names", "enabled"):
+        assert stored[name] == PARAMETERS[name], name
+        assert type(stored[name]) is type(PARAMETERS[name]), name
+    assert stored["use_sim_time"] is False  # the node's own parameters come too
