@@ -6,6 +6,8 @@
   <description>ROS-free HPA physics, hydraulics, controllers, guidance and the offline simulator.</description>
   <maintainer email="hpa@example.com">hpa developers</maintainer>
   <license>Apache-2.0</license>
+  <!-- config_dir(): the installed share/hpa_core/config through the ament index -->
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

@@ -409,7 +409,24 @@ def scenario_from_tree(tree: Mapping[str, Any]) -> ScenarioConfig:
 
 
 def config_dir() -> Path:
-    """The workspace ``config/`` folder (``$HPA_CONFIG`` overrides)."""
+    """The workspace ``config/`` folder.
+
+    In this order: ``$HPA_CONFIG``; the ``config/`` of the source tree this module lies in (a
+    checkout, an editable install, or a ``colcon build`` inside the checkout); the installed
+    copy ``share/hpa_core/config`` found through the ament index (a ``colcon build`` install
+    or overlay with no source tree around it; ``setup.py`` installs it there).
+
+    Returns
+    -------
+    Path
+        The folder holding ``rig.yaml``, ``controller.yaml``, ``scenarios/`` ...
+
+    Raises
+    ------
+    FileNotFoundError
+        When none of the three is there.
+
+    """
     import os
 
     env = os.environ.get("HPA_CONFIG")
@@ -419,7 +436,19 @@ def config_dir() -> Path:
     for parent in here.parents:
         if (parent / "config" / "rig.yaml").exists():
             return parent / "config"
-    raise FileNotFoundError("cannot find config/rig.yaml; set HPA_CONFIG")
+    try:
+        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+    except ImportError:  # no ament_index_python: only the two above
+        pass
+    else:
+        try:
+            installed = Path(get_package_share_directory("hpa_core")) / "config"
+        except PackageNotFoundError:
+            installed = None
+        if installed is not None and (installed / "rig.yaml").exists():
+            return installed
+    raise FileNotFoundError("cannot find config/rig.yaml (no source tree, no installed "
+                            "share/hpa_core/config on AMENT_PREFIX_PATH); set HPA_CONFIG")
 
 
 def default_rig() -> RigConfig:

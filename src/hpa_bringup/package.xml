@@ -1,0 +1,23 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>hpa_bringup</name>
+  <version>0.1.0</version>
+  <description>Launch file of the HPA node suite for full ROS 2 installs: the same suite as scripts/run_suite.sh.</description>
+  <maintainer email="hpa@example.com">hpa developers</maintainer>
+  <license>Apache-2.0</license>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>robot_state_publisher</exec_depend>
+  <exec_depend>hpa_core</exec_depend>
+  <exec_depend>hpa_description</exec_depend>
+  <exec_depend>hpa_plant_node</exec_depend>
+  <exec_depend>hpa_controller_node</exec_depend>
+  <exec_depend>hpa_guidance_node</exec_depend>
+  <exec_depend>hpa_bag_tools</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
