@@ -17,7 +17,7 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-mcap</exec_depend>
-  <!-- hpa-replay-check --mode ros starts hpa-controller and hpa-play -->
+  <!-- hpa-replay-check in ROS mode starts hpa-controller and hpa-play -->
   <exec_depend>hpa_controller_node</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>

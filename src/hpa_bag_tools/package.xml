@@ -13,6 +13,9 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-mcap</test_depend>
+  <test_depend>python3-rosbags-pip</test_depend>
+  <test_depend>std_msgs</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -17,6 +17,19 @@
   <exec_depend>hpa_guidance_node</exec_depend>
   <exec_depend>hpa_bag_tools</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>builtin_interfaces</test_depend>
+  <test_depend>diagnostic_msgs</test_depend>
+  <test_depend>geometry_msgs</test_depend>
+  <test_depend>hpa_analysis</test_depend>
+  <test_depend>hpa_bag</test_depend>
+  <test_depend>hpa_ros</test_depend>
+  <test_depend>python3-yaml</test_depend>
+  <test_depend>rcl_interfaces</test_depend>
+  <test_depend>rclpy</test_depend>
+  <test_depend>sensor_msgs</test_depend>
+  <test_depend>visualization_msgs</test_depend>
+  <!-- tests/nodes/test_colcon.py builds the workspace -->
+  <test_depend>python3-colcon-common-extensions</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -9,6 +9,8 @@
   <exec_depend>robot_state_publisher</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>hpa_core</test_depend>
+  <test_depend>python3-numpy</test_depend>
+  <test_depend>python3-yourdfpy-pip</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

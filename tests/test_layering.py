@@ -1,0 +1,185 @@
+"""The layers of issue 9, enforced on the source (ast, every import at any depth):
+
+core (hpa_core)  <-  ROS glue (hpa_ros)  <-  nodes (hpa_*_node)
+bag storage (hpa_bag)  <-  bag tools (hpa_bag_tools)  <-  bag analysis (hpa_analysis)
+
+- the core imports no ROS (rclpy, rcl_interfaces, rosidl_*, launch*, any *_msgs/*_srvs/
+  *_interfaces) and no other package of the workspace; ament_index_python (a file lookup in
+  share/, no middleware) is allowed, for config_dir();
+- the storage imports no package of the workspace and names nothing of the HPA (no /hpa
+  topics, no hpa.* keys, no hpa_core/hpa_ros) in its code;
+- the tools import only the storage from the workspace; the analysis no node package;
+- nodes contain no physics or control math: no numpy/scipy/numba, from ``math`` only
+  isfinite/isnan/isinf/inf/nan, and from the core only its public factories, records and
+  names (NODE_CORE_API); everything else (plant, sensors, controller, guidance classes, the
+  fluid/arm models ...) is reached through those factories.
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+import pytest
+
+from .imports import Import, imports_of_package, imports_of_source, package_modules, workspace_packages
+
+PACKAGES = workspace_packages()
+OURS = set(PACKAGES)
+NODES = sorted(p for p in OURS if p.endswith("_node"))
+
+ROS_TOPS = {"rclpy", "rcl_interfaces", "rosidl_parser", "rosidl_runtime_py", "rosidl_pycommon",
+            "builtin_interfaces", "launch", "launch_ros", "rosbag2_py", "ros2cli", "tf2_ros",
+            "message_filters", "rmw", "rpyutils"}
+ROS_SUFFIXES = ("_msgs", "_srvs", "_interfaces")
+#: what the workspace packages may import from each other (a package always from itself)
+ALLOWED_WORKSPACE = {
+    "hpa_core": set(),
+    "hpa_ros": {"hpa_core"},
+    "hpa_bag": set(),
+    "hpa_bag_tools": {"hpa_bag"},
+    "hpa_analysis": {"hpa_core", "hpa_ros", "hpa_bag", "hpa_bag_tools"},
+    "hpa_description": {"hpa_core"},
+    "hpa_bringup": {"hpa_core"},
+    **{n: {"hpa_core", "hpa_ros"} for n in NODES},
+}
+#: the core's public API for nodes: factories, records, names; None = every name
+NODE_CORE_API: dict[str, set[str] | None] = {
+    "hpa_core.setup_run": {"RunConfig", "load_run", "make_controller", "make_guidance"},
+    "hpa_core.records": None,
+    "hpa_core.params": {"ConfigError"},
+    "hpa_core.sensors": {"Measurement", "PRESSURE_NAMES"},
+    "hpa_core.plant": {"STATE_NAMES"},
+    "hpa_core.fields": {"field_from_params"},  # the path geometry for the markers
+}
+NUMERIC_TOPS = {"numpy", "scipy", "numba", "sympy", "jax", "torch"}
+MATH_ALLOWED = {"isfinite", "isnan", "isinf", "inf", "nan"}
+HPA_LITERAL = re.compile(r"/hpa\b|\bhpa\.|hpa_(core|ros|analysis|bag_tools)|_node\b")
+
+
+def is_ros(top: str) -> bool:
+    return top in ROS_TOPS or top.endswith(ROS_SUFFIXES)
+
+
+def test_every_package_has_a_rule():
+    assert {"hpa_core", "hpa_ros", "hpa_bag", "hpa_bag_tools", "hpa_analysis"} <= OURS
+    assert len(NODES) == 3, NODES
+    assert OURS == set(ALLOWED_WORKSPACE), OURS ^ set(ALLOWED_WORKSPACE)
+
+
+@pytest.mark.parametrize("package", sorted(ALLOWED_WORKSPACE))
+def test_workspace_imports_follow_the_layers(package):
+    allowed = ALLOWED_WORKSPACE[package] | {package}
+    bad = [str(i) for i in imports_of_package(PACKAGES[package])
+           if i.top in OURS and i.top not in allowed]
+    assert bad == [], f"{package} may import only {sorted(allowed)} of the workspace"
+
+
+def core_violations(imports: list[Import]) -> list[str]:
+    return [str(i) for i in imports if is_ros(i.top)]
+
+
+def test_core_imports_no_ros():
+    imports = imports_of_package(PACKAGES["hpa_core"])
+    assert len(imports) > 50  # the scan sees the core
+    assert core_violations(imports) == []
+
+
+def storage_literals(path: Path) -> list[str]:
+    """String constants (not docstrings) of a storage module that name something of the HPA."""
+    tree = ast.parse(path.read_text())
+    docs = {id(n.body[0].value) for n in ast.walk(tree)
+            if isinstance(n, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef))
+            and n.body and isinstance(n.body[0], ast.Expr)
+            and isinstance(n.body[0].value, ast.Constant)}
+    return [f"{path.name}:{n.lineno}: {n.value!r}" for n in ast.walk(tree)
+            if isinstance(n, ast.Constant) and isinstance(n.value, str) and id(n) not in docs
+            and HPA_LITERAL.search(n.value)]
+
+
+def test_storage_knows_nothing_of_the_hpa():
+    pkg = PACKAGES["hpa_bag"]
+    files = package_modules(pkg)
+    assert {"writer", "reader", "recover", "schema", "cdr", "qos", "metadata"} <= \
+        {f.stem for f in files}
+    assert [str(i) for i in imports_of_package(pkg) if i.top in OURS - {"hpa_bag"}] == []
+    assert [s for f in files for s in storage_literals(f)] == []
+    # and at run time: importing every storage module loads no other workspace package
+    import subprocess
+    import sys
+
+    mods = [f"hpa_bag.{f.stem}" for f in files if f.stem != "__init__"]
+    code = ("import importlib, sys\n"
+            f"for m in {mods!r}: importlib.import_module(m)\n"
+            f"bad = sorted(m for m in sys.modules if m.split('.')[0] in {sorted(OURS - {'hpa_bag'})!r})\n"
+            "print(bad); sys.exit(1 if bad else 0)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def node_violations(imports: list[Import], tree_texts: list[str]) -> list[str]:
+    """Physics or control math in a node package: numeric libraries, math beyond the
+    finiteness checks, core internals beyond NODE_CORE_API."""
+    bad = []
+    for i in imports:
+        if i.top in NUMERIC_TOPS:
+            bad.append(f"{i} (numeric library)")
+        elif i.top == "math" and i.name is not None and i.name not in MATH_ALLOWED:
+            bad.append(f"{i} (math)")
+        elif i.top == "hpa_core":
+            if i.module == "hpa_core" and i.name is not None:  # from hpa_core import x
+                module, name = f"hpa_core.{i.name}", None
+            else:
+                module, name = i.module, i.name
+            api = NODE_CORE_API.get(module, set())
+            if module not in NODE_CORE_API or (api is not None and name not in api):
+                bad.append(f"{i} (core internal; use the factories of hpa_core.setup_run)")
+    for text in tree_texts:
+        for n in ast.walk(ast.parse(text)):
+            if isinstance(n, ast.Attribute) and isinstance(n.value, ast.Name) \
+                    and n.value.id == "math" and n.attr not in MATH_ALLOWED:
+                bad.append(f"line {n.lineno}: math.{n.attr} (math)")
+    return bad
+
+
+# Known violations of issue 9 today, owned by its part A (the sampled plant behind the
+# hardware port; make_guidance returning the typed guidance). strict: once fixed, the XPASS
+# fails, and the mark goes.
+KNOWN = {
+    "hpa_plant_node": "issue 9 part A: the plant node builds Plant/PlantModel/Sensors itself",
+    "hpa_guidance_node": "issue 9 part A: the guidance node constructs Guidance, not make_guidance",
+}
+
+
+@pytest.mark.parametrize("node", [
+    pytest.param(n, marks=pytest.mark.xfail(reason=KNOWN[n], strict=True)) if n in KNOWN else n
+    for n in NODES])
+def test_nodes_contain_no_physics_or_control_math(node):
+    pkg = PACKAGES[node]
+    imports = imports_of_package(pkg)
+    assert any(i.top == "hpa_ros" for i in imports)  # the scan sees the node
+    texts = [f.read_text() for f in package_modules(pkg)]
+    assert node_violations(imports, texts) == []
+
+
+def test_the_rules_catch_violations(tmp_path):
+    """The checks above fail on what they forbid (they cannot pass vacuously)."""
+    f = Path(__file__)
+    node_src = ("import numpy as np\nimport math\nfrom math import cos\n"
+                "from hpa_core.plant import Plant\nfrom hpa_core import fluid\n"
+                "from hpa_core.setup_run import make_controller\n"
+                "from hpa_core.sensors import Measurement\n"
+                "def f(x):\n    return math.sqrt(x) if math.isfinite(x) else np.linalg.norm(x)\n")
+    bad = node_violations(imports_of_source(node_src, f), [node_src])
+    joined = "\n".join(bad)
+    for word in ("numpy", "math.cos", "Plant", "hpa_core.fluid", "math.sqrt"):
+        assert word in joined, (word, bad)
+    assert "make_controller" not in joined and "Measurement" not in joined
+    assert "isfinite" not in joined
+    core_src = "def f():\n    import rclpy\n    from sensor_msgs.msg import JointState\n"
+    assert len(core_violations(imports_of_source(core_src, f))) == 2
+    assert core_violations(imports_of_source("import ament_index_python\n", f)) == []
+    lit = tmp_path / "probe.py"
+    lit.write_text('"""docstring about /hpa is fine"""\nTOPIC = "/hpa/joint_states"\n')
+    assert len(storage_literals(lit)) == 1
