@@ -3,7 +3,8 @@
 A fresh ``git clone`` of the committed tree is made, then every command of every ```bash
 block of the README runs there in order, each in ``bash`` with ``scripts/env.sh`` sourced (the
 workspace's venv; the clone reuses it through ``HPA_VENV``). A command whose trailing comment
-says ``(long ...)`` is skipped; one that says ``(until Ctrl-C)`` runs for a few seconds, gets
+says ``(long ...)`` or ``(full ROS 2 install ...)`` (ros2 launch/run: no ros2cli here) is
+skipped; one that says ``(until Ctrl-C)`` runs for a few seconds, gets
 SIGINT, and must exit 0 then. Afterwards every file, folder or figure the README names (links,
 images and back-quoted repository paths) must exist in the clone.
 """
@@ -61,7 +62,7 @@ def readme_commands(text: str) -> list[Command]:
                 continue
             cmd, _, comment = stripped.partition(" #")
             how = "run"
-            if re.search(r"\(long\b", comment):
+            if re.search(r"\(long\b|\(full ROS 2 install\b", comment):
                 how = "skip"
             elif "(until Ctrl-C)" in comment:
                 how = "interrupt"
@@ -71,10 +72,12 @@ def readme_commands(text: str) -> list[Command]:
 
 def test_parser_reads_markers():
     text = ("intro\n```bash\nhpa-sim hold   # the hold scenario\n./scripts/test.sh  # (long: 4 min)\n"
+            "ros2 launch a b.launch.py  # (full ROS 2 install)\n"
             "hpa-record -o x   # (until Ctrl-C) record\n# a comment\n\nhpa-a \\\n  --b\n```\n"
             "```yaml\nnot: a command\n```\n")
     assert readme_commands(text) == [Command("hpa-sim hold", "run"),
                                      Command("./scripts/test.sh", "skip"),
+                                     Command("ros2 launch a b.launch.py", "skip"),
                                      Command("hpa-record -o x", "interrupt"),
                                      Command("hpa-a --b", "run")]
 
