@@ -5,7 +5,7 @@ the scenario (control rate, guidance on/off), the guidance field and ``timing.mo
 run. :func:`resolve` assembles them, in this order (later steps override earlier ones):
 
 1. **recorded parameters** (default): the parameters ``hpa-record`` stored in the bag
-   (:mod:`hpa_bag.node_params`): the plant's, then the controller's (its rig *model*, gains,
+   (:mod:`hpa_analysis.node_params`): the plant's, then the controller's (its rig *model*, gains,
    ``controller.kind``, scenario, ``timing.*``), then ``guidance.*`` of the guidance node;
    **or**, with ``scenario=NAME`` (``--scenario``), or when the bag holds no parameters, the
    workspace files ``config/rig.yaml config/controller.yaml [config/guidance.yaml]
@@ -142,7 +142,7 @@ def _no_parameters_reason(bag: str | Path | Any | None) -> str:
     """Why a bag gives no configuration, naming what it lacks."""
     held = ""
     if bag is not None:
-        from .reader import BagReader
+        from hpa_bag.reader import BagReader
 
         try:
             reader = bag if isinstance(bag, BagReader) else BagReader(bag)

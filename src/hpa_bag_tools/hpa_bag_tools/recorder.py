@@ -10,7 +10,7 @@ a summary of received vs written messages per topic.
 Default selection: every topic under ``/hpa`` plus ``/clock`` and ``/diagnostics``.
 
 The parameters of the nodes under ``/hpa`` are fetched once per node and stored in the bag's
-``custom_data["hpa.parameters"]`` (see :mod:`hpa_bag.node_params`; ``--node-params``,
+``custom_data["hpa.parameters"]`` (see :mod:`hpa_bag_tools.node_params`; ``--node-params``,
 ``--no-node-params``), so ``hpa-report`` and ``hpa-replay-check`` know the configuration of
 the run.
 """
@@ -28,9 +28,10 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from ._cli import install_stop_handlers, split_ros_args
+from hpa_bag.writer import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_INTERVAL, BagWriter, BagWriterError
+
+from .cli import install_stop_handlers, split_ros_args
 from .node_params import DEFAULT_NODE_PATTERN, ParameterCapture
-from .writer import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_INTERVAL, BagWriter, BagWriterError
 
 CLOCK_TOPIC = "/clock"
 DEFAULT_TOPICS = (CLOCK_TOPIC, "/diagnostics")
@@ -214,9 +215,8 @@ class Recorder:
         return new
 
     def _subscribe(self, topic: str, type_name: str) -> bool:
+        from hpa_bag.schema import get_message_class
         from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-        from .schema import get_message_class
 
         try:
             publishers = self.node.get_publishers_info_by_topic(topic)
@@ -539,6 +539,34 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def progress_bar(enabled: bool | None = None, stream: Any = None) -> Any:
+    """The counter of messages written so far: a tqdm bar on stderr.
+
+    The rule of every hpa tool (``hpa_core.progress``; the bag tools do not depend on the
+    core): drawn on ``stream`` (stderr), only when it is a terminal, never with ``--json``.
+
+    Parameters
+    ----------
+    enabled : bool or None
+        True: always; False: never (``--json``); None: when ``stream`` is a terminal.
+    stream : file, optional
+        Where to draw (default ``sys.stderr``).
+
+    Returns
+    -------
+    tqdm.tqdm
+        A disabled bar accepts ``update``/``close`` and prints nothing.
+
+    """
+    from tqdm import tqdm
+
+    stream = sys.stderr if stream is None else stream
+    if enabled is None:
+        enabled = bool(getattr(stream, "isatty", lambda: False)())
+    return tqdm(total=None, desc="hpa-record", unit="msg", file=stream, disable=not enabled,
+                dynamic_ncols=True, leave=True, mininterval=0.5)
+
+
 def make_executor(kind: str) -> Any:
     """Return an rclpy executor: ``events`` (EventsExecutor) or ``single``."""
     if kind == "events":
@@ -608,11 +636,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                         sim_time=sim_time)
     human_out = sys.stderr if args.json else sys.stdout
     capture = None if args.no_node_params else ParameterCapture(node, args.node_params)
-    from hpa_core.progress import progress_bar
-
-    # messages written so far, on a terminal only
-    bar = progress_bar(None, "hpa-record", unit="msg", enabled=False if args.json else None,
-                       mininterval=0.5)
+    bar = progress_bar(enabled=False if args.json else None)
     try:
         recorder.discover()
         if capture is not None:
