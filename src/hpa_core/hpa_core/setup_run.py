@@ -23,6 +23,7 @@ from .config import (
     rig_from_tree,
     scenario_from_tree,
 )
+from .control_loop import ControllerLike, GuidanceLike
 from .controller import DirectForceController, VirtualCoordinationController
 from .params import ConfigError, as_dict, build, unflatten
 
@@ -127,7 +128,7 @@ def controller_kind(controller: ControllerParams, scenario: ScenarioConfig) -> s
 
 
 def make_controller(run: RunConfig, kind: str | None = None, model: RigConfig | None = None,
-                    compute_storage: bool = True) -> Any:
+                    compute_storage: bool = True) -> ControllerLike | None:
     """The controller named by ``kind`` (default :func:`controller_kind`), or None.
 
     Its model of the rig is ``model``, by default :func:`controller_model` of the run's rig.
@@ -144,7 +145,7 @@ def make_controller(run: RunConfig, kind: str | None = None, model: RigConfig | 
     raise ValueError(f"unknown controller kind {kind!r}")
 
 
-def make_guidance(run: RunConfig) -> Any:
+def make_guidance(run: RunConfig) -> GuidanceLike | None:
     """The guidance object when ``scenario.sim.guidance`` is true, else None."""
     if not run.scenario.sim.guidance:
         return None

@@ -1,0 +1,134 @@
+"""One sample of the control loop: guidance, then controller, in :func:`simulate`'s order.
+
+:class:`ControlLoop` is the one place that decides what the guidance and the controller get:
+
+1. ``F_guide = guidance.step(m, V_L)`` with V_L the locked velocity (16) of the controller's
+   previous output, the measured q̇ before the first one (or when there is no controller);
+2. ``out = controller.step(m, F_guide)``; its ``Q_theta``, ``Q_x`` are the flow commands
+   (zero without a controller) and its ``V_L`` is handed over to the next guidance step.
+
+Used by :func:`hpa_core.simulator.simulate` (:meth:`ControlLoop.step`), the controller node
+(:meth:`ControlLoop.control`, F_guide from the guidance node), the guidance node
+(:meth:`ControlLoop.guide`, V_L handed over from the controller's ``controller_state`` with
+:meth:`ControlLoop.hand_over`) and the bag replay (``hpa-replay-check --mode core``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+from .arm import Vec2
+from .controller import ControllerOutput
+from .guidance import GuidanceOutput
+from .sensors import Measurement
+
+__all__ = ["ControllerLike", "GuidanceLike", "ControlLoop", "LoopStep"]
+
+
+class ControllerLike(Protocol):
+    """What the loop needs of a controller (``VirtualCoordinationController``, baseline)."""
+
+    def step(self, m: Measurement, F_guide: Vec2 = (0.0, 0.0)) -> ControllerOutput:
+        """One sample in, the flow commands and the controller's state out."""
+        ...
+
+    def reset(self) -> None:
+        """Start afresh from the next sample."""
+
+
+class GuidanceLike(Protocol):
+    """What the loop needs of a guidance (``hpa_core.guidance.Guidance``)."""
+
+    def step(self, m: Measurement, V_L: Vec2) -> GuidanceOutput:
+        """One sample and the locked velocity V_L in, F_guide out."""
+        ...
+
+    def reset(self) -> None:
+        """Forget the flywheel state."""
+
+
+@dataclass(frozen=True)
+class LoopStep:
+    """What one sample of the loop produced.
+
+    Attributes
+    ----------
+    Q : tuple of 2 floats
+        Flow commands (Q_θ, Q_x) [m³/s]; zero without a controller.
+    F_guide : tuple of 2 floats
+        Guidance generalized force [N·m, N]; zero without guidance.
+    control : ControllerOutput or None
+    guidance : GuidanceOutput or None
+
+    """
+
+    Q: Vec2
+    F_guide: Vec2
+    control: ControllerOutput | None
+    guidance: GuidanceOutput | None
+
+
+ZERO: Vec2 = (0.0, 0.0)
+
+
+class ControlLoop:
+    """Guidance then controller for one sample (see the module docstring).
+
+    Parameters
+    ----------
+    controller : ControllerLike or None
+        None commands zero flow (open loop, ``controller.kind: none``).
+    guidance : GuidanceLike or None
+        None: F_guide = 0.
+
+    Attributes
+    ----------
+    V_L : tuple of 2 floats or None
+        Locked velocity of the controller's latest output, for the next guidance step.
+
+    """
+
+    def __init__(self, controller: ControllerLike | None, guidance: GuidanceLike | None = None):
+        self.controller = controller
+        self.guidance = guidance
+        self.V_L: Vec2 | None = None
+
+    def hand_over(self, V_L: Vec2 | None) -> None:
+        """Set the V_L the next guidance step uses (None: the measured q̇)."""
+        self.V_L = V_L
+
+    def guide(self, m: Measurement) -> GuidanceOutput | None:
+        """Guidance step with the handed-over V_L (q̇ when none); None without guidance."""
+        if self.guidance is None:
+            return None
+        return self.guidance.step(m, self.V_L if self.V_L is not None else m.qd)
+
+    def control(self, m: Measurement, F_guide: Vec2 = ZERO) -> ControllerOutput | None:
+        """Controller step; its V_L is handed over to the next guidance step."""
+        if self.controller is None:
+            return None
+        out = self.controller.step(m, F_guide)
+        self.V_L = out.V_L
+        return out
+
+    def step(self, m: Measurement) -> LoopStep:
+        """One whole sample: :meth:`guide`, then :meth:`control` with its F_guide."""
+        g = self.guide(m)
+        F_guide: Vec2 = ZERO if g is None else (g.F_guide[0], g.F_guide[1])
+        out = self.control(m, F_guide)
+        Q: Vec2 = ZERO if out is None else (out.Q_theta, out.Q_x)
+        return LoopStep(Q, F_guide, out, g)
+
+    def reset(self) -> None:
+        """Restart the controller and the guidance from the next sample; forget V_L."""
+        if self.controller is not None:
+            self.controller.reset()
+        if self.guidance is not None:
+            self.guidance.reset()
+        self.V_L = None
+
+    @staticmethod
+    def flows(out: ControllerOutput | None) -> Vec2:
+        """The flow commands of a controller output (zero for None)."""
+        return ZERO if out is None else (out.Q_theta, out.Q_x)

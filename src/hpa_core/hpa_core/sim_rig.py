@@ -1,0 +1,176 @@
+"""The simulated rig: plant + sensors + sensor-delay FIFO + ground truth, one sample at a time.
+
+:class:`SimulatedRig` implements :class:`hpa_core.hardware.HardwarePort` for the simulated
+machine and is the only place where a sample is taken, delayed and turned into the actuator
+force F_a. Both :func:`hpa_core.simulator.simulate` and the ``hpa-plant`` node drive it, so
+the node equals the simulator by construction.
+
+At sample k (t_k = k dt, dt = 1/``scenario.sim.control_rate``):
+
+1. :meth:`read`: the plant time is set to t_k exactly (no accumulated round-off), the sensors
+   sample the exact measurement of the state (noise, quantization) and the sample enters a
+   FIFO that delays it by ``scenario.sim.sensor_delay`` samples (the first one repeated while
+   the FIFO fills); the delayed sample is returned, stamped t_k. A second read at the same k
+   returns the same sample (the noise generator is drawn once per sample).
+2. :meth:`write`: the flow commands held over [t_k, t_k+1] (zero while disabled).
+3. :meth:`advance`: ``scenario.sim.substeps`` RK4 substeps with the command held; k += 1.
+   The simulated rig is its own clock, so time moves only here (a real rig has no advance).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+from .arm import Vec2
+from .config import RigConfig, ScenarioConfig
+from .hardware import DeviceLimits
+from .plant import Plant, PlantModel
+from .sensors import Measurement, Sensors
+
+__all__ = ["SimulatedRig"]
+
+
+class SimulatedRig:
+    """One sampled simulated plant (see the module docstring).
+
+    Parameters
+    ----------
+    rig : RigConfig
+        The true physics.
+    scenario : ScenarioConfig
+        Operator, environment, initial state, rate, substeps, seed and sensor delay.
+
+    Attributes
+    ----------
+    k : int
+        Index of the sample the state is at (t = k dt).
+    n : int
+        Samples in ``scenario.sim.duration``.
+    dt : float
+        Control period [s].
+    command : tuple of 2 floats
+        Flow commands applied over the next period [m³/s].
+    ignored_writes : int
+        Commands written while disabled (not applied).
+
+    """
+
+    def __init__(self, rig: RigConfig, scenario: ScenarioConfig):
+        sim = scenario.sim
+        self.dt = 1.0 / sim.control_rate
+        self.substeps = sim.substeps
+        self.delay = sim.sensor_delay
+        self.n = int(round(sim.duration / self.dt))
+        self.model = PlantModel.build(rig, scenario)
+        self.plant = Plant(self.model, self.model.initial_state(scenario.initial),
+                           self.dt / sim.substeps)
+        self.sensors = Sensors(rig.sensors, seed=sim.seed)
+        self._limits = DeviceLimits.from_rig(rig)
+        self._fifo: deque[Measurement] = deque()
+        self._read: tuple[int, Measurement] | None = None
+        self.k = 0
+        self.command: Vec2 = (0.0, 0.0)
+        self.ignored_writes = 0
+        self._enabled = False
+        self._open = False
+
+    # ------------------------------------------------------------------ the port -------
+    @property
+    def limits(self) -> DeviceLimits:
+        """Device limits of the simulated rig."""
+        return self._limits
+
+    @property
+    def enabled(self) -> bool:
+        """Whether written commands are applied."""
+        return self._enabled
+
+    def open(self) -> None:
+        """Nothing to connect to; the flow command is zero."""
+        self._open = True
+        self.command = (0.0, 0.0)
+
+    def close(self) -> None:
+        """Zero flow."""
+        self.disable()
+        self._open = False
+
+    def enable(self) -> None:
+        """Apply the commands written from now on."""
+        self._enabled = True
+
+    def disable(self) -> None:
+        """Zero flow and hold."""
+        self._enabled = False
+        self.command = (0.0, 0.0)
+
+    def read(self) -> Measurement:
+        """The delayed sensor sample of sample k, stamped t_k = k dt [s]."""
+        if self._read is not None and self._read[0] == self.k:
+            return self._read[1]
+        t = self.k * self.dt
+        self.plant.t = t  # exact sample time, no accumulated round-off
+        self._fifo.append(self.sensors.measure(self.model.exact_measurement(t, self.plant.y)))
+        meas = self._fifo.popleft() if len(self._fifo) > self.delay else self._fifo[0]
+        if meas.t != t:  # delivered at t_k: stamped t_k, values of t_(k-d)
+            meas = Measurement(t, meas.q, meas.qd, meas.pressures, meas.F_handle)
+        self._read = (self.k, meas)
+        return meas
+
+    def write(self, Q_theta: float, Q_x: float) -> None:
+        """Flow commands [m³/s] held over the next period; ignored (counted) while disabled."""
+        if not self._enabled:
+            self.ignored_writes += 1
+            return
+        self.command = (float(Q_theta), float(Q_x))
+
+    # ------------------------------------------------------------------ simulation -----
+    def advance(self) -> None:
+        """Integrate [t_k, t_k+1] with :attr:`command` held; k += 1."""
+        Q = self.command
+        self.plant.advance(Q[0], Q[1], self.substeps)
+        self.k += 1
+
+    @property
+    def t(self) -> float:
+        """Time of sample k [s]."""
+        return self.k * self.dt
+
+    @property
+    def state(self) -> list[float]:
+        """The true plant state at t_k (``hpa_core.plant.STATE_NAMES``)."""
+        return self.plant.y
+
+    @property
+    def done(self) -> bool:
+        """Whether ``scenario.sim.duration`` has been simulated."""
+        return self.k >= self.n
+
+    def truth(self) -> dict[str, float]:
+        """True forces at t_k no sensor sees (:meth:`PlantModel.ground_truth`)."""
+        return self.model.ground_truth(self.k * self.dt, self.plant.y)
+
+    def actuator_force(self, m: Measurement) -> Vec2:
+        """Actuator generalized force F_a [N·m, N] from the measured pressures of ``m``."""
+        P = m.pressures
+        F = self.model.actuators.force_f(m.q[0], P[0], P[2], P[3])
+        return (F[0], F[1])
+
+    def tip(self) -> Vec2:
+        """True tip position (X, Y) [m] at t_k."""
+        y = self.plant.y
+        X, Y = self.model.arm.tip_f(y[0], y[1])
+        return (X, Y)
+
+    def exact(self) -> Measurement:
+        """The noise-free, undelayed measurement of the state at t_k."""
+        return self.model.exact_measurement(self.k * self.dt, self.plant.y)
+
+    def rebuild(self, rig: RigConfig, scenario: ScenarioConfig) -> None:
+        """New physics (operator, environment, rig values) from the next substep; state kept."""
+        model = PlantModel.build(rig, scenario)
+        self.model = model
+        self.plant.model = model
+        self.plant.floor = model.fluid.p_floor
+        self.sensors.params = rig.sensors
+        self._limits = DeviceLimits.from_rig(rig)
