@@ -32,10 +32,10 @@ for mode in ("lockstep", "realtime"):
             except (KeyError, ValueError):
                 pass
         return vals
-    rate = series("hpa plant", "rate achieved [Hz]")[1:-1] or series("hpa plant", "rate achieved [Hz]")
-    lat = series("hpa plant", "latency mean [ms]")
-    latmax = series("hpa plant", "latency max [ms]")
-    comp = series("hpa controller", "compute mean [ms]")
+    rate = series("hpa_plant: loop", "rate achieved [Hz]")[1:-1] or series("hpa_plant: loop", "rate achieved [Hz]")
+    lat = series("hpa_plant: loop", "latency mean [ms]")
+    latmax = series("hpa_plant: loop", "latency max [ms]")
+    comp = series("hpa_controller: loop", "compute mean [ms]")
     res[mode] = {
         "plant_rate_hz_median": round(statistics.median(rate), 1) if rate else None,
         "plant_rate_hz_min": round(min(rate), 1) if rate else None,

@@ -65,11 +65,11 @@ def test_controller_rejects_and_counts(procs, probe):
     send(_sample(type(stamp)(sec=0, nanosec=1)))
 
     def counted():
-        d = probe.diagnostics("hpa controller")
+        d = probe.diagnostics("hpa_controller: loop")
         return d is not None and d.get("joint_states rejected out_of_order") == "1"
 
-    assert probe.spin_until(counted, timeout=20), probe.diagnostics("hpa controller")
-    d = probe.diagnostics("hpa controller")
+    assert probe.spin_until(counted, timeout=20), probe.diagnostics("hpa_controller: loop")
+    d = probe.diagnostics("hpa_controller: loop")
     assert d["joint_states rejected non_finite"] == "1"
     assert d["joint_states rejected names"] == "1"
     assert d["pressures rejected names"] == "1"
@@ -104,12 +104,12 @@ def test_plant_rejects_bad_commands(procs, probe):
         probe.spin(0.02)
 
     def counted():
-        d = probe.diagnostics("hpa plant")
+        d = probe.diagnostics("hpa_plant: loop")
         return (d is not None and d.get("flow_command rejected non_finite") == "10"
                 and d.get("flow_command rejected names") == "10")
 
-    assert probe.spin_until(counted, timeout=20), probe.diagnostics("hpa plant")
-    d = probe.diagnostics("hpa plant")
+    assert probe.spin_until(counted, timeout=20), probe.diagnostics("hpa_plant: loop")
+    d = probe.diagnostics("hpa_plant: loop")
     assert d.get("flow_command accepted", "0") == "0"
     assert d["state finite"] == "true"
     assert d["watchdog"] == "zero flow"  # nothing valid came: the plant holds zero flow

@@ -45,7 +45,7 @@ def run_lockstep(procs, scenario, csv_path, *overrides, guidance=False, probe=No
         probe.spin_until(lambda: plant.popen.poll() is not None, timeout=240)
         # discovery of the probe by the other nodes can take a few seconds on this machine:
         # they keep publishing /diagnostics until they are stopped
-        names = ["hpa controller", "hpa guidance"][:len(nodes)]
+        names = ["hpa_controller: loop", "hpa_guidance: loop"][:len(nodes)]
         probe.spin_until(lambda: all(probe.diagnostics(n) for n in names), timeout=20)
     assert plant.wait(timeout=240) == 0, plant.stderr()
     for p in nodes:
@@ -108,10 +108,10 @@ def test_lockstep_with_guidance_reproduces_simulate(procs, probe, tmp_path):
     run_lockstep(procs, "guide_circle", out, "scenario.sim.duration:=0.5",
                  "timing.diagnostics_period:=0.2", guidance=True, probe=probe)
     assert_identical(read_csv(out), reference("guide_circle", 0.5))
-    for name in ("hpa plant", "hpa controller", "hpa guidance"):
+    for name in ("hpa_plant: loop", "hpa_controller: loop", "hpa_guidance: loop"):
         assert probe.diagnostics(name) is not None, name
-    assert probe.diagnostics("hpa plant")["sample"] == "500/500"
-    assert int(probe.diagnostics("hpa guidance")["samples answered"]) == 500
+    assert probe.diagnostics("hpa_plant: loop")["sample"] == "500/500"
+    assert int(probe.diagnostics("hpa_guidance: loop")["samples answered"]) == 500
     spaces = {m.ns for arr in probe.msgs["markers"] for m in arr.markers}
     assert {"arm", "handle_force", "guidance_path"} <= spaces, spaces
 

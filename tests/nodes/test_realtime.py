@@ -37,7 +37,7 @@ def test_realtime_amplify_sine_is_stable(procs, probe, capsys):
     assert probe.spin_until(lambda: plant.popen.poll() is not None, timeout=120)
     assert plant.wait() == 0, plant.stderr()
     probe.spin(0.5)
-    cdiag = probe.diagnostics("hpa controller")
+    cdiag = probe.diagnostics("hpa_controller: loop")
     assert ctrl.stop() == 0
     js, pr = probe.msgs["joint_states"], probe.msgs["pressures"]
     assert len(js) > 100 and len(pr) > 100
@@ -46,7 +46,7 @@ def test_realtime_amplify_sine_is_stable(procs, probe, capsys):
         assert -0.7 < m.position[0] < 0.7 and 0.35 < m.position[1] < 0.95  # inside the stops
     for m in pr:
         assert all(P_MIN < v < P_MAX for v in m.position), list(m.position)
-    d = probe.diagnostics("hpa plant")
+    d = probe.diagnostics("hpa_plant: loop")
     assert d is not None and d["state finite"] == "true"
     assert d["sample"] == "2000/2000"
     with capsys.disabled():

@@ -1,9 +1,14 @@
 """``hpa-controller``: the virtual-coordination controller (or the baseline) as a ROS 2 node.
 
 On every state sample, i.e. once ``joint_states``, ``pressures`` and ``handle_wrench`` of
-the same stamp have arrived (the plant publishes the three together), it runs one
-``step(measurement, F_guide)`` of the core controller and publishes ``controller_state`` and
-then ``flow_command``, both stamped with the sample's stamp.
+the same stamp have arrived (paired by :class:`hpa_ros.assembler.SampleAssembler`), it runs
+the controller step of :class:`hpa_core.control_loop.ControlLoop` and publishes
+``controller_state`` and then ``flow_command``, both stamped with the sample's stamp.
+
+Lifecycle: configure loads and validates the parameters and builds the controller;
+activate starts answering samples; deactivate publishes one zero ``flow_command`` (stamped
+now) and then answers nothing until activated again (the controller restarts from the next
+sample).
 
 F_guide: in real-time mode the latest valid ``guidance_force`` (zero when none, or older
 than ``timing.max_input_age``). In lock-step with ``scenario.sim.guidance`` the controller
@@ -11,7 +16,7 @@ waits for the ``guidance_force`` stamped like the sample, which reproduces ``sim
 (guidance, then controller, in the same sample).
 
 Watchdog (real-time mode): when no state sample came for ``controller.watchdog_timeout``
-(node clock), it publishes zero flow at twice that rate and reports it on /diagnostics. In
+(wall clock), it publishes zero flow at twice that rate and reports it on /diagnostics. In
 lock-step simulated time only advances when the controller answers, so nothing can be late
 and the watchdog is off.
 
@@ -23,20 +28,14 @@ changed at runtime; they are validated by the core and applied from the next sam
 from __future__ import annotations
 
 import time
-from typing import Any
 
 from geometry_msgs.msg import WrenchStamped
+from hpa_core.control_loop import ControlLoop
 from hpa_core.setup_run import RunConfig, make_controller
-from hpa_ros.convert import (
-    controller_state,
-    flow_command,
-    labelled_values,
-    msgs_to_measurement,
-    ns_to_time,
-    time_to_ns,
-)
-from hpa_ros.diagnostics import OK, WARN, Diagnostics, LatencyMeter, RateMeter
-from hpa_ros.inputs import InputGate, joint_state_problem, labelled_problem, wrench_problem
+from hpa_ros.assembler import RESEND, STATE_TOPICS, Sample, SampleAssembler
+from hpa_ros.convert import controller_state, flow_command, ns_to_time
+from hpa_ros.diagnostics import OK, WARN, Diagnostics, InputWatch, LatencyMeter, RateMeter
+from hpa_ros.inputs import InputGate
 from hpa_ros.main import HpaNode, run_node
 from hpa_ros.parameters import NodeParameters
 from hpa_ros.sections import effective_controller_kind
@@ -46,10 +45,8 @@ from hpa_ros.topics import (
     FLOW_COMMAND,
     GUIDANCE_FORCE,
     HANDLE_WRENCH,
-    JOINT_NAMES,
     JOINT_STATES,
     NAMESPACE,
-    PRESSURE_NAMES,
     PRESSURES,
     input_qos,
 )
@@ -69,48 +66,36 @@ SECTIONS = [
 SUMMARY = ("HPA controller: the paper's virtual-coordination passivity-based controller "
            "(or the direct-force baseline) from hpa_core, on every state sample.")
 
-STATE_TOPICS = (JOINT_STATES, PRESSURES, HANDLE_WRENCH)
-PROBLEMS = {
-    JOINT_STATES: joint_state_problem,
-    PRESSURES: lambda m: labelled_problem(m, PRESSURE_NAMES, "position",
-                                          empty_ok=("velocity", "effort")),
-    HANDLE_WRENCH: wrench_problem,
-    GUIDANCE_FORCE: lambda m: labelled_problem(m, JOINT_NAMES, "effort",
-                                               empty_ok=("position", "velocity")),
-}
-MAX_PENDING = 64
-
 
 class ControllerNode(HpaNode):
     """The controller node (see the module docstring)."""
 
     def __init__(self) -> None:
         super().__init__("controller", namespace=NAMESPACE)
+
+    # ------------------------------------------------------------------ lifecycle ------
+    def configure(self) -> None:
+        """Load and validate the parameters; build the controller and the entities."""
         self.params = NodeParameters(self, SECTIONS, on_change=self._reconfigure)
         rig, sc, cp = self.params["rig"], self.params["scenario"], self.params["controller"]
         timing = self.params["timing"]
         self.kind = effective_controller_kind(self.params)
-        run = RunConfig(rig, sc, cp, {})
-        self.ctrl = make_controller(run, self.kind)
+        self.loop = ControlLoop(make_controller(RunConfig(rig, sc, cp, {}), self.kind))
         self.lockstep = timing.mode == "lockstep"
         self.in_qos = input_qos(self.lockstep)
         if self.lockstep and not self.get_parameter("use_sim_time").value:
             self.get_logger().info("lock-step: using the plant's /clock (use_sim_time)")
             self.set_parameters([Parameter("use_sim_time", value=True)])
         self.wait_guidance = self.lockstep and sc.sim.guidance
-        self.max_age_ns = int(timing.max_input_age * 1e9)
-        self.gate = InputGate(self.get_logger(), 0 if self.lockstep else self.max_age_ns)
-        self.pending: dict[int, dict[str, Any]] = {}
-        self.last_ns: int | None = None
-        self.cached: tuple[Any, ...] = ()
-        self.guide: tuple[int, tuple[float, float]] | None = None  # realtime: latest
-        self.guide_stale = 0
+        self.gate = InputGate(self.get_logger(),
+                              0 if self.lockstep else int(timing.max_input_age * 1e9))
+        self.samples = SampleAssembler(self.gate, wait_guidance=self.wait_guidance,
+                                       max_age_ns=int(timing.max_input_age * 1e9))
+        self.cached: tuple[JointState | None, JointState] | None = None
         self.F_E1_at_bound = 0  # samples with F_E1_hat on its projection bound
         self.F_E1_at_bound_reported = 0
-        self.incomplete = 0
-        self.resent = 0
-        self.last_state_ns: int | None = None
         self.tripped = False
+        self.restart = False
         self.trips = 0
         self.rate_meter = RateMeter()
         self.compute = LatencyMeter()
@@ -129,98 +114,71 @@ class ControllerNode(HpaNode):
         self.watchdog = None
         if not self.lockstep:
             self.watchdog = self.create_timer(cp.watchdog_timeout / 2.0, self._watchdog)
-        self.diag = Diagnostics(self, "hpa controller", timing.diagnostics_period, self._report)
+        watched = (*STATE_TOPICS, *((GUIDANCE_FORCE,) if sc.sim.guidance else ()))
+        self.diag = Diagnostics(self, "hpa_controller", timing.diagnostics_period, self._report,
+                                inputs=InputWatch(self.gate, lambda: watched,
+                                                  lambda: self.active and self.rate_meter.total > 0))
         self.get_logger().info(
             f"{timing.mode}: controller {self.kind!r} at {sc.sim.control_rate:g} Hz"
             f"{', waits for guidance_force' if self.wait_guidance else ''}")
 
+    def activate(self) -> None:
+        """Answer samples from now on."""
+        self.cached = None
+
+    def deactivate(self) -> None:
+        """Publish one zero flow command; answer nothing until activated."""
+        # zero flow and hold: a driver (or the plant) gets one zero command now
+        self.pub_flow.publish(flow_command(ns_to_time(self._now_ns()), 0.0, 0.0))
+        self.restart = True  # the machine may move while we are inactive: start afresh
+
+    def cleanup(self) -> None:
+        """Stop validating parameter changes."""
+        self.params.close()
+
     # ------------------------------------------------------------------ parameters -----
-    def _reconfigure(self, changed: dict[str, Any]) -> None:
-        if "controller" in changed and self.ctrl is not None:
-            self.ctrl.params = changed["controller"]
+    def _reconfigure(self, changed: dict[str, object]) -> None:
+        if "controller" in changed and self.loop.controller is not None:
+            self.loop.controller.params = changed["controller"]
 
     def _now_ns(self) -> int:
         return self.get_clock().now().nanoseconds
 
     # ------------------------------------------------------------------ inputs ----------
-    def _on_state(self, topic: str, msg: Any) -> None:
-        now = self._now_ns()
-        reason = self.gate.check(topic, msg, PROBLEMS[topic], now_ns=now)
-        ns = time_to_ns(msg.header.stamp)
-        if reason == "duplicate" and topic == JOINT_STATES and ns == self.last_ns:
-            self.resent += 1
+    def _on_state(self, topic: str, msg: JointState | WrenchStamped) -> None:
+        if not self.active:
+            self.gate.count(topic, "inactive")
+            return
+        got = self.samples.state(topic, msg, now_ns=self._now_ns())
+        if got is RESEND:
             self._publish_cached()  # lock-step resend of a sample already answered
-            return
-        if reason is not None:
-            return
-        self.last_state_ns = now
-        if self.last_ns is not None and ns <= self.last_ns:
-            self.gate.rejected[topic]["out_of_order"] += 1
-            return
-        self.pending.setdefault(ns, {})[topic] = msg
-        self._try(ns)
+        elif isinstance(got, Sample):
+            self._step(got)
 
     def _on_guidance(self, msg: JointState) -> None:
-        reason = self.gate.check(GUIDANCE_FORCE, msg, PROBLEMS[GUIDANCE_FORCE],
-                                 now_ns=self._now_ns())
-        if reason is not None:
+        if not self.active:
+            self.gate.count(GUIDANCE_FORCE, "inactive")
             return
-        ns = time_to_ns(msg.header.stamp)
-        F = labelled_values(msg, JOINT_NAMES, "effort")
-        if not self.wait_guidance:
-            self.guide = (ns, (F[0], F[1]))
-            return
-        if self.last_ns is not None and ns <= self.last_ns:
-            return
-        self.pending.setdefault(ns, {})[GUIDANCE_FORCE] = (F[0], F[1])
-        self._try(ns)
-
-    def _try(self, ns: int) -> None:
-        entry = self.pending[ns]
-        if any(t not in entry for t in STATE_TOPICS):
-            self._trim()
-            return
-        if self.wait_guidance and GUIDANCE_FORCE not in entry:
-            return
-        for old in [k for k in self.pending if k <= ns]:
-            if old != ns:
-                self.incomplete += 1
-            del self.pending[old]
-        self._step(ns, entry)
-
-    def _trim(self) -> None:
-        while len(self.pending) > MAX_PENDING:
-            del self.pending[min(self.pending)]
-            self.incomplete += 1
+        got = self.samples.guidance(msg, now_ns=self._now_ns())
+        if got is not None:
+            self._step(got)
 
     # ------------------------------------------------------------------ control ---------
-    def _guidance_force(self, ns: int, entry: dict[str, Any]) -> tuple[float, float]:
-        if self.wait_guidance:
-            return entry[GUIDANCE_FORCE]
-        if self.guide is None:
-            return (0.0, 0.0)
-        g_ns, F = self.guide
-        if self.max_age_ns > 0 and ns - g_ns > self.max_age_ns:
-            self.guide_stale += 1
-            return (0.0, 0.0)
-        return F
-
-    def _step(self, ns: int, entry: dict[str, Any]) -> None:
+    def _step(self, sample: Sample) -> None:
         t0 = time.perf_counter()
-        meas = msgs_to_measurement(entry[JOINT_STATES], entry[PRESSURES], entry[HANDLE_WRENCH])
-        F_guide = self._guidance_force(ns, entry)
-        stamp = ns_to_time(ns)
-        if self.ctrl is None:
+        stamp = ns_to_time(sample.ns)
+        if self.loop.controller is None:
             state_msg = None
             flow = flow_command(stamp, 0.0, 0.0)
         else:
-            if self.tripped:
-                # the machine moved under zero flow while no samples came: the virtual
-                # inertia, F_E1_hat and the P_d derivative filter are stale; start afresh
-                # from this sample (q_v = q, q̇_v = q̇) instead of integrating across the gap
-                self.ctrl.reset()
-            out = self.ctrl.step(meas, F_guide)
-            if any(getattr(out, "F_E1_at_bound", (0.0, 0.0))):
+            if self.tripped or self.restart:
+                # the machine moved under zero flow while no samples came (or while we were
+                # inactive): the virtual inertia, F_E1_hat and the P_d derivative filter are
+                # stale; start afresh from this sample (q_v = q, q̇_v = q̇)
+                self.loop.reset()
+                self.restart = False
+            out = self.loop.control(sample.measurement, sample.F_guide)
+            if any(out.F_E1_at_bound):
                 self.F_E1_at_bound += 1
                 if self.F_E1_at_bound == 1:
                     self.get_logger().warning(
@@ -229,7 +187,6 @@ class ControllerNode(HpaNode):
             state_msg = controller_state(stamp, out.flat())
             flow = flow_command(stamp, out.Q_theta, out.Q_x)
         self.cached = (state_msg, flow)
-        self.last_ns = ns
         self._publish_cached()
         self.compute.add(time.perf_counter() - t0)
         self.rate_meter.tick()
@@ -238,26 +195,32 @@ class ControllerNode(HpaNode):
             self.get_logger().info("state samples are back: watchdog released")
 
     def _publish_cached(self) -> None:
-        if not self.cached:
+        if self.cached is None:
             return
         state_msg, flow = self.cached
         if state_msg is not None:
             self.pub_state.publish(state_msg)
         self.pub_flow.publish(flow)
 
+    def _last_state_wall(self) -> float | None:
+        times = [self.gate.last_wall[t] for t in STATE_TOPICS if t in self.gate.last_wall]
+        return max(times) if times else None
+
     def _watchdog(self) -> None:
-        now = self._now_ns()
+        if not self.active:
+            return
         timeout = self.params["controller"].watchdog_timeout
-        if self.last_state_ns is not None and now - self.last_state_ns <= timeout * 1e9:
+        last = self._last_state_wall()
+        if last is not None and time.monotonic() - last <= timeout:
             return
         if not self.tripped:
             self.tripped = True
             self.trips += 1
-            if self.last_state_ns is not None:
+            if last is not None:
                 self.get_logger().warning(
                     f"no state sample for controller.watchdog_timeout = {timeout:g} s: "
                     "commanding zero flow")
-        self.pub_flow.publish(flow_command(ns_to_time(now), 0.0, 0.0))
+        self.pub_flow.publish(flow_command(ns_to_time(self._now_ns()), 0.0, 0.0))
 
     # ------------------------------------------------------------------ diagnostics -----
     def _report(self):
@@ -266,7 +229,9 @@ class ControllerNode(HpaNode):
         if cnt:
             self.last_compute = (mean, mx, cnt)
         level, message = OK, "running"
-        if self.tripped:
+        if not self.active:
+            message = "inactive (lifecycle): answering no samples"
+        elif self.tripped:
             level, message = WARN, "watchdog: no state samples, commanding zero flow"
         elif self.gate.n_rejected:
             level, message = WARN, f"{self.gate.n_rejected} inputs rejected"
@@ -275,6 +240,7 @@ class ControllerNode(HpaNode):
         self.F_E1_at_bound_reported = self.F_E1_at_bound
         kv = [
             ("mode", "lockstep" if self.lockstep else "realtime"),
+            ("lifecycle", self.state_label),
             ("controller", self.kind),
             ("rate achieved [Hz]", f"{rate:.1f}"),
             ("samples answered", str(self.rate_meter.total)),
@@ -282,9 +248,9 @@ class ControllerNode(HpaNode):
             ("compute max [ms]", f"{self.last_compute[1] * 1e3:.3f}"),
             ("watchdog", "tripped" if self.tripped else ("off" if self.lockstep else "ok")),
             ("watchdog trips", str(self.trips)),
-            ("incomplete samples dropped", str(self.incomplete)),
-            ("resent answers", str(self.resent)),
-            ("stale guidance ignored", str(self.guide_stale)),
+            ("incomplete samples dropped", str(self.samples.incomplete)),
+            ("resent answers", str(self.samples.resent)),
+            ("stale guidance ignored", str(self.samples.stale_guidance)),
             ("F_E1_hat at bound samples", str(self.F_E1_at_bound)),
             *self.gate.key_values(),
         ]
@@ -298,4 +264,3 @@ def main() -> int:
 
 if __name__ == "__main__":
     raise SystemExit(main())
-

@@ -1,8 +1,10 @@
 """``hpa-guidance``: passive velocity field control and obstacle avoidance as a ROS 2 node.
 
-It wraps :class:`hpa_core.guidance.Guidance`: from each state sample (joint_states,
-pressures and handle_wrench of one stamp, as the controller pairs them) and the locked
-velocity V_L of the controller's previous output (``controller_state`` keys ``V_L_0``,
+It runs the guidance step of :class:`hpa_core.control_loop.ControlLoop` around
+:class:`hpa_core.guidance.Guidance`: from each state sample (joint_states, pressures and
+handle_wrench of one stamp, paired by :class:`hpa_ros.assembler.SampleAssembler` as in the
+controller) and the locked velocity V_L of the controller's previous output, handed over to
+the loop (:meth:`ControlLoop.hand_over`) (``controller_state`` keys ``V_L_0``,
 ``V_L_1``; the measured q̇ before the first one, as in ``simulate()``) it computes F_guide
 and publishes ``guidance_force`` (stamped like the sample), ``guidance_state`` (the
 ``GuidanceOutput.flat()`` values) and, periodically, the path and obstacle markers.
@@ -16,33 +18,32 @@ Timing:
   latest V_L (the measured q̇ when the last controller_state is older than
   ``timing.max_input_age``).
 
+Lifecycle: configure loads and validates the parameters and builds the guidance; activate
+starts answering samples and publishing markers; deactivate stops answering (the controller
+then commands zero flow by its own deactivation or watchdog), and the flywheel restarts
+at the next activation.
+
 Guidance parameters (``guidance.*``) may change at runtime; the core validates them (e.g. Ē
 against the workspace) and the flywheel restarts.
 """
 
 from __future__ import annotations
 
-from typing import Any
-
 from geometry_msgs.msg import WrenchStamped
+from hpa_core.control_loop import ControlLoop
 from hpa_core.guidance import Guidance
+from hpa_core.guidance_config import GuidanceParams
 from hpa_core.setup_run import RunConfig
+from hpa_ros.assembler import RESEND, STATE_TOPICS, Sample, SampleAssembler
 from hpa_ros.convert import (
     controller_state,
     guidance_force,
     labelled_values,
-    msgs_to_measurement,
     ns_to_time,
     time_to_ns,
 )
-from hpa_ros.diagnostics import OK, WARN, Diagnostics, RateMeter, steady_clock
-from hpa_ros.inputs import (
-    InputGate,
-    controller_state_problem,
-    joint_state_problem,
-    labelled_problem,
-    wrench_problem,
-)
+from hpa_ros.diagnostics import OK, WARN, Diagnostics, InputWatch, RateMeter, steady_clock
+from hpa_ros.inputs import InputGate, controller_state_problem
 from hpa_ros.main import HpaNode, run_node
 from hpa_ros.markers import circle_markers, path_marker
 from hpa_ros.parameters import NodeParameters
@@ -57,7 +58,6 @@ from hpa_ros.topics import (
     LATCHED_QOS,
     MARKERS,
     NAMESPACE,
-    PRESSURE_NAMES,
     PRESSURES,
     input_qos,
 )
@@ -79,20 +79,12 @@ SECTIONS = [
 SUMMARY = ("HPA guidance: passive velocity field control with a virtual flywheel and "
            "obstacle avoidance (hpa_core.guidance); publishes the guidance force.")
 
-STATE_TOPICS = (JOINT_STATES, PRESSURES, HANDLE_WRENCH)
 V_L_NAMES = ("V_L_0", "V_L_1")
-PROBLEMS = {
-    JOINT_STATES: joint_state_problem,
-    PRESSURES: lambda m: labelled_problem(m, PRESSURE_NAMES, "position",
-                                          empty_ok=("velocity", "effort")),
-    HANDLE_WRENCH: wrench_problem,
-    CONTROLLER_STATE: lambda m: controller_state_problem(m, V_L_NAMES),
-}
 MAX_PENDING = 64
 PATH_POINTS = 120
 
 
-def path_points(p: Any) -> list[tuple[float, float]]:
+def path_points(p: GuidanceParams) -> list[tuple[float, float]]:
     """Points (tip X, Y) [m] of the guidance path (the field's own, smoothed), closed, for drawing."""
     from hpa_core.fields import field_from_params
 
@@ -105,10 +97,14 @@ class GuidanceNode(HpaNode):
 
     def __init__(self) -> None:
         super().__init__("guidance", namespace=NAMESPACE)
+
+    # ------------------------------------------------------------------ lifecycle ------
+    def configure(self) -> None:
+        """Load and validate the parameters; build the guidance and the entities."""
         self.params = NodeParameters(self, SECTIONS, on_change=self._reconfigure)
         sc, timing = self.params["scenario"], self.params["timing"]
         self.dt = 1.0 / sc.sim.control_rate
-        self.guidance = self._make(self.params["guidance"])
+        self.loop = ControlLoop(None, self._make(self.params["guidance"]))
         self.lockstep = timing.mode == "lockstep"
         self.in_qos = input_qos(self.lockstep)
         if self.lockstep and not self.get_parameter("use_sim_time").value:
@@ -117,14 +113,12 @@ class GuidanceNode(HpaNode):
         self.wait_v_l = self.lockstep and effective_controller_kind(self.params) != "none"
         self.max_age_ns = int(timing.max_input_age * 1e9)
         self.gate = InputGate(self.get_logger(), 0 if self.lockstep else self.max_age_ns)
-        self.pending: dict[int, dict[str, Any]] = {}
+        self.samples = SampleAssembler(self.gate)
         self.v_l: dict[int, tuple[float, float]] = {}   # controller_state stamp -> V_L
         self.latest_v_l: tuple[int, tuple[float, float]] | None = None
-        self.last_ns: int | None = None
-        self.latest_sample: tuple[int, dict[str, Any]] | None = None  # realtime
-        self.cached: tuple[Any, ...] = ()
-        self.resent = 0
-        self.incomplete = 0
+        self.last_ns: int | None = None   # the last sample answered
+        self.latest_sample: Sample | None = None
+        self.cached: tuple[int, JointState, JointState] | None = None
         self.v_l_fallback = 0
         self.rate_meter = RateMeter()
         self.pub_force = self.create_publisher(JointState, GUIDANCE_FORCE, DATA_QOS)
@@ -148,21 +142,36 @@ class GuidanceNode(HpaNode):
         if opts.marker_period > 0:
             self.marker_timer = self.create_timer(opts.marker_period, self._markers,
                                                   clock=steady_clock())
-        self.diag = Diagnostics(self, "hpa guidance", timing.diagnostics_period, self._report)
-        self._markers()
+        watched = (*STATE_TOPICS, *((CONTROLLER_STATE,) if self.wait_v_l else ()))
+        self.diag = Diagnostics(self, "hpa_guidance", timing.diagnostics_period, self._report,
+                                inputs=InputWatch(self.gate, lambda: watched,
+                                                  lambda: self.active and self.rate_meter.total > 0))
         self.get_logger().info(
             f"{timing.mode}: guidance field {self.params['guidance'].field!r}, PVFC "
             f"{self.params['guidance'].enabled_pvfc}, obstacles "
             f"{self.params['guidance'].enabled_obstacles}")
 
-    def _make(self, gp: Any) -> Guidance:
+    def activate(self) -> None:
+        """Answer samples and publish the markers from now on."""
+        self._markers()
+
+    def deactivate(self) -> None:
+        """Answer nothing; the flywheel restarts at the next activation."""
+        self.loop.reset()
+        self.latest_sample = None
+
+    def cleanup(self) -> None:
+        """Stop validating parameter changes."""
+        self.params.close()
+
+    def _make(self, gp: GuidanceParams) -> Guidance:
         run = RunConfig(self.params["rig"], self.params["scenario"], self.params["controller"],
                         {})
         return Guidance(gp, run.rig, run.controller, self.dt)
 
-    def _reconfigure(self, changed: dict[str, Any]) -> None:
+    def _reconfigure(self, changed: dict[str, object]) -> None:
         if "guidance" in changed:
-            self.guidance = self._make(changed["guidance"])  # ConfigError rejects the change
+            self.loop.guidance = self._make(changed["guidance"])  # ConfigError rejects it
             self.get_logger().info("guidance parameters changed: flywheel re-initialised")
             self.params.values["guidance"] = changed["guidance"]
             self._markers()
@@ -171,39 +180,30 @@ class GuidanceNode(HpaNode):
         return self.get_clock().now().nanoseconds
 
     # ------------------------------------------------------------------ inputs ----------
-    def _on_state(self, topic: str, msg: Any) -> None:
-        reason = self.gate.check(topic, msg, PROBLEMS[topic], now_ns=self._now_ns())
-        ns = time_to_ns(msg.header.stamp)
-        if reason == "duplicate" and topic == JOINT_STATES and ns == self.last_ns:
-            self.resent += 1
-            self._publish_cached()
+    def _on_state(self, topic: str, msg: JointState | WrenchStamped) -> None:
+        if not self.active:
+            self.gate.count(topic, "inactive")
             return
-        if reason is not None:
+        got = self.samples.state(topic, msg, now_ns=self._now_ns())
+        if got is RESEND:
+            if self.cached is not None and self.cached[0] == self.samples.last_ns:
+                self._publish_cached()
             return
-        if self.last_ns is not None and ns <= self.last_ns:
-            self.gate.rejected[topic]["out_of_order"] += 1
+        if not isinstance(got, Sample):
             return
-        entry = self.pending.setdefault(ns, {})
-        entry[topic] = msg
-        if any(t not in entry for t in STATE_TOPICS):
-            while len(self.pending) > MAX_PENDING:
-                del self.pending[min(self.pending)]
-                self.incomplete += 1
-            return
-        for old in [k for k in self.pending if k <= ns]:
-            if old != ns:
-                self.incomplete += 1
-            del self.pending[old]
         if self.lockstep:
-            self.latest_sample = (ns, entry)
+            self.latest_sample = got
             self._try_lockstep()
         elif self.timer is None:
-            self._compute(ns, entry, self._realtime_v_l(ns))
+            self._compute(got, self._realtime_v_l(got.ns))
         else:
-            self.latest_sample = (ns, entry)
+            self.latest_sample = got
 
     def _on_controller(self, msg: JointState) -> None:
-        if self.gate.check(CONTROLLER_STATE, msg, PROBLEMS[CONTROLLER_STATE],
+        if not self.active:
+            self.gate.count(CONTROLLER_STATE, "inactive")
+            return
+        if self.gate.check(CONTROLLER_STATE, msg, lambda m: controller_state_problem(m, V_L_NAMES),
                            now_ns=self._now_ns()) is not None:
             return
         ns = time_to_ns(msg.header.stamp)
@@ -220,7 +220,7 @@ class GuidanceNode(HpaNode):
     def _try_lockstep(self) -> None:
         if self.latest_sample is None:
             return
-        ns, entry = self.latest_sample
+        sample = self.latest_sample
         if self.last_ns is None or not self.wait_v_l:
             v_l = None  # the first sample (or no controller): q̇, as simulate() does
         elif self.last_ns in self.v_l:
@@ -230,7 +230,7 @@ class GuidanceNode(HpaNode):
         self.latest_sample = None
         for old in [k for k in self.v_l if k < (self.last_ns or 0)]:
             del self.v_l[old]
-        self._compute(ns, entry, v_l)
+        self._compute(sample, v_l)
 
     def _realtime_v_l(self, ns: int) -> tuple[float, float] | None:
         if self.latest_v_l is None:
@@ -242,28 +242,32 @@ class GuidanceNode(HpaNode):
         return v
 
     def _tick(self) -> None:
-        if self.latest_sample is None:
+        if self.latest_sample is None or not self.active:
             return
-        ns, entry = self.latest_sample
+        sample = self.latest_sample
         self.latest_sample = None
-        self._compute(ns, entry, self._realtime_v_l(ns))
+        self._compute(sample, self._realtime_v_l(sample.ns))
 
-    def _compute(self, ns: int, entry: dict[str, Any], v_l: tuple[float, float] | None) -> None:
-        meas = msgs_to_measurement(entry[JOINT_STATES], entry[PRESSURES], entry[HANDLE_WRENCH])
-        out = self.guidance.step(meas, v_l if v_l is not None else meas.qd)
-        stamp = ns_to_time(ns)
-        self.cached = (controller_state(stamp, out.flat()), guidance_force(stamp, out.F_guide))
-        self.last_ns = ns
+    def _compute(self, sample: Sample, v_l: tuple[float, float] | None) -> None:
+        self.loop.hand_over(v_l)  # None: the measured q̇
+        out = self.loop.guide(sample.measurement)
+        assert out is not None  # the loop has a guidance
+        stamp = ns_to_time(sample.ns)
+        self.cached = (sample.ns, controller_state(stamp, out.flat()),
+                       guidance_force(stamp, out.F_guide))
+        self.last_ns = sample.ns
         self._publish_cached()
         self.rate_meter.tick()
 
     def _publish_cached(self) -> None:
-        if self.cached:
-            self.pub_state.publish(self.cached[0])
-            self.pub_force.publish(self.cached[1])
+        if self.cached is not None:
+            self.pub_state.publish(self.cached[1])
+            self.pub_force.publish(self.cached[2])
 
     # ------------------------------------------------------------------ markers ---------
     def _markers(self) -> None:
+        if not self.active:
+            return
         gp = self.params["guidance"]
         stamp = self.get_clock().now().to_msg()
         arr = MarkerArray()
@@ -282,17 +286,21 @@ class GuidanceNode(HpaNode):
     def _report(self):
         rate = self.rate_meter.rate()
         level, message = OK, "running"
-        if self.gate.n_rejected:
+        if not self.active:
+            message = "inactive (lifecycle): answering no samples"
+        elif self.gate.n_rejected:
             level, message = WARN, f"{self.gate.n_rejected} inputs rejected"
+        g = self.loop.guidance
         kv = [
             ("mode", "lockstep" if self.lockstep else "realtime"),
+            ("lifecycle", self.state_label),
             ("rate achieved [Hz]", f"{rate:.1f}"),
             ("samples answered", str(self.rate_meter.total)),
-            ("E_bar [J]", f"{self.guidance.E_bar:.6g}"),
-            ("gamma [1/(J s)]", f"{self.guidance.gamma:.6g}"),
+            ("E_bar [J]", f"{g.E_bar:.6g}"),
+            ("gamma [1/(J s)]", f"{g.gamma:.6g}"),
             ("V_L fallback to measured velocity", str(self.v_l_fallback)),
-            ("incomplete samples dropped", str(self.incomplete)),
-            ("resent answers", str(self.resent)),
+            ("incomplete samples dropped", str(self.samples.incomplete)),
+            ("resent answers", str(self.samples.resent)),
             *self.gate.key_values(),
         ]
         return level, message, kv

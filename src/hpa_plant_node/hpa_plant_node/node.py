@@ -1,9 +1,16 @@
 """``hpa-plant``: the simulated HPA (arm, hydraulics, operator, environment) as a ROS 2 node.
 
-At every control sample k (t_k = k dt, dt = 1/scenario.sim.control_rate) the node does what
-:func:`hpa_core.simulator.simulate` does: exact measurement → seeded sensor noise → FIFO of
-``scenario.sim.sensor_delay`` samples → publish; then it integrates ``scenario.sim.substeps``
-RK4 substeps with the flow command held.
+The node drives the same :class:`hpa_core.sim_rig.SimulatedRig` as
+:func:`hpa_core.simulator.simulate` (the simulated implementation of the hardware port): at
+every control sample k (t_k = k dt, dt = 1/scenario.sim.control_rate) ``rig.read()`` gives
+the delayed, noisy sample, which is published; the flow command is ``rig.write()``-n and
+``rig.advance()`` integrates ``scenario.sim.substeps`` RK4 substeps with it held.
+
+Lifecycle: configure loads and validates the parameters and builds the rig (flow zero);
+activate enables the rig and starts (or resumes) the run; deactivate disables the rig (zero
+flow held, commands counted as ``inactive`` and not applied) and stops the loop: the
+simulated time stands still until the next activation. No flow is applied before the node
+is active.
 
 Timing (``timing.mode``):
 
@@ -16,7 +23,7 @@ Timing (``timing.mode``):
   period with the latest valid command (zero when none came within ``plant.command_timeout``:
   watchdog), then publishes the next sample stamped with the node clock.
 
-In both modes the run starts once each sensor topic has ``plant.wait_subscribers``
+In both modes the run starts (once active) when each sensor topic has ``plant.wait_subscribers``
 subscriptions and ``/hpa/flow_command`` a publisher (0: at once), so that no sample is lost
 to discovery; it gives up (exit 1) after ``plant.start_timeout``.
 After ``scenario.sim.duration`` the node stops integrating and exits 0 (``plant.exit_at_end``).
@@ -26,12 +33,10 @@ from __future__ import annotations
 
 import math
 import time
-from collections import deque
-from typing import Any
 
 from geometry_msgs.msg import WrenchStamped
-from hpa_core.plant import STATE_NAMES, Plant, PlantModel
-from hpa_core.sensors import Measurement, Sensors
+from hpa_core.plant import STATE_NAMES
+from hpa_core.sim_rig import SimulatedRig
 from hpa_ros.convert import (
     labelled,
     labelled_values,
@@ -40,7 +45,16 @@ from hpa_ros.convert import (
     sample_stamp_ns,
     time_to_ns,
 )
-from hpa_ros.diagnostics import ERROR, OK, WARN, Diagnostics, LatencyMeter, RateMeter, steady_clock
+from hpa_ros.diagnostics import (
+    ERROR,
+    OK,
+    WARN,
+    Diagnostics,
+    InputWatch,
+    LatencyMeter,
+    RateMeter,
+    steady_clock,
+)
 from hpa_ros.inputs import InputGate, labelled_problem
 from hpa_ros.main import HpaNode, run_node
 from hpa_ros.markers import arm_markers
@@ -89,25 +103,23 @@ class PlantNode(HpaNode):
 
     def __init__(self) -> None:
         super().__init__("plant", namespace=NAMESPACE)
+
+    # ------------------------------------------------------------------ lifecycle ------
+    def configure(self) -> None:
+        """Load and validate the parameters; build the rig (flow zero) and the entities."""
         self.params = NodeParameters(self, SECTIONS, on_change=self._reconfigure)
         rig, sc = self.params["rig"], self.params["scenario"]
         opts, timing = self.params["plant"], self.params["timing"]
         sim = sc.sim
         self.rate = sim.control_rate
         self.dt = 1.0 / sim.control_rate
-        self.substeps = sim.substeps
-        self.delay = sim.sensor_delay
-        self.n = int(round(sim.duration / self.dt))
         self.lockstep = timing.mode == "lockstep"
         self.in_qos = input_qos(self.lockstep)
-        self.model = PlantModel.build(rig, sc)
-        self.plant = Plant(self.model, self.model.initial_state(sc.initial),
-                           self.dt / sim.substeps)
-        self.sensors = Sensors(rig.sensors, seed=sim.seed)
-        self.fifo: deque[Measurement] = deque()
-        self.k = 0                      # index of the sample the state y is at
+        self.rig = SimulatedRig(rig, sc)
+        self.rig.open()
+        self.n = self.rig.n
         self.emitted = -1               # last sample index published
-        self.current: tuple[int, tuple[Any, ...]] | None = None  # (stamp ns, messages)
+        self.current: tuple[int, tuple[JointState, JointState, WrenchStamped]] | None = None
         self.cmd = (0.0, 0.0)           # realtime: latest valid command
         self.cmd_time_ns: int | None = None
         self.watchdog_zero = True
@@ -138,8 +150,11 @@ class PlantNode(HpaNode):
         if opts.trajectory_csv:
             self.csv = open(opts.trajectory_csv, "w", buffering=1 << 16)  # noqa: SIM115
             self.csv.write(",".join(("k", "t", *STATE_NAMES, "Q_theta_cmd", "Q_x_cmd")) + "\n")
-        self.diag = Diagnostics(self, "hpa plant", timing.diagnostics_period, self._report,
-                                stamp=self._stamp_now)
+        self.diag = Diagnostics(self, "hpa_plant", timing.diagnostics_period, self._report,
+                                stamp=self._stamp_now,
+                                inputs=InputWatch(self.gate, lambda: (FLOW_COMMAND,),
+                                                  lambda: self.active and self.started
+                                                  and not self.done))
         if self.lockstep:
             if self.get_parameter("use_sim_time").value:
                 self.get_logger().warning("use_sim_time is ignored in lock-step: the plant is "
@@ -150,18 +165,35 @@ class PlantNode(HpaNode):
         self.handshake = self.create_timer(0.02, self._poll, clock=steady_clock())
         self.get_logger().info(
             f"{timing.mode}: scenario {sc.name!r}, {self.n} samples at {self.rate:g} Hz, "
-            f"{self.substeps} substeps, sensor delay {self.delay}, seed {sim.seed}")
+            f"{sim.substeps} substeps, sensor delay {sim.sensor_delay}, seed {sim.seed}")
+
+    def activate(self) -> None:
+        """Enable the rig; start the run (peers permitting) or resume it."""
+        self.rig.enable()
+        self.start_wall = time.monotonic()
+        if self.started and self.lockstep and self.current is not None and not self.done:
+            self._publish(self.current[1])  # resume: the sample still waiting for its answer
+        if self.started and not self.lockstep and self.timer is not None:
+            self.timer.reset()
+
+    def deactivate(self) -> None:
+        """Zero flow and hold: the rig is disabled and the loop stops."""
+        self.rig.disable()
+        self.cmd, self.cmd_time_ns = (0.0, 0.0), None
+        if self.timer is not None:
+            self.timer.cancel()
+
+    def cleanup(self) -> None:
+        """Close the rig; stop validating parameter changes."""
+        self.rig.close()
+        self.params.close()
 
     # ------------------------------------------------------------------ parameters -----
-    def _reconfigure(self, changed: dict[str, Any]) -> None:
+    def _reconfigure(self, changed: dict[str, object]) -> None:
         if "rig" in changed or "scenario" in changed:
             rig = changed.get("rig", self.params["rig"])
             sc = changed.get("scenario", self.params["scenario"])
-            model = PlantModel.build(rig, sc)
-            self.model = model
-            self.plant.model = model
-            self.plant.floor = model.fluid.p_floor
-            self.sensors.params = rig.sensors
+            self.rig.rebuild(rig, sc)
         if "plant" in changed:
             mr = changed["plant"].marker_rate
             self.marker_every = max(1, int(round(self.rate / mr))) if mr > 0 else 0
@@ -169,40 +201,33 @@ class PlantNode(HpaNode):
     # ------------------------------------------------------------------ samples --------
     def _stamp_now(self):
         if self.lockstep:
-            return ns_to_time(sample_stamp_ns(self.k, self.rate))
+            return ns_to_time(sample_stamp_ns(self.rig.k, self.rate))
         return self.get_clock().now().to_msg()
 
     def _emit(self) -> None:
-        """Measure sample k, publish it (lock-step: after /clock), remember it for resends."""
-        k = self.k
-        t = k * self.dt
-        self.plant.t = t  # exact sample time, as simulate() does
-        y = self.plant.y
-        exact = self.model.exact_measurement(t, y)
-        self.fifo.append(self.sensors.measure(exact))
-        meas = self.fifo.popleft() if len(self.fifo) > self.delay else self.fifo[0]
+        """Read sample k, publish it (lock-step: after /clock), remember it for resends."""
+        rig = self.rig
+        k = rig.k
+        meas = rig.read()
         if self.lockstep:
             ns = sample_stamp_ns(k, self.rate)
         else:
             ns = self.get_clock().now().nanoseconds
         stamp = ns_to_time(ns)
-        P = meas.pressures
-        F_a = self.model.actuators.force_f(meas.q[0], P[0], P[2], P[3])
-        msgs = measurement_to_msgs(meas, stamp, F_a)
+        msgs = measurement_to_msgs(meas, stamp, rig.actuator_force(meas))
         self.current = (ns, msgs)
         self.emitted = k
         if self.lockstep:
             self.pub_clock.publish(Clock(clock=stamp))
         if self.pub_truth is not None:
-            truth = self.model.ground_truth(t, y)
+            truth = rig.truth()
             self.pub_truth.publish(labelled(stamp, (*STATE_NAMES, *truth),
-                                            (*y, *truth.values())))
+                                            (*rig.state, *truth.values())))
         self._publish(msgs)
         if self.marker_every and k % self.marker_every == 0:
-            tip = self.model.arm.tip_f(y[0], y[1])
-            self.pub_markers.publish(arm_markers(stamp, tip, exact.F_handle))
+            self.pub_markers.publish(arm_markers(stamp, rig.tip(), rig.exact().F_handle))
 
-    def _publish(self, msgs: tuple[Any, ...]) -> None:
+    def _publish(self, msgs: tuple[JointState, JointState, WrenchStamped]) -> None:
         js, pr, wr = msgs
         self.pub_js.publish(js)
         self.pub_pr.publish(pr)
@@ -215,27 +240,29 @@ class PlantNode(HpaNode):
                 self.emit_wall.pop(next(iter(self.emit_wall)))
 
     def _advance(self, Q: tuple[float, float]) -> None:
-        """Integrate [t_k, t_k+1] with the command held; log the row; k += 1."""
+        """Write the command, integrate [t_k, t_k+1] with it held, log the row; k += 1."""
+        rig = self.rig
+        rig.write(Q[0], Q[1])
+        Q = rig.command  # what is applied (zero while disabled)
         if self.csv is not None:
-            self.csv.write(",".join(map(repr, (self.k, self.k * self.dt, *self.plant.y,
-                                               Q[0], Q[1]))) + "\n")
-        self.plant.advance(Q[0], Q[1], self.substeps)
-        self.k += 1
+            self.csv.write(",".join(map(repr, (rig.k, rig.t, *rig.state, Q[0], Q[1]))) + "\n")
+        rig.advance()
         self.rate_meter.tick()
-        if self.k >= self.n:
+        if rig.done:
             self._end()
 
     def _end(self) -> None:
         self.done = True
         if self.csv is not None:
-            self.csv.write(",".join(map(repr, (self.k, self.k * self.dt, *self.plant.y)))
+            self.csv.write(",".join(map(repr, (self.rig.k, self.rig.t, *self.rig.state)))
                            + ",,\n")
             self.csv.flush()
         if self.lockstep:
-            self.pub_clock.publish(Clock(clock=ns_to_time(sample_stamp_ns(self.k, self.rate))))
-        bad = [y for y in self.plant.y if not math.isfinite(y)]
+            self.pub_clock.publish(Clock(clock=ns_to_time(sample_stamp_ns(self.rig.k,
+                                                                          self.rate))))
+        bad = [y for y in self.rig.state if not math.isfinite(y)]
         self.get_logger().info(
-            f"end of scenario after {self.k} samples ({self.k * self.dt:g} s simulated, "
+            f"end of scenario after {self.rig.k} samples ({self.rig.t:g} s simulated, "
             f"{time.monotonic() - self.t_wall0:.2f} s wall){'; NON-FINITE STATE' if bad else ''}")
         self.diag.publish()
         if self.params["plant"].exit_at_end:
@@ -253,7 +280,7 @@ class PlantNode(HpaNode):
 
     def _poll(self) -> None:
         """Start once the peers are matched; in lock-step, re-send a sample left unanswered."""
-        if self.done:
+        if self.done or not self.active:
             return
         now = time.monotonic()
         if not self.started:
@@ -280,6 +307,9 @@ class PlantNode(HpaNode):
             self._publish(self.current[1])
 
     def _on_command(self, msg: JointState) -> None:
+        if not self.active:  # no flow is applied before the node is active
+            self.gate.count(FLOW_COMMAND, "inactive")
+            return
         if self.lockstep:
             if self.done or self.current is None:
                 self.gate.rejected[FLOW_COMMAND]["unexpected"] += 1
@@ -307,9 +337,9 @@ class PlantNode(HpaNode):
 
     # ------------------------------------------------------------------ real time -------
     def _tick(self) -> None:
-        if self.done:
+        if self.done or not self.active:
             return
-        if self.emitted == self.k:  # the sample at t_k is out: integrate to t_k+1
+        if self.emitted == self.rig.k:  # the sample at t_k is out: integrate to t_k+1
             now_ns = self.get_clock().now().nanoseconds
             timeout_ns = self.params["plant"].command_timeout * 1e9
             # the command answers a sample stamped cmd_time_ns: its age is the loop latency
@@ -330,12 +360,14 @@ class PlantNode(HpaNode):
         mean, mx, cnt = self.latency.window()
         if cnt:
             self.last_latency = (mean, mx, cnt)
-        finite = all(math.isfinite(v) for v in self.plant.y)
+        finite = all(math.isfinite(v) for v in self.rig.state)
         level, message = OK, "running"
         if not finite:
             level, message = ERROR, "non-finite plant state"
         elif self.done:
             message = "scenario finished"
+        elif not self.active:
+            message = "inactive (lifecycle): zero flow, simulated time stands still"
         elif not self.started:
             level, message = WARN, "waiting for the controller (plant.wait_subscribers)"
         elif not self.lockstep and self.watchdog_zero:
@@ -344,8 +376,9 @@ class PlantNode(HpaNode):
             level, message = WARN, f"{self.gate.n_rejected} inputs rejected"
         kv = [
             ("mode", "lockstep" if self.lockstep else "realtime"),
-            ("sample", f"{self.k}/{self.n}"),
-            ("sim time [s]", f"{self.k * self.dt:.4f}"),
+            ("lifecycle", self.state_label),
+            ("sample", f"{self.rig.k}/{self.n}"),
+            ("sim time [s]", f"{self.rig.t:.4f}"),
             ("rate achieved [Hz]", f"{rate:.1f}"),
             ("rate target [Hz]", f"{self.rate:g}"),
             ("real-time factor", f"{rate / self.rate:.3f}"),
@@ -354,6 +387,7 @@ class PlantNode(HpaNode):
             ("watchdog", "zero flow" if (self.watchdog_zero and not self.lockstep) else "ok"),
             ("watchdog trips", str(self.watchdog_trips)),
             ("resends", str(self.resends)),
+            ("commands not applied (disabled)", str(self.rig.ignored_writes)),
             ("state finite", str(finite).lower()),
             *self.gate.key_values(),
         ]

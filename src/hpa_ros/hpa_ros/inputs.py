@@ -11,6 +11,7 @@ sample when its answer is late, and the receivers answer such a resend from thei
 from __future__ import annotations
 
 import math
+import time
 from collections import Counter, defaultdict
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
@@ -26,7 +27,7 @@ __all__ = ["InputGate", "labelled_problem", "joint_state_problem", "wrench_probl
 
 #: Rejection reasons, in the order they are reported.
 REASONS = ("names", "length", "non_finite", "frame", "out_of_order", "stale", "unexpected",
-           "duplicate")
+           "inactive", "duplicate")
 
 
 def _finite(values: Iterable[float]) -> bool:
@@ -113,6 +114,7 @@ class InputGate:
         self.accepted: Counter[str] = Counter()
         self.rejected: defaultdict[str, Counter[str]] = defaultdict(Counter)
         self.last_ns: dict[str, int] = {}
+        self.last_wall: dict[str, float] = {}  # time.monotonic() of the last accepted message
 
     def check(self, topic: str, msg: Any, problem: Callable[[Any], str | None],
               now_ns: int | None = None, expected_ns: int | None = None) -> str | None:
@@ -143,8 +145,13 @@ class InputGate:
                                     throttle_duration_sec=1.0)
             return reason
         self.last_ns[topic] = ns
+        self.last_wall[topic] = time.monotonic()
         self.accepted[topic] += 1
         return None
+
+    def count(self, topic: str, reason: str) -> None:
+        """Count a message rejected before its content was checked (e.g. ``inactive``)."""
+        self.rejected[topic][reason] += 1
 
     def reset_order(self) -> None:
         """Forget the last stamps (e.g. when the clock jumps back)."""

@@ -1,16 +1,32 @@
-"""Process entry point shared by every node: init, signals, spin, clean exit.
+"""Process entry point shared by every node: lifecycle, init, signals, spin, clean exit.
 
-:func:`run_node` is what each console script calls:
+Every node is a managed (lifecycle) node, :class:`HpaNode` (``rclpy.lifecycle``):
+
+* unconfigured → **configure**: declare, load and validate the parameters, build the core
+  objects, create publishers, subscriptions and timers (nothing is published yet);
+* inactive → **activate**: start publishing and accepting commands (the plant applies no
+  flow before it is active);
+* active → **deactivate**: zero flow and hold (the controller publishes one zero flow
+  command and then answers nothing; the plant stops its loop with zero flow held);
+* **cleanup** destroys what configure made; **shutdown** ends the process (exit 0).
+
+The standard services ``~/get_state``, ``~/change_state``, ... are served (``hpa-lifecycle``
+calls them). With the ``autostart`` parameter (default true) the node configures and
+activates itself at start-up; ``-p autostart:=false`` leaves it unconfigured for a
+supervisor. :func:`run_node` is what each console script calls:
 
 * ``--help`` / ``-h`` before ``--ros-args`` prints the node's parameters and exits 0;
 * ``rclpy.init(args=sys.argv)`` parses ``--ros-args`` (params files, ``-p``, remaps);
 * SIGINT and SIGTERM only set a flag (processes started with ``&`` by a non-interactive shell
   ignore SIGINT by default; installing the handler explicitly restores it), the spin loop
   then leaves and the process exits 0 without a traceback;
-* an :class:`hpa_core.params.ConfigError` while the node is built prints
-  ``hpa-<name>: invalid parameter <dotted.name>: <reason>`` on stderr and exits 2;
-* once the node exists (publishers and subscriptions created) ``hpa-<name>: ready`` is
-  printed on stdout and flushed;
+* autostart: an invalid parameter (configure fails) prints
+  ``hpa-<name>: invalid parameter <dotted.name>: <reason>`` on stderr and exits 2; once the
+  node is active ``hpa-<name>: ready`` is printed on stdout and flushed (for people: tools
+  read the lifecycle state);
+* without autostart ``hpa-<name>: unconfigured (autostart:=false)`` is printed instead, and
+  ``hpa-<name>: ready`` when a supervisor first activates it (a failed configure is logged
+  and the node stays unconfigured);
 * the node spins on an ``EventsExecutor`` always with a finite timeout (in this rclpy wheel a
   spin without a timeout busy-loops and never runs a callback).
 """
@@ -23,23 +39,117 @@ from collections.abc import Callable, Sequence
 
 import rclpy
 from hpa_core.params import ConfigError
-from rclpy.node import Node
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from .parameters import Section, help_text
 
-__all__ = ["HpaNode", "run_node"]
+__all__ = ["HpaNode", "run_node", "AUTOSTART"]
 
 SPIN_TIMEOUT = 0.1
+AUTOSTART = "autostart"
+SUCCESS = TransitionCallbackReturn.SUCCESS
+FAILURE = TransitionCallbackReturn.FAILURE
 
 
-class HpaNode(Node):
-    """A node that can ask :func:`run_node` to exit with a code (:meth:`finish`)."""
+class HpaNode(LifecycleNode):
+    """A managed node of the suite (see the module docstring).
 
-    def __init__(self, *args, **kwargs):
-        super().__init__(*args, **kwargs)
+    Subclasses implement :meth:`configure` (may raise :class:`ConfigError`),
+    :meth:`activate`, :meth:`deactivate` and :meth:`cleanup`; publishers, subscriptions and
+    timers created in :meth:`configure` are destroyed by the base class on cleanup.
+    :attr:`active` tells the callbacks whether to publish and accept commands.
+    """
+
+    def __init__(self, node_name: str, *, namespace: str | None = None) -> None:
+        super().__init__(node_name, namespace=namespace)
         self.finished: Future = Future()
+        self.active = False
+        self.configured = False
+        self.config_error: ConfigError | None = None
+        self.declare_parameter(AUTOSTART, True, ParameterDescriptor(
+            description="configure and activate at start-up (false: stay unconfigured until "
+                        "a supervisor or hpa-lifecycle drives the node)", read_only=True))
+        self._base = (set(self.publishers), set(self.subscriptions), set(self.timers))
+
+    # ------------------------------------------------------------------ hooks -----------
+    def configure(self) -> None:
+        """Load and validate parameters, build the objects and entities (raise ConfigError)."""
+
+    def activate(self) -> None:
+        """Start publishing and accepting commands."""
+
+    def deactivate(self) -> None:
+        """Zero flow and hold."""
+
+    def cleanup(self) -> None:
+        """Release what :meth:`configure` built (entities are destroyed by the base)."""
+
+    # ------------------------------------------------------------------ transitions -----
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Run :meth:`configure`; a ConfigError fails the transition (logged)."""
+        self.config_error = None
+        try:
+            self.configure()
+        except ConfigError as exc:
+            self.config_error = exc
+            self.get_logger().error(f"configure failed: invalid parameter {exc}")
+            self._destroy_entities()
+            return FAILURE
+        self.configured = True
+        self.get_logger().info("configured (inactive)")
+        return SUCCESS
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Run :meth:`activate`; the node publishes and accepts commands."""
+        self.active = True
+        self.activate()
+        self.get_logger().info("active")
+        return super().on_activate(state)
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Run :meth:`deactivate`: zero flow and hold."""
+        self.active = False
+        self.deactivate()
+        self.get_logger().info("inactive: zero flow, holding")
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Destroy what configure made."""
+        self._release()
+        return SUCCESS
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Zero flow, release everything and end the process (exit 0)."""
+        if self.active:
+            self.active = False
+            self.deactivate()
+        if self.configured:
+            self._release()
+        self.finish(0)
+        return SUCCESS
+
+    def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """An exception in a transition: inactive, back to unconfigured."""
+        self.active = False
+        return SUCCESS
+
+    def _release(self) -> None:
+        self.close()
+        self.cleanup()
+        self._destroy_entities()
+        self.configured = False
+
+    def _destroy_entities(self) -> None:
+        pubs, subs, timers = self._base
+        for t in [t for t in self.timers if t not in timers]:
+            self.destroy_timer(t)
+        for s in [s for s in self.subscriptions if s not in subs]:
+            self.destroy_subscription(s)
+        for p in [p for p in self.publishers if p not in pubs]:
+            self.destroy_publisher(p)
 
     def finish(self, code: int = 0) -> None:
         """Leave the spin loop and exit the process with ``code``."""
@@ -47,7 +157,12 @@ class HpaNode(Node):
             self.finished.set_result(int(code))
 
     def close(self) -> None:
-        """Called once before the node is destroyed (flush files, final diagnostics)."""
+        """Called before the node's entities are destroyed (flush files)."""
+
+    @property
+    def state_label(self) -> str:
+        """Current lifecycle state (``unconfigured``, ``inactive``, ``active``, ...)."""
+        return self._state_machine.current_state[1]
 
 
 def _user_args(argv: Sequence[str]) -> list[str]:
@@ -76,7 +191,7 @@ def run_node(name: str, factory: Callable[[], HpaNode], sections: Sequence[Secti
     name : str
         Short name: the ready line is ``hpa-<name>: ready``.
     factory : callable
-        Builds the node (after ``rclpy.init``); may raise ``ConfigError``.
+        Builds the (unconfigured) node after ``rclpy.init``.
     sections : sequence of Section
         For ``--help``.
     summary : str
@@ -109,23 +224,34 @@ def run_node(name: str, factory: Callable[[], HpaNode], sections: Sequence[Secti
     node: HpaNode | None = None
     code = 0
     try:
-        try:
-            node = factory()
-        except ConfigError as exc:
-            sys.stderr.write(f"hpa-{name}: invalid parameter {exc}\n")
-            sys.stderr.flush()
-            return 2
+        node = factory()
         from rclpy.experimental import EventsExecutor
 
         executor = EventsExecutor()
         executor.add_node(node)
-        sys.stdout.write(f"hpa-{name}: ready\n")
-        sys.stdout.flush()
+        ready = False
+        if node.get_parameter(AUTOSTART).value:
+            if node.trigger_configure() != SUCCESS:
+                sys.stderr.write(f"hpa-{name}: invalid parameter {node.config_error}\n")
+                sys.stderr.flush()
+                return 2
+            node.trigger_activate()
+        else:
+            sys.stdout.write(f"hpa-{name}: unconfigured (autostart:=false)\n")
+            sys.stdout.flush()
         while not stop["signal"] and not node.finished.done() and rclpy.ok():
+            if not ready and node.active:
+                ready = True
+                sys.stdout.write(f"hpa-{name}: ready\n")
+                sys.stdout.flush()
             executor.spin_until_future_complete(node.finished, timeout_sec=SPIN_TIMEOUT)
         if node.finished.done() and not stop["signal"]:
             code = int(node.finished.result())
-        node.close()
+        if node.active:
+            node.active = False
+            node.deactivate()
+        if node.configured:
+            node.close()
         executor.remove_node(node)
         if stop["signal"]:
             node.get_logger().info(f"stopped by signal {signal.Signals(stop['signal']).name}")

@@ -185,10 +185,16 @@ class NodeParameters:
             self.values[sec.key] = sec.build(section_values(node, sec))
         node.add_on_set_parameters_callback(self._on_set)
 
+    def close(self) -> None:
+        """Stop validating runtime changes (lifecycle cleanup); the parameters stay declared."""
+        self.node.remove_on_set_parameters_callback(self._on_set)
+
     def __getitem__(self, key: str) -> Any:
         return self.values[key]
 
     def _declare(self, spec: ParamSpec, read_only: bool) -> None:
+        if self.node.has_parameter(spec.name):  # configured before (lifecycle cleanup)
+            return
         try:
             self.node.declare_parameter(spec.name, _default_value(spec),
                                         descriptor_for(spec, read_only))

@@ -1,0 +1,186 @@
+"""The sample assembler: one state sample from its three sensor messages, paired by stamp.
+
+The plant (or a driver) publishes a sample as three messages with one stamp:
+``joint_states``, ``pressures`` and ``handle_wrench``. :class:`SampleAssembler` checks each
+message (:class:`hpa_ros.inputs.InputGate`: content, stamp order, age), keeps the
+incomplete samples by stamp and hands out a :class:`Sample` (the core's
+:class:`~hpa_core.sensors.Measurement` plus the guidance force to use) once all three are
+there. It is the one place that does this for the controller node, the guidance node and
+``hpa-replay-check`` (which feeds it the bag's messages in log order).
+
+Rules (``docs/interfaces.md``, input validation):
+
+* a message that fails the gate is counted and dropped; the same ``joint_states`` stamp again
+  after that sample was handed out is a lock-step **resend**: :meth:`SampleAssembler.state`
+  returns :data:`RESEND` and the caller re-publishes its cached answer;
+* a stamp not newer than the last sample handed out is ``out_of_order``;
+* when a sample completes, older incomplete ones are dropped (``incomplete``); at most
+  ``max_pending`` incomplete samples are kept;
+* guidance: with ``wait_guidance`` (lock-step with guidance) a sample is complete only with
+  the ``guidance_force`` of the same stamp, which is its ``F_guide`` (what ``simulate()``
+  does); otherwise ``F_guide`` is the latest valid guidance force, zero when none came or it
+  is older than ``max_age_ns`` relative to the sample (``stale_guidance`` counts those).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Final
+
+from geometry_msgs.msg import WrenchStamped
+from hpa_core.sensors import Measurement
+from sensor_msgs.msg import JointState
+
+from .convert import labelled_values, msgs_to_measurement, time_to_ns
+from .inputs import InputGate, joint_state_problem, labelled_problem, wrench_problem
+from .topics import GUIDANCE_FORCE, HANDLE_WRENCH, JOINT_NAMES, JOINT_STATES, PRESSURE_NAMES, PRESSURES
+
+__all__ = ["Sample", "SampleAssembler", "RESEND", "STATE_TOPICS", "PROBLEMS", "MAX_PENDING"]
+
+STATE_TOPICS: Final = (JOINT_STATES, PRESSURES, HANDLE_WRENCH)
+MAX_PENDING: Final = 64
+#: content checks of the assembler's inputs, by (relative) topic name
+PROBLEMS: Final = {
+    JOINT_STATES: joint_state_problem,
+    PRESSURES: lambda m: labelled_problem(m, PRESSURE_NAMES, "position",
+                                          empty_ok=("velocity", "effort")),
+    HANDLE_WRENCH: wrench_problem,
+    GUIDANCE_FORCE: lambda m: labelled_problem(m, JOINT_NAMES, "effort",
+                                               empty_ok=("position", "velocity")),
+}
+
+
+class _Resend:
+    def __repr__(self) -> str:
+        return "RESEND"
+
+
+#: returned by :meth:`SampleAssembler.state` for a lock-step resend of the last sample
+RESEND: Final = _Resend()
+
+Vec2 = tuple[float, float]
+SensorMsg = JointState | WrenchStamped
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One complete state sample.
+
+    Attributes
+    ----------
+    ns : int
+        Stamp [ns].
+    measurement : Measurement
+        The sensor values (``t`` = stamp [s]).
+    F_guide : tuple of 2 floats
+        Guidance force to use with it [N·m, N] (see the module docstring).
+
+    """
+
+    ns: int
+    measurement: Measurement
+    F_guide: Vec2
+
+
+class SampleAssembler:
+    """Pairs sensor messages (and guidance) by stamp (see the module docstring).
+
+    Parameters
+    ----------
+    gate : InputGate
+        Validation and counters (the node's, so that /diagnostics reports them).
+    wait_guidance : bool
+        A sample also needs the ``guidance_force`` of its stamp (lock-step with guidance).
+    max_age_ns : int
+        Otherwise: the latest guidance force is used while not older than this (0: always).
+    max_pending : int
+        Incomplete samples kept.
+
+    """
+
+    def __init__(self, gate: InputGate, *, wait_guidance: bool = False, max_age_ns: int = 0,
+                 max_pending: int = MAX_PENDING):
+        self.gate = gate
+        self.wait_guidance = wait_guidance
+        self.max_age_ns = int(max_age_ns)
+        self.max_pending = max_pending
+        self.pending: dict[int, dict[str, SensorMsg | Vec2]] = {}
+        self.last_ns: int | None = None
+        self.latest_guidance: tuple[int, Vec2] | None = None
+        self.incomplete = 0
+        self.resent = 0
+        self.stale_guidance = 0
+
+    def state(self, topic: str, msg: SensorMsg, now_ns: int | None = None
+              ) -> Sample | _Resend | None:
+        """Offer a sensor message of ``topic`` (one of :data:`STATE_TOPICS`).
+
+        Returns
+        -------
+        Sample, RESEND or None
+            The completed sample, a lock-step resend of the last one, or nothing yet.
+
+        """
+        reason = self.gate.check(topic, msg, PROBLEMS[topic], now_ns=now_ns)
+        ns = time_to_ns(msg.header.stamp)
+        if reason == "duplicate" and topic == JOINT_STATES and ns == self.last_ns:
+            self.resent += 1
+            return RESEND
+        if reason is not None:
+            return None
+        if self.last_ns is not None and ns <= self.last_ns:
+            self.gate.count(topic, "out_of_order")
+            return None
+        self.pending.setdefault(ns, {})[topic] = msg
+        return self._try(ns)
+
+    def guidance(self, msg: JointState, now_ns: int | None = None) -> Sample | None:
+        """Offer a ``guidance_force``; returns the sample it completes, if any."""
+        if self.gate.check(GUIDANCE_FORCE, msg, PROBLEMS[GUIDANCE_FORCE], now_ns=now_ns):
+            return None
+        ns = time_to_ns(msg.header.stamp)
+        F = labelled_values(msg, JOINT_NAMES, "effort")
+        if not self.wait_guidance:
+            self.latest_guidance = (ns, (F[0], F[1]))
+            return None
+        if self.last_ns is not None and ns <= self.last_ns:
+            return None
+        self.pending.setdefault(ns, {})[GUIDANCE_FORCE] = (F[0], F[1])
+        return self._try(ns)
+
+    def reset(self) -> None:
+        """Forget pending samples and the last stamp (a new run, lifecycle cleanup)."""
+        self.pending.clear()
+        self.last_ns = None
+        self.latest_guidance = None
+        self.gate.reset_order()
+
+    # ------------------------------------------------------------------ internals -------
+    def _try(self, ns: int) -> Sample | None:
+        entry = self.pending[ns]
+        if any(t not in entry for t in STATE_TOPICS):
+            while len(self.pending) > self.max_pending:
+                del self.pending[min(self.pending)]
+                self.incomplete += 1
+            return None
+        if self.wait_guidance and GUIDANCE_FORCE not in entry:
+            return None
+        for old in [k for k in self.pending if k <= ns]:
+            if old != ns:
+                self.incomplete += 1
+            del self.pending[old]
+        self.last_ns = ns
+        meas = msgs_to_measurement(entry[JOINT_STATES], entry[PRESSURES], entry[HANDLE_WRENCH])
+        return Sample(ns, meas, self._guidance_force(ns, entry))
+
+    def _guidance_force(self, ns: int, entry: dict[str, SensorMsg | Vec2]) -> Vec2:
+        if self.wait_guidance:
+            F = entry[GUIDANCE_FORCE]
+            return (F[0], F[1])  # type: ignore[index]
+        if self.latest_guidance is None:
+            return (0.0, 0.0)
+        g_ns, F = self.latest_guidance
+        if self.max_age_ns > 0 and ns - g_ns > self.max_age_ns:
+            self.stale_guidance += 1
+            return (0.0, 0.0)
+        return F
