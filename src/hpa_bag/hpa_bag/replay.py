@@ -6,13 +6,14 @@ answers are compared with the recorded ``flow_command`` and ``controller_state``
 sample (matched by header stamp) and field by field.
 
 ``--mode core`` (default)
-    The core controller (``hpa_core.setup_run.make_controller``) is stepped in-process. The
-    messages are converted with the controller node's own functions
-    (``hpa_ros.convert.msgs_to_measurement``, ``labelled_values``) and validated with its
-    input checks (``hpa_ros.inputs``); F_guide is chosen as the node chooses it (lock-step
-    with guidance: the ``guidance_force`` of the same stamp; otherwise the latest one
-    received, zero when older than ``timing.max_input_age`` or when none came). The result
-    must be **bit-exact** (default ``--tolerance 0``: every double compared bit for bit).
+    The core controller (``hpa_core.setup_run.make_controller``) is stepped in-process by
+    the controller node's own objects: the bag's messages, in log order, go through the
+    node's sample assembler (``hpa_ros.assembler.SampleAssembler``: input checks, pairing by
+    stamp, F_guide chosen as the node chooses it: lock-step with guidance the
+    ``guidance_force`` of the same stamp, otherwise the latest one received, zero when older
+    than ``timing.max_input_age`` or when none came), and each sample through the control
+    step of ``hpa_core.control_loop.ControlLoop``. The result must be **bit-exact** (default
+    ``--tolerance 0``: every double compared bit for bit).
 ``--mode ros``
     The real ``hpa-controller`` is started (same parameters, ``timing.mode:=lockstep`` so it
     answers every sample in stamp order, in a private namespace ``/hpa_replay_<pid>`` so it
@@ -58,8 +59,8 @@ from .runconfig import (
     resolve,
 )
 
-__all__ = ["ReplayInputs", "Comparison", "read_inputs", "core_replay", "ros_replay", "compare",
-           "main", "DEFAULT_ROS_TOLERANCE"]
+__all__ = ["ReplayInputs", "Comparison", "read_inputs", "assemble", "core_replay", "ros_replay",
+           "compare", "main", "DEFAULT_ROS_TOLERANCE"]
 
 #: default ``--tolerance`` of ``--mode ros`` (relative to each field's largest recorded |value|)
 DEFAULT_ROS_TOLERANCE = 1e-9
@@ -77,15 +78,14 @@ class ReplayInputs:
 
     Attributes
     ----------
+    log : list
+        ``(role, message)`` of every sensor and ``guidance_force`` message, in log order
+        (a re-sent message identical to the first one of its stamp is skipped).
     samples : dict
-        Stamp [ns] → ``{"joint_states": msg, "pressures": msg, "handle_wrench": msg}`` (the
-        first valid message of each topic with that stamp).
-    complete_log_ns : dict
-        Stamp → log time at which the sample's last sensor message was recorded.
-    guidance : list
-        ``(log_ns, stamp_ns, (F0, F1))`` of every valid ``guidance_force``, in log order.
-    guidance_by_stamp : dict
-        Stamp → F_guide (first message of that stamp).
+        Stamp [ns] → the sensor roles recorded with that stamp (``joint_states`` ...).
+    assembled : dict
+        Stamp → :class:`hpa_ros.assembler.Sample` the node's assembler made of them
+        (:func:`assemble`).
     states : dict
         Stamp → recorded ``controller_state`` as ``{name: value}``.
     flows : dict
@@ -99,10 +99,9 @@ class ReplayInputs:
 
     """
 
-    samples: dict[int, dict[str, Any]] = field(default_factory=dict)
-    complete_log_ns: dict[int, int] = field(default_factory=dict)
-    guidance: list[tuple[int, int, tuple[float, float]]] = field(default_factory=list)
-    guidance_by_stamp: dict[int, tuple[float, float]] = field(default_factory=dict)
+    log: list[tuple[str, Any]] = field(default_factory=list)
+    samples: dict[int, set[str]] = field(default_factory=dict)
+    assembled: dict[int, Any] = field(default_factory=dict)
     states: dict[int, dict[str, float]] = field(default_factory=dict)
     flows: dict[int, tuple[float, float]] = field(default_factory=dict)
     rejected: dict[str, int] = field(default_factory=dict)
@@ -110,9 +109,8 @@ class ReplayInputs:
     topics: dict[str, str] = field(default_factory=dict)
 
     def complete(self, ns: int) -> bool:
-        """Whether the three sensor messages of ``ns`` are there."""
-        entry = self.samples.get(ns, {})
-        return all(k in entry for k in SENSORS)
+        """Whether the three sensor messages of ``ns`` were recorded."""
+        return set(SENSORS) <= self.samples.get(ns, set())
 
 
 def _bits(v: float) -> bytes:
@@ -121,7 +119,7 @@ def _bits(v: float) -> bytes:
 
 def read_inputs(reader: BagReader, namespace: str = "/hpa",
                 progress: bool | None = None) -> ReplayInputs:
-    """Collect the controller's recorded inputs and outputs from a bag.
+    """Collect the controller's recorded inputs (in log order) and outputs from a bag.
 
     Parameters
     ----------
@@ -138,19 +136,9 @@ def read_inputs(reader: BagReader, namespace: str = "/hpa",
 
     """
     from hpa_ros.convert import labelled_values, time_to_ns
-    from hpa_ros.inputs import joint_state_problem, labelled_problem, wrench_problem
-    from hpa_ros.topics import JOINT_NAMES, PRESSURE_NAMES
 
     tn = topic_names(namespace)
     role = {tn[k]: k for k in (*SENSORS, "guidance_force", "controller_state", "flow_command")}
-    problems = {
-        "joint_states": joint_state_problem,
-        "pressures": lambda m: labelled_problem(m, PRESSURE_NAMES, "position",
-                                                empty_ok=("velocity", "effort")),
-        "handle_wrench": wrench_problem,
-        "guidance_force": lambda m: labelled_problem(m, JOINT_NAMES, "effort",
-                                                     empty_ok=("position", "velocity")),
-    }
     out = ReplayInputs(topics={v: k for k, v in role.items()})
     seen_raw: dict[tuple[str, int], bytes] = {}
     infos = reader.topics
@@ -167,22 +155,11 @@ def read_inputs(reader: BagReader, namespace: str = "/hpa",
                 out.duplicates_differing += 1
             continue
         seen_raw[key] = raw.data
-        if r in problems:
-            reason = problems[r](msg)
-            if reason is not None:
-                out.rejected[f"{raw.topic}: {reason}"] = out.rejected.get(
-                    f"{raw.topic}: {reason}", 0) + 1
-                del seen_raw[key]
-                continue
         if r in SENSORS:
-            entry = out.samples.setdefault(ns, {})
-            entry[r] = msg
-            if all(k in entry for k in SENSORS):
-                out.complete_log_ns[ns] = raw.log_time_ns
+            out.samples.setdefault(ns, set()).add(r)
+            out.log.append((r, msg))
         elif r == "guidance_force":
-            F = labelled_values(msg, JOINT_NAMES, "effort")
-            out.guidance.append((raw.log_time_ns, ns, (F[0], F[1])))
-            out.guidance_by_stamp.setdefault(ns, (F[0], F[1]))
+            out.log.append((r, msg))
         elif r == "controller_state":
             vals = list(msg.position)
             out.states[ns] = {n: float(vals[i]) for i, n in enumerate(msg.name) if i < len(vals)}
@@ -192,6 +169,26 @@ def read_inputs(reader: BagReader, namespace: str = "/hpa",
                 out.flows[ns] = (q[0], q[1])
     prog.finish()
     return out
+
+
+def assemble(inp: ReplayInputs, rc: ResolvedRun, mode: str) -> None:
+    """Feed the recorded inputs, in log order, to the controller node's sample assembler.
+
+    Fills ``inp.assembled`` and ``inp.rejected`` (the node's input checks).
+    """
+    from hpa_ros.assembler import Sample, SampleAssembler
+    from hpa_ros.inputs import InputGate
+
+    gate = InputGate()
+    asm = SampleAssembler(gate, wait_guidance=mode == "lockstep" and rc.run.scenario.sim.guidance,
+                          max_age_ns=int(rc.max_input_age * 1e9))
+    inp.assembled.clear()
+    for r, msg in inp.log:
+        got = asm.guidance(msg) if r == "guidance_force" else asm.state(r, msg)
+        if isinstance(got, Sample):
+            inp.assembled[got.ns] = got
+    inp.rejected = {f"{inp_topic(inp, t)}: {reason}": n for t, c in gate.rejected.items()
+                    for reason, n in c.items() if n and reason != "duplicate"}
 
 
 def sample_sequence(inp: ReplayInputs, mode: str, kind: str) -> list[int]:
@@ -205,69 +202,33 @@ def sample_sequence(inp: ReplayInputs, mode: str, kind: str) -> list[int]:
     """
     answered = sorted(set(inp.states) if kind != "none" else set(inp.flows))
     if mode == "lockstep":
-        seq = sorted(ns for ns in inp.samples if inp.complete(ns))
         last_answer = answered[-1] if answered else None
         for ns in sorted(inp.samples):
-            if not inp.complete(ns) and (last_answer is None or ns <= last_answer):
-                have = sorted(inp.samples[ns])
-                lacking = [inp_topic(inp, k) for k in SENSORS if k not in have]
-                raise ReplayError(
-                    f"inputs of the sample stamped {ns} ns are incomplete in the bag "
-                    f"(missing {', '.join(lacking)}): the controller's state cannot be "
-                    "reproduced from there on")
-        return seq
+            if ns in inp.assembled or (last_answer is not None and ns > last_answer):
+                continue
+            have = inp.samples[ns]
+            lacking = [inp_topic(inp, k) for k in SENSORS if k not in have]
+            if not lacking:
+                raise ReplayError(f"lock-step run with guidance: no valid "
+                                  f"{inp_topic(inp, 'guidance_force')} stamped {ns} ns in the bag")
+            raise ReplayError(
+                f"inputs of the sample stamped {ns} ns are incomplete in the bag "
+                f"(missing {', '.join(lacking)}): the controller's state cannot be "
+                "reproduced from there on")
+        return sorted(inp.assembled)
     if not answered:
-        return sorted(ns for ns in inp.samples if inp.complete(ns))
+        return sorted(inp.assembled)
     for ns in answered:
-        if not inp.complete(ns):
-            lacking = [inp_topic(inp, k) for k in SENSORS if k not in inp.samples.get(ns, {})]
+        if ns not in inp.assembled:
+            lacking = [inp_topic(inp, k) for k in SENSORS if k not in inp.samples.get(ns, set())]
             raise ReplayError(f"the controller answered the sample stamped {ns} ns but its "
-                              f"inputs {', '.join(lacking)} are not in the bag")
+                              f"inputs {', '.join(lacking) or '(rejected)'} are not in the bag")
     return answered
 
 
 def inp_topic(inp: ReplayInputs, role_name: str) -> str:
     """Topic name of a role (``joint_states`` → ``/hpa/joint_states``)."""
     return inp.topics.get(role_name, role_name)
-
-
-def guidance_forces(inp: ReplayInputs, seq: Sequence[int], rc: ResolvedRun, mode: str
-                    ) -> list[tuple[float, float]]:
-    """F_guide per processed sample, chosen as the controller node chooses it.
-
-    Raises
-    ------
-    ReplayError
-        Lock-step with guidance and a sample without its ``guidance_force``.
-
-    """
-    if mode == "lockstep" and rc.run.scenario.sim.guidance:
-        out = []
-        for ns in seq:
-            F = inp.guidance_by_stamp.get(ns)
-            if F is None:
-                raise ReplayError(f"lock-step run with guidance: no {inp_topic(inp, 'guidance_force')}"
-                                  f" stamped {ns} ns in the bag")
-            out.append(F)
-        return out
-    max_age_ns = int(rc.max_input_age * 1e9)
-    out = []
-    j = 0
-    latest: tuple[int, tuple[float, float]] | None = None
-    last_stamp: int | None = None
-    g = inp.guidance
-    for ns in seq:
-        arrived = inp.complete_log_ns.get(ns, ns)
-        while j < len(g) and g[j][0] <= arrived:
-            _, g_ns, F = g[j]
-            if last_stamp is None or g_ns > last_stamp:
-                latest, last_stamp = (g_ns, F), g_ns
-            j += 1
-        if latest is None or (max_age_ns > 0 and ns - latest[0] > max_age_ns):
-            out.append((0.0, 0.0))
-        else:
-            out.append(latest[1])
-    return out
 
 
 # ---------------------------------------------------------------------------- compare ------
@@ -440,7 +401,7 @@ def compare(seq: Sequence[int], replayed: Mapping[int, tuple[Mapping[str, float]
 # ---------------------------------------------------------------------------- core mode ----
 def core_replay(inp: ReplayInputs, rc: ResolvedRun, mode: str
                 ) -> tuple[list[int], dict[int, tuple[dict[str, float] | None, tuple[float, float]]]]:
-    """Step the core controller through the recorded samples.
+    """Step the core controller through the recorded samples with the node's control loop.
 
     Returns
     -------
@@ -448,22 +409,18 @@ def core_replay(inp: ReplayInputs, rc: ResolvedRun, mode: str
         ``(seq, replayed)`` for :func:`compare`.
 
     """
+    from hpa_core.control_loop import ControlLoop
     from hpa_core.setup_run import make_controller
-    from hpa_ros.convert import msgs_to_measurement
 
+    if not inp.assembled:
+        assemble(inp, rc, mode)
     seq = sample_sequence(inp, mode, rc.kind)
-    forces = guidance_forces(inp, seq, rc, mode)
-    ctrl = make_controller(rc.run, rc.kind)
+    loop = ControlLoop(make_controller(rc.run, rc.kind))
     replayed: dict[int, tuple[dict[str, float] | None, tuple[float, float]]] = {}
-    for ns, F in zip(seq, forces, strict=True):
-        entry = inp.samples[ns]
-        meas = msgs_to_measurement(entry["joint_states"], entry["pressures"],
-                                   entry["handle_wrench"])
-        if ctrl is None:
-            replayed[ns] = (None, (0.0, 0.0))
-            continue
-        out = ctrl.step(meas, F)
-        replayed[ns] = (out.flat(), (out.Q_theta, out.Q_x))
+    for ns in seq:
+        sample = inp.assembled[ns]
+        out = loop.control(sample.measurement, sample.F_guide)
+        replayed[ns] = (None if out is None else out.flat(), ControlLoop.flows(out))
     return seq, replayed
 
 
@@ -817,6 +774,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if not inp.samples:
             raise ReplayError(f"no sensor samples under {args.namespace} in {args.bag}")
         mode = args.timing_mode or rc.mode or detect_mode(sorted(inp.samples), rc.control_rate)
+        assemble(inp, rc, mode)
         if args.mode == "core":
             tol = 0.0 if args.tolerance is None else args.tolerance
             seq, replayed = core_replay(inp, rc, mode)
