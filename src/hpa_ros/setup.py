@@ -20,5 +20,8 @@ setup(
         "diagnostics, lifecycle."
     ),
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": [
+        "hpa-lifecycle = hpa_ros.lifecycle:main",
+        "hpa-suite = hpa_ros.suite:main",
+    ]},
 )

@@ -38,10 +38,8 @@ import math
 import os
 import shutil
 import struct
-import subprocess
 import sys
 import tempfile
-import threading
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -425,60 +423,10 @@ def core_replay(inp: ReplayInputs, rc: ResolvedRun, mode: str
 
 
 # ---------------------------------------------------------------------------- ROS mode -----
-def _exe(name: str, module: str) -> list[str]:
-    import shutil
+def _exe(name: str, package: str, module: str) -> list[str]:
+    from hpa_ros.supervisor import find_exe
 
-    local = Path(sys.executable).parent / name
-    if local.exists():
-        return [str(local)]
-    found = shutil.which(name)
-    if found:
-        return [found]
-    return [sys.executable, "-m", module]
-
-
-class _Child:
-    """A child process whose stdout lines are collected by a thread."""
-
-    def __init__(self, name: str, cmd: list[str], env: dict[str, str], log_dir: Path):
-        self.name = name
-        self.err_path = log_dir / f"{name}.err"
-        self._err = open(self.err_path, "wb")  # noqa: SIM115 - closed in wait()
-        self.popen = subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL,
-                                      stdout=subprocess.PIPE, stderr=self._err, text=True,
-                                      bufsize=1)
-        self.lines: list[str] = []
-        self._thread = threading.Thread(target=self._pump, daemon=True)
-        self._thread.start()
-
-    def _pump(self) -> None:
-        assert self.popen.stdout is not None
-        for line in self.popen.stdout:
-            self.lines.append(line.rstrip("\n"))
-
-    def has_line(self, prefix: str) -> bool:
-        return any(line.startswith(prefix) for line in self.lines)
-
-    def alive(self) -> bool:
-        return self.popen.poll() is None
-
-    def stderr_tail(self, n: int = 2000) -> str:
-        try:
-            return self.err_path.read_text(errors="replace")[-n:]
-        except OSError:
-            return ""
-
-    def stop(self, timeout: float = 15.0) -> int | None:
-        if self.popen.poll() is None:
-            self.popen.terminate()
-            try:
-                self.popen.wait(timeout=timeout)
-            except subprocess.TimeoutExpired:
-                self.popen.kill()
-                self.popen.wait(timeout=5)
-        self._thread.join(timeout=2)
-        self._err.close()
-        return self.popen.returncode
+    return find_exe(name, package, module)
 
 
 def ros_replay(reader: BagReader, inp: ReplayInputs, rc: ResolvedRun, mode: str, *,
@@ -549,11 +497,12 @@ def ros_replay(reader: BagReader, inp: ReplayInputs, rc: ResolvedRun, mode: str,
     play_topics = [tn[k] for k in SENSORS]
     if rc.run.scenario.sim.guidance and tn["guidance_force"] in reader.topics:
         play_topics.append(tn["guidance_force"])
-    ctrl_cmd = [*_exe("hpa-controller", "hpa_controller_node.node"), "--ros-args",
-                "--params-file", str(params), "-p", "timing.mode:=lockstep",
-                "-p", f"controller.kind:={rc.kind}", "-r", f"__ns:={private}",
-                "-r", f"/diagnostics:={private}/diagnostics"]
-    play_cmd = [*_exe("hpa-play", "hpa_bag.player"), str(reader.path), "--rate", f"{rate:g}",
+    ctrl_cmd = [*_exe("hpa-controller", "hpa_controller_node", "hpa_controller_node.node"),
+                "--ros-args", "--params-file", str(params), "-p", "timing.mode:=lockstep",
+                "-p", f"controller.kind:={rc.kind}", "-p", "autostart:=false",
+                "-r", f"__ns:={private}", "-r", f"/diagnostics:={private}/diagnostics"]
+    play_cmd = [*_exe("hpa-play", "hpa_bag", "hpa_bag.player"), str(reader.path),
+                "--rate", f"{rate:g}",
                 "--topics", *play_topics, "--wait-for-subscribers", "1", "--delay", "0.5",
                 "--wait-timeout", "30"]
     for t in play_topics:
@@ -580,7 +529,9 @@ def ros_replay(reader: BagReader, inp: ReplayInputs, rc: ResolvedRun, mode: str,
             flows.setdefault(ns, (float(vals[FLOW_NAMES[0]]), float(vals[FLOW_NAMES[1]])))
         last_rx[0] = time.monotonic()
 
-    children: list[_Child] = []
+    from hpa_ros.supervisor import Supervisor, SupervisorError
+
+    sup = Supervisor(env, work)
     node = None
     clean = False
     try:
@@ -603,16 +554,11 @@ def ros_replay(reader: BagReader, inp: ReplayInputs, rc: ResolvedRun, mode: str,
                 executor.spin_once(timeout_sec=min(0.05, max(end - time.monotonic(), 0.001)))
 
         log(f"starting hpa-controller in {private} ({where})")
-        ctrl = _Child("controller", ctrl_cmd, env, work)
-        children.append(ctrl)
-        deadline = time.monotonic() + 60.0
-        while not ctrl.has_line("hpa-controller: ready"):
-            if not ctrl.alive():
-                raise ReplayError(f"hpa-controller exited ({ctrl.popen.returncode}): "
-                                  f"{ctrl.stderr_tail()}")
-            if time.monotonic() > deadline:
-                raise ReplayError("hpa-controller not ready after 60 s")
-            spin(0.1)
+        ctrl = sup.start("controller", ctrl_cmd)
+        try:  # configure, activate, ready = lifecycle state active
+            sup.bring_up(ctrl, f"{private}/controller", timeout=60.0)
+        except SupervisorError as exc:
+            raise ReplayError(f"hpa-controller not ready ({ctrl.popen.poll()}): {exc}") from None
         # the collector's subscriptions must be matched before the first answer
         deadline = time.monotonic() + 30.0
         while (node.count_publishers(f"{private}/flow_command") < 1
@@ -622,8 +568,7 @@ def ros_replay(reader: BagReader, inp: ReplayInputs, rc: ResolvedRun, mode: str,
             spin(0.1)
         spin(0.5)
         log(f"hpa-play {reader.path} (rate {rate:g}): {' '.join(play_topics)}")
-        player = _Child("player", play_cmd, env, work)
-        children.append(player)
+        player = sup.start("player", play_cmd)
         while player.alive():
             spin(0.1)
         if player.popen.returncode != 0 or not player.has_line("hpa-play: done"):
@@ -641,8 +586,7 @@ def ros_replay(reader: BagReader, inp: ReplayInputs, rc: ResolvedRun, mode: str,
         spin(0.2)
         clean = True
     finally:
-        for child in reversed(children):
-            child.stop()
+        sup.stop_all()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown(context=ctx)

@@ -1,0 +1,219 @@
+"""The node suite runner behind ``scripts/run_suite.sh`` (console script ``hpa-suite``).
+
+::
+
+    hpa-suite SCENARIO [--mode lockstep|realtime] [--record DIR] [--domain N] [--logs DIR]
+              [--no-plant] [-- EXTRA ROS ARGS...]
+
+It starts the recorder (``--record``), the controller, the guidance (when the scenario sets
+``scenario.sim.guidance``) and the plant with :class:`hpa_ros.supervisor.Supervisor`. Every
+node is started with ``-p autostart:=false`` and brought up through its lifecycle services
+(configure, then activate; ready = state ``active``), in that order, so that the plant's
+first sample finds the controller active. The plant ends the run (lock-step: after
+``scenario.sim.duration`` simulated seconds; real time: after the duration or Ctrl-C); then
+every child is stopped in the reverse order of its start. See ``scripts/run_suite.sh`` for
+the options, the DDS domain and the log folder.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import signal
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from .supervisor import Supervisor, SupervisorError, find_exe
+
+__all__ = ["main"]
+
+ROOT = Path(__file__).resolve().parents[3]  # the source tree (for install/ lookups)
+PREFIX = "run_suite"
+
+
+class _InterruptedError(Exception):
+    """SIGINT or SIGTERM."""
+
+
+def _say(msg: str, err: bool = False) -> None:
+    stream = sys.stderr if err else sys.stdout
+    stream.write(f"{PREFIX}: {msg}\n")
+    stream.flush()
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="run_suite", add_help=True,
+                                description="Run the HPA node suite on one scenario.")
+    p.add_argument("scenario", help="name under config/scenarios/ or a YAML path")
+    p.add_argument("--mode", default="lockstep", choices=("lockstep", "realtime"))
+    p.add_argument("--record", metavar="DIR", default="")
+    p.add_argument("--domain", metavar="N", default="")
+    p.add_argument("--logs", metavar="DIR", default="")
+    p.add_argument("--no-plant", action="store_true")
+    return p
+
+
+def _run_info(scenario: str) -> tuple[bool, list[Path]]:
+    from hpa_core.config import load_tree, scenario_from_tree
+    from hpa_core.setup_run import default_files
+
+    files = default_files(scenario)
+    sc = scenario_from_tree(load_tree(files))
+    return bool(sc.sim.guidance), files
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the suite; exit status as ``scripts/run_suite.sh`` documents it."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    extra: list[str] = []
+    if "--" in argv:
+        i = argv.index("--")
+        argv, extra = argv[:i], argv[i + 1:]
+    args = _parser().parse_args(argv)
+    mode = "realtime" if args.no_plant else args.mode
+    env = dict(os.environ)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["ROS_DOMAIN_ID"] = str(args.domain or os.environ.get("ROS_DOMAIN_ID")
+                               or (os.getpid() % 230) + 1)
+    env["PYTHONUNBUFFERED"] = "1"
+    try:
+        guidance, files = _run_info(args.scenario)
+    except Exception as exc:  # noqa: BLE001 - one clear line for any configuration problem
+        _say(str(exc), err=True)
+        return 2
+    ros_args = ["--ros-args"]
+    for f in files:
+        ros_args += ["--params-file", str(f)]
+    ros_args += ["-p", f"timing.mode:={mode}", *extra]
+    managed = ["-p", "autostart:=false"]
+
+    tmp_logs = not args.logs
+    log_dir = Path(args.logs) if args.logs else Path(tempfile.mkdtemp(prefix="hpa-suite."))
+    log_dir.mkdir(parents=True, exist_ok=True)
+    note = " (temporary: removed after a clean run; --logs DIR keeps them)" if tmp_logs else ""
+    _say(f"scenario {args.scenario}, mode {mode}, ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}, "
+         f"logs in {log_dir}{note}")
+
+    def finish(code: int) -> int:
+        if tmp_logs:
+            if code == 0:
+                shutil.rmtree(log_dir, ignore_errors=True)
+            else:
+                _say(f"logs kept in {log_dir}", err=True)
+        return code
+
+    def on_signal(_signum, _frame):
+        raise _InterruptedError
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    sup = Supervisor(env, log_dir, log=_say)
+    code = 0
+    try:
+        try:
+            code = _run(sup, args, mode, guidance, ros_args, managed, log_dir)
+        except _InterruptedError:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+            _say("interrupted, stopping the nodes")
+            code = 0
+        except SupervisorError as exc:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            _say(str(exc).rstrip(), err=True)
+            code = 1
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        sup.stop_all()
+    return finish(code)
+
+
+def _run(sup: Supervisor, args: argparse.Namespace, mode: str, guidance: bool,
+         ros_args: list[str], managed: list[str], log_dir: Path) -> int:
+    recording = False
+    subs = 1  # joint_states subscriptions the plant waits for: the controller...
+    kw = {"tee": True, "new_session": True}
+    if args.record:
+        try:
+            rec = find_exe("hpa-record", "hpa_bag", roots=[ROOT])
+        except SupervisorError:
+            _say("WARNING: hpa-record not found (src/hpa_bag not installed?): not recording",
+                 err=True)
+        else:
+            rec_args = ["-o", args.record]
+            if mode == "lockstep":
+                rec_args += ["--ros-args", "-p", "use_sim_time:=true"]
+            p = sup.start("record", [*rec, *rec_args], **kw)
+            try:
+                line = p.wait_line("hpa-record: ready", timeout=60)
+            except AssertionError:
+                raise SupervisorError(f"record exited or was not ready after 60 s:\n"
+                                      f"{p.stderr_tail()}") from None
+            _say(line.split(",")[0])
+            subs += 1  # ... the recorder ...
+            recording = True
+    nodes = [("controller", "hpa_controller_node")]
+    if guidance:
+        nodes.append(("guidance", "hpa_guidance_node"))
+    for name, pkg in nodes:
+        exe = find_exe(f"hpa-{name}", pkg, roots=[ROOT])
+        p = sup.start(name, [*exe, *ros_args, *managed], **kw)
+        _bring_up(sup, p, name)
+    if guidance:
+        subs += 1  # ... and the guidance
+    if recording:
+        # Discovery can take seconds here: let the recorder subscribe to the controller's (and
+        # the guidance's) topics before sample 0 is published, so the bag holds the whole run.
+        # The plant's own topics are covered by plant.wait_subscribers.
+        want = ["/hpa/flow_command", "/hpa/controller_state"]
+        if guidance:
+            want += ["/hpa/guidance_force", "/hpa/guidance_state"]
+        rec_proc = sup.started[0]
+        for topic in want:
+            deadline = time.monotonic() + 30.0
+            while not rec_proc.has_line(f"hpa-record: subscribed {topic} "):
+                if time.monotonic() > deadline:
+                    _say(f"WARNING: the recorder has not subscribed to {topic} after 30 s",
+                         err=True)
+                    break
+                time.sleep(0.1)
+    if args.no_plant:
+        _say("no plant: waiting for a driver on /hpa/joint_states, /hpa/pressures, "
+             "/hpa/handle_wrench; Ctrl-C stops")
+        ctrl = next(p for p in sup.started if p.name == "controller")
+        rc = ctrl.wait(timeout=None)
+        _say(f"done (controller exit code {rc})")
+        return rc
+    exe = find_exe("hpa-plant", "hpa_plant_node", roots=[ROOT])
+    plant = sup.start("plant", [*exe, *ros_args, "-p", f"plant.wait_subscribers:={subs}",
+                                "-p", f"plant.wait_truth_subscribers:={int(recording)}",
+                                *managed], **kw)
+    _bring_up(sup, plant, "plant")
+    # The plant exits by itself after scenario.sim.duration (both modes); Ctrl-C stops earlier.
+    rc = plant.wait(timeout=None)
+    if rc != 0:
+        _say(f"the plant exited with code {rc}:", err=True)
+        sys.stderr.write("\n".join(plant.stderr().splitlines()[-20:]) + "\n")
+    if recording:
+        time.sleep(0.5)  # let the recorder take the last samples
+    _say(f"done (plant exit code {rc})")
+    return rc
+
+
+def _bring_up(sup: Supervisor, proc, name: str) -> None:
+    try:
+        sup.bring_up(proc, name)
+    except SupervisorError as exc:
+        if not proc.alive():
+            raise SupervisorError(f"{name} exited before it was ready:\n"
+                                  f"{proc.stderr_tail()}") from None
+        raise SupervisorError(f"{name} not ready: {exc}") from None
+    _say(f"hpa-{name}: ready (lifecycle state active)")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
