@@ -7,8 +7,8 @@ the controller step of :class:`hpa_core.control_loop.ControlLoop` and publishes
 
 Lifecycle: configure loads and validates the parameters and builds the controller;
 activate starts answering samples; deactivate publishes one zero ``flow_command`` (stamped
-now) and then answers nothing until activated again (the controller restarts from the next
-sample).
+now; real-time mode only: in lock-step the plant does not advance without an answer) and then
+answers nothing until activated again (the controller restarts from the next sample).
 
 F_guide: in real-time mode the latest valid ``guidance_force`` (zero when none, or older
 than ``timing.max_input_age``). In lock-step with ``scenario.sim.guidance`` the controller
@@ -127,9 +127,11 @@ class ControllerNode(HpaNode):
         self.cached = None
 
     def deactivate(self) -> None:
-        """Publish one zero flow command; answer nothing until activated."""
-        # zero flow and hold: a driver (or the plant) gets one zero command now
-        self.pub_flow.publish(flow_command(ns_to_time(self._now_ns()), 0.0, 0.0))
+        """Real time: publish one zero flow command; answer nothing until activated."""
+        # zero flow and hold: in real time a driver (or the plant) gets one zero command now;
+        # in lock-step the plant advances only on an answer, so simulated time just stops
+        if not self.lockstep:
+            self.pub_flow.publish(flow_command(ns_to_time(self._now_ns()), 0.0, 0.0))
         self.restart = True  # the machine may move while we are inactive: start afresh
 
     def cleanup(self) -> None:

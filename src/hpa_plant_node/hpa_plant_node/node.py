@@ -182,6 +182,8 @@ class PlantNode(HpaNode):
         self.cmd, self.cmd_time_ns = (0.0, 0.0), None
         if self.timer is not None:
             self.timer.cancel()
+        if self.csv is not None:
+            self.csv.flush()
 
     def cleanup(self) -> None:
         """Close the rig; stop validating parameter changes."""

@@ -247,10 +247,7 @@ def run_node(name: str, factory: Callable[[], HpaNode], sections: Sequence[Secti
             executor.spin_until_future_complete(node.finished, timeout_sec=SPIN_TIMEOUT)
         if node.finished.done() and not stop["signal"]:
             code = int(node.finished.result())
-        if node.active:
-            node.active = False
-            node.deactivate()
-        if node.configured:
+        if node.configured:  # a signal is not a lifecycle transition: flush, publish nothing
             node.close()
         executor.remove_node(node)
         if stop["signal"]:

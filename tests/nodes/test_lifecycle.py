@@ -1,0 +1,140 @@
+"""Lifecycle (managed) nodes: configure / activate / deactivate through the standard services.
+
+Driven with the suite's supervisor (``procs.lifecycle``, the library behind ``hpa-lifecycle``)
+on nodes started with ``-p autostart:=false``:
+
+* the plant applies no flow before it is active and none after deactivate: its trajectory
+  (``plant.trajectory_csv``, one row per integrated period with the applied command) does not
+  grow while inactive, although flow commands keep coming; while active the commands are
+  applied;
+* the controller publishes no flow command before it is active, answers samples when active,
+  and on deactivate publishes one zero flow command and then answers nothing;
+* ``hpa-lifecycle`` prints the state; shutdown ends the process with exit code 0.
+"""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+
+import pytest
+from geometry_msgs.msg import WrenchStamped
+from sensor_msgs.msg import JointState
+
+from .conftest import exe, ros_args
+
+pytestmark = pytest.mark.integration
+
+Q = 2.0e-6  # m^3/s, a small flow the probe commands
+
+
+def _rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def _spin_publishing(probe, seconds, publish):
+    import time
+
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        publish()
+        probe.spin(0.01)
+
+
+def test_plant_applies_no_flow_unless_active(procs, probe, tmp_path):
+    from hpa_ros.convert import flow_command
+
+    traj = tmp_path / "traj.csv"
+    plant = procs.start("plant", [exe("hpa-plant"), *ros_args(
+        "hold", "timing.mode:=realtime", "scenario.sim.duration:=1000.0", "autostart:=false",
+        "plant.wait_subscribers:=0", "plant.command_timeout:=1.0", "plant.ground_truth:=false",
+        f"plant.trajectory_csv:={traj}")])
+    plant.wait_line("hpa-plant: unconfigured (autostart:=false)")
+    lc = procs.lifecycle
+    lc.wait_for("plant", "unconfigured", timeout=60, alive=plant.alive)
+    pub = probe.publisher("flow_command", JointState)
+    probe.subscribe("joint_states", JointState)
+
+    def command():
+        pub.publish(flow_command(probe.now_stamp(), Q, Q))
+
+    assert lc.change("plant", "configure") == "inactive"
+    _spin_publishing(probe, 1.0, command)
+    assert _rows(traj) == [], "integrated before it was active"
+    assert probe.msgs["joint_states"] == [], "published samples while inactive"
+
+    assert lc.change("plant", "activate") == "active"
+    plant.wait_line("hpa-plant: ready", timeout=10)
+    _spin_publishing(probe, 1.5, command)
+    assert lc.change("plant", "deactivate") == "inactive"
+    active_rows = _rows(traj)  # flushed on deactivate
+    assert len(active_rows) > 100
+    applied = [float(r["Q_theta_cmd"]) for r in active_rows]
+    assert Q in applied, "the commands were not applied while active"
+    assert set(applied) <= {0.0, Q}
+
+    _spin_publishing(probe, 1.0, command)  # commands keep coming: none is applied
+    assert lc.change("plant", "activate") == "active"
+    assert lc.change("plant", "deactivate") == "inactive"
+    rows = _rows(traj)
+    assert rows[:len(active_rows)] == active_rows
+    if len(rows) > len(active_rows):  # no period was integrated while inactive: no gap in k
+        assert int(rows[len(active_rows)]["k"]) == int(active_rows[-1]["k"]) + 1
+
+    out = subprocess.run([exe("hpa-lifecycle"), "plant", "get"], env=procs.env,
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and out.stdout.strip() == "inactive", out
+    out = subprocess.run([exe("hpa-lifecycle"), "/hpa/plant", "shutdown"], env=procs.env,
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and "shutdown -> finalized" in out.stdout, out
+    assert plant.wait(timeout=30) == 0
+    assert "Traceback" not in plant.stderr()
+
+
+def test_controller_publishes_no_flow_unless_active(procs, probe):
+    from hpa_core.setup_run import load_run
+    from hpa_core.sim_rig import SimulatedRig
+    from hpa_ros.convert import measurement_to_msgs, time_to_ns
+
+    ctrl = procs.start("controller", [exe("hpa-controller"), *ros_args(
+        "hold", "timing.mode:=realtime", "autostart:=false", "controller.watchdog_timeout:=2.0")])
+    ctrl.wait_line("hpa-controller: unconfigured (autostart:=false)")
+    run = load_run("hold")
+    rig = SimulatedRig(run.rig, run.scenario)
+    meas = rig.read()
+    F_a = rig.actuator_force(meas)
+    pubs = [probe.publisher("joint_states", JointState), probe.publisher("pressures", JointState),
+            probe.publisher("handle_wrench", WrenchStamped)]
+    probe.subscribe("flow_command", JointState)
+    sent: list[int] = []
+
+    def sample():
+        stamp = probe.now_stamp()
+        for p, m in zip(pubs, measurement_to_msgs(meas, stamp, F_a), strict=True):
+            p.publish(m)
+        sent.append(time_to_ns(stamp))
+
+    lc = procs.lifecycle
+    lc.wait_for("controller", "unconfigured", timeout=60, alive=ctrl.alive)
+    assert lc.change("controller", "configure") == "inactive"
+    _spin_publishing(probe, 1.0, sample)
+    assert probe.msgs["flow_command"] == [], "flow commands before the controller was active"
+
+    assert lc.change("controller", "activate") == "active"
+    first_active = len(sent)
+    _spin_publishing(probe, 1.5, sample)
+    answers = list(probe.msgs["flow_command"])
+    assert len(answers) > 20
+    assert {time_to_ns(m.header.stamp) for m in answers} <= set(sent[first_active - 1:])
+
+    assert lc.change("controller", "deactivate") == "inactive"
+    probe.spin(0.5)
+    after = probe.msgs["flow_command"][len(answers):]
+    assert len(after) == 1 and list(after[0].position) == [0.0, 0.0], after
+    _spin_publishing(probe, 1.0, sample)  # samples keep coming: no answer
+    assert len(probe.msgs["flow_command"]) == len(answers) + 1
+
+    assert lc.change("controller", "shutdown") == "finalized"
+    assert ctrl.wait(timeout=30) == 0
+    assert "Traceback" not in ctrl.stderr()
