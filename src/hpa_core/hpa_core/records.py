@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import fields
-from typing import Any
 
 
-def flat_fields(record: Any) -> dict[str, float]:
+def flat_fields(record: object) -> dict[str, float]:
     """``name -> value`` for every field of a dataclass; pairs become ``name_0``, ``name_1``."""
     out: dict[str, float] = {}
-    for f in fields(record):
+    for f in fields(record):  # type: ignore[arg-type]  # a dataclass instance
         v = getattr(record, f.name)
         if isinstance(v, tuple):
             out[f.name + "_0"], out[f.name + "_1"] = v

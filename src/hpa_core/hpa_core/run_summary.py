@@ -35,7 +35,7 @@ def is_finite(res: SimResult) -> bool:
     return all(bool(np.all(np.isfinite(res.data[k]))) for k in (*STATE_NAMES, "Q_theta_cmd", "Q_x_cmd"))
 
 
-def run_summary(run: RunConfig, res: SimResult, kind: str) -> dict[str, Any]:
+def run_summary(run: RunConfig, res: SimResult, kind: str) -> dict[str, object]:
     """Every scalar figure of a finished run (NaN where not defined; ``json_safe`` for JSON).
 
     Parameters

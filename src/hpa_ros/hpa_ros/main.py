@@ -179,6 +179,9 @@ def _usage(name: str, summary: str, sections: Sequence[Section]) -> str:
         f"usage: hpa-{name} [--help] [--ros-args [--params-file FILE]... [-p NAME:=VALUE]... "
         f"[-r FROM:=TO]...]\n\n{summary}\n\n"
         f"Full ROS 2 install: ros2 run hpa_{name}_node hpa-{name} --ros-args ...\n\n"
+        f"Lifecycle: configure, activate, deactivate, cleanup, shutdown through the standard "
+        f"services (hpa-lifecycle {name} get|configure|...).\n  {AUTOSTART} [-] {{true, false}} "
+        f"(default True): configure and activate at start-up\n\n"
         f"Parameters (dotted ROS names; units, range, default):\n{help_text(sections)}\n")
 
 
