@@ -69,6 +69,7 @@ class HpaNode(LifecycleNode):
         self.active = False
         self.configured = False
         self.config_error: ConfigError | None = None
+        self.log_config_errors = True
         self.declare_parameter(AUTOSTART, True, ParameterDescriptor(
             description="configure and activate at start-up (false: stay unconfigured until "
                         "a supervisor or hpa-lifecycle drives the node)", read_only=True))
@@ -95,7 +96,8 @@ class HpaNode(LifecycleNode):
             self.configure()
         except ConfigError as exc:
             self.config_error = exc
-            self.get_logger().error(f"configure failed: invalid parameter {exc}")
+            if self.log_config_errors:  # run_node prints its own line at autostart
+                self.get_logger().error(f"configure failed: invalid parameter {exc}")
             self._destroy_entities()
             return FAILURE
         self.configured = True
@@ -234,7 +236,10 @@ def run_node(name: str, factory: Callable[[], HpaNode], sections: Sequence[Secti
         executor.add_node(node)
         ready = False
         if node.get_parameter(AUTOSTART).value:
-            if node.trigger_configure() != SUCCESS:
+            node.log_config_errors = False
+            ok = node.trigger_configure() == SUCCESS
+            node.log_config_errors = True
+            if not ok:
                 sys.stderr.write(f"hpa-{name}: invalid parameter {node.config_error}\n")
                 sys.stderr.flush()
                 return 2
