@@ -117,23 +117,28 @@ def test_every_readme_command_runs_from_a_fresh_clone(tmp_path):
         if c.how == "skip" or c.text == TEST_COMMAND:
             continue
         t0 = time.monotonic()
-        p = subprocess.Popen(["bash", "-c", f". scripts/env.sh && {c.text}"], cwd=clone,
-                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                             start_new_session=True)
-        try:
-            if c.how == "interrupt":
-                try:
-                    out, err = p.communicate(timeout=INTERRUPT_AFTER_S)
-                except subprocess.TimeoutExpired:
-                    os.killpg(p.pid, signal.SIGINT)
-                    out, err = p.communicate(timeout=60)
-            else:
-                out, err = p.communicate(timeout=600)
-        except subprocess.TimeoutExpired:
-            os.killpg(p.pid, signal.SIGKILL)
-            out, err = p.communicate()
-            failures.append(f"{c.text}: timed out")
-            continue
+        # output to files, not pipes: a command may leave a process in the background
+        # (``node ... &``) that keeps a pipe open long after the command itself is done
+        log = tmp_path / f"cmd{len(failures)}_{time.monotonic_ns()}"
+        with open(f"{log}.out", "w") as out_f, open(f"{log}.err", "w") as err_f:
+            p = subprocess.Popen(["bash", "-c", f". scripts/env.sh && {c.text}"], cwd=clone,
+                                 env=env, stdout=out_f, stderr=err_f, text=True,
+                                 start_new_session=True)
+            try:
+                if c.how == "interrupt":
+                    try:
+                        p.wait(timeout=INTERRUPT_AFTER_S)
+                    except subprocess.TimeoutExpired:
+                        os.killpg(p.pid, signal.SIGINT)
+                        p.wait(timeout=60)
+                else:
+                    p.wait(timeout=600)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
+                failures.append(f"{c.text}: timed out")
+                continue
+        err = open(f"{log}.err").read()
         if p.returncode != 0 or "Traceback" in err:
             failures.append(f"{c.text}: exit {p.returncode} after {time.monotonic() - t0:.0f} s\n"
                             f"{err[-1500:]}")
