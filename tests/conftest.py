@@ -7,7 +7,8 @@ import os
 import random
 
 import pytest
-from hpa_core.config import ScenarioConfig, config_dir, load_tree, rig_from_tree
+from hpa_core.config import ScenarioConfig, config_dir
+from hpa_core.loader import read
 from hpa_core.setup_run import load_run
 
 
@@ -20,7 +21,7 @@ def _own_ros_domain(monkeypatch):
 
 @pytest.fixture(scope="session")
 def rig():
-    return rig_from_tree(load_tree([config_dir() / "rig.yaml"]))
+    return read(base=read([config_dir() / "rig.yaml"]).tree).section("rig")
 
 
 def quiet(rig):

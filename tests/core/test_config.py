@@ -3,14 +3,8 @@
 import textwrap
 
 import pytest
-from hpa_core.config import (
-    RigConfig,
-    config_dir,
-    controller_from_tree,
-    load_tree,
-    rig_from_tree,
-    scenario_from_tree,
-)
+from hpa_core.config import RigConfig, config_dir
+from hpa_core.loader import read
 from hpa_core.params import ConfigError, iter_specs
 from hpa_core.setup_run import load_run
 
@@ -24,15 +18,15 @@ def shipped_files():
 
 @pytest.mark.parametrize("path", shipped_files(), ids=lambda p: p.name)
 def test_shipped_config_file_loads(path):
-    tree = load_tree([path])
+    tree = read([path]).tree
     assert tree, path
     if path.parent.name == "scenarios":
         run = load_run(path)
         assert run.scenario.name == path.stem
     if path.name == "rig.yaml":
-        rig_from_tree(tree)
+        read(base=tree).section("rig")
     if path.name == "controller.yaml":
-        controller_from_tree(tree)
+        read(base=tree).section("controller")
 
 
 def write(tmp_path, body):
@@ -42,7 +36,7 @@ def write(tmp_path, body):
 
 
 def base_tree():
-    return load_tree([config_dir() / "rig.yaml", config_dir() / "controller.yaml"])
+    return read([config_dir() / "rig.yaml", config_dir() / "controller.yaml"]).tree
 
 
 @pytest.mark.parametrize(
@@ -71,7 +65,7 @@ def test_bad_value_names_the_parameter(dotted, value, words):
     sec, key = dotted.split(".")
     tree[sec][key] = value
     with pytest.raises(ConfigError) as e:
-        rig_from_tree(tree) if sec != "controller" else controller_from_tree(tree)
+        read(base=tree).section("rig") if sec != "controller" else read(base=tree).section("controller")
     assert str(e.value).startswith(dotted), str(e.value)
     assert words in str(e.value)
 
@@ -80,11 +74,11 @@ def test_missing_and_unknown_keys():
     tree = base_tree()
     del tree["motor"]["D_m"]
     with pytest.raises(ConfigError, match=r"^motor\.D_m: missing required"):
-        rig_from_tree(tree)
+        read(base=tree).section("rig")
     tree = base_tree()
     tree["arm"]["I0"] = 1.0
     with pytest.raises(ConfigError, match=r"^arm\.I0: unknown parameter"):
-        rig_from_tree(tree)
+        read(base=tree).section("rig")
 
 
 def test_yaml_file_errors_name_the_parameter(tmp_path):
@@ -96,10 +90,10 @@ def test_yaml_file_errors_name_the_parameter(tmp_path):
                 control_rate: -5.0
     """)
     with pytest.raises(ConfigError, match=r"^scenario\.sim\.control_rate"):
-        scenario_from_tree(load_tree([p]))
+        read([p]).section("scenario")
     bad = write(tmp_path, "just: [text\n")
     with pytest.raises(ConfigError):
-        load_tree([bad])
+        read([bad])
 
 
 def test_every_parameter_has_units_and_description():
@@ -118,7 +112,7 @@ def test_ros_style_floats_parse(tmp_path):
               sim:
                 duration: 2e0
     """)
-    assert scenario_from_tree(load_tree([p])).sim.duration == 2.0
+    assert read([p]).section("scenario").sim.duration == 2.0
 
 
 def test_parameter_reference_is_current():

@@ -17,10 +17,9 @@ import math
 import numpy as np
 import pytest
 from hpa_core.arm import Arm
-from hpa_core.config import rig_from_tree, scenario_from_tree
 from hpa_core.controller import VirtualCoordinationController
 from hpa_core.guidance import Guidance
-from hpa_core.guidance_config import guidance_from_tree
+from hpa_core.loader import read
 from hpa_core.plant import PlantModel
 from hpa_core.setup_run import load_run
 from hpa_core.simulator import simulate
@@ -34,12 +33,11 @@ def tip(d):
 
 def run_tree(tree):
     """Simulate a merged parameter tree with the passive controller and the guidance."""
-    rig, sc = rig_from_tree(tree), scenario_from_tree(tree)
-    from hpa_core.config import controller_from_tree
+    rig, sc = read(base=tree).section("rig"), read(base=tree).section("scenario")
 
-    cp = controller_from_tree(tree)
+    cp = read(base=tree).section("controller")
     dt = 1.0 / sc.sim.control_rate
-    g = Guidance(guidance_from_tree(tree), rig, cp, dt)
+    g = Guidance(read(base=tree).section("guidance"), rig, cp, dt)
     res = simulate(rig, sc, VirtualCoordinationController(cp, rig, dt), g)
     return res, g, cp
 
@@ -121,7 +119,7 @@ def circle():
 def circle_metrics(run, res, t_settle=5.0):
     """Radial error and RMS velocity errors against βV̄ (the paper's Figs. 8-9)."""
     d, t = res.data, res.t
-    gp = guidance_from_tree(run.tree)
+    gp = read(base=run.tree).section("guidance")
     c, R = gp.circle.centre, gp.circle.radius
     X, Y = tip(d)
     r = np.hypot(X - c[0], Y - c[1])
@@ -237,7 +235,7 @@ def obstacle_tree(base, angle_deg, speed, duration=0.8):
     tree = copy.deepcopy(base.tree)
     for k in tree["sensors"]:
         tree["sensors"][k] = 0.0
-    (X0, Y0, r_o, *_), = guidance_from_tree(tree).obstacle_rows()
+    (X0, Y0, r_o, *_), = read(base=tree).section("guidance").obstacle_rows()
     a = math.radians(angle_deg)
     u = (math.cos(a), math.sin(a))
     start = (X0 + (r_o + START_CLEARANCE) * u[0], Y0 + (r_o + START_CLEARANCE) * u[1])
@@ -263,7 +261,7 @@ def clearance(res, g):
 def test_full_force_push_never_enters_the_obstacle(obstacle_base, angle, speed,
                                                    record_property):
     tree = obstacle_tree(obstacle_base, angle, speed)
-    op = scenario_from_tree(tree).operator
+    op = read(base=tree).section("scenario").operator
     assert op.intent == "push_toward" and op.push_force == op.force_limit
     res, g, cp = run_tree(tree)
     s = clearance(res, g)

@@ -15,9 +15,10 @@ import textwrap
 import numpy as np
 import pytest
 from hpa_core.arm import Arm
-from hpa_core.config import config_dir, load_tree
+from hpa_core.config import config_dir
 from hpa_core.fields import CircleField, EllipseField, PolylineField, field_from_params
-from hpa_core.guidance_config import GuidanceParams, guidance_from_tree
+from hpa_core.guidance_config import GuidanceParams
+from hpa_core.loader import read
 from hpa_core.obstacles import CircularObstacle, ObstacleField, obstacles_from_params
 from hpa_core.params import ConfigError, iter_specs
 from hypothesis import assume, given, settings
@@ -243,11 +244,11 @@ def test_inside_the_obstacle_stays_finite_and_pushes_out():
 # ----------------------------------------------------------------------- schema --------------
 def shipped_tree():
     c = config_dir()
-    return load_tree([c / "rig.yaml", c / "controller.yaml", c / "guidance.yaml"])
+    return read([c / "rig.yaml", c / "controller.yaml", c / "guidance.yaml"]).tree
 
 
 def test_guidance_yaml_has_the_parameters_md_values():
-    p = guidance_from_tree(shipped_tree())
+    p = read(base=shipped_tree()).section("guidance")
     assert p.circle.radius == 0.1 and p.v_t == 0.1 and p.k_r == 3.0 and p.M_F == 0.5
     assert p.circle.centre == pytest.approx((0.65 * math.cos(0.17), 0.65 * math.sin(0.17)),
                                             abs=1e-5)
@@ -281,7 +282,7 @@ def test_invalid_guidance_values_name_the_parameter(dotted, value, words):
         node = node[k]
     node[leaf] = value
     with pytest.raises(ConfigError) as ei:
-        guidance_from_tree(tree)
+        read(base=tree).section("guidance")
     assert ei.value.name == "guidance." + dotted and words in str(ei.value)
 
 
@@ -289,7 +290,7 @@ def test_missing_and_unknown_guidance_keys(tmp_path):
     tree = shipped_tree()
     del tree["guidance"]["M_F"]
     with pytest.raises(ConfigError, match="guidance.M_F: missing required parameter"):
-        guidance_from_tree(tree)
+        read(base=tree).section("guidance")
     p = tmp_path / "bad.yaml"
     p.write_text(textwrap.dedent("""\
         /**:
@@ -297,14 +298,15 @@ def test_missing_and_unknown_guidance_keys(tmp_path):
             guidance:
               flywheel_mass: 1.0
         """))
-    tree = load_tree([config_dir() / "guidance.yaml", p])
-    with pytest.raises(ConfigError, match="guidance.flywheel_mass: unknown parameter"):
-        guidance_from_tree(tree)
+    # the loader stops on the unknown name, naming the file it is in
+    with pytest.raises(ConfigError, match="guidance.flywheel_mass: unknown parameter") as e:
+        read([config_dir() / "guidance.yaml", p])
+    assert str(e.value).endswith(f"(from {p})")
 
 
 @pytest.mark.parametrize("kind", ["circle", "ellipse", "polyline"])
 def test_field_from_params(kind):
-    p = dc.replace(guidance_from_tree(shipped_tree()), field=kind)
+    p = dc.replace(read(base=shipped_tree()).section("guidance"), field=kind)
     f = field_from_params(p)
     assert type(f).__name__.lower().startswith(kind)
     assert np.all(np.isfinite(f.V(np.array([0.1, 0.7]))))

@@ -17,7 +17,7 @@ import math
 import numpy as np
 import pytest
 from hpa_core.arm import inv2, mv2
-from hpa_core.config import config_dir, controller_from_tree, load_tree, rig_from_tree
+from hpa_core.config import config_dir
 from hpa_core.fields import CircleField
 from hpa_core.guidance import (
     PVFC,
@@ -27,7 +27,7 @@ from hpa_core.guidance import (
     omega_matrix,
     pvfc_torque,
 )
-from hpa_core.guidance_config import guidance_from_tree
+from hpa_core.loader import read
 from hpa_core.obstacles import CircularObstacle, ObstacleField
 from hpa_core.params import ConfigError
 from hpa_core.sensors import Measurement
@@ -40,8 +40,8 @@ DT = 1e-3
 @pytest.fixture(scope="module")
 def setup():
     c = config_dir()
-    tree = load_tree([c / "rig.yaml", c / "controller.yaml", c / "guidance.yaml"])
-    rig, cp, gp = rig_from_tree(tree), controller_from_tree(tree), guidance_from_tree(tree)
+    params = read([c / "rig.yaml", c / "controller.yaml", c / "guidance.yaml"])
+    rig, cp, gp = (params.section(k) for k in ("rig", "controller", "guidance"))
     return rig, cp, gp, Guidance(gp, rig, cp, DT)
 
 

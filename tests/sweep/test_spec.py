@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hpa_core.config import config_dir
-from hpa_core.setup_run import load_run, run_from_tree
+from hpa_core.loader import load
+from hpa_core.setup_run import load_run
 from hpa_sweep.spec import load_sweep
 
 from .conftest import SMALL, write_sweep
@@ -17,7 +18,7 @@ def test_small_sweep_points(amplify_run):
     assert len({p.id for p in s.points}) == 8
     tau0 = amplify_run.rig.transformer.tau
     for p in s.points:
-        run = run_from_tree(p.tree)
+        run = load(base=p.tree)
         assert run.controller.rho == p.axes["controller.rho"]
         assert run.rig.transformer.tau == pytest.approx(tau0 * p.axes["transformer.tau:scale"], rel=1e-12)
         assert run.scenario.sim.duration == 0.5 and run.scenario.sim.seed == 1
@@ -41,7 +42,7 @@ def test_grid_lhs_elements_cases_and_seeds(tmp_path):
     assert len(s.points) == 2 * 3 * 2 * 2 * 5
     base = load_run("amplify_sine")
     for p in s.points:
-        run = run_from_tree(p.tree)
+        run = load(base=p.tree)
         assert run.controller.M_v == (*base.controller.M_v[:3], p.axes["controller.M_v[3]"])  # one element
         assert run.controller.model_error.flow_gain == p.axes["controller.model_error.flow_gain"]
         assert run.rig.valve.omega_n == p.axes["valve.omega_n"]
@@ -97,7 +98,7 @@ def test_scale_axis_moves_linked_parameters(tmp_path, amplify_run):
     tau = amplify_run.rig.transformer.tau
     for p in load_sweep(f).points:
         k = p.axes["transformer.tau:scale"]
-        run = run_from_tree(p.tree)
+        run = load(base=p.tree)
         assert run.rig.transformer.tau == pytest.approx(k * tau)
         assert run.controller.model_error.transformer_lag == pytest.approx(1 / k)
         assert controller_model(run.rig, run.controller.model_error).transformer.tau == pytest.approx(tau)

@@ -414,7 +414,7 @@ def core_replay(inp: ReplayInputs, rc: ResolvedRun, mode: str
     if not inp.assembled:
         assemble(inp, rc, mode)
     seq = sample_sequence(inp, mode, rc.kind)
-    loop = ControlLoop(make_controller(rc.run, rc.kind))
+    loop = ControlLoop(make_controller(rc.run))
     replayed: dict[int, tuple[dict[str, float] | None, tuple[float, float]]] = {}
     for ns in seq:
         sample = inp.assembled[ns]

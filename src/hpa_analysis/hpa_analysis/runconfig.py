@@ -15,6 +15,10 @@ run. :func:`resolve` assembles them, in this order (later steps override earlier
    ``-p scenario.sim.duration:=2.0`` the run was started with, or a deliberately perturbed
    gain.
 
+All three go through the core's loader (:func:`hpa_core.loader.read`), as in every tool: an
+unknown name or a value of the wrong type stops with a :class:`ConfigError` naming it and its
+file (or ``-p``).
+
 ``timing.mode`` comes from the parameters; when they do not say it, it is detected from the
 stamps (lock-step stamps are exactly ``round(k / control_rate · 1e9)`` ns from 0).
 """
@@ -27,20 +31,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hpa_core.config import (
-    controller_from_tree,
-    deep_merge,
-    parse_yaml,
-    read_ros_params,
-    rig_from_tree,
-    scenario_from_tree,
-)
+from hpa_core.config import deep_merge
 from hpa_core.params import ConfigError
-from hpa_core.setup_run import RunConfig, controller_kind, default_files
+from hpa_core.setup_run import RunConfig, default_files
+
+from hpa_core import loader
 
 from .node_params import bag_parameters
 
-__all__ = ["ResolvedRun", "resolve", "parse_override", "controller_params_yaml"]
+__all__ = ["ResolvedRun", "resolve", "controller_params_yaml"]
 PLANT, CONTROLLER, GUIDANCE = "plant", "controller", "guidance"
 
 
@@ -51,14 +50,10 @@ class ResolvedRun:
     Attributes
     ----------
     run : hpa_core.setup_run.RunConfig
-        Rig (the controller's model), scenario, controller gains, merged tree.
-    kind : str
-        Effective controller kind (``passive``, ``baseline`` or ``none``).
+        Rig (the controller's model), scenario, controller gains, guidance, merged tree.
     mode : str or None
         ``lockstep`` / ``realtime`` when the parameters say it, else None (see
         :func:`detect_mode`).
-    guidance : object or None
-        ``GuidanceParams`` when a valid ``guidance`` section exists.
     source : str
         Human-readable origin of the configuration.
     tree : dict
@@ -69,12 +64,20 @@ class ResolvedRun:
     """
 
     run: RunConfig
-    kind: str
     mode: str | None
-    guidance: Any
     source: str
     tree: dict[str, Any]
     notes: list[str] = field(default_factory=list)
+
+    @property
+    def kind(self) -> str:
+        """Effective controller kind (``passive``, ``baseline`` or ``none``)."""
+        return self.run.kind
+
+    @property
+    def guidance(self) -> Any:
+        """``GuidanceParams`` when the run has a ``guidance`` section, else None."""
+        return self.run.guidance
 
     @property
     def control_rate(self) -> float:
@@ -85,32 +88,6 @@ class ResolvedRun:
     def max_input_age(self) -> float:
         """``timing.max_input_age`` [s] (the node default 0.5 when not recorded)."""
         return float((self.tree.get("timing") or {}).get("max_input_age", 0.5))
-
-
-def parse_override(text: str) -> tuple[str, Any]:
-    """Parse ``name:=value`` (value as ROS YAML: ``7.5``, ``[1, 2]``, ``true``).
-
-    Raises
-    ------
-    ValueError
-        Without ``:=``.
-
-    """
-    name, sep, value = text.partition(":=")
-    if not sep or not name.strip():
-        raise ValueError(f"invalid override {text!r}, expected name:=value")
-    return name.strip(), parse_yaml(value)
-
-
-def _set_dotted(tree: dict[str, Any], name: str, value: Any) -> None:
-    node = tree
-    parts = name.split(".")
-    for p in parts[:-1]:
-        nxt = node.get(p)
-        if not isinstance(nxt, dict):
-            nxt = node[p] = {}
-        node = nxt
-    node[parts[-1]] = value
 
 
 def _find(recorded: Mapping[str, Any], short: str) -> Mapping[str, Any] | None:
@@ -191,43 +168,31 @@ def resolve(bag: Any = None, *, scenario: str | Path | None = None,
     """
     notes: list[str] = []
     recorded = bag_parameters(bag) if (bag is not None and use_bag_parameters) else {}
+    base: dict[str, Any] = {}
+    base_source = None
+    files: list[str | Path] = []
     if scenario is not None:
-        files = default_files(scenario)
-        tree: dict[str, Any] = {}
-        for f in files:
-            deep_merge(tree, read_ros_params(f))
+        files = list(default_files(scenario))
         source = "scenario files " + " ".join(str(f) for f in files)
         if recorded:
             notes.append("--scenario given: the parameters recorded in the bag are ignored")
     elif recorded:
-        tree = _recorded_tree(recorded)
+        base = _recorded_tree(recorded)
+        base_source = "the parameters recorded in the bag"
         source = "parameters recorded in the bag (" + ", ".join(sorted(recorded)) + ")"
     else:
         raise ConfigError("scenario", _no_parameters_reason(bag))
+    pairs = [loader.parse_override(text) for text in overrides]
+    params = loader.read([*files, *params_files], pairs, base=base, base_source=base_source)
     for f in params_files:
-        deep_merge(tree, read_ros_params(f))
         source += f" + {f}"
-    for text in overrides:
-        name, value = parse_override(text)
-        _set_dotted(tree, name, value)
+    for name, value in pairs:
         source += f" + {name}:={value!r}"
-    core = copy.deepcopy(tree)
-    run = RunConfig(rig_from_tree(core), scenario_from_tree(core), controller_from_tree(core), core)
-    kind = controller_kind(run.controller, run.scenario)
-    mode = (tree.get("timing") or {}).get("mode")
-    guidance = None
-    if "guidance" in core:
-        try:
-            from hpa_core.guidance_config import guidance_from_tree
-
-            guidance = guidance_from_tree(core)
-        except ConfigError as exc:
-            if run.scenario.sim.guidance:
-                raise
-            notes.append(f"guidance parameters ignored: {exc}")
-    elif run.scenario.sim.guidance:
+    run = params.run()
+    if run.scenario.sim.guidance and run.guidance is None:
         notes.append("scenario.sim.guidance is true but no guidance.* parameters are known")
-    return ResolvedRun(run, kind, mode, guidance, source, tree, notes)
+    tree = params.tree
+    return ResolvedRun(run, (tree.get("timing") or {}).get("mode"), source, tree, notes)
 
 
 def _drop_empty(tree: Mapping[str, Any]) -> dict[str, Any]:

@@ -53,7 +53,7 @@ def _scenario_file(config: str, scenario: str) -> str:
 
 
 def _suite(context, *args, **kwargs):  # noqa: ARG001 - OpaqueFunction's signature
-    from hpa_core.config import load_tree, scenario_from_tree
+    from hpa_core.loader import read
 
     scenario = LaunchConfiguration("scenario").perform(context)
     mode = LaunchConfiguration("mode").perform(context)
@@ -68,7 +68,7 @@ def _suite(context, *args, **kwargs):  # noqa: ARG001 - OpaqueFunction's signatu
     if extra:
         files.append(os.path.abspath(extra))
     # the same decision as run_suite.sh: the core reads scenario.sim.guidance from the files
-    guidance = scenario_from_tree(load_tree(files)).sim.guidance
+    guidance = read(files).section("scenario").sim.guidance
     lockstep = mode == "lockstep"
     parameters = [*files, {"timing.mode": mode}]
     with open(os.path.join(get_package_share_directory("hpa_description"), URDF_FILE)) as f:

@@ -38,7 +38,6 @@ from hpa_ros.diagnostics import OK, WARN, Diagnostics, InputWatch, LatencyMeter,
 from hpa_ros.inputs import InputGate
 from hpa_ros.main import HpaNode, run_node
 from hpa_ros.parameters import NodeParameters
-from hpa_ros.sections import effective_controller_kind
 from hpa_ros.topics import (
     CONTROLLER_STATE,
     DATA_QOS,
@@ -58,8 +57,8 @@ from hpa_ros import sections
 SECTIONS = [
     sections.rig(read_only=True),       # the controller's model of the rig
     sections.scenario(read_only=True),  # control rate, sim.controller, sim.guidance
-    sections.controller(read_only=lambda n: n in ("controller.watchdog_timeout",
-                                                  "controller.kind")),
+    sections.controller(read_only=lambda n: n == "controller.kind"),
+    sections.controller_node(),
     sections.timing(),
 ]
 
@@ -79,8 +78,9 @@ class ControllerNode(HpaNode):
         self.params = NodeParameters(self, SECTIONS, on_change=self._reconfigure)
         rig, sc, cp = self.params["rig"], self.params["scenario"], self.params["controller"]
         timing = self.params["timing"]
-        self.kind = effective_controller_kind(self.params)
-        self.loop = ControlLoop(make_controller(RunConfig(rig, sc, cp, {}), self.kind))
+        run = RunConfig(rig, sc, cp)
+        self.kind = run.kind
+        self.loop = ControlLoop(make_controller(run))
         self.lockstep = timing.mode == "lockstep"
         self.in_qos = input_qos(self.lockstep)
         if self.lockstep and not self.get_parameter("use_sim_time").value:
@@ -113,7 +113,8 @@ class ControllerNode(HpaNode):
         ]
         self.watchdog = None
         if not self.lockstep:
-            self.watchdog = self.create_timer(cp.watchdog_timeout / 2.0, self._watchdog)
+            self.watchdog = self.create_timer(
+                self.params["controller_node"].watchdog_timeout / 2.0, self._watchdog)
         watched = (*STATE_TOPICS, *((GUIDANCE_FORCE,) if sc.sim.guidance else ()))
         self.diag = Diagnostics(self, "hpa_controller", timing.diagnostics_period, self._report,
                                 inputs=InputWatch(self.gate, lambda: watched,
@@ -211,7 +212,7 @@ class ControllerNode(HpaNode):
     def _watchdog(self) -> None:
         if not self.active:
             return
-        timeout = self.params["controller"].watchdog_timeout
+        timeout = self.params["controller_node"].watchdog_timeout
         last = self._last_state_wall()
         if last is not None and time.monotonic() - last <= timeout:
             return

@@ -10,10 +10,11 @@ import time
 import numpy as np
 
 from .analysis import json_safe
+from .loader import load
 from .params import ConfigError
 from .progress import progress_bar
 from .run_summary import guidance_geometry, run_summary
-from .setup_run import controller_kind, load_run, make_controller, make_guidance
+from .setup_run import default_files, make_controller, make_guidance
 from .simulator import simulate
 
 DEFAULT_PLOT_DIR = "runs/figures"
@@ -36,8 +37,11 @@ def sim_main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     a = ap.parse_args(argv)
     try:
-        run = load_run(a.scenario, a.params_file)
-        ctrl = make_controller(run, a.controller)
+        # --controller is the override controller.kind:=KIND
+        run = load([*default_files(a.scenario), *a.params_file],
+                   {"controller.kind": a.controller} if a.controller else {},
+                   override_source="--controller")
+        ctrl = make_controller(run)
         guide = make_guidance(run)
     except (ConfigError, FileNotFoundError) as exc:
         print(f"hpa-sim: {exc}", file=sys.stderr)
@@ -52,8 +56,7 @@ def sim_main(argv: list[str] | None = None) -> int:
     wall = time.perf_counter() - t0
     bar.update(n - bar.n)
     bar.close()
-    kind = a.controller or controller_kind(run.controller, run.scenario)
-    out: dict[str, object] = run_summary(run, res, kind)
+    out: dict[str, object] = run_summary(run, res, run.kind)
     out.update({"wall_time_s": round(wall, 3),
                 "real_time_factor": round(float(res.t[-1] + res.meta["dt"]) / wall, 2)})
     circle, obstacles = guidance_geometry(run)

@@ -2,7 +2,9 @@
 
 All values are SI. Files are ROS 2 parameter YAML (``/**: ros__parameters: {...}``) so the
 same file feeds the offline simulator and ``--ros-args --params-file`` of the nodes. Several
-files are merged in order (later keys win), then validated by :func:`hpa_core.params.build`.
+files are merged in order (later keys win) and validated by :mod:`hpa_core.loader`, the one
+path every tool and node loads its configuration through. Settings of the ROS nodes only
+(watchdogs, timing) are not here but in ``hpa_ros.schema``.
 Pressures are gauge pressures [Pa] throughout.
 """
 
@@ -10,14 +12,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from .params import ConfigError, build, param
+from .params import ConfigError, param
 
 INF = math.inf
 
@@ -348,28 +350,6 @@ def parse_yaml(text: str) -> Any:
     return yaml.load(text, Loader=_Loader)  # noqa: S506 - SafeLoader subclass
 
 
-def read_ros_params(path: str | Path) -> dict[str, Any]:
-    """Read a ROS 2 parameter YAML file and merge the ``ros__parameters`` of every node section.
-
-    ``/**`` comes first, then named sections in file order.
-    """
-    path = Path(path)
-    try:
-        doc = parse_yaml(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(str(path), f"not valid YAML: {exc}") from exc
-    if not isinstance(doc, Mapping):
-        raise ConfigError(str(path), "expected a mapping of node names to ros__parameters")
-    merged: dict[str, Any] = {}
-    keys = sorted(doc, key=lambda k: k != "/**")
-    for key in keys:
-        section = doc[key]
-        if not isinstance(section, Mapping) or "ros__parameters" not in section:
-            raise ConfigError(f"{path}:{key}", "expected a 'ros__parameters' mapping")
-        deep_merge(merged, section["ros__parameters"])
-    return merged
-
-
 def deep_merge(dst: dict[str, Any], src: Mapping[str, Any]) -> dict[str, Any]:
     """Merge ``src`` into ``dst`` recursively (in place) and return ``dst``."""
     for k, v in src.items():
@@ -380,33 +360,6 @@ def deep_merge(dst: dict[str, Any], src: Mapping[str, Any]) -> dict[str, Any]:
         else:
             dst[k] = v
     return dst
-
-
-def load_tree(paths: Iterable[str | Path]) -> dict[str, Any]:
-    """Merge several ROS parameter files into one nested mapping (later files win)."""
-    tree: dict[str, Any] = {}
-    for p in paths:
-        deep_merge(tree, read_ros_params(p))
-    return tree
-
-
-def section(tree: Mapping[str, Any], cls: type, keys: Iterable[str], prefix: str = "") -> Any:
-    """Build ``cls`` from the listed top-level ``keys`` of ``tree``."""
-    return build(cls, {k: tree[k] for k in keys if k in tree}, prefix)
-
-
-RIG_KEYS = ("arm", "cylinder", "motor", "fluid", "supply", "transformer", "valve", "friction",
-            "stops", "sensors")
-
-
-def rig_from_tree(tree: Mapping[str, Any]) -> RigConfig:
-    """Validate the rig part of a merged parameter tree."""
-    return section(tree, RigConfig, RIG_KEYS)
-
-
-def scenario_from_tree(tree: Mapping[str, Any]) -> ScenarioConfig:
-    """Validate the scenario part (key ``scenario``) of a merged parameter tree."""
-    return build(ScenarioConfig, tree.get("scenario", {}), "scenario.")
 
 
 def config_dir() -> Path:
@@ -454,7 +407,9 @@ def config_dir() -> Path:
 
 def default_rig() -> RigConfig:
     """The reference rig from ``config/rig.yaml``."""
-    return rig_from_tree(load_tree([config_dir() / "rig.yaml"]))
+    from .loader import read
+
+    return read([config_dir() / "rig.yaml"]).section("rig")
 
 
 # --------------------------------------------------------------------------- controller ----
@@ -530,16 +485,9 @@ class ControllerParams:
     friction_feedforward: bool = param(
         "-", "add the model's friction at the virtual velocity to F_E1_hat (phi^T F_fric(qd_v)); "
         "not in the paper", default=False)
-    watchdog_timeout: float = param("s", "node: command zero flow if no state for this long",
-                                    0, 10, lo_open=True, default=0.05)
     model_error: ModelErrorParams = ModelErrorParams()
 
     def validate(self, prefix: str) -> None:
         """M_v and the shape gain must be SPD."""
         _spd2(prefix + "M_v", self.M_v)
         _spd2(prefix + "shape_gain", self.shape_gain)
-
-
-def controller_from_tree(tree: Mapping[str, Any]) -> ControllerParams:
-    """Validate the ``controller`` section of a merged parameter tree."""
-    return build(ControllerParams, tree.get("controller"), "controller.")

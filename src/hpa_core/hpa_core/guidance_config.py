@@ -1,10 +1,10 @@
 """Configuration schema of the guidance: PVFC (equations.md §4) and obstacle avoidance (§5).
 
 The ``guidance`` section of the merged ROS-parameter tree (``config/guidance.yaml``, which a
-scenario file may override) is validated by :func:`guidance_from_tree` into a frozen
-:class:`GuidanceParams`. Checks that need the rig (the field energy bound behind Ē of (40))
-are done by :class:`hpa_core.guidance.Guidance`, which raises :class:`ConfigError` naming
-``guidance.E_bar``.
+scenario file may override) is validated by :mod:`hpa_core.loader` into a frozen
+:class:`GuidanceParams` (``RunConfig.guidance``). Checks that need the rig (the field
+energy bound behind Ē of (40)) are done by :class:`hpa_core.guidance.Guidance`, which raises
+:class:`ConfigError` naming ``guidance.E_bar``.
 
 Obstacles are one flat list of 6-tuples ``[X, Y, radius, strength, decay, range, ...]``
 (ROS parameters have no lists of records): centre [m], radius r_o [m], strength η [J], decay
@@ -14,11 +14,9 @@ clearance; see :mod:`hpa_core.obstacles`.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
 
-from .params import ConfigError, build, param
+from .params import ConfigError, param
 
 FIELD_KINDS = ("circle", "ellipse", "polyline")
 FLYWHEEL_INIT = ("matched", "zero", "charged")
@@ -146,24 +144,3 @@ class GuidanceParams:
         """The obstacles as ``(X, Y, radius, strength, decay, range)`` tuples."""
         w = OBSTACLE_WIDTH
         return [tuple(self.obstacles[w * i: w * (i + 1)]) for i in range(len(self.obstacles) // w)]
-
-
-def guidance_from_tree(tree: Mapping[str, Any]) -> GuidanceParams:
-    """Validate the ``guidance`` section of a merged parameter tree.
-
-    Parameters
-    ----------
-    tree : Mapping
-        Merged ROS-parameter tree (:func:`hpa_core.config.load_tree`).
-
-    Returns
-    -------
-    GuidanceParams
-
-    Raises
-    ------
-    ConfigError
-        Naming the dotted parameter (``guidance.…``) on a missing, unknown or invalid value.
-
-    """
-    return build(GuidanceParams, tree.get("guidance"), "guidance.")

@@ -23,11 +23,26 @@ __all__ = ["ConfigError", "ParamSpec", "param", "build", "iter_specs", "flatten"
 
 
 class ConfigError(ValueError):
-    """An invalid configuration value; the message starts with the dotted parameter name."""
+    """An invalid configuration value; the message starts with the dotted parameter name.
 
-    def __init__(self, name: str, message: str):
-        super().__init__(f"{name}: {message}")
+    Attributes
+    ----------
+    name : str
+        The dotted parameter (or the file) at fault.
+    reason : str
+        What is wrong with it.
+    source : str or None
+        Where the value came from: a parameter file, or ``-p`` for a command-line override;
+        the message ends with ``(from SOURCE)``.
+
+    """
+
+    def __init__(self, name: str, message: str, source: str | None = None):
+        text = f"{name}: {message}" + (f" (from {source})" if source else "")
+        super().__init__(text)
         self.name = name
+        self.reason = message
+        self.source = source
 
 
 @dataclass(frozen=True)
@@ -54,6 +69,9 @@ class ParamSpec:
         Default value (meaningful when ``required`` is false).
     required : bool
         True when the key must be given.
+    safety : bool
+        The value bounds what the machine may do (a limit, a watchdog): a hook for tools
+        that treat such parameters apart (e.g. read-only while a node is active).
 
     """
 
@@ -69,6 +87,7 @@ class ParamSpec:
     choices: tuple[str, ...] | None = None
     default: Any = None
     required: bool = True
+    safety: bool = False
 
     def range_text(self) -> str:
         """Human-readable range, e.g. ``(0, inf)`` or ``{a, b}``."""
@@ -144,9 +163,14 @@ def param(
     length: int | None = None,
     choices: tuple[str, ...] | None = None,
     default: Any = MISSING,
+    safety: bool = False,
 ) -> Any:
-    """Declare a dataclass field as a parameter with units, range and description."""
+    """Declare a dataclass field as a parameter with units, range and description.
+
+    ``safety`` marks a parameter that bounds what the machine may do (:class:`ParamSpec`).
+    """
     meta = dict(
+        safety=safety,
         units=units,
         description=description,
         lo=lo,

@@ -20,11 +20,9 @@ from .simulator import SimResult
 def guidance_geometry(run: RunConfig) -> tuple[tuple[float, float, float] | None,
                                                list[tuple[float, float, float]]]:
     """(circle centre X, Y and R, or None; obstacles as X, Y, radius) of a run with guidance."""
-    if not run.scenario.sim.guidance:
+    g = run.guidance
+    if not run.scenario.sim.guidance or g is None:
         return None, []
-    from .guidance_config import guidance_from_tree
-
-    g = guidance_from_tree(run.tree)
     circle = (*g.circle.centre, g.circle.radius) if g.enabled_pvfc and g.field == "circle" else None
     obstacles = [tuple(o[:3]) for o in g.obstacle_rows()] if g.enabled_obstacles else []
     return circle, obstacles

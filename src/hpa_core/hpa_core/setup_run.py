@@ -1,41 +1,25 @@
-"""Assemble a closed-loop run from configuration files: the one place that maps config to objects.
+"""Assemble a closed-loop run: the scenario's files, and the objects a validated run makes.
 
-Used by ``hpa-sim``, the benchmarks, the tests and the nodes' lock-step reference.
+The configuration itself is loaded and validated by :mod:`hpa_core.loader`; here are the
+workspace's default files of a scenario (:func:`default_files`, :func:`load_run`) and the
+one place that maps a :class:`RunConfig` to the controller and guidance objects.
 """
 
 from __future__ import annotations
 
 import dataclasses as dc
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .config import (
-    ControllerParams,
-    ModelErrorParams,
-    RigConfig,
-    ScenarioConfig,
-    config_dir,
-    controller_from_tree,
-    deep_merge,
-    load_tree,
-    rig_from_tree,
-    scenario_from_tree,
-)
+from .config import ModelErrorParams, RigConfig, config_dir
 from .control_loop import ControllerLike, GuidanceLike
 from .controller import DirectForceController, VirtualCoordinationController
-from .params import ConfigError, as_dict, build, unflatten
+from .loader import RunConfig, load
+from .params import ConfigError, as_dict, build
 
-
-@dataclass(frozen=True)
-class RunConfig:
-    """Validated configuration of one run."""
-
-    rig: RigConfig
-    scenario: ScenarioConfig
-    controller: ControllerParams
-    tree: dict[str, Any]
+__all__ = ["RunConfig", "scenario_path", "default_files", "load_run", "controller_model",
+           "make_controller", "make_guidance"]
 
 
 def scenario_path(name_or_path: str | Path) -> Path:
@@ -62,7 +46,7 @@ def default_files(scenario: str | Path) -> list[Path]:
 
 def load_run(scenario: str | Path, extra: Sequence[str | Path] = (),
              overrides: Mapping[str, Any] | None = None) -> RunConfig:
-    """Load and validate rig, controller and scenario.
+    """The run of a scenario: :func:`hpa_core.loader.load` of its :func:`default_files`.
 
     Parameters
     ----------
@@ -74,26 +58,7 @@ def load_run(scenario: str | Path, extra: Sequence[str | Path] = (),
         Dotted parameter names to values (``{"controller.rho": 5.0}``), merged last.
 
     """
-    return run_from_tree(merged_tree(scenario, extra, overrides))
-
-
-def merged_tree(scenario: str | Path, extra: Sequence[str | Path] = (),
-                overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """The unvalidated parameter tree :func:`load_run` validates: files, then ``overrides``."""
-    tree = load_tree([*default_files(scenario), *extra])
-    if overrides:
-        deep_merge(tree, unflatten(dict(overrides)))
-    return tree
-
-
-def run_from_tree(tree: Mapping[str, Any]) -> RunConfig:
-    """Validate a merged parameter tree into a :class:`RunConfig` (raises ConfigError)."""
-    tree = dict(tree)
-    if "guidance" in tree:  # validated here too, so a bad guidance value stops every tool
-        from .guidance_config import guidance_from_tree
-
-        guidance_from_tree(tree)
-    return RunConfig(rig_from_tree(tree), scenario_from_tree(tree), controller_from_tree(tree), tree)
+    return load([*default_files(scenario), *extra], overrides or {})
 
 
 def controller_model(rig: RigConfig, error: ModelErrorParams) -> RigConfig:
@@ -122,18 +87,13 @@ def controller_model(rig: RigConfig, error: ModelErrorParams) -> RigConfig:
     return model
 
 
-def controller_kind(controller: ControllerParams, scenario: ScenarioConfig) -> str:
-    """The effective controller: ``controller.kind``, or ``scenario.sim.controller``."""
-    return scenario.sim.controller if controller.kind == "scenario" else controller.kind
-
-
 def make_controller(run: RunConfig, kind: str | None = None, model: RigConfig | None = None,
                     compute_storage: bool = True) -> ControllerLike | None:
-    """The controller named by ``kind`` (default :func:`controller_kind`), or None.
+    """The controller named by ``kind`` (default the run's, :attr:`RunConfig.kind`), or None.
 
     Its model of the rig is ``model``, by default :func:`controller_model` of the run's rig.
     """
-    kind = kind or controller_kind(run.controller, run.scenario)
+    kind = kind or run.kind
     dt = 1.0 / run.scenario.sim.control_rate
     model = model or controller_model(run.rig, run.controller.model_error)
     if kind == "passive":
@@ -150,7 +110,9 @@ def make_guidance(run: RunConfig) -> GuidanceLike | None:
     if not run.scenario.sim.guidance:
         return None
     from .guidance import Guidance
-    from .guidance_config import guidance_from_tree
 
+    if run.guidance is None:
+        raise ConfigError("guidance", "scenario.sim.guidance is true but no guidance.* "
+                                      "parameters are given (config/guidance.yaml)")
     dt = 1.0 / run.scenario.sim.control_rate
-    return Guidance(guidance_from_tree(run.tree), run.rig, run.controller, dt)
+    return Guidance(run.guidance, run.rig, run.controller, dt)

@@ -80,12 +80,12 @@ def urdf(arm: ArmParams) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m hpa_core.urdf [-o FILE]``: write the URDF of the shipped rig."""
-    from .config import config_dir, load_tree, rig_from_tree
+    from .config import default_rig
 
     p = argparse.ArgumentParser(prog="python -m hpa_core.urdf", description=__doc__.split("\n")[0])
     p.add_argument("-o", "--output", default=str(DEFAULT_OUTPUT), help=f"default {DEFAULT_OUTPUT}")
     a = p.parse_args(argv)
-    rig = rig_from_tree(load_tree([config_dir() / "rig.yaml"]))
+    rig = default_rig()
     Path(a.output).write_text(urdf(rig.arm))
     print(f"hpa_core.urdf: wrote {a.output}")
     return 0

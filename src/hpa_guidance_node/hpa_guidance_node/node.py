@@ -47,7 +47,6 @@ from hpa_ros.inputs import InputGate, controller_state_problem
 from hpa_ros.main import HpaNode, run_node
 from hpa_ros.markers import circle_markers, path_marker
 from hpa_ros.parameters import NodeParameters
-from hpa_ros.sections import effective_controller_kind
 from hpa_ros.topics import (
     CONTROLLER_STATE,
     DATA_QOS,
@@ -110,7 +109,8 @@ class GuidanceNode(HpaNode):
         if self.lockstep and not self.get_parameter("use_sim_time").value:
             self.get_logger().info("lock-step: using the plant's /clock (use_sim_time)")
             self.set_parameters([Parameter("use_sim_time", value=True)])
-        self.wait_v_l = self.lockstep and effective_controller_kind(self.params) != "none"
+        run = RunConfig(self.params["rig"], sc, self.params["controller"])
+        self.wait_v_l = self.lockstep and run.kind != "none"
         self.max_age_ns = int(timing.max_input_age * 1e9)
         self.gate = InputGate(self.get_logger(), 0 if self.lockstep else self.max_age_ns)
         self.samples = SampleAssembler(self.gate)
@@ -165,9 +165,7 @@ class GuidanceNode(HpaNode):
         self.params.close()
 
     def _make(self, gp: GuidanceParams) -> Guidance:
-        run = RunConfig(self.params["rig"], self.params["scenario"], self.params["controller"],
-                        {})
-        return Guidance(gp, run.rig, run.controller, self.dt)
+        return Guidance(gp, self.params["rig"], self.params["controller"], self.dt)
 
     def _reconfigure(self, changed: dict[str, object]) -> None:
         if "guidance" in changed:

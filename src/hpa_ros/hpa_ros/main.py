@@ -38,13 +38,13 @@ import sys
 from collections.abc import Callable, Sequence
 
 import rclpy
-from hpa_core.params import ConfigError
-from rcl_interfaces.msg import ParameterDescriptor
+from hpa_core.params import ConfigError, iter_specs
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
-from .parameters import Section, help_text
+from .parameters import Section, descriptor_for, help_text
+from .schema import NodeBaseParams
 
 __all__ = ["HpaNode", "run_node", "AUTOSTART"]
 
@@ -70,9 +70,10 @@ class HpaNode(LifecycleNode):
         self.configured = False
         self.config_error: ConfigError | None = None
         self.log_config_errors = True
-        self.declare_parameter(AUTOSTART, True, ParameterDescriptor(
-            description="configure and activate at start-up (false: stay unconfigured until "
-                        "a supervisor or hpa-lifecycle drives the node)", read_only=True))
+        #: the process's command line: its --params-file and -p go through the core's loader
+        self.ros_argv: list[str] = list(sys.argv)
+        spec = next(s for s in iter_specs(NodeBaseParams) if s.name == AUTOSTART)
+        self.declare_parameter(AUTOSTART, spec.default, descriptor_for(spec, read_only=True))
         self._base = (set(self.publishers), set(self.subscriptions), set(self.timers))
 
     # ------------------------------------------------------------------ hooks -----------
@@ -182,8 +183,8 @@ def _usage(name: str, summary: str, sections: Sequence[Section]) -> str:
         f"[-r FROM:=TO]...]\n\n{summary}\n\n"
         f"Full ROS 2 install: ros2 run hpa_{name}_node hpa-{name} --ros-args ...\n\n"
         f"Lifecycle: configure, activate, deactivate, cleanup, shutdown through the standard "
-        f"services (hpa-lifecycle {name} get|configure|...).\n  {AUTOSTART} [-] {{true, false}} "
-        f"(default True): configure and activate at start-up\n\n"
+        f"services (hpa-lifecycle {name} get|configure|...).\n"
+        f"{help_text([Section('node', NodeBaseParams)])}\n\n"
         f"Parameters (dotted ROS names; units, range, default):\n{help_text(sections)}\n")
 
 
@@ -230,6 +231,7 @@ def run_node(name: str, factory: Callable[[], HpaNode], sections: Sequence[Secti
     code = 0
     try:
         node = factory()
+        node.ros_argv = argv
         from rclpy.experimental import EventsExecutor
 
         executor = EventsExecutor()

@@ -1,12 +1,20 @@
-"""ROS 2 parameters declared once from the core schema classes and validated by the core.
+"""ROS 2 parameters declared once from the schema and loaded through the core's loader.
 
-A node lists its :class:`Section` s (schema class, dotted prefix, builder). Every leaf of every
-schema becomes one ROS parameter, declared with a :class:`ParameterDescriptor` that carries the
-description with units, the allowed range (``FloatingPointRange`` / ``IntegerRange`` where the
-schema bounds it, the exact text in ``additional_constraints``) and ``read_only`` for values
-that need a restart. Values are validated by :func:`hpa_core.params.build` (through the
-section's builder); an invalid start-up value raises :class:`hpa_core.params.ConfigError`
-naming the dotted parameter, which :func:`hpa_ros.main.run_node` turns into exit code 2.
+A node lists its :class:`Section` s (schema class, dotted prefix). At configure,
+:class:`NodeParameters`
+
+1. hands the process's ``--params-file`` files and ``-p`` overrides (:func:`ros_sources`) to
+   :func:`hpa_core.loader.read`, the path every tool loads through: an unknown name, a value
+   of the wrong type or out of range in any file stops here, with a
+   :class:`hpa_core.params.ConfigError` naming the parameter and the file (or ``-p``), which
+   :func:`hpa_ros.main.run_node` turns into exit code 2 (rclpy alone ignores undeclared names
+   and the sections a node does not mount);
+2. declares every leaf of its sections as one ROS parameter, with a
+   :class:`ParameterDescriptor` that carries the description with units, the allowed range
+   (``FloatingPointRange`` / ``IntegerRange`` where the schema bounds it, the exact text in
+   ``additional_constraints``) and ``read_only`` for values that need a restart;
+3. validates the declared values section by section with
+   :func:`hpa_core.loader.build_section` (required keys, cross-field checks).
 
 Parameters are declared with ``dynamic_typing`` so that a YAML file the offline simulator
 accepts (``duration: 2`` for a float) is accepted by the nodes too; the core validates the
@@ -17,11 +25,11 @@ the whole section still validates; otherwise they are rejected with the core's r
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from hpa_core.params import ConfigError, ParamSpec, build, iter_specs, unflatten
+from hpa_core.params import ConfigError, ParamSpec, unflatten
 from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
@@ -37,7 +45,9 @@ from rclpy.exceptions import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-__all__ = ["Section", "NodeParameters", "descriptor_for", "section_values"]
+from hpa_core import loader
+
+__all__ = ["Section", "NodeParameters", "descriptor_for", "section_values", "ros_sources"]
 
 _BIG = sys.float_info.max
 _ROS_TYPE = {
@@ -50,49 +60,61 @@ _ROS_TYPE = {
 
 
 @dataclass(frozen=True)
-class Section:
-    """One schema class mounted at a dotted prefix of the node's parameters.
+class Section(loader.Section):
+    """A schema section a node mounts (:class:`hpa_core.loader.Section`), plus its runtime rule.
 
     Attributes
     ----------
-    key : str
-        Name the node uses to look the validated object up (``params["rig"]``).
-    cls : type
-        Schema dataclass (fields declared with :func:`hpa_core.params.param`).
-    prefix : str
-        Dotted prefix including the trailing dot (``"scenario."``), or ``""``.
-    builder : callable, optional
-        ``builder(tree) -> object`` given the nested tree of this section's values only (e.g.
-        :func:`hpa_core.config.rig_from_tree`); default ``build(cls, tree[prefix...], prefix)``.
     read_only : bool or callable
         True, or a predicate on the dotted name, for parameters that cannot change at runtime.
 
     """
 
-    key: str
-    cls: type
-    prefix: str = ""
-    builder: Callable[[Mapping[str, Any]], Any] | None = None
     read_only: bool | Callable[[str], bool] = False
-
-    def specs(self) -> list[ParamSpec]:
-        """Every leaf parameter of the section."""
-        return list(iter_specs(self.cls, self.prefix))
 
     def is_read_only(self, name: str) -> bool:
         """Whether ``name`` (dotted) may only be set at start-up."""
         ro = self.read_only
         return bool(ro(name)) if callable(ro) else bool(ro)
 
-    def build(self, flat: Mapping[str, Any]) -> Any:
+    def build(self, flat: Mapping[str, Any], origins: Mapping[str, str] | None = None) -> Any:
         """Validate this section's values (dotted names) into its schema object."""
-        tree = unflatten(flat)
-        if self.builder is not None:
-            return self.builder(tree)
-        node: Any = tree
-        for part in self.prefix.rstrip(".").split(".") if self.prefix else ():
-            node = node.get(part, {}) if isinstance(node, Mapping) else {}
-        return build(self.cls, node, self.prefix)
+        return loader.build_section(self, unflatten(flat), origins)
+
+
+_SKIP_ONE = {"-r", "--remap", "-e", "--enclave", "--log-level", "--log-config-file",
+             "--log-file-name"}
+
+
+def ros_sources(argv: Sequence[str], node: str | None = None
+                ) -> tuple[list[str], list[tuple[str, Any]]]:
+    """The parameter files and ``-p`` overrides in the ``--ros-args`` of ``argv``, in order.
+
+    ``node`` (fully qualified) drops ``-p other_node:name:=value`` overrides of other nodes.
+    """
+    files: list[str] = []
+    overrides: list[tuple[str, Any]] = []
+    in_ros = False
+    it = iter(list(argv)[1:])
+    for a in it:
+        if a == "--ros-args":
+            in_ros = True
+        elif a == "--":
+            in_ros = False
+        elif not in_ros:
+            continue
+        elif a == "--params-file":
+            files.append(next(it, ""))
+        elif a in ("-p", "--param"):
+            name, value = loader.parse_override(next(it, ""))
+            target, sep, name = name.rpartition(":")
+            if sep and node is not None and target.strip("/") not in (
+                    node.strip("/"), node.rsplit("/", 1)[-1]):
+                continue
+            overrides.append((name, value))
+        elif a in _SKIP_ONE:
+            next(it, None)
+    return files, overrides
 
 
 def descriptor_for(spec: ParamSpec, read_only: bool = False) -> ParameterDescriptor:
@@ -160,19 +182,27 @@ class NodeParameters:
     on_change : callable, optional
         ``on_change(changed: dict[key, object]) -> None`` with the newly validated objects of
         the sections a runtime change touched; it may raise :class:`ConfigError` to reject.
+    argv : sequence of str, optional
+        The process's command line (default the node's ``ros_argv``, else ``sys.argv``).
 
     Raises
     ------
     ConfigError
-        At construction, naming the first invalid parameter.
+        At construction, naming the first invalid parameter and the file (or ``-p``) it is in.
 
     """
 
     def __init__(self, node: Node, sections: Iterable[Section],
-                 on_change: Callable[[dict[str, Any]], None] | None = None):
+                 on_change: Callable[[dict[str, Any]], None] | None = None,
+                 argv: Sequence[str] | None = None):
         self.node = node
         self.sections = list(sections)
         self.on_change = on_change
+        argv = argv if argv is not None else getattr(node, "ros_argv", None) or sys.argv
+        fq = node.get_fully_qualified_name()
+        files, overrides = ros_sources(argv, fq)
+        #: every file and override checked by the core's loader (unknown names, types, ranges)
+        self.loaded = loader.read(files, overrides, node=fq)
         self._owner: dict[str, Section] = {}
         for sec in self.sections:
             for spec in sec.specs():
@@ -182,7 +212,7 @@ class NodeParameters:
                 self._declare(spec, sec.is_read_only(spec.name))
         self.values: dict[str, Any] = {}
         for sec in self.sections:
-            self.values[sec.key] = sec.build(section_values(node, sec))
+            self.values[sec.key] = sec.build(section_values(node, sec), self.loaded.origins)
         node.add_on_set_parameters_callback(self._on_set)
 
     def close(self) -> None:

@@ -1,25 +1,44 @@
 """Parameters of the nodes themselves (not of the physics), declared like the core schema.
 
-These sections only exist in the ROS nodes; the offline simulator never reads them, so they
+These settings only exist in the ROS nodes; the offline simulator never uses them, so they
 live here and not in :mod:`hpa_core.config`. They are declared and validated with the same
-machinery (:func:`hpa_core.params.param`, :func:`hpa_core.params.build`).
+machinery (:func:`hpa_core.params.param`), and registered with the core's loader
+(:mod:`hpa_core.loader`, entry-point group ``hpa.parameters``, see ``setup.py``) so that
+every tool and node knows them: a file holding them serves the simulator too, and a typo in
+one of them is an error everywhere.
 
+* ``autostart``, ``use_sim_time`` (every node): the lifecycle start, rclpy's sim time.
 * ``timing.*``  (every node): lock-step or real-time, input age limit, diagnostics period.
 * ``plant.*``   (plant node): watchdog, lock-step handshake, markers, debug trajectory dump.
-* ``controller.kind`` (controller node): which controller, default ``scenario.sim.controller``.
+* ``controller.watchdog_timeout`` (controller node): its watchdog.
 * ``guidance_node.*`` (guidance node): its compute rate in real-time mode.
+
+``docs/parameters.md`` lists them under "Node settings" (``python -m hpa_core.paramdoc``).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from hpa_core.loader import Section
 from hpa_core.params import param
 
-__all__ = ["TimingParams", "PlantNodeParams", "GuidanceNodeParams",
-           "TIMING_MODES"]
+__all__ = ["NodeBaseParams", "TimingParams", "PlantNodeParams", "ControllerNodeParams",
+           "GuidanceNodeParams", "TIMING_MODES", "node_sections"]
 
 TIMING_MODES = ("realtime", "lockstep")
+
+
+@dataclass(frozen=True)
+class NodeBaseParams:
+    """Parameters every node has (top level)."""
+
+    autostart: bool = param(
+        "-", "configure and activate at start-up (false: stay unconfigured until a supervisor "
+        "or hpa-lifecycle drives the node)", default=True)
+    use_sim_time: bool = param(
+        "-", "rclpy's own: take time from /clock (lock-step nodes but the plant set it "
+        "themselves)", default=False)
 
 
 @dataclass(frozen=True)
@@ -43,7 +62,7 @@ class PlantNodeParams:
 
     command_timeout: float = param(
         "s", "real-time mode watchdog: integrate with zero flow when the latest valid command "
-        "answers a sample older than this", 0, 10, lo_open=True, default=0.05)
+        "answers a sample older than this", 0, 10, lo_open=True, default=0.05, safety=True)
     marker_rate: float = param(
         "Hz", "rate of /hpa/markers (sim time in lock-step; 0 disables)", 0, 1000,
         default=20.0)
@@ -71,6 +90,15 @@ class PlantNodeParams:
 
 
 @dataclass(frozen=True)
+class ControllerNodeParams:
+    """Controller node settings (``controller.*`` beside the gains of the core)."""
+
+    watchdog_timeout: float = param(
+        "s", "real-time mode watchdog: command zero flow when no state sample came for this "
+        "long", 0, 10, lo_open=True, default=0.05, safety=True)
+
+
+@dataclass(frozen=True)
 class GuidanceNodeParams:
     """Guidance node settings (``guidance_node.*``)."""
 
@@ -82,24 +110,12 @@ class GuidanceNodeParams:
         default=1.0)
 
 
-def node_sections() -> list[tuple[str, type, str]]:
-    """(title, schema class, dotted prefix) of the node-only parameter sections."""
-    return [("`timing.*` (every node)", TimingParams, "timing."),
-            ("`plant.*` (hpa-plant)", PlantNodeParams, "plant."),
-            ("`guidance_node.*` (hpa-guidance)", GuidanceNodeParams, "guidance_node.")]
-
-
-def markdown_tables() -> str:
-    """The node-only parameters as markdown tables (docs/interfaces.md embeds this text)."""
-    from hpa_core.params import iter_specs
-
-    lines: list[str] = []
-    for title, cls, prefix in node_sections():
-        lines += [f"#### {title}", "", "| parameter | units | range | default | description |",
-                  "|---|---|---|---|---|"]
-        for s in iter_specs(cls, prefix):
-            default = "required" if s.required else f"`{s.default!r}`"
-            lines.append(f"| `{s.name}` | {s.units} | {s.range_text()} | {default} | "
-                         f"{s.description} |")
-        lines.append("")
-    return "\n".join(lines)
+def node_sections() -> list[Section]:
+    """The node-only parameter sections (registered with :mod:`hpa_core.loader`)."""
+    return [Section("node", NodeBaseParams, "", "Every node (top level)", node=True),
+            Section("timing", TimingParams, "timing.", "`timing.*` (every node)", node=True),
+            Section("plant", PlantNodeParams, "plant.", "`plant.*` (hpa-plant)", node=True),
+            Section("controller_node", ControllerNodeParams, "controller.",
+                    "`controller.*` node settings (hpa-controller)", node=True),
+            Section("guidance_node", GuidanceNodeParams, "guidance_node.",
+                    "`guidance_node.*` (hpa-guidance)", node=True)]

@@ -1,28 +1,23 @@
-"""The parameter sections the nodes mount: core schema classes with the core's builders.
+"""The parameter sections the nodes mount: the loader's sections with their runtime rules.
 
 Every node receives the same parameter files (``--params-file config/rig.yaml ...``); each
-declares only the sections it uses and rclpy ignores the rest of the file.
+declares only the sections it uses. Every file and ``-p`` override is still checked whole by
+the core's loader (:class:`hpa_ros.parameters.NodeParameters`), so a name no node knows, or
+a wrong value in a section this node does not mount, stops it too.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
 
-from hpa_core.config import (
-    ControllerParams,
-    RigConfig,
-    ScenarioConfig,
-    controller_from_tree,
-    rig_from_tree,
-    scenario_from_tree,
-)
+from hpa_core import loader
 
 from .parameters import Section
-from .schema import GuidanceNodeParams, PlantNodeParams, TimingParams
 
-__all__ = ["rig", "scenario", "controller", "timing", "plant", "guidance",
-           "guidance_node", "prefix_in", "effective_controller_kind"]
+__all__ = ["rig", "scenario", "controller", "controller_node", "timing", "plant", "guidance",
+           "guidance_node", "prefix_in"]
+
+ReadOnly = bool | Callable[[str], bool]
 
 
 def prefix_in(*prefixes: str) -> Callable[[str], bool]:
@@ -30,54 +25,46 @@ def prefix_in(*prefixes: str) -> Callable[[str], bool]:
     return lambda name: any(name.startswith(p) for p in prefixes)
 
 
-def rig(read_only: bool | Callable[[str], bool] = False) -> Section:
+def _mount(key: str, read_only: ReadOnly) -> Section:
+    s = next(s for s in loader.sections() if s.key == key)
+    return Section(s.key, s.cls, s.prefix, s.title, s.node, read_only=read_only)
+
+
+def rig(read_only: ReadOnly = False) -> Section:
     """The rig (``arm.*``, ``cylinder.*``, ... ``sensors.*``)."""
-    return Section("rig", RigConfig, "", rig_from_tree, read_only)
+    return _mount("rig", read_only)
 
 
-def scenario(read_only: bool | Callable[[str], bool] = True) -> Section:
+def scenario(read_only: ReadOnly = True) -> Section:
     """The scenario (``scenario.*``)."""
-    return Section("scenario", ScenarioConfig, "scenario.", scenario_from_tree, read_only)
+    return _mount("scenario", read_only)
 
 
-def controller(read_only: bool | Callable[[str], bool] = False) -> Section:
-    """The controller gains (``controller.*``)."""
-    return Section("controller", ControllerParams, "controller.", controller_from_tree,
-                   read_only)
+def controller(read_only: ReadOnly = False) -> Section:
+    """The controller gains and kind (``controller.*`` of the core)."""
+    return _mount("controller", read_only)
+
+
+def controller_node() -> Section:
+    """``controller.watchdog_timeout`` (read-only)."""
+    return _mount("controller_node", True)
 
 
 def timing() -> Section:
     """``timing.*`` (read-only)."""
-    return Section("timing", TimingParams, "timing.", read_only=True)
+    return _mount("timing", True)
 
 
 def plant() -> Section:
     """``plant.*``: the watchdog timeout and marker rate may change at runtime."""
-    return Section("plant", PlantNodeParams, "plant.",
-                   read_only=lambda n: n not in ("plant.command_timeout", "plant.marker_rate"))
+    return _mount("plant", lambda n: n not in ("plant.command_timeout", "plant.marker_rate"))
 
 
-def guidance(read_only: bool | Callable[[str], bool] = False) -> Section:
-    """The guidance parameters (``guidance.*``) of :mod:`hpa_core.guidance_config`."""
-    from hpa_core import guidance_config
-
-    cls = getattr(guidance_config, "GuidanceParams", None)
-    if cls is None:  # the class may live in hpa_core.guidance
-        from hpa_core.guidance import GuidanceParams as cls  # noqa: N813
-    return Section("guidance", cls, "guidance.", guidance_config.guidance_from_tree, read_only)
-
-
-def effective_controller_kind(params: Any) -> str:
-    """The effective controller kind: ``controller.kind``, or ``scenario.sim.controller``.
-
-    ``params`` is a :class:`hpa_ros.parameters.NodeParameters` with the ``controller`` and
-    ``scenario`` sections.
-    """
-    from hpa_core.setup_run import controller_kind
-
-    return controller_kind(params["controller"], params["scenario"])
+def guidance(read_only: ReadOnly = False) -> Section:
+    """The guidance parameters (``guidance.*``)."""
+    return _mount("guidance", read_only)
 
 
 def guidance_node() -> Section:
     """``guidance_node.*``."""
-    return Section("guidance_node", GuidanceNodeParams, "guidance_node.", read_only=True)
+    return _mount("guidance_node", True)

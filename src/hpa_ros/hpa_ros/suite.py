@@ -58,11 +58,11 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _run_info(scenario: str) -> tuple[bool, list[Path]]:
-    from hpa_core.config import load_tree, scenario_from_tree
+    from hpa_core.loader import read
     from hpa_core.setup_run import default_files
 
     files = default_files(scenario)
-    sc = scenario_from_tree(load_tree(files))
+    sc = read(files).section("scenario")
     return bool(sc.sim.guidance), files
 
 

@@ -26,8 +26,9 @@ A sweep file is plain YAML (paths relative to the file)::
 
 Every point is ``controllers × seeds × operator_seeds × grid × samples``. Axis names are the
 dotted parameter names of the schema (``docs/parameters.md``); every point's parameters are
-merged and validated by :func:`hpa_core.setup_run.run_from_tree`, the loader every tool uses,
-before anything runs; a bad name or value raises :class:`SweepError` naming it.
+merged and validated by :mod:`hpa_core.loader`, the loader every tool uses, before anything
+runs; a bad name or value raises :class:`SweepError` naming it and the sweep file. A point's
+controller is its ``controller.kind``.
 """
 
 from __future__ import annotations
@@ -46,11 +47,11 @@ from typing import Any
 
 import numpy as np
 import yaml
-from hpa_core.config import config_dir, parse_yaml
-from hpa_core.guidance_config import guidance_from_tree
-from hpa_core.paramdoc import schema_sections
+from hpa_core.config import config_dir, deep_merge, parse_yaml
 from hpa_core.params import ConfigError, ParamSpec, iter_specs, unflatten
-from hpa_core.setup_run import RunConfig, merged_tree, run_from_tree, scenario_path
+from hpa_core.setup_run import RunConfig, default_files, scenario_path
+
+from hpa_core import loader
 
 __all__ = ["SweepError", "Axis", "Point", "Sweep", "load_sweep", "known_parameters"]
 
@@ -70,8 +71,11 @@ class SweepError(ValueError):
 
 
 def known_parameters() -> dict[str, ParamSpec]:
-    """Every dotted parameter name of the schema (rig, controller, scenario, guidance)."""
-    return {s.name: s for _, cls, prefix in schema_sections() for s in iter_specs(cls, prefix)}
+    """Every dotted parameter name of the physics schema (rig, controller, scenario, guidance).
+
+    The nodes' own settings (``timing.*``, watchdogs) change nothing offline: not sweepable.
+    """
+    return {s.name: s for sec in loader.CORE_SECTIONS for s in iter_specs(sec.cls, sec.prefix)}
 
 
 @dataclass(frozen=True)
@@ -329,7 +333,7 @@ def effective_value(run: RunConfig, name: str) -> Any:
     elif head == "controller":
         v = _get(run.controller, rest)
     elif head == "guidance":
-        v = _get(guidance_from_tree(run.tree), rest)
+        v = _get(run.guidance, rest)
     else:
         v = _get(run.rig, base)
     return v[index] if index is not None else v
@@ -352,8 +356,6 @@ def _apply(tree: dict[str, Any], overrides: Mapping[str, Any], base: RunConfig) 
             vec = vectors.setdefault(key, list(effective_value(base, key)))
             vec[index] = v
     flat.update(vectors)
-    from hpa_core.config import deep_merge
-
     deep_merge(tree, unflatten(flat))
 
 
@@ -408,7 +410,7 @@ def load_sweep(path: str | Path) -> Sweep:
         if not f.exists():
             raise FileNotFoundError(f"{path.name}: no parameter file {f}")
     try:
-        base_tree = merged_tree(scen_file, files)
+        base_tree = loader.read([*default_files(scen_file), *files]).tree
     except ConfigError as exc:
         raise SweepError(f"{path.name}: {exc}") from None
     controllers = doc.get("controllers", ["passive"])
@@ -495,14 +497,14 @@ def _merged(base_tree: Mapping[str, Any], overrides: Mapping[str, Any], base_run
     tree = copy.deepcopy(dict(base_tree))
     if overrides:
         if base_run is None:  # scale factors need the base; the block set has none of them
-            base_run = run_from_tree(tree)
+            base_run = loader.load(base=tree)
         _apply(tree, overrides, base_run)
     return tree
 
 
 def _validate(tree: dict[str, Any], where: str, labels: Mapping[str, Any]) -> RunConfig:
     try:
-        return run_from_tree(tree)
+        return loader.load(base=tree)
     except ConfigError as exc:
         at = ", ".join(f"{k} = {v!r}" for k, v in labels.items())
         raise SweepError(f"{where}: {'point ' + at + ': ' if at else ''}{exc}") from None

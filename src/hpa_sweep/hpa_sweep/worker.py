@@ -13,8 +13,9 @@ from typing import Any
 
 import numpy as np
 from hpa_core.analysis import json_safe
+from hpa_core.loader import load
 from hpa_core.run_summary import run_summary
-from hpa_core.setup_run import make_controller, make_guidance, run_from_tree
+from hpa_core.setup_run import make_controller, make_guidance
 from hpa_core.simulator import simulate
 
 STATUSES = ("ok", "diverged", "failed")
@@ -43,10 +44,9 @@ def run_point(payload: dict[str, Any]) -> dict[str, Any]:
     row: dict[str, Any] = {"point": payload["id"]}
     try:
         with np.errstate(all="ignore"):  # a diverging run overflows; it becomes a row
-            run = run_from_tree(payload["tree"])
-            kind = payload["controller"]
-            res = simulate(run.rig, run.scenario, make_controller(run, kind), make_guidance(run))
-            summ = run_summary(run, res, kind)
+            run = load(base=payload["tree"], overrides={"controller.kind": payload["controller"]})
+            res = simulate(run.rig, run.scenario, make_controller(run), make_guidance(run))
+            summ = run_summary(run, res, run.kind)
         for k in ("scenario", "controller"):
             summ.pop(k, None)
         # exactly what hpa-sim --json prints: no NaN/inf, a <key>_reason beside a None
