@@ -42,6 +42,7 @@ ALLOWED_WORKSPACE = {
     "hpa_analysis": {"hpa_core", "hpa_ros", "hpa_bag", "hpa_bag_tools"},
     "hpa_description": {"hpa_core"},
     "hpa_bringup": {"hpa_core"},
+    "hpa_sweep": {"hpa_core"},
     **{n: {"hpa_core", "hpa_ros"} for n in NODES},
 }
 #: the core's public API for nodes: factories, records, names; None = every name

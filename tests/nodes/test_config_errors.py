@@ -1,4 +1,9 @@
-"""Invalid configuration: every node exits with code 2 and a message naming the parameter."""
+"""Invalid configuration: every node exits with code 2 and one line naming the parameter.
+
+Every ``--params-file`` and ``-p`` goes through the core's loader (hpa_core.loader), so a
+name no node knows, or a value of the wrong type in any section, stops every node, and the
+line names the file it is in (or ``-p``).
+"""
 
 from __future__ import annotations
 
@@ -28,25 +33,56 @@ def test_out_of_range_override_names_the_parameter(node, ros_env):
     assert "ready" not in r.stdout
 
 
-@pytest.mark.parametrize(("text", "needle"), [
-    ("arm:\n      I_0: 0.0\n", "outside the allowed range (0, 1000]"),  # open bound: the core
-    ("arm:\n      I_0: heavy\n", "expected a number"),
-    ("arm:\n      I_0_typo: 1.0\n", None),                           # unknown keys are ignored
+def one_error_line(r, node: str) -> str:
+    """The one stderr line of a node that stopped on its configuration."""
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    assert "Traceback" not in r.stderr
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, r.stderr  # printed once, not also by the node's logger
+    assert lines[0].startswith(f"{node}: invalid parameter "), lines[0]
+    assert "ready" not in r.stdout
+    return lines[0]
+
+
+@pytest.mark.parametrize(("text", "name", "needle"), [
+    ("arm:\n      I_0: 0.0\n", "arm.I_0", "outside the allowed range (0, 1000]"),  # open bound
+    ("arm:\n      I_0: heavy\n", "arm.I_0", "expected a number"),
+    ("arm:\n      I_0_typo: 1.0\n", "arm.I_0_typo", "unknown parameter (did you mean arm.I_0?)"),
+    ("controler:\n      rho: 3.0\n", "controler.rho", "unknown parameter"),  # a section typo
+    ("controller:\n      rho: seven\n", "controller.rho", "expected a number"),  # not mounted
 ])
-def test_params_file_with_a_wrong_value(text, needle, ros_env, tmp_path):
+def test_params_file_with_a_wrong_value(text, name, needle, ros_env, tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("/**:\n  ros__parameters:\n    " + text)
     args = ros_args("hold")
     args += ["--params-file", str(bad), "-p", "plant.wait_subscribers:=0",
              "-p", "scenario.sim.duration:=0.01"]
-    r = run([exe("hpa-plant"), *args], ros_env)
-    if needle is None:
-        assert r.returncode == 0, r.stderr
-        return
-    assert r.returncode == 2, (r.stdout, r.stderr)
-    assert "invalid parameter arm.I_0" in r.stderr and needle in r.stderr
-    assert r.stderr.count("arm.I_0") == 1, r.stderr  # the name once, not twice
-    assert "Traceback" not in r.stderr
+    line = one_error_line(run([exe("hpa-plant"), *args], ros_env), "hpa-plant")
+    assert f"invalid parameter {name}: " in line and needle in line, line
+    assert line.endswith(f"(from {bad})"), line
+    assert line.count(f"{name}:") == 1, line  # the name once, not twice
+
+
+@pytest.mark.parametrize("node", NODES)
+@pytest.mark.parametrize(("override", "name", "needle"), [
+    ("controller.rho:=seven", "controller.rho", "expected a number, got 'seven'"),
+    ("controler.rho:=7.0", "controler.rho", "unknown parameter (did you mean controller.rho?)"),
+    ("plant.wait_subscriber:=0", "plant.wait_subscriber",
+     "unknown parameter (did you mean plant.wait_subscribers?)"),
+])
+def test_bad_override_stops_every_node(node, override, name, needle, ros_env):
+    line = one_error_line(run([exe(node), *ros_args("guide_circle", override)], ros_env), node)
+    assert line == f"{node}: invalid parameter {name}: {needle} (from -p)", line
+
+
+def test_node_specific_file_sections_apply_to_their_node_only(ros_env, tmp_path):
+    f = tmp_path / "other.yaml"  # a bad value for another node: not this node's business
+    f.write_text("/hpa/controller:\n  ros__parameters:\n    arm:\n      I_0: heavy\n")
+    args = ros_args("hold") + ["--params-file", str(f), "-p", "plant.wait_subscribers:=0",
+                               "-p", "scenario.sim.duration:=0.01"]
+    assert run([exe("hpa-plant"), *args], ros_env).returncode == 0
+    line = one_error_line(run([exe("hpa-controller"), *args], ros_env), "hpa-controller")
+    assert "arm.I_0: expected a number" in line and line.endswith(f"(from {f})")
 
 
 @pytest.mark.parametrize(("node", "override", "name"), [

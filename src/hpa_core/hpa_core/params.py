@@ -135,7 +135,8 @@ class ParamSpec:
 
     def _number(self, value: Any) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(self.name, f"expected a number in {self.units}, got {value!r}")
+            unit = "" if self.units == "-" else f" in {self.units}"
+            raise ConfigError(self.name, f"expected a number{unit}, got {value!r}")
         v = float(value)
         if not math.isfinite(v):
             raise ConfigError(self.name, f"must be finite, got {value!r}")
