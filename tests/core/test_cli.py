@@ -3,6 +3,7 @@
 import json
 import textwrap
 
+import pytest
 from hpa_core.bench import bench_main
 from hpa_core.cli import sim_main
 
@@ -48,6 +49,27 @@ def test_sim_bad_config_names_the_parameter(capsys, tmp_path):
     assert sim_main(["hold", "--params-file", str(bad)]) == 2
     assert "controller.sigma" in capsys.readouterr().err
     assert sim_main(["no_such_scenario"]) == 2
+
+
+@pytest.mark.parametrize(("body", "line"), [
+    ("controler:\n  rho: 3.0", "controler.rho: unknown parameter (did you mean controller.rho?)"),
+    ("controller:\n  rho: seven", "controller.rho: expected a number, got 'seven'"),
+    ("arm:\n  I_0_typo: 1.0", "arm.I_0_typo: unknown parameter (did you mean arm.I_0?)"),
+])
+def test_sim_unknown_or_mistyped_parameter_is_one_line_naming_the_file(capsys, tmp_path, body, line):
+    bad = tmp_path / "bad.yaml"
+    text = "/**:\n  ros__parameters:\n" + textwrap.indent(body, "    ") + "\n"
+    bad.write_text(text)
+    assert sim_main(["hold", "--params-file", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err == f"hpa-sim: {line} (from {bad})\n", err
+
+
+def test_sim_accepts_node_settings_in_a_shared_file(capsys, tmp_path):
+    f = tmp_path / "suite.yaml"  # one file for the suite and the simulator
+    f.write_text("/**:\n  ros__parameters:\n    timing: {mode: realtime}\n"
+                 "    plant: {wait_subscribers: 0}\n    scenario: {sim: {duration: 0.01}}\n")
+    assert sim_main(["hold", "--params-file", str(f), "--json"]) == 0
 
 
 def test_bench_json(capsys):

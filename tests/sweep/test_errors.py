@@ -23,7 +23,25 @@ BAD = {
     "range without sampling": ("axes: {controller.rho: {range: [1.0, 2.0]}}", "give sampling"),
     "unknown controller": ("controllers: [pasive]", "controllers must be a list from"),
     "vector element": ('axes: {"controller.rho[1]": {values: [1.0]}}', "controller.rho is not a vector"),
+    "unknown set": ("set: {controler.rho: 3.0}",
+                    "set: 'controler.rho' is not a parameter (did you mean controller.rho?)"),
+    "wrong type in set": ("set: {controller.rho: seven}",
+                          "controller.rho: expected a number, got 'seven'"),
+    "wrong type in axis": ("axes: {controller.rho: {values: [3.0, seven]}}",
+                           "axis controller.rho value 'seven': controller.rho: expected a number"),
+    "node setting as axis": ("axes: {timing.mode: {values: [lockstep]}}",
+                             "'timing.mode' is not a parameter"),
 }
+
+
+def test_bad_params_file_of_a_sweep_names_the_file(tmp_path):
+    (tmp_path / "extra.yaml").write_text("/**:\n  ros__parameters:\n    controler: {rho: 3.0}\n")
+    f = write_sweep(tmp_path / "bad.yaml", "scenario: amplify_sine\nduration: 0.2\n"
+                                           "params_files: [extra.yaml]\n")
+    r = run_tool("hpa-sweep", str(f), "-o", str(tmp_path / "out"), cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.strip() == ("hpa-sweep: bad.yaml: controler.rho: unknown parameter (did you "
+                                f"mean controller.rho?) (from {tmp_path / 'extra.yaml'})"), r.stderr
 
 
 @pytest.mark.parametrize("case", list(BAD))

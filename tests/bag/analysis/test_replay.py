@@ -19,9 +19,9 @@ from hpa_analysis.golden import check_golden
 from hpa_analysis.node_params import bag_parameters
 from hpa_analysis.replay import DEFAULT_ROS_TOLERANCE, main
 from hpa_analysis.runconfig import resolve
-from hpa_core.loader import parse_override
 from hpa_bag.reader import BagReader
 from hpa_bag.writer import BagWriter
+from hpa_core.loader import parse_override
 
 from ..conftest import tool
 

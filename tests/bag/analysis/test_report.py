@@ -260,6 +260,26 @@ def test_missing_configuration_is_an_error(tmp_path):
     assert p.returncode == 2 and "--scenario" in p.stderr
 
 
+@pytest.mark.parametrize("tool_cmd", [HPA_REPORT, tool("hpa-replay-check", "hpa_analysis.replay")],
+                         ids=["hpa-report", "hpa-replay-check"])
+def test_bad_override_or_params_file_is_one_line(tool_cmd, tmp_path):
+    name = "hpa-report" if tool_cmd is HPA_REPORT else "hpa-replay-check"
+    bag = str(GOLDEN / "hold_300ms")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("/**:\n  ros__parameters:\n    controler: {rho: 3.0}\n")
+    cases = [(["-p", "controller.rho:=seven"], "controller.rho: expected a number, got 'seven' (from -p)"),
+             (["--params-file", str(bad)],
+              f"controler.rho: unknown parameter (did you mean controller.rho?) (from {bad})")]
+    for extra, line in cases:
+        p = subprocess.run([*tool_cmd, bag, "-o", str(tmp_path / "r"), *extra]
+                           if name == "hpa-report" else [*tool_cmd, bag, *extra],
+                           capture_output=True, text=True, timeout=120)
+        out = (p.stderr if name == "hpa-report" else p.stdout).strip()  # replay: the human stream
+        assert p.returncode == 2, (p.stdout, p.stderr)
+        assert "Traceback" not in p.stderr + p.stdout and len(out.splitlines()) == 1, out
+        assert out.startswith(f"{name}: ") and out.endswith(line), out
+
+
 def test_docs_describe_every_key():
     doc = (ROOT / "docs" / "report.md").read_text()
     for key in [*UNITS, *INFO_KEYS]:
