@@ -97,15 +97,19 @@ def test_section_build_uses_only_its_own_keys():
 
 
 def test_interfaces_doc_matches_the_schema_and_topics():
-    from hpa_ros.schema import markdown_tables
+    from hpa_ros.schema import node_sections
 
     from hpa_ros import topics
 
     from .conftest import ROOT
 
     doc = (ROOT / "docs" / "interfaces.md").read_text()
-    block = doc.split("<!-- node-params:begin -->\n")[1].split("<!-- node-params:end -->")[0]
-    assert block.strip() == markdown_tables().strip(), "regenerate with hpa_ros.schema"
+    # the node-only parameters are in the generated docs/parameters.md (tests/core keeps it
+    # current); interfaces.md points there
+    params = (ROOT / "docs" / "parameters.md").read_text()
+    assert "## Node settings" in params and "parameters.md#node-settings" in doc
+    for sec in node_sections():
+        assert f"### {sec.title}" in params, sec.title
     for name in (topics.JOINT_STATES, topics.PRESSURES, topics.HANDLE_WRENCH,
                  topics.FLOW_COMMAND, topics.GUIDANCE_FORCE, topics.CONTROLLER_STATE,
                  topics.GUIDANCE_STATE, topics.MARKERS):
