@@ -93,6 +93,8 @@ class ParamSpec:
         """Human-readable range, e.g. ``(0, inf)`` or ``{a, b}``."""
         if self.choices:
             return "{" + ", ".join(self.choices) + "}"
+        if self.type is bool:
+            return "{true, false}"
         if self.lo is None and self.hi is None:
             return "any"
         lo = "-inf" if self.lo is None else f"{self.lo:g}"
