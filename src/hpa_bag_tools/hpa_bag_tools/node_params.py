@@ -83,8 +83,16 @@ def parameters_yaml(per_node: Mapping[str, Mapping[str, Any]]) -> str:
     return yaml.safe_dump(doc, sort_keys=True, default_flow_style=None, width=100)
 
 
+#: parameters a node has before it is configured (rclpy's own, and the suite's lifecycle
+#: ``autostart`` flag, declared at construction); a node with no others is not configured yet
+BUILTIN_PARAMETERS = frozenset({"use_sim_time", "start_type_description_service", "autostart"})
+
+
 class ParameterCapture:
     """Fetch, once per node, all parameters of the nodes matching ``pattern``.
+
+    A node that has only the built-in parameters (a lifecycle node before ``configure``) is
+    asked again on later polls until it has declared its own.
 
     Parameters
     ----------
@@ -161,8 +169,12 @@ class ParameterCapture:
             v = _python_value(value)
             if v is not None:
                 flat[name] = v
-        self.parameters[fq] = flat
         self._busy.discard(fq)
+        if not set(flat) - BUILTIN_PARAMETERS:
+            # a lifecycle node declares its parameters when it is configured: not yet, so
+            # ask again on a later poll instead of storing an empty set for good
+            return
+        self.parameters[fq] = flat
 
     def custom_data(self) -> dict[str, str]:
         """``{"hpa.parameters": yaml}`` for the bag's ``custom_data`` (empty if none)."""

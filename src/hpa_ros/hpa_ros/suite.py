@@ -24,7 +24,7 @@ import signal
 import sys
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from .supervisor import Supervisor, SupervisorError, find_exe
@@ -139,9 +139,9 @@ def _run(sup: Supervisor, args: argparse.Namespace, mode: str, guidance: bool,
     kw = {"tee": True, "new_session": True}
     if args.record:
         try:
-            rec = find_exe("hpa-record", "hpa_bag", roots=[ROOT])
+            rec = find_exe("hpa-record", "hpa_bag_tools", roots=[ROOT])
         except SupervisorError:
-            _say("WARNING: hpa-record not found (src/hpa_bag not installed?): not recording",
+            _say("WARNING: hpa-record not found (src/hpa_bag_tools not installed?): not recording",
                  err=True)
         else:
             rec_args = ["-o", args.record]
@@ -192,7 +192,22 @@ def _run(sup: Supervisor, args: argparse.Namespace, mode: str, guidance: bool,
     plant = sup.start("plant", [*exe, *ros_args, "-p", f"plant.wait_subscribers:={subs}",
                                 "-p", f"plant.wait_truth_subscribers:={int(recording)}",
                                 *managed], **kw)
-    _bring_up(sup, plant, "plant")
+    before = None
+    if recording:
+        rec_proc = sup.started[0]
+
+        def before() -> None:
+            # a short lock-step run can end before the recorder asked for the plant's
+            # parameters: let it store them while the configured plant waits to be activated
+            deadline = time.monotonic() + 30.0
+            while not rec_proc.has_line("hpa-record: parameters of /hpa/plant "):
+                if time.monotonic() > deadline:
+                    _say("WARNING: the recorder has not stored the plant's parameters after "
+                         "30 s", err=True)
+                    return
+                time.sleep(0.05)
+
+    _bring_up(sup, plant, "plant", before)
     # The plant exits by itself after scenario.sim.duration (both modes); Ctrl-C stops earlier.
     rc = plant.wait(timeout=None)
     if rc != 0:
@@ -204,9 +219,10 @@ def _run(sup: Supervisor, args: argparse.Namespace, mode: str, guidance: bool,
     return rc
 
 
-def _bring_up(sup: Supervisor, proc, name: str) -> None:
+def _bring_up(sup: Supervisor, proc, name: str,
+              before_activate: Callable[[], None] | None = None) -> None:
     try:
-        sup.bring_up(proc, name)
+        sup.bring_up(proc, name, before_activate=before_activate)
     except SupervisorError as exc:
         if not proc.alive():
             raise SupervisorError(f"{name} exited before it was ready:\n"

@@ -260,8 +260,12 @@ class Supervisor:
                     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = old
         return self._lifecycle
 
-    def bring_up(self, proc: Proc, node: str, timeout: float = 60.0) -> None:
+    def bring_up(self, proc: Proc, node: str, timeout: float = 60.0,
+                 before_activate: Callable[[], None] | None = None) -> None:
         """Configure and activate a node started with ``-p autostart:=false``; wait for active.
+
+        ``before_activate`` runs between configure and activate (e.g. to let a recorder store
+        the configured node's parameters before its run starts).
 
         Raises
         ------
@@ -274,8 +278,10 @@ class Supervisor:
         lc = self.lifecycle
         try:
             lc.wait_for(node, "unconfigured", timeout, alive=proc.alive)
-            for transition in ("configure", "activate"):
-                lc.change(node, transition, timeout)
+            lc.change(node, "configure", timeout)
+            if before_activate is not None:
+                before_activate()
+            lc.change(node, "activate", timeout)
             lc.wait_for(node, "active", timeout, alive=proc.alive)
         except LifecycleError as exc:
             time.sleep(0.2)
