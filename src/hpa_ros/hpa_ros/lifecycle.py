@@ -77,6 +77,13 @@ class LifecycleClient:
         self.executor = EventsExecutor(context=self.ctx)
         self.executor.add_node(self.node)
         self._clients: dict[tuple[str, str], object] = {}
+        #: optional ``cancel() -> bool``: when true, waits stop with LifecycleError (signals
+        #: set a flag; raising from a signal handler inside the executor's C++ spin is lost)
+        self.cancel = None
+
+    def _check_cancel(self) -> None:
+        if self.cancel is not None and self.cancel():
+            raise LifecycleError("interrupted")
 
     def _client(self, node: str, kind: str):
         key = (node, kind)
@@ -89,11 +96,13 @@ class LifecycleClient:
         client = self._client(node, kind)
         deadline = time.monotonic() + timeout
         while not client.service_is_ready():
+            self._check_cancel()
             if time.monotonic() > deadline:
                 raise LifecycleError(f"{node_name(node)}: no {kind} service within {timeout:g} s")
             self.executor.spin_once(timeout_sec=0.05)
         future = client.call_async(request)
         while not future.done():
+            self._check_cancel()
             left = deadline - time.monotonic()
             if left <= 0:
                 raise LifecycleError(f"{node_name(node)}: {kind} not answered within {timeout:g} s")
@@ -146,6 +155,7 @@ class LifecycleClient:
         """
         deadline = time.monotonic() + timeout
         while True:
+            self._check_cancel()
             if alive is not None and not alive():  # type: ignore[operator]
                 raise LifecycleError(f"{node_name(node)} exited before it was {state}")
             left = deadline - time.monotonic()
@@ -154,8 +164,9 @@ class LifecycleClient:
             try:
                 if self.available(node) and self.get(node, min(left, 2.0)) == state:
                     return
-            except LifecycleError:
-                pass
+            except LifecycleError as exc:
+                if str(exc) == "interrupted":
+                    raise
             self.executor.spin_once(timeout_sec=0.1)
 
     def close(self) -> None:

@@ -23,6 +23,7 @@ import shutil
 import signal
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -33,10 +34,6 @@ __all__ = ["main"]
 
 ROOT = Path(__file__).resolve().parents[3]  # the source tree (for install/ lookups)
 PREFIX = "run_suite"
-
-
-class _InterruptedError(Exception):
-    """SIGINT or SIGTERM."""
 
 
 def _say(msg: str, err: bool = False) -> None:
@@ -106,25 +103,25 @@ def main(argv: Sequence[str] | None = None) -> int:
                 _say(f"logs kept in {log_dir}", err=True)
         return code
 
-    def on_signal(_signum, _frame):
-        raise _InterruptedError
+    stop = threading.Event()
+
+    def on_signal(_signum, _frame):  # only a flag: every wait of the supervisor checks it
+        stop.set()
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
-    sup = Supervisor(env, log_dir, log=_say)
+    sup = Supervisor(env, log_dir, log=_say, cancel=stop.is_set)
     code = 0
     try:
         try:
             code = _run(sup, args, mode, guidance, ros_args, managed, log_dir)
-        except _InterruptedError:
-            signal.signal(signal.SIGINT, signal.SIG_IGN)
-            signal.signal(signal.SIGTERM, signal.SIG_IGN)
-            _say("interrupted, stopping the nodes")
-            code = 0
         except SupervisorError as exc:
-            signal.signal(signal.SIGINT, signal.SIG_IGN)
-            _say(str(exc).rstrip(), err=True)
-            code = 1
+            if stop.is_set():
+                _say("interrupted, stopping the nodes")
+                code = 0
+            else:
+                _say(str(exc).rstrip(), err=True)
+                code = 1
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
@@ -148,11 +145,7 @@ def _run(sup: Supervisor, args: argparse.Namespace, mode: str, guidance: bool,
             if mode == "lockstep":
                 rec_args += ["--ros-args", "-p", "use_sim_time:=true"]
             p = sup.start("record", [*rec, *rec_args], **kw)
-            try:
-                line = p.wait_line("hpa-record: ready", timeout=60)
-            except AssertionError:
-                raise SupervisorError(f"record exited or was not ready after 60 s:\n"
-                                      f"{p.stderr_tail()}") from None
+            line = sup.wait_line(p, "hpa-record: ready", timeout=60)
             _say(line.split(",")[0])
             subs += 1  # ... the recorder ...
             recording = True
@@ -176,6 +169,8 @@ def _run(sup: Supervisor, args: argparse.Namespace, mode: str, guidance: bool,
         for topic in want:
             deadline = time.monotonic() + 30.0
             while not rec_proc.has_line(f"hpa-record: subscribed {topic} "):
+                if sup.interrupted():
+                    raise SupervisorError("interrupted")
                 if time.monotonic() > deadline:
                     _say(f"WARNING: the recorder has not subscribed to {topic} after 30 s",
                          err=True)
@@ -185,7 +180,7 @@ def _run(sup: Supervisor, args: argparse.Namespace, mode: str, guidance: bool,
         _say("no plant: waiting for a driver on /hpa/joint_states, /hpa/pressures, "
              "/hpa/handle_wrench; Ctrl-C stops")
         ctrl = next(p for p in sup.started if p.name == "controller")
-        rc = ctrl.wait(timeout=None)
+        rc = sup.wait_exit(ctrl)
         _say(f"done (controller exit code {rc})")
         return rc
     exe = find_exe("hpa-plant", "hpa_plant_node", roots=[ROOT])
@@ -194,7 +189,7 @@ def _run(sup: Supervisor, args: argparse.Namespace, mode: str, guidance: bool,
                                 *managed], **kw)
     _bring_up(sup, plant, "plant")
     # The plant exits by itself after scenario.sim.duration (both modes); Ctrl-C stops earlier.
-    rc = plant.wait(timeout=None)
+    rc = sup.wait_exit(plant)
     if rc != 0:
         _say(f"the plant exited with code {rc}:", err=True)
         sys.stderr.write("\n".join(plant.stderr().splitlines()[-20:]) + "\n")
@@ -208,6 +203,8 @@ def _bring_up(sup: Supervisor, proc, name: str) -> None:
     try:
         sup.bring_up(proc, name)
     except SupervisorError as exc:
+        if sup.interrupted():
+            raise
         if not proc.alive():
             raise SupervisorError(f"{name} exited before it was ready:\n"
                                   f"{proc.stderr_tail()}") from None

@@ -219,18 +219,53 @@ class Supervisor:
         Working directory of the children.
     log : callable, optional
         Progress messages (``log("started plant (pid 123)")``).
+    cancel : callable, optional
+        ``cancel() -> bool``: a signal asked to stop; every wait then ends with
+        :class:`SupervisorError` ``interrupted`` (signal handlers only set a flag).
 
     """
 
     def __init__(self, env: Mapping[str, str], log_dir: Path, cwd: Path | None = None,
-                 log: Callable[[str], None] | None = None):
+                 log: Callable[[str], None] | None = None,
+                 cancel: Callable[[], bool] | None = None):
         self.env = dict(env)
         self.log_dir = Path(log_dir)
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.cwd = cwd
         self.log = log or (lambda _m: None)
         self.started: list[Proc] = []
+        self.cancel = cancel
         self._lifecycle = None
+
+    def interrupted(self) -> bool:
+        """Whether :attr:`cancel` asks to stop."""
+        return self.cancel is not None and self.cancel()
+
+    def wait_exit(self, proc: Proc) -> int:
+        """Wait for a child's exit code (or :class:`SupervisorError` when interrupted)."""
+        while True:
+            try:
+                return proc.wait(timeout=0.1)
+            except subprocess.TimeoutExpired:
+                if self.interrupted():
+                    raise SupervisorError("interrupted") from None
+
+    def wait_line(self, proc: Proc, prefix: str, timeout: float = 60.0) -> str:
+        """A child's stdout line starting with ``prefix`` (interruptible)."""
+        deadline = time.monotonic() + timeout
+        while True:
+            if self.interrupted():
+                raise SupervisorError("interrupted")
+            for line in proc.lines:
+                if line.startswith(prefix):
+                    return line
+            if not proc.alive():
+                raise SupervisorError(f"{proc.name} exited ({proc.popen.poll()}) before "
+                                      f"{prefix!r}:\n{proc.stderr_tail()}")
+            if time.monotonic() > deadline:
+                raise SupervisorError(f"{proc.name}: no {prefix!r} after {timeout:g} s:\n"
+                                      f"{proc.stderr_tail()}")
+            time.sleep(0.05)
 
     # ------------------------------------------------------------------ start ----------
     def start(self, name: str, cmd: Sequence[str], **kw: object) -> Proc:
@@ -253,6 +288,7 @@ class Supervisor:
                 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = self.env["ROS_AUTOMATIC_DISCOVERY_RANGE"]
             try:
                 self._lifecycle = LifecycleClient(int(dom) if dom else None)
+                self._lifecycle.cancel = self.cancel
             finally:
                 if old is None:
                     os.environ.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
@@ -278,6 +314,8 @@ class Supervisor:
                 lc.change(node, transition, timeout)
             lc.wait_for(node, "active", timeout, alive=proc.alive)
         except LifecycleError as exc:
+            if self.interrupted():
+                raise SupervisorError("interrupted") from None
             time.sleep(0.2)
             raise SupervisorError(f"{exc}\n{proc.stderr_tail()}") from exc
 
@@ -288,6 +326,8 @@ class Supervisor:
         try:
             self.lifecycle.wait_for(node, "active", timeout, alive=proc.alive)
         except LifecycleError as exc:
+            if self.interrupted():
+                raise SupervisorError("interrupted") from None
             raise SupervisorError(f"{exc}\n{proc.stderr_tail()}") from exc
 
     # ------------------------------------------------------------------ stop -----------
