@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from hpa_bag.qos import qos_profile_for_replay
-from hpa_bag.reader import BagReader
+from hpa_bag.reader import BagReader, IncompleteBagError
 from hpa_bag.schema import get_message_class
 
 from .cli import install_stop_handlers, split_ros_args
@@ -346,7 +346,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         remap = parse_remaps(args.remap)
         bag = BagReader(Path(args.bag))
         _ = bag.topics
-    except (ValueError, FileNotFoundError, OSError) as exc:
+    except (ValueError, FileNotFoundError, OSError, IncompleteBagError) as exc:
         print(f"hpa-play: {exc}", file=sys.stderr)
         return 2
     if args.rate <= 0:

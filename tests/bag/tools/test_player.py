@@ -93,3 +93,15 @@ def test_bad_arguments(tmp_path, ros_env, bag):
     assert out.returncode == 2
     out = subprocess.run([*HPA_PLAY, str(bag), "--rate", "0"], capture_output=True, text=True, env=ros_env)
     assert out.returncode == 2
+
+
+def test_unfinished_bag_is_one_line_not_a_traceback(tmp_path, ros_env):
+    from ..storage.test_recover import unfinished_bag
+
+    path = tmp_path / "unfinished"
+    unfinished_bag(path, n=20)
+    out = subprocess.run([*HPA_PLAY, str(path)], capture_output=True, text=True, env=ros_env,
+                         timeout=60)
+    assert out.returncode == 2, out.stderr
+    assert "Traceback" not in out.stderr
+    assert out.stderr.startswith("hpa-play: ") and "hpa-recover" in out.stderr
