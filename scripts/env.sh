@@ -19,6 +19,11 @@ _hpa_setup() {
     | grep --line-buffered -E '^(Collecting|Downloading|Installing|Successfully)' >&2
   [ "${PIPESTATUS[0]}" = 0 ] || return 1
   echo "[hpa]     requirements done at $(( SECONDS - t0 )) s" >&2
+  # Console scripts can move between workspace packages (hpa-report: hpa_bag -> hpa_analysis):
+  # remove the old editable installs first, or reinstalling one deletes scripts another now owns.
+  for pkg in "$HPA_ROOT"/src/*/; do
+    "${pip[@]}" uninstall -y -q "$(basename "$pkg")" >/dev/null 2>&1 || true
+  done
   for pkg in "$HPA_ROOT"/src/*/; do
     i=$(( i + 1 ))
     echo "[hpa] 3/3 workspace package $i/$n: $(basename "$pkg") (editable)" >&2
