@@ -42,11 +42,17 @@ ALLOWED_WORKSPACE = {
     "hpa_analysis": {"hpa_core", "hpa_ros", "hpa_bag", "hpa_bag_tools"},
     "hpa_description": {"hpa_core"},
     "hpa_bringup": {"hpa_core"},
+    "hpa_sweep": {"hpa_core"},
     **{n: {"hpa_core", "hpa_ros"} for n in NODES},
 }
 #: the core's public API for nodes: factories, records, names; None = every name
 NODE_CORE_API: dict[str, set[str] | None] = {
-    "hpa_core.setup_run": {"RunConfig", "load_run", "make_controller", "make_guidance"},
+    "hpa_core.setup_run": {"RunConfig", "load_run", "make_controller", "make_guidance",
+                           "build_guidance"},
+    # the architecture's objects: the loop of one sample and the simulated rig behind the port
+    "hpa_core.control_loop": {"ControlLoop", "ControllerLike", "GuidanceLike"},
+    "hpa_core.sim_rig": {"SimulatedRig"},
+    "hpa_core.guidance_config": {"GuidanceParams"},
     "hpa_core.records": None,
     "hpa_core.params": {"ConfigError"},
     "hpa_core.sensors": {"Measurement", "PRESSURE_NAMES"},
@@ -143,18 +149,7 @@ def node_violations(imports: list[Import], tree_texts: list[str]) -> list[str]:
     return bad
 
 
-# Known violations of issue 9 today, owned by its part A (the sampled plant behind the
-# hardware port; make_guidance returning the typed guidance). strict: once fixed, the XPASS
-# fails, and the mark goes.
-KNOWN = {
-    "hpa_plant_node": "issue 9 part A: the plant node builds Plant/PlantModel/Sensors itself",
-    "hpa_guidance_node": "issue 9 part A: the guidance node constructs Guidance, not make_guidance",
-}
-
-
-@pytest.mark.parametrize("node", [
-    pytest.param(n, marks=pytest.mark.xfail(reason=KNOWN[n], strict=True)) if n in KNOWN else n
-    for n in NODES])
+@pytest.mark.parametrize("node", NODES)
 def test_nodes_contain_no_physics_or_control_math(node):
     pkg = PACKAGES[node]
     imports = imports_of_package(pkg)

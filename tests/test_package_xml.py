@@ -27,6 +27,8 @@ MODULE_KEYS = {
     "zstandard": "python3-zstandard",
     "lz4": "python3-lz4",
     "pyarrow": "python3-pyarrow",
+    "dask": "python3-dask",
+    "distributed": "python3-distributed",
     "pytest": "python3-pytest",
     "hypothesis": "python3-hypothesis",
     "mcap_ros2": "python3-mcap-ros2-support-pip",
@@ -43,6 +45,9 @@ TEST_OWNERS = {
     "tests": "hpa_core",  # tests/conftest.py, processes.py, imports.py, test_*.py here
     "tests/core": "hpa_core",
     "tests/core/test_urdf.py": "hpa_description",
+    "tests/processes.py": "hpa_ros",  # the supervisor's processes, for the integration tests
+    "tests/sweep": "hpa_sweep",
+    "tests/readme": "hpa_bringup",  # the README walk runs the whole workspace
     "tests/bag": "hpa_bag",  # the shared fixtures and helper processes
     "tests/bag/storage": "hpa_bag",
     "tests/bag/tools": "hpa_bag_tools",

@@ -25,6 +25,7 @@ from .config import (
 )
 from .control_loop import ControllerLike, GuidanceLike
 from .controller import DirectForceController, VirtualCoordinationController
+from .guidance_config import GuidanceParams
 from .params import ConfigError, as_dict, build, unflatten
 
 
@@ -149,8 +150,27 @@ def make_guidance(run: RunConfig) -> GuidanceLike | None:
     """The guidance object when ``scenario.sim.guidance`` is true, else None."""
     if not run.scenario.sim.guidance:
         return None
-    from .guidance import Guidance
     from .guidance_config import guidance_from_tree
 
-    dt = 1.0 / run.scenario.sim.control_rate
-    return Guidance(guidance_from_tree(run.tree), run.rig, run.controller, dt)
+    return build_guidance(guidance_from_tree(run.tree), run)
+
+
+def build_guidance(params: GuidanceParams, run: RunConfig) -> GuidanceLike:
+    """The guidance of ``params`` on the run's rig, controller gains and control rate.
+
+    Parameters
+    ----------
+    params : GuidanceParams
+        Field, flywheel and obstacles (validated).
+    run : RunConfig
+        Rig (its arm), controller gains (M_v, ρ for the locked system) and scenario (rate).
+
+    Returns
+    -------
+    GuidanceLike
+        A fresh guidance (flywheel at its initial state).
+
+    """
+    from .guidance import Guidance
+
+    return Guidance(params, run.rig, run.controller, 1.0 / run.scenario.sim.control_rate)

@@ -30,10 +30,9 @@ against the workspace) and the flywheel restarts.
 from __future__ import annotations
 
 from geometry_msgs.msg import WrenchStamped
-from hpa_core.control_loop import ControlLoop
-from hpa_core.guidance import Guidance
+from hpa_core.control_loop import ControlLoop, GuidanceLike
 from hpa_core.guidance_config import GuidanceParams
-from hpa_core.setup_run import RunConfig
+from hpa_core.setup_run import RunConfig, build_guidance
 from hpa_ros.assembler import RESEND, STATE_TOPICS, Sample, SampleAssembler
 from hpa_ros.convert import (
     controller_state,
@@ -164,10 +163,10 @@ class GuidanceNode(HpaNode):
         """Stop validating parameter changes."""
         self.params.close()
 
-    def _make(self, gp: GuidanceParams) -> Guidance:
+    def _make(self, gp: GuidanceParams) -> GuidanceLike:
         run = RunConfig(self.params["rig"], self.params["scenario"], self.params["controller"],
                         {})
-        return Guidance(gp, run.rig, run.controller, self.dt)
+        return build_guidance(gp, run)
 
     def _reconfigure(self, changed: dict[str, object]) -> None:
         if "guidance" in changed:
