@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import csv
 import subprocess
+import time
 
 import pytest
 from geometry_msgs.msg import WrenchStamped
@@ -34,8 +35,6 @@ def _rows(path):
 
 
 def _spin_publishing(probe, seconds, publish):
-    import time
-
     end = time.monotonic() + seconds
     while time.monotonic() < end:
         publish()
@@ -60,6 +59,9 @@ def test_plant_applies_no_flow_unless_active(procs, probe, tmp_path):
         pub.publish(flow_command(probe.now_stamp(), Q, Q))
 
     assert lc.change("plant", "configure") == "inactive"
+    # discovery under load can take seconds: from here on the plant's subscription has matched
+    # the probe's publisher, so "not applied while inactive" is not just "not yet received"
+    assert probe.spin_until(lambda: pub.get_subscription_count() >= 1, timeout=30.0)
     _spin_publishing(probe, 1.0, command)
     assert _rows(traj) == [], "integrated before it was active"
     assert probe.msgs["joint_states"] == [], "published samples while inactive"
