@@ -15,11 +15,12 @@ from typing import Any
 from .config import ModelErrorParams, RigConfig, config_dir
 from .control_loop import ControllerLike, GuidanceLike
 from .controller import DirectForceController, VirtualCoordinationController
+from .guidance_config import GuidanceParams
 from .loader import RunConfig, load
 from .params import ConfigError, as_dict, build
 
 __all__ = ["RunConfig", "scenario_path", "default_files", "load_run", "controller_model",
-           "make_controller", "make_guidance"]
+           "make_controller", "make_guidance", "build_guidance"]
 
 
 def scenario_path(name_or_path: str | Path) -> Path:
@@ -109,10 +110,28 @@ def make_guidance(run: RunConfig) -> GuidanceLike | None:
     """The guidance object when ``scenario.sim.guidance`` is true, else None."""
     if not run.scenario.sim.guidance:
         return None
-    from .guidance import Guidance
-
     if run.guidance is None:
         raise ConfigError("guidance", "scenario.sim.guidance is true but no guidance.* "
                                       "parameters are given (config/guidance.yaml)")
-    dt = 1.0 / run.scenario.sim.control_rate
-    return Guidance(run.guidance, run.rig, run.controller, dt)
+    return build_guidance(run.guidance, run)
+
+
+def build_guidance(params: GuidanceParams, run: RunConfig) -> GuidanceLike:
+    """The guidance of ``params`` on the run's rig, controller gains and control rate.
+
+    Parameters
+    ----------
+    params : GuidanceParams
+        Field, flywheel and obstacles (validated).
+    run : RunConfig
+        Rig (its arm), controller gains (M_v, ρ for the locked system) and scenario (rate).
+
+    Returns
+    -------
+    GuidanceLike
+        A fresh guidance (flywheel at its initial state).
+
+    """
+    from .guidance import Guidance
+
+    return Guidance(params, run.rig, run.controller, 1.0 / run.scenario.sim.control_rate)
