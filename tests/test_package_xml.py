@@ -21,6 +21,7 @@ PACKAGES = workspace_packages()
 MODULE_KEYS = {
     "yaml": "python3-yaml",
     "numpy": "python3-numpy",
+    "numba": "python3-numba",
     "matplotlib": "python3-matplotlib",
     "tqdm": "python3-tqdm",
     "mcap": "python3-mcap",

@@ -9,6 +9,8 @@
   <!-- config_dir(): the installed share/hpa_core/config through the ament index -->
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <!-- hpa_core.plant_kernel: the compiled plant (cached on disk) -->
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>

@@ -16,6 +16,7 @@ substep pressures are clamped to the vapour-pressure floor, which the derivative
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -257,6 +258,9 @@ def _beta_cache(model: PlantModel):
     return b
 
 
+KERNELS = ("compiled", "python")
+
+
 class Plant:
     """Fixed-step RK4 integration of a :class:`PlantModel`.
 
@@ -267,18 +271,57 @@ class Plant:
         Initial state (14,).
     dt_sub : float
         Substep [s].
+    kernel : {"compiled", "python"}, optional
+        ``compiled`` (default): :mod:`hpa_core.plant_kernel`, the same RK4 and derivative
+        compiled with numba (≈ 60× faster; agrees with the reference to round-off, tested);
+        it is loaded (or compiled) here, so no compile lands inside a control loop.
+        ``python``: :meth:`advance_reference`, the readable implementation. The environment
+        variable ``HPA_PLANT_KERNEL`` overrides the default.
 
     """
 
-    def __init__(self, model: PlantModel, y0: list[float], dt_sub: float):
-        self.model = model
+    def __init__(self, model: PlantModel, y0: list[float], dt_sub: float,
+                 kernel: str | None = None):
+        kernel = kernel or os.environ.get("HPA_PLANT_KERNEL", "compiled")
+        if kernel not in KERNELS:
+            raise ValueError(f"plant kernel {kernel!r}: expected one of {KERNELS}")
+        self.kernel = kernel
         self.y = list(map(float, y0))
         self.t = 0.0
         self.dt_sub = float(dt_sub)
+        self._ya = np.empty(N_STATE)
+        self._work = np.empty((5, N_STATE))
+        self.set_model(model)
+        if kernel == "compiled":
+            from . import plant_kernel
+
+            plant_kernel.warm_up()
+            self._advance = plant_kernel.advance
+
+    def set_model(self, model: PlantModel) -> None:
+        """Use new physics from the next substep (the state is kept)."""
+        self.model = model
         self.floor = model.fluid.p_floor
+        if self.kernel == "compiled":
+            from .plant_kernel import pack
+
+            self._kp = pack(model)
 
     def advance(self, Q_theta_cmd: float, Q_x_cmd: float, n_sub: int) -> None:
         """Integrate n_sub substeps with the flow commands held constant."""
+        if self.kernel == "python":
+            self.advance_reference(Q_theta_cmd, Q_x_cmd, n_sub)
+            return
+        ya = self._ya
+        ya[:] = self.y
+        kp = self._kp
+        self.t = self._advance(kp.par, kp.prof, kp.freqs, kp.phases, ya, self.t,
+                               float(Q_theta_cmd), float(Q_x_cmd), n_sub, self.dt_sub,
+                               self._work)
+        self.y = ya.tolist()
+
+    def advance_reference(self, Q_theta_cmd: float, Q_x_cmd: float, n_sub: int) -> None:
+        """:meth:`advance` in readable Python (the reference the compiled kernel is tested on)."""
         f = self.model.deriv
         h = self.dt_sub
         y, t = self.y, self.t

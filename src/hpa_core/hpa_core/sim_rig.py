@@ -170,7 +170,6 @@ class SimulatedRig:
         """New physics (operator, environment, rig values) from the next substep; state kept."""
         model = PlantModel.build(rig, scenario)
         self.model = model
-        self.plant.model = model
-        self.plant.floor = model.fluid.p_floor
+        self.plant.set_model(model)
         self.sensors.params = rig.sensors
         self._limits = DeviceLimits.from_rig(rig)
