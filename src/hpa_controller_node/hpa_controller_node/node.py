@@ -3,7 +3,9 @@
 On every state sample, i.e. once ``joint_states``, ``pressures`` and ``handle_wrench`` of
 the same stamp have arrived (paired by :class:`hpa_ros.assembler.SampleAssembler`), it runs
 the controller step of :class:`hpa_core.control_loop.ControlLoop` and publishes
-``controller_state`` and then ``flow_command``, both stamped with the sample's stamp.
+``flow_command`` and then ``controller_state``, both stamped with the sample's stamp (the
+command first: the plant waits for it). ``controller_state`` and its storage function W are
+computed only while someone subscribes to it (a recorder, the guidance node, a monitor).
 
 Lifecycle: configure loads and validates the parameters and builds the controller;
 activate starts answering samples; deactivate publishes one zero ``flow_command`` (stamped
@@ -179,6 +181,11 @@ class ControllerNode(HpaNode):
                 # stale; start afresh from this sample (q_v = q, q̇_v = q̇)
                 self.loop.reset()
                 self.restart = False
+            ctrl = self.loop.controller
+            # W (the storage function, ≈ 4× the step's cost) only for a listener of it
+            listened = self.pub_state.get_subscription_count() > 0
+            if hasattr(ctrl, "compute_storage"):
+                ctrl.compute_storage = listened
             out = self.loop.control(sample.measurement, sample.F_guide)
             if any(out.F_E1_at_bound):
                 self.F_E1_at_bound += 1
@@ -186,8 +193,8 @@ class ControllerNode(HpaNode):
                     self.get_logger().warning(
                         "F_E1_hat reached its projection bound: the payload exceeds "
                         "arm.rated_payload, V_E cannot converge (the virtual coordinate drifts)")
-            state_msg = controller_state(stamp, out.flat())
             flow = flow_command(stamp, out.Q_theta, out.Q_x)
+            state_msg = controller_state(stamp, out.flat()) if listened else None
         self.cached = (state_msg, flow)
         self._publish_cached()
         self.compute.add(time.perf_counter() - t0)
@@ -200,9 +207,9 @@ class ControllerNode(HpaNode):
         if self.cached is None:
             return
         state_msg, flow = self.cached
+        self.pub_flow.publish(flow)  # the critical path first: the plant waits for it
         if state_msg is not None:
             self.pub_state.publish(state_msg)
-        self.pub_flow.publish(flow)
 
     def _last_state_wall(self) -> float | None:
         times = [self.gate.last_wall[t] for t in STATE_TOPICS if t in self.gate.last_wall]

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -42,9 +43,14 @@ class Cylinder:
         """(x_θ [m], J_A [m/rad], V_1 [m³]) at pitch θ."""
         c = self.params
         L = self.length(theta)
-        x_th = L - self.length(self.theta_ref)
+        x_th = L - self._L_ref
         J_A = c.a * c.b * math.sin(theta + c.theta_0) / L
         return x_th, J_A, c.V_10 + c.A_1 * x_th
+
+    @cached_property
+    def _L_ref(self) -> float:
+        """L_c at the stroke origin [m] (computed once)."""
+        return self.length(self.theta_ref)
 
     def J_A(self, theta: float) -> float:
         """J_A(θ) = dx_θ/dθ [m/rad]."""

@@ -40,8 +40,17 @@ class Measurement:
 PRESSURE_NAMES = ("pitch_cap", "pitch_rod", "reach_motor_a", "reach_motor_b")
 
 
+_EXACT_INT = 2.0**52  # below this |v/step| Python's round() is exact and ties go to even
+
+
 def _quant(v: float, step: float) -> float:
-    return float(np.round(v / step) * step) if step > 0.0 else v
+    """V rounded to a multiple of step (half to even, as ``np.round``); plain floats."""
+    if step > 0.0:
+        x = v / step
+        if -_EXACT_INT < x < _EXACT_INT:
+            return round(x) * step
+        return float(np.round(x) * step)  # huge or non-finite: numpy's rules
+    return v
 
 
 @dataclass
@@ -57,10 +66,10 @@ class Sensors:
     def measure(self, exact: Measurement) -> Measurement:
         """Apply noise and quantization to an exact measurement."""
         p = self.params
-        r = self._rng.standard_normal(10)
+        r = self._rng.standard_normal(10).tolist()
 
         def ch(v: float, rms: float, step: float, k: int) -> float:
-            return _quant(v + rms * float(r[k]) if rms > 0.0 else v, step)
+            return _quant(v + rms * r[k] if rms > 0.0 else v, step)
 
         q = (ch(exact.q[0], p.noise_theta, p.quant_theta, 0), ch(exact.q[1], p.noise_x, p.quant_x, 1))
         qd = (ch(exact.qd[0], p.noise_theta_dot, 0.0, 2), ch(exact.qd[1], p.noise_x_dot, 0.0, 3))

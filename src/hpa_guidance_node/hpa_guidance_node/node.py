@@ -261,8 +261,8 @@ class GuidanceNode(HpaNode):
 
     def _publish_cached(self) -> None:
         if self.cached is not None:
+            self.pub_force.publish(self.cached[2])  # the critical path first
             self.pub_state.publish(self.cached[1])
-            self.pub_force.publish(self.cached[2])
 
     # ------------------------------------------------------------------ markers ---------
     def _markers(self) -> None:

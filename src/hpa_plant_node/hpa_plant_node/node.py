@@ -35,7 +35,10 @@ import math
 import time
 
 from geometry_msgs.msg import WrenchStamped
+from hpa_core.control_loop import ControlLoop
 from hpa_core.plant import STATE_NAMES
+from hpa_core.port_loop import PortLoop, TickStats
+from hpa_core.setup_run import RunConfig, make_controller
 from hpa_core.sim_rig import SimulatedRig
 from hpa_ros.convert import (
     labelled,
@@ -55,10 +58,12 @@ from hpa_ros.diagnostics import (
     RateMeter,
     steady_clock,
 )
+from hpa_ros.inprocess import LoopTopics
 from hpa_ros.inputs import InputGate, labelled_problem
 from hpa_ros.main import HpaNode, run_node
 from hpa_ros.markers import arm_markers
 from hpa_ros.parameters import NodeParameters
+from hpa_ros.sections import effective_controller_kind
 from hpa_ros.topics import (
     CLOCK,
     CLOCK_QOS,
@@ -87,6 +92,9 @@ SECTIONS = [
                                                    "scenario.name", "scenario.description")),
     sections.plant(),
     sections.timing(),
+    # plant.in_process: the controller and guidance of this process (read at configure)
+    sections.controller(read_only=True),
+    sections.guidance(read_only=True),
 ]
 
 SUMMARY = ("Simulated HPA plant: integrates the arm, hydraulics, operator and environment of "
@@ -144,19 +152,40 @@ class PlantNode(HpaNode):
         self.pub_markers = self.create_publisher(MarkerArray, MARKERS, LATCHED_QOS)
         self.pub_truth = (self.create_publisher(JointState, GROUND_TRUTH, DATA_QOS)
                           if opts.ground_truth else None)
-        self.sub_cmd = self.create_subscription(JointState, FLOW_COMMAND, self._on_command,
-                                                self.in_qos)
+        # overrun accounting (real time): tick lateness, and the age of the command applied,
+        # in periods (0: the answer to the previous sample, what an ideal loop applies)
+        self.ticks = TickStats(self.dt)
+        self.cmd_age = [0, 0, 0, 0]  # age 0, 1, >= 2 periods, none (zero flow)
+        self.held = 0                # plant.slow_clock: ticks held waiting for the answer
+        self.rtf_warned = 0.0
+        self.in_process = opts.in_process
+        self.port_loop: PortLoop | None = None
+        self.sub_cmd = None
+        if self.in_process:
+            run = RunConfig(rig, sc, self.params["controller"], {})
+            guidance = None
+            if sc.sim.guidance:
+                from hpa_core.guidance import Guidance
+
+                guidance = Guidance(self.params["guidance"], rig, run.controller, self.dt)
+            loop = ControlLoop(make_controller(run, effective_controller_kind(self.params)),
+                               guidance)
+            self.port_loop = PortLoop(self.rig, loop, self.dt)
+            self.loop_topics = LoopTopics(self, guidance is not None)
+        else:
+            self.sub_cmd = self.create_subscription(JointState, FLOW_COMMAND, self._on_command,
+                                                    self.in_qos)
         self.csv = None
         if opts.trajectory_csv:
             self.csv = open(opts.trajectory_csv, "w", buffering=1 << 16)  # noqa: SIM115
             self.csv.write(",".join(("k", "t", *STATE_NAMES, "Q_theta_cmd", "Q_x_cmd")) + "\n")
         self.diag = Diagnostics(self, "hpa_plant", timing.diagnostics_period, self._report,
                                 stamp=self._stamp_now,
-                                inputs=InputWatch(self.gate, lambda: (FLOW_COMMAND,),
+                                inputs=InputWatch(self.gate, lambda: () if self.in_process else (FLOW_COMMAND,),
                                                   lambda: self.active and self.started
                                                   and not self.done))
-        if self.lockstep:
-            if self.get_parameter("use_sim_time").value:
+        if self.lockstep or opts.slow_clock:
+            if self.lockstep and self.get_parameter("use_sim_time").value:
                 self.get_logger().warning("use_sim_time is ignored in lock-step: the plant is "
                                           "the /clock source")
             self.pub_clock = self.create_publisher(Clock, CLOCK, CLOCK_QOS)
@@ -164,7 +193,8 @@ class PlantNode(HpaNode):
         self.start_wall = time.monotonic()
         self.handshake = self.create_timer(0.02, self._poll, clock=steady_clock())
         self.get_logger().info(
-            f"{timing.mode}: scenario {sc.name!r}, {self.n} samples at {self.rate:g} Hz, "
+            f"{timing.mode}{' in-process' if self.in_process else ''}: scenario {sc.name!r}, "
+            f"{self.n} samples at {self.rate:g} Hz, "
             f"{sim.substeps} substeps, sensor delay {sim.sensor_delay}, seed {sim.seed}")
 
     def activate(self) -> None:
@@ -221,11 +251,16 @@ class PlantNode(HpaNode):
         self.emitted = k
         if self.lockstep:
             self.pub_clock.publish(Clock(clock=stamp))
-        if self.pub_truth is not None:
+        self._publish(msgs)  # the critical path first: the controller waits for these
+        self._extras(k, stamp)
+
+    def _extras(self, k: int, stamp) -> None:
+        """Ground truth (only while subscribed) and the markers (decimated), after the sample."""
+        rig = self.rig
+        if self.pub_truth is not None and self.pub_truth.get_subscription_count():
             truth = rig.truth()
             self.pub_truth.publish(labelled(stamp, (*STATE_NAMES, *truth),
                                             (*rig.state, *truth.values())))
-        self._publish(msgs)
         if self.marker_every and k % self.marker_every == 0:
             self.pub_markers.publish(arm_markers(stamp, rig.tip(), rig.exact().F_handle))
 
@@ -243,8 +278,12 @@ class PlantNode(HpaNode):
 
     def _advance(self, Q: tuple[float, float]) -> None:
         """Write the command, integrate [t_k, t_k+1] with it held, log the row; k += 1."""
+        self.rig.write(Q[0], Q[1])
+        self._integrate()
+
+    def _integrate(self) -> None:
+        """Integrate [t_k, t_k+1] with the written command held, log the row; k += 1."""
         rig = self.rig
-        rig.write(Q[0], Q[1])
         Q = rig.command  # what is applied (zero while disabled)
         if self.csv is not None:
             self.csv.write(",".join(map(repr, (rig.k, rig.t, *rig.state, Q[0], Q[1]))) + "\n")
@@ -277,6 +316,9 @@ class PlantNode(HpaNode):
         pubs = (self.pub_js, self.pub_pr, self.pub_wr)
         truth_ok = (self.pub_truth is None
                     or self.pub_truth.get_subscription_count() >= opts.wait_truth_subscribers)
+        if self.in_process:  # the controller is here: wait only for listeners (a recorder)
+            return need == 0 or (min(p.get_subscription_count() for p in pubs) >= need
+                                 and truth_ok)
         return need == 0 or (min(p.get_subscription_count() for p in pubs) >= need
                              and self.sub_cmd.get_publisher_count() >= 1 and truth_ok)
 
@@ -292,7 +334,14 @@ class PlantNode(HpaNode):
                 self.t_wall0 = now
                 self.rate_meter.rate()
                 self.get_logger().info("peers present: starting the run")
-                if self.lockstep:
+                if self.in_process:
+                    self.handshake.cancel()
+                    # lock-step: as fast as it goes, in batches that let the executor breathe
+                    self.timer = self.create_timer(0.0 if self.lockstep else self.dt,
+                                                   self._tick_in_process,
+                                                   clock=None if not self.lockstep
+                                                   else steady_clock())
+                elif self.lockstep:
                     self._emit()
                 else:
                     self.handshake.cancel()
@@ -301,7 +350,8 @@ class PlantNode(HpaNode):
                 self.get_logger().error(
                     f"no controller within plant.start_timeout = {opts.start_timeout:g} s "
                     f"({self.pub_js.get_subscription_count()} joint_states subscriptions, "
-                    f"{self.sub_cmd.get_publisher_count()} flow_command publishers)")
+                    f"{self.sub_cmd.get_publisher_count() if self.sub_cmd else 0} flow_command "
+                    "publishers)")
                 self.finish(1)
             return
         if self.current is not None and now - self.sent_wall > self.params["plant"].resend_timeout:
@@ -341,11 +391,22 @@ class PlantNode(HpaNode):
     def _tick(self) -> None:
         if self.done or not self.active:
             return
+        self.ticks.begin(time.monotonic())
+        t0 = time.perf_counter()
         if self.emitted == self.rig.k:  # the sample at t_k is out: integrate to t_k+1
             now_ns = self.get_clock().now().nanoseconds
             timeout_ns = self.params["plant"].command_timeout * 1e9
             # the command answers a sample stamped cmd_time_ns: its age is the loop latency
             fresh = self.cmd_time_ns is not None and now_ns - self.cmd_time_ns <= timeout_ns
+            age = None
+            if fresh and self.current is not None:
+                age = max(0, round((self.current[0] - self.cmd_time_ns) * 1e-9 * self.rate))
+            if (age is not None and age > 0 and self.params["plant"].slow_clock
+                    and now_ns - self.current[0] <= timeout_ns):
+                self.held += 1  # wait for the answer to this sample: simulated time slows
+                self.ticks.end(time.perf_counter() - t0)
+                return
+            self.cmd_age[3 if age is None else min(age, 2)] += 1
             if not fresh and not self.watchdog_zero:
                 self.watchdog_trips += 1
                 self.get_logger().warning("no flow command answering a sample of the last "
@@ -355,6 +416,44 @@ class PlantNode(HpaNode):
             if self.done:
                 return
         self._emit()
+        if self.params["plant"].slow_clock:
+            self.pub_clock.publish(Clock(clock=ns_to_time(sample_stamp_ns(self.rig.k,
+                                                                          self.rate))))
+        self.ticks.end(time.perf_counter() - t0)
+
+    # ------------------------------------------------------------------ in-process ------
+    def _tick_in_process(self) -> None:
+        """Controller in this process: read, step, write through the port; then publish.
+
+        Real time: one sample per timer tick (the command answers the sample just read, age 0).
+        Lock-step: samples back to back for up to 5 ms of wall time per callback.
+        """
+        if self.done or not self.active:
+            return
+        budget = time.monotonic() + (0.005 if self.lockstep else 0.0)
+        while True:
+            rig, loop = self.rig, self.port_loop
+            k = rig.k
+            if self.lockstep:
+                ns = sample_stamp_ns(k, self.rate)
+            else:
+                ns = self.get_clock().now().nanoseconds
+            step = loop.tick()  # read, guidance + controller, write: the critical path
+            self.cmd_age[0] += 1
+            stamp = ns_to_time(ns)
+            meas = loop.last[0]
+            msgs = measurement_to_msgs(meas, stamp, rig.actuator_force(meas))
+            self.current = (ns, msgs)
+            self.emitted = k
+            if self.lockstep:
+                self.pub_clock.publish(Clock(clock=stamp))
+            self._publish(msgs)
+            self.loop_topics.publish(stamp, step)
+            self._extras(k, stamp)
+            self.latency.add(0.0)
+            self._integrate()
+            if self.done or time.monotonic() >= budget:
+                return
 
     # ------------------------------------------------------------------ diagnostics -----
     def _report(self):
@@ -372,12 +471,27 @@ class PlantNode(HpaNode):
             message = "inactive (lifecycle): zero flow, simulated time stands still"
         elif not self.started:
             level, message = WARN, "waiting for the controller (plant.wait_subscribers)"
-        elif not self.lockstep and self.watchdog_zero:
+        elif not self.lockstep and self.watchdog_zero and not self.in_process:
             level, message = WARN, "watchdog: no valid flow command, zero flow"
+        elif not self.lockstep and self.started and rate < 0.95 * self.rate:
+            level = WARN
+            message = (f"real-time factor {rate / self.rate:.2f}: the plant cannot keep "
+                       "wall-clock time" + (" (simulated time slowed: plant.slow_clock)"
+                                            if self.params["plant"].slow_clock else
+                                            " (commands integrated late)"))
+            now = time.monotonic()
+            if now - self.rtf_warned > 10.0:
+                self.rtf_warned = now
+                self.get_logger().warning(message)
         elif self.gate.n_rejected:
             level, message = WARN, f"{self.gate.n_rejected} inputs rejected"
+        cmean, cmax, _ = (self.port_loop.stats if self.in_process else self.ticks).window()
+        ages = self.cmd_age
+        n_age = sum(ages) or 1
+        st = self.port_loop.stats if self.in_process else self.ticks
         kv = [
-            ("mode", "lockstep" if self.lockstep else "realtime"),
+            ("mode", ("lockstep" if self.lockstep else "realtime")
+             + (" in-process" if self.in_process else "")),
             ("lifecycle", self.state_label),
             ("sample", f"{self.rig.k}/{self.n}"),
             ("sim time [s]", f"{self.rig.t:.4f}"),
@@ -389,6 +503,17 @@ class PlantNode(HpaNode):
             ("watchdog", "zero flow" if (self.watchdog_zero and not self.lockstep) else "ok"),
             ("watchdog trips", str(self.watchdog_trips)),
             ("resends", str(self.resends)),
+            ("ticks", str(st.ticks)),
+            ("late ticks", str(st.late)),
+            ("missed ticks", str(st.missed)),
+            ("tick compute mean [ms]", f"{cmean * 1e3:.3f}"),
+            ("tick compute max [ms]", f"{cmax * 1e3:.3f}"),
+            ("command age 0 periods (answer to the previous sample)", str(ages[0])),
+            ("command age 1 period", str(ages[1])),
+            ("command age >= 2 periods", str(ages[2])),
+            ("command none (zero flow)", str(ages[3])),
+            ("command age 0 fraction", f"{ages[0] / n_age:.4f}"),
+            ("ticks held for the answer (slow_clock)", str(self.held)),
             ("commands not applied (disabled)", str(self.rig.ignored_writes)),
             ("state finite", str(finite).lower()),
             *self.gate.key_values(),

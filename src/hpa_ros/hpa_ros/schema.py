@@ -65,6 +65,14 @@ class PlantNodeParams:
     ground_truth: bool = param(
         "-", "publish /hpa/sim/ground_truth every sample: true plant state and the forces no "
         "sensor sees (F_env), for analysis of simulated runs", default=True)
+    in_process: bool = param(
+        "-", "run the controller (and guidance, with scenario.sim.guidance) in this process, "
+        "called through the hardware port at the control rate (hpa_core.port_loop); their "
+        "topics are still published; no hpa-controller / hpa-guidance needed", default=False)
+    slow_clock: bool = param(
+        "-", "real-time mode: when the answer to the current sample has not come by the next "
+        "tick, hold (simulated time slows, /clock published) instead of integrating the "
+        "older command; the real-time factor is reported", default=False)
     trajectory_csv: str = param(
         "-", "debug: write every sample's true state and applied command to this CSV file "
         "(empty: off)", default="")
