@@ -26,6 +26,7 @@ setup(
         "console_scripts": [
             "hpa-replay-check = hpa_analysis.replay:main",
             "hpa-report = hpa_analysis.report:main",
+            "hpa-bench = hpa_analysis.bench:main",
         ]
     },
 )

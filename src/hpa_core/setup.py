@@ -39,7 +39,6 @@ setup(
     entry_points={
         "console_scripts": [
             "hpa-sim = hpa_core.cli:sim_main",
-            "hpa-bench = hpa_core.bench:bench_main",
         ]
     },
 )

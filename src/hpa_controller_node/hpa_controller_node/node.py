@@ -5,7 +5,8 @@ the same stamp have arrived (paired by :class:`hpa_ros.assembler.SampleAssembler
 the controller step of :class:`hpa_core.control_loop.ControlLoop` and publishes
 ``flow_command`` and then ``controller_state``, both stamped with the sample's stamp (the
 command first: the plant waits for it). ``controller_state`` and its storage function W are
-computed only while someone subscribes to it (a recorder, the guidance node, a monitor).
+computed in real-time mode only while someone subscribes to it (a recorder, the guidance
+node, a monitor); in lock-step always, so that a bag does not depend on discovery timing.
 
 Lifecycle: configure loads and validates the parameters and builds the controller;
 activate starts answering samples; deactivate publishes one zero ``flow_command`` (stamped
@@ -101,6 +102,7 @@ class ControllerNode(HpaNode):
         self.trips = 0
         self.rate_meter = RateMeter()
         self.compute = LatencyMeter()
+        self.cpu0 = (time.process_time(), 0)
         self.last_compute = (0.0, 0.0, 0)
         self.pub_flow = self.create_publisher(JointState, FLOW_COMMAND, DATA_QOS)
         self.pub_state = self.create_publisher(JointState, CONTROLLER_STATE, DATA_QOS)
@@ -182,8 +184,10 @@ class ControllerNode(HpaNode):
                 self.loop.reset()
                 self.restart = False
             ctrl = self.loop.controller
-            # W (the storage function, ≈ 4× the step's cost) only for a listener of it
-            listened = self.pub_state.get_subscription_count() > 0
+            # real time: W (the storage function, ≈ 4× the step's cost) and controller_state
+            # only for a listener; lock-step always (a bag's content must not depend on when
+            # discovery matched the recorder)
+            listened = self.lockstep or self.pub_state.get_subscription_count() > 0
             if hasattr(ctrl, "compute_storage"):
                 ctrl.compute_storage = listened
             out = self.loop.control(sample.measurement, sample.F_guide)
@@ -237,6 +241,9 @@ class ControllerNode(HpaNode):
         mean, mx, cnt = self.compute.window()
         if cnt:
             self.last_compute = (mean, mx, cnt)
+        cpu, n = time.process_time(), self.rate_meter.total
+        cpu_sample = (cpu - self.cpu0[0]) / (n - self.cpu0[1]) if n > self.cpu0[1] else 0.0
+        self.cpu0 = (cpu, n)
         level, message = OK, "running"
         if not self.active:
             message = "inactive (lifecycle): answering no samples"
@@ -255,6 +262,7 @@ class ControllerNode(HpaNode):
             ("samples answered", str(self.rate_meter.total)),
             ("compute mean [ms]", f"{self.last_compute[0] * 1e3:.3f}"),
             ("compute max [ms]", f"{self.last_compute[1] * 1e3:.3f}"),
+            ("process CPU per sample [us]", f"{cpu_sample * 1e6:.1f}"),
             ("watchdog", "tripped" if self.tripped else ("off" if self.lockstep else "ok")),
             ("watchdog trips", str(self.trips)),
             ("incomplete samples dropped", str(self.samples.incomplete)),

@@ -140,6 +140,8 @@ class PlantNode(HpaNode):
         self.emit_wall: dict[int, float] = {}
         self.rate_meter = RateMeter()
         self.latency = LatencyMeter()
+        self.lat_window: list[float] = []  # this diagnostics window's latencies, for p50/p99
+        self.cpu0 = (time.process_time(), 0)
         self.last_latency = (0.0, 0.0, 0)
         mr = opts.marker_rate
         self.marker_every = max(1, int(round(self.rate / mr))) if mr > 0 else 0
@@ -171,7 +173,7 @@ class PlantNode(HpaNode):
             loop = ControlLoop(make_controller(run, effective_controller_kind(self.params)),
                                guidance)
             self.port_loop = PortLoop(self.rig, loop, self.dt)
-            self.loop_topics = LoopTopics(self, guidance is not None)
+            self.loop_topics = LoopTopics(self, guidance is not None, always=self.lockstep)
         else:
             self.sub_cmd = self.create_subscription(JointState, FLOW_COMMAND, self._on_command,
                                                     self.in_qos)
@@ -181,7 +183,8 @@ class PlantNode(HpaNode):
             self.csv.write(",".join(("k", "t", *STATE_NAMES, "Q_theta_cmd", "Q_x_cmd")) + "\n")
         self.diag = Diagnostics(self, "hpa_plant", timing.diagnostics_period, self._report,
                                 stamp=self._stamp_now,
-                                inputs=InputWatch(self.gate, lambda: () if self.in_process else (FLOW_COMMAND,),
+                                inputs=InputWatch(self.gate,
+                                                  lambda: () if self.in_process else (FLOW_COMMAND,),
                                                   lambda: self.active and self.started
                                                   and not self.done))
         if self.lockstep or opts.slow_clock:
@@ -255,9 +258,14 @@ class PlantNode(HpaNode):
         self._extras(k, stamp)
 
     def _extras(self, k: int, stamp) -> None:
-        """Ground truth (only while subscribed) and the markers (decimated), after the sample."""
+        """Ground truth and the markers (decimated), after the sample.
+
+        Real time: ground truth only while subscribed; lock-step: always (a bag's content must
+        not depend on when discovery matched the recorder).
+        """
         rig = self.rig
-        if self.pub_truth is not None and self.pub_truth.get_subscription_count():
+        if self.pub_truth is not None and (self.lockstep
+                                           or self.pub_truth.get_subscription_count()):
             truth = rig.truth()
             self.pub_truth.publish(labelled(stamp, (*STATE_NAMES, *truth),
                                             (*rig.state, *truth.values())))
@@ -385,7 +393,9 @@ class PlantNode(HpaNode):
     def _latency(self, ns: int) -> None:
         sent = self.emit_wall.get(ns)
         if sent is not None:
-            self.latency.add(time.monotonic() - sent)
+            d = time.monotonic() - sent
+            self.latency.add(d)
+            self.lat_window.append(d)
 
     # ------------------------------------------------------------------ real time -------
     def _tick(self) -> None:
@@ -486,6 +496,14 @@ class PlantNode(HpaNode):
         elif self.gate.n_rejected:
             level, message = WARN, f"{self.gate.n_rejected} inputs rejected"
         cmean, cmax, _ = (self.port_loop.stats if self.in_process else self.ticks).window()
+        lat = sorted(self.lat_window)
+        self.lat_window = []
+        p50 = lat[len(lat) // 2] if lat else 0.0
+        p99 = lat[min(len(lat) - 1, int(0.99 * len(lat)))] if lat else 0.0
+        cpu, n_adv = time.process_time(), self.rate_meter.total
+        d_adv = n_adv - self.cpu0[1]
+        cpu_tick = (cpu - self.cpu0[0]) / d_adv if d_adv else 0.0
+        self.cpu0 = (cpu, n_adv)
         ages = self.cmd_age
         n_age = sum(ages) or 1
         st = self.port_loop.stats if self.in_process else self.ticks
@@ -500,6 +518,9 @@ class PlantNode(HpaNode):
             ("real-time factor", f"{rate / self.rate:.3f}"),
             ("latency mean [ms]", f"{self.last_latency[0] * 1e3:.3f}"),
             ("latency max [ms]", f"{self.last_latency[1] * 1e3:.3f}"),
+            ("latency p50 [ms]", f"{p50 * 1e3:.3f}"),
+            ("latency p99 [ms]", f"{p99 * 1e3:.3f}"),
+            ("process CPU per sample [us]", f"{cpu_tick * 1e6:.1f}"),
             ("watchdog", "zero flow" if (self.watchdog_zero and not self.lockstep) else "ok"),
             ("watchdog trips", str(self.watchdog_trips)),
             ("resends", str(self.resends)),

@@ -5,7 +5,8 @@ on the critical path; the outputs are still published, after the command is writ
 topics the separate nodes use, so recording, monitoring and the analysis tools see the same
 bag (``flow_command``, ``controller_state``, ``guidance_force``, ``guidance_state``, stamped
 with the sample they answer). ``controller_state`` and ``guidance_state`` are built only while
-someone subscribes to them (each costs a message conversion and a publish per sample).
+someone subscribes to them in real time (each costs a message conversion and a publish per
+sample), always in lock-step.
 
 Any node hosting a port uses it: the plant node with ``plant.in_process`` and, later, a
 hardware driver node (``docs/driver.md``).
@@ -33,10 +34,14 @@ class LoopTopics:
         The hosting node (its namespace: ``/hpa``).
     guidance : bool
         Also publish ``guidance_force`` and ``guidance_state``.
+    always : bool
+        Publish the states even without a subscriber (lock-step: a bag must not depend on
+        when discovery matched the recorder).
 
     """
 
-    def __init__(self, node: Node, guidance: bool):
+    def __init__(self, node: Node, guidance: bool, always: bool = False):
+        self.always = always
         self.pub_flow = node.create_publisher(JointState, FLOW_COMMAND, DATA_QOS)
         self.pub_state = node.create_publisher(JointState, CONTROLLER_STATE, DATA_QOS)
         self.pub_force = self.pub_gstate = None
@@ -47,9 +52,9 @@ class LoopTopics:
     def publish(self, stamp: Time, step: LoopStep) -> None:
         """Flow command first, then the states (only when subscribed)."""
         self.pub_flow.publish(flow_command(stamp, step.Q[0], step.Q[1]))
-        if step.control is not None and self.pub_state.get_subscription_count():
+        if step.control is not None and (self.always or self.pub_state.get_subscription_count()):
             self.pub_state.publish(controller_state(stamp, step.control.flat()))
         if step.guidance is not None and self.pub_force is not None:
             self.pub_force.publish(guidance_force(stamp, step.F_guide))
-            if self.pub_gstate.get_subscription_count():
+            if self.always or self.pub_gstate.get_subscription_count():
                 self.pub_gstate.publish(controller_state(stamp, step.guidance.flat()))

@@ -54,6 +54,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--domain", metavar="N", default="")
     p.add_argument("--logs", metavar="DIR", default="")
     p.add_argument("--no-plant", action="store_true")
+    p.add_argument("--in-process", action="store_true",
+                   help="controller and guidance inside the plant process (plant.in_process)")
     return p
 
 
@@ -135,7 +137,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _run(sup: Supervisor, args: argparse.Namespace, mode: str, guidance: bool,
          ros_args: list[str], managed: list[str], log_dir: Path) -> int:
     recording = False
-    subs = 1  # joint_states subscriptions the plant waits for: the controller...
+    inproc = args.in_process and not args.no_plant
+    subs = 0 if inproc else 1  # joint_states subscriptions the plant waits for: the controller...
     kw = {"tee": True, "new_session": True}
     if args.record:
         try:
@@ -156,16 +159,16 @@ def _run(sup: Supervisor, args: argparse.Namespace, mode: str, guidance: bool,
             _say(line.split(",")[0])
             subs += 1  # ... the recorder ...
             recording = True
-    nodes = [("controller", "hpa_controller_node")]
-    if guidance:
+    nodes = [] if inproc else [("controller", "hpa_controller_node")]
+    if guidance and not inproc:
         nodes.append(("guidance", "hpa_guidance_node"))
     for name, pkg in nodes:
         exe = find_exe(f"hpa-{name}", pkg, roots=[ROOT])
         p = sup.start(name, [*exe, *ros_args, *managed], **kw)
         _bring_up(sup, p, name)
-    if guidance:
+    if guidance and not inproc:
         subs += 1  # ... and the guidance
-    if recording:
+    if recording and not inproc:
         # Discovery can take seconds here: let the recorder subscribe to the controller's (and
         # the guidance's) topics before sample 0 is published, so the bag holds the whole run.
         # The plant's own topics are covered by plant.wait_subscribers.
@@ -189,6 +192,8 @@ def _run(sup: Supervisor, args: argparse.Namespace, mode: str, guidance: bool,
         _say(f"done (controller exit code {rc})")
         return rc
     exe = find_exe("hpa-plant", "hpa_plant_node", roots=[ROOT])
+    if inproc:
+        ros_args = [*ros_args, "-p", "plant.in_process:=true"]
     plant = sup.start("plant", [*exe, *ros_args, "-p", f"plant.wait_subscribers:={subs}",
                                 "-p", f"plant.wait_truth_subscribers:={int(recording)}",
                                 *managed], **kw)
