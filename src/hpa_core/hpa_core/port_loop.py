@@ -49,6 +49,7 @@ class TickStats:
         self._sum = 0.0
         self._n = 0
         self.compute_max = 0.0
+        self.last_compute = 0.0
 
     def start(self, now: float) -> None:
         """Slot 0 is ``now`` [s] (monotonic)."""
@@ -70,6 +71,7 @@ class TickStats:
 
     def end(self, compute: float) -> None:
         """The tick took ``compute`` seconds."""
+        self.last_compute = compute
         self._sum += compute
         self._n += 1
         if compute > self.compute_max:

@@ -460,7 +460,9 @@ class PlantNode(HpaNode):
             self._publish(msgs)
             self.loop_topics.publish(stamp, step)
             self._extras(k, stamp)
-            self.latency.add(0.0)
+            # state→command latency in-process: read to write, no messages in between
+            self.latency.add(loop.stats.last_compute)
+            self.lat_window.append(loop.stats.last_compute)
             self._integrate()
             if self.done or time.monotonic() >= budget:
                 return
