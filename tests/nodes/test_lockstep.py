@@ -123,3 +123,15 @@ def test_two_lockstep_runs_are_identical(procs, tmp_path):
     run_lockstep(procs, "amplify_sine", b, "scenario.sim.duration:=0.5")
     assert a.read_bytes() == b.read_bytes()
     assert len(read_csv(a)) == 501
+
+
+@pytest.mark.parametrize("scenario", ["amplify_sine", "guide_circle"])
+def test_in_process_lockstep_reproduces_simulate(procs, tmp_path, scenario):
+    """plant.in_process: controller (and guidance) called through the port, no peer nodes."""
+    out = tmp_path / "inproc.csv"
+    plant = procs.start("plant", [exe("hpa-plant"), *ros_args(
+        scenario, "timing.mode:=lockstep", "plant.in_process:=true", "plant.wait_subscribers:=0",
+        "scenario.sim.duration:=0.3", f"plant.trajectory_csv:={out}")])
+    assert plant.wait(timeout=240) == 0, plant.stderr()
+    assert "Traceback" not in plant.stderr()
+    assert_identical(read_csv(out), reference(scenario, 0.3))

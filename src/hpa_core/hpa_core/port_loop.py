@@ -14,6 +14,7 @@ periods (a slot with no tick at all), and measures the compute time of each tick
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 
@@ -35,7 +36,8 @@ class TickStats:
     Attributes
     ----------
     ticks, late, missed : int
-        Ticks run; ticks that started more than half a period after their slot; slots skipped.
+        Ticks run; ticks that started more than half a period after their slot; slots that
+        went by without a tick (a tick serves the latest slot that has begun).
     compute_max : float
         Longest tick compute time since the last :meth:`window` [s].
 
@@ -60,11 +62,11 @@ class TickStats:
         if self._slot0 is None:
             self.start(now)
         slot = (now - self._slot0) / self.period
-        k = int(slot + 0.5)  # the nearest slot
-        if k > self._next:
+        k = math.floor(slot + 1e-9)  # the latest slot that has begun
+        if k > self._next:  # whole slots went by without a tick
             self.missed += k - self._next
             self._next = k
-        if slot - self._next > 0.5:
+        if slot - self._next > 0.5:  # this tick serves slot _next, more than half a period late
             self.late += 1
         self._next += 1
         self.ticks += 1
