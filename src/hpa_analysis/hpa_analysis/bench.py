@@ -145,11 +145,10 @@ def recorder_throughput(seconds: float = 2.0) -> dict:
     from hpa_bag.writer import BagWriter
     from hpa_core.setup_run import load_run, make_controller
     from hpa_core.sim_rig import SimulatedRig
+    from hpa_ros.convert import controller_state, flow_command, measurement_to_msgs, ns_to_time
     from rclpy.serialization import serialize_message
 
     from hpa_bag import cdr
-
-    from hpa_ros.convert import controller_state, flow_command, measurement_to_msgs, ns_to_time
 
     run = load_run("amplify_sine")
     rig = SimulatedRig(run.rig, run.scenario)
