@@ -3,7 +3,7 @@
 # sets scenario.sim.guidance) (+ the hpa-record bag recorder with --record).
 #
 #   scripts/run_suite.sh SCENARIO [--mode lockstep|realtime] [--record DIR] [--domain N]
-#                        [--logs DIR] [--no-plant] [-- EXTRA ROS ARGS...]
+#                        [--logs DIR] [--no-plant] [--in-process] [-- EXTRA ROS ARGS...]
 #
 # SCENARIO is a name under config/scenarios/ (hold, amplify_sine, ...) or a YAML path.
 # Every node gets the same parameter files, in this order (later files win):
@@ -21,6 +21,8 @@
 # --no-plant (real time only): start everything but the simulated plant, for a hardware
 #   driver that publishes the sensor topics and applies /hpa/flow_command (docs/driver.md);
 #   runs until Ctrl-C.
+# --in-process: no controller or guidance node; the plant runs them in its own process through
+#   the hardware port (plant.in_process, docs/interfaces.md "In-process"), topics still published.
 #
 # Every node starts with -p autostart:=false and is brought up through its lifecycle services
 #   (configure, activate; ready = lifecycle state active), then stopped in reverse order.

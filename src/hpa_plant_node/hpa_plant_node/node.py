@@ -23,6 +23,17 @@ Timing (``timing.mode``):
   period with the latest valid command (zero when none came within ``plant.command_timeout``:
   watchdog), then publishes the next sample stamped with the node clock.
 
+Real time reports every late or missed tick and the age of the command it applied on
+/diagnostics, and WARNs with the achieved real-time factor when it cannot keep wall-clock time;
+``plant.slow_clock`` then holds (simulated time slows, ``/clock`` published) instead of
+integrating an older command. Every tick publishes the sample first, then ground truth (real
+time: only while subscribed) and the decimated markers.
+
+``plant.in_process``: the controller (and guidance) run in this process, called through the
+hardware port by :class:`hpa_core.port_loop.PortLoop` (read, step, write), and their topics
+are published for monitoring (:class:`hpa_ros.inprocess.LoopTopics`); no flow_command is
+subscribed. Lock-step: samples back to back (== ``simulate()``); real time: one per tick.
+
 In both modes the run starts (once active) when each sensor topic has ``plant.wait_subscribers``
 subscriptions and ``/hpa/flow_command`` a publisher (0: at once), so that no sample is lost
 to discovery; it gives up (exit 1) after ``plant.start_timeout``.
