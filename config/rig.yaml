@@ -72,3 +72,9 @@
       quant_x: 1.0e-6         # m
       quant_pressure: 1.0e2   # Pa
       quant_force: 1.0e-2     # N
+      # input range checks: a sample outside them is rejected and counted (docs/interfaces.md)
+      force_range: 500.0      # N: handle load-cell full scale (the operator pushes <= ~100 N)
+      travel_margin_theta: 0.1  # rad beyond the pitch stops (stop penetration is ~0.01 rad)
+      travel_margin_x: 0.05   # m beyond the reach stops
+      speed_margin: 5.0       # x the device-limited speeds (0.6 rad/s pitch, 4.7 m/s reach)
+      pressure_margin: 3.0e6  # Pa beyond [p_floor, P_relief]

@@ -10,10 +10,11 @@ sample (matched by header stamp) and field by field.
     the controller node's own objects: the bag's messages, in log order, go through the
     node's sample assembler (``hpa_ros.assembler.SampleAssembler``: input checks, pairing by
     stamp, F_guide chosen as the node chooses it: lock-step with guidance the
-    ``guidance_force`` of the same stamp, otherwise the latest one received, zero when older
-    than ``timing.max_input_age`` or when none came), and each sample through the control
-    step of ``hpa_core.control_loop.ControlLoop``. The result must be **bit-exact** (default
-    ``--tolerance 0``: every double compared bit for bit).
+    ``guidance_force`` of the same stamp, otherwise the latest one received, zero when it
+    answered none of the last ``timing.guidance_loss_periods`` samples, when none came or
+    when the scenario has no guidance; the physical range checks of the rig), and each
+    sample through the control step of ``hpa_core.control_loop.ControlLoop``. The result
+    must be **bit-exact** (default ``--tolerance 0``: every double compared bit for bit).
 ``--mode ros``
     The real ``hpa-controller`` is started (same parameters, ``timing.mode:=lockstep`` so it
     answers every sample in stamp order, in a private namespace ``/hpa_replay_<pid>`` so it
@@ -175,12 +176,15 @@ def assemble(inp: ReplayInputs, rc: ResolvedRun, mode: str) -> None:
 
     Fills ``inp.assembled`` and ``inp.rejected`` (the node's input checks).
     """
+    from hpa_core.hardware import InputLimits
     from hpa_ros.assembler import Sample, SampleAssembler
     from hpa_ros.inputs import InputGate
 
     gate = InputGate()
-    asm = SampleAssembler(gate, wait_guidance=mode == "lockstep" and rc.run.scenario.sim.guidance,
-                          max_age_ns=int(rc.max_input_age * 1e9))
+    guided = rc.run.scenario.sim.guidance
+    asm = SampleAssembler(gate, wait_guidance=mode == "lockstep" and guided,
+                          max_age_ns=rc.guidance_loss_ns, limits=InputLimits.from_rig(rc.run.rig),
+                          guidance=guided)
     inp.assembled.clear()
     for r, msg in inp.log:
         got = asm.guidance(msg) if r == "guidance_force" else asm.state(r, msg)

@@ -86,6 +86,15 @@ class ResolvedRun:
         """``timing.max_input_age`` [s] (the node default 0.5 when not recorded)."""
         return float((self.tree.get("timing") or {}).get("max_input_age", 0.5))
 
+    @property
+    def guidance_loss_ns(self) -> int:
+        """Guidance-loss window [ns]: ``timing.guidance_loss_periods`` (node default 10) × dt."""
+        from hpa_ros.schema import TimingParams
+
+        n = (self.tree.get("timing") or {}).get("guidance_loss_periods",
+                                                TimingParams.guidance_loss_periods)
+        return int(int(n) * 1e9 / self.control_rate)
+
 
 def parse_override(text: str) -> tuple[str, Any]:
     """Parse ``name:=value`` (value as ROS YAML: ``7.5``, ``[1, 2]``, ``true``).

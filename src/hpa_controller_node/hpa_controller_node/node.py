@@ -10,8 +10,10 @@ activate starts answering samples; deactivate publishes one zero ``flow_command`
 now; real-time mode only: in lock-step the plant does not advance without an answer) and then
 answers nothing until activated again (the controller restarts from the next sample).
 
-F_guide: in real-time mode the latest valid ``guidance_force`` (zero when none, or older
-than ``timing.max_input_age``). In lock-step with ``scenario.sim.guidance`` the controller
+F_guide: only when ``scenario.sim.guidance`` is on (otherwise every ``guidance_force`` is
+counted ``disabled`` and ignored). In real-time mode the latest valid ``guidance_force``;
+guidance is lost (F_guide zero from then on, WARN on /diagnostics) once none answered the
+last ``timing.guidance_loss_periods`` samples. In lock-step with ``scenario.sim.guidance`` the controller
 waits for the ``guidance_force`` stamped like the sample, which reproduces ``simulate()``
 (guidance, then controller, in the same sample).
 
@@ -31,6 +33,7 @@ import time
 
 from geometry_msgs.msg import WrenchStamped
 from hpa_core.control_loop import ControlLoop
+from hpa_core.hardware import InputLimits
 from hpa_core.setup_run import RunConfig, make_controller
 from hpa_ros.assembler import RESEND, STATE_TOPICS, Sample, SampleAssembler
 from hpa_ros.convert import controller_state, flow_command, ns_to_time
@@ -61,6 +64,7 @@ SECTIONS = [
     sections.controller(read_only=lambda n: n in ("controller.watchdog_timeout",
                                                   "controller.kind")),
     sections.timing(),
+    sections.safety(),
 ]
 
 SUMMARY = ("HPA controller: the paper's virtual-coordination passivity-based controller "
@@ -88,9 +92,13 @@ class ControllerNode(HpaNode):
             self.set_parameters([Parameter("use_sim_time", value=True)])
         self.wait_guidance = self.lockstep and sc.sim.guidance
         self.gate = InputGate(self.get_logger(),
-                              0 if self.lockstep else int(timing.max_input_age * 1e9))
+                              0 if self.lockstep else int(timing.max_input_age * 1e9),
+                              future_ns=int(timing.future_tolerance * 1e9))
+        loss_ns = int(timing.guidance_loss_periods * 1e9 / sc.sim.control_rate)
         self.samples = SampleAssembler(self.gate, wait_guidance=self.wait_guidance,
-                                       max_age_ns=int(timing.max_input_age * 1e9))
+                                       max_age_ns=loss_ns, limits=InputLimits.from_rig(rig),
+                                       guidance=sc.sim.guidance)
+        self.guidance_lost_logged = False
         self.cached: tuple[JointState | None, JointState] | None = None
         self.F_E1_at_bound = 0  # samples with F_E1_hat on its projection bound
         self.F_E1_at_bound_reported = 0
@@ -180,6 +188,8 @@ class ControllerNode(HpaNode):
                 self.loop.reset()
                 self.restart = False
             out = self.loop.control(sample.measurement, sample.F_guide)
+            if self.samples.guidance_lost != self.guidance_lost_logged:
+                self._log_guidance_loss()
             if any(out.F_E1_at_bound):
                 self.F_E1_at_bound += 1
                 if self.F_E1_at_bound == 1:
@@ -195,6 +205,15 @@ class ControllerNode(HpaNode):
         if self.tripped:
             self.tripped = False
             self.get_logger().info("state samples are back: watchdog released")
+
+    def _log_guidance_loss(self) -> None:
+        self.guidance_lost_logged = self.samples.guidance_lost
+        if self.guidance_lost_logged:
+            n = self.params["timing"].guidance_loss_periods
+            self.get_logger().warning(f"guidance lost: no guidance_force for {n} samples, "
+                                      "F_guide zero")
+        else:
+            self.get_logger().info("guidance is back")
 
     def _publish_cached(self) -> None:
         if self.cached is None:
@@ -235,6 +254,8 @@ class ControllerNode(HpaNode):
             message = "inactive (lifecycle): answering no samples"
         elif self.tripped:
             level, message = WARN, "watchdog: no state samples, commanding zero flow"
+        elif self.samples.guidance_lost:
+            level, message = WARN, "guidance lost: F_guide zero"
         elif self.gate.n_rejected:
             level, message = WARN, f"{self.gate.n_rejected} inputs rejected"
         elif self.F_E1_at_bound > self.F_E1_at_bound_reported:
@@ -253,6 +274,9 @@ class ControllerNode(HpaNode):
             ("incomplete samples dropped", str(self.samples.incomplete)),
             ("resent answers", str(self.samples.resent)),
             ("stale guidance ignored", str(self.samples.stale_guidance)),
+            ("guidance", "off" if not self.samples.guidance_enabled
+             else ("lost" if self.samples.guidance_lost else "ok")),
+            ("guidance losses", str(self.samples.guidance_losses)),
             ("F_E1_hat at bound samples", str(self.F_E1_at_bound)),
             *self.gate.key_values(),
         ]

@@ -169,6 +169,22 @@ class SensorParams:
     quant_x: float = param("m", "reach encoder resolution", 0, 1)
     quant_pressure: float = param("Pa", "pressure ADC resolution", 0, 1e6)
     quant_force: float = param("N", "force ADC resolution", 0, 100)
+    # input range checks (hpa_core.hardware.InputLimits): a sample outside them is rejected
+    force_range: float = param(
+        "N", "full scale of the handle force sensor: a handle force component beyond it is "
+        "rejected as out of range", 0, 1e5, lo_open=True, default=500.0)
+    travel_margin_theta: float = param(
+        "rad", "pitch positions accepted beyond the hard stops (stop penetration, encoder "
+        "noise)", 0, 1, default=0.1)
+    travel_margin_x: float = param(
+        "m", "reach positions accepted beyond the hard stops", 0, 1, default=0.05)
+    speed_margin: float = param(
+        "-", "velocities accepted up to this multiple of the device-limited speed "
+        "(Q_max/(A_1 min J_A) pitch, Q_x_max r_m/D_m reach)", 1, 100, default=5.0)
+    pressure_margin: float = param(
+        "Pa", "pressures accepted from p_floor minus this to P_relief plus this (the relief "
+        "valve is proportional: the pressure rises above cracking with its flow)", 0, 1e8,
+        default=3.0e6)
 
 
 @dataclass(frozen=True)

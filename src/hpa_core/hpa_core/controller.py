@@ -45,6 +45,7 @@ from .config import ControllerParams, RigConfig
 from .decomposition import F_E2_f, decompose_f, locked_shape_f
 from .fluid import Fluid, beta_scalar
 from .friction import coulomb_level, friction_force
+from .hardware import DeviceLimits
 from .lagcomp import DeviceLagCompensator
 from .records import flat_fields
 from .sensors import Measurement
@@ -59,9 +60,12 @@ class ControllerOutput:
     ``W`` is the Lyapunov function (30) without the adaptation term (F̃_E1 is unknown to the
     controller): W = ½ V_Eᵀ M_E V_E + V_1 W_V(P̃_θ, P_d,θ) + V_m W_V(P̃_x, P_d,x).
     ``Q_theta``, ``Q_x`` are the commands sent to the devices (after the lag compensation),
-    ``Q_des`` the flows (25)-(26) the devices should deliver. ``F_E1_ff`` is the friction
-    feed-forward part of the estimate used in (24) (zero when off); ``F_E1_at_bound`` is 1 on
-    an axis whose adaptive estimate sits on its projection bound this sample, else 0.
+    saturated at the device limits of the controller's rig model
+    (:meth:`hpa_core.hardware.DeviceLimits.clamp`); ``Q_unsat`` the lag-compensated commands
+    before that saturation; ``Q_des`` the flows (25)-(26) the devices should deliver.
+    ``F_E1_ff`` is the friction feed-forward part of the estimate used in (24) (zero when
+    off); ``F_E1_at_bound`` is 1 on an axis whose adaptive estimate sits on its projection
+    bound this sample, else 0.
     """
 
     t: float
@@ -84,6 +88,7 @@ class ControllerOutput:
     Q_des: Vec2 = (0.0, 0.0)
     F_E1_ff: Vec2 = (0.0, 0.0)
     F_E1_at_bound: Vec2 = (0.0, 0.0)
+    Q_unsat: Vec2 = (0.0, 0.0)
 
     def flat(self) -> dict[str, float]:
         """Flat mapping ``name -> value`` with ``_0``/``_1`` suffixes for pairs."""
@@ -105,6 +110,7 @@ class _Common:
         self.fluid = Fluid(model.fluid)
         self._beta = beta_scalar(model.fluid)
         self.compute_storage = compute_storage
+        self.device_limits = DeviceLimits.from_rig(model)
         self.lag_comp = (DeviceLagCompensator(model.transformer.tau, model.valve.omega_n,
                                               model.valve.zeta, params.lag_comp_max_gain_theta,
                                               params.lag_comp_max_gain_x, dt)
@@ -127,6 +133,18 @@ class _Common:
         # (a P_d step) would otherwise ring in the filter long after the device saturated
         qt, qx = self.model.transformer.Q_max, self.model.valve.Q_rated
         return self.lag_comp.step(min(max(Q_th, -qt), qt), min(max(Q_x, -qx), qx))
+
+    def _command(self, Q_th: float, Q_x: float) -> tuple[float, float, Vec2]:
+        """(Q_θ, Q_x) sent: the lag-compensated flows saturated at the device limits.
+
+        The saturation is the last operation and feeds nothing back: the lead filter is fed
+        the flows clipped to the limits (:meth:`_compensate`), the virtual velocity is clipped
+        to the device-limited speed (``limit_virtual_speed``) and F̂_E1 is projected, so no
+        integrator of the controller winds up against it. A driver clamps again on its side.
+        """
+        Q_th_c, Q_x_c = self._compensate(Q_th, Q_x)
+        Q_th_s, Q_x_s = self.device_limits.clamp(Q_th_c, Q_x_c)
+        return Q_th_s, Q_x_s, (Q_th_c, Q_x_c)
 
     def _beta_x(self, P_dx: float, P_mean: float) -> float:
         return self._beta(P_mean + 0.5 * P_dx) + self._beta(P_mean - 0.5 * P_dx)
@@ -266,7 +284,7 @@ class VirtualCoordinationController(_Common):
         F_ad = (-cel[0] - lam[0] - FE1[0] - F_E2[0],
                 -cel[1] - lam[1] - FE1[1] - F_E2[1])
         Q_th_d, Q_x_d, Pd, Pt, Pdd, V1 = self._pressure_loop(th, F_ad, P, self.qd_v[0], self.qd_v[1])
-        Q_th, Q_x = self._compensate(Q_th_d, Q_x_d)
+        Q_th, Q_x, Q_unsat = self._command(Q_th_d, Q_x_d)
         W_shape = 0.5 * quad2(d.M_E, V_E)
         W_fluid = self._fluid_storage(Pd, Pt, V1, 0.5 * (P[2] + P[3]))
         # adaptation (29), projected on the rated-payload box
@@ -280,7 +298,7 @@ class VirtualCoordinationController(_Common):
             t=m.t, Q_theta=Q_th, Q_x=Q_x, q_v=self.q_v, qd_v=self.qd_v, V_L=V_L, V_E=V_E,
             F_human=F_h, F_a=F_a, F_a_d=F_ad, F_E1_hat=FE1, P_d=Pd, P_tilde=Pt,
             Pd_dot=Pdd, W=W_shape + W_fluid, W_shape=W_shape, W_fluid=W_fluid,
-            Q_des=(Q_th_d, Q_x_d), F_E1_ff=ff, F_E1_at_bound=at,
+            Q_des=(Q_th_d, Q_x_d), F_E1_ff=ff, F_E1_at_bound=at, Q_unsat=Q_unsat,
         )
         self.F_E1_hat = (min(max(fe[0], -b[0]), b[0]), min(max(fe[1], -b[1]), b[1]))
         # virtual inertia (11)
@@ -324,10 +342,11 @@ class DirectForceController(_Common):
             G = arm.G_f(th, x)
             F_ad = (F_ad[0] + G[0], F_ad[1] + G[1])
         Q_th_d, Q_x_d, Pd, Pt, Pdd, V1 = self._pressure_loop(th, F_ad, P, m.qd[0], m.qd[1])
-        Q_th, Q_x = self._compensate(Q_th_d, Q_x_d)
+        Q_th, Q_x, Q_unsat = self._command(Q_th_d, Q_x_d)
         nan2 = (math.nan, math.nan)
         return ControllerOutput(
             t=m.t, Q_theta=Q_th, Q_x=Q_x, q_v=m.q, qd_v=m.qd, V_L=m.qd, V_E=(0.0, 0.0),
             F_human=F_h, F_a=F_a, F_a_d=F_ad, F_E1_hat=nan2, P_d=Pd, P_tilde=Pt, Pd_dot=Pdd,
             W=math.nan, W_shape=math.nan, W_fluid=math.nan, Q_des=(Q_th_d, Q_x_d),
+            Q_unsat=Q_unsat,
         )

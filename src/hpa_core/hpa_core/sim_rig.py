@@ -12,7 +12,9 @@ At sample k (t_k = k dt, dt = 1/``scenario.sim.control_rate``):
    FIFO that delays it by ``scenario.sim.sensor_delay`` samples (the first one repeated while
    the FIFO fills); the delayed sample is returned, stamped t_k. A second read at the same k
    returns the same sample (the noise generator is drawn once per sample).
-2. :meth:`write`: the flow commands held over [t_k, t_k+1] (zero while disabled).
+2. :meth:`write`: the flow commands held over [t_k, t_k+1] (zero while disabled), clamped to
+   the rig's device limits (:meth:`hpa_core.hardware.DeviceLimits.clamp`, NaN → 0): the
+   written value is :attr:`written`, the applied one :attr:`command`.
 3. :meth:`advance`: ``scenario.sim.substeps`` RK4 substeps with the command held; k += 1.
    The simulated rig is its own clock, so time moves only here (a real rig has no advance).
 """
@@ -49,7 +51,11 @@ class SimulatedRig:
     dt : float
         Control period [s].
     command : tuple of 2 floats
-        Flow commands applied over the next period [m³/s].
+        Flow commands applied over the next period [m³/s] (clamped to :attr:`limits`).
+    written : tuple of 2 floats
+        The last flow commands written, before the clamp [m³/s].
+    clamped_writes : int
+        Writes whose value the clamp changed.
     ignored_writes : int
         Commands written while disabled (not applied).
 
@@ -70,7 +76,9 @@ class SimulatedRig:
         self._read: tuple[int, Measurement] | None = None
         self.k = 0
         self.command: Vec2 = (0.0, 0.0)
+        self.written: Vec2 = (0.0, 0.0)
         self.ignored_writes = 0
+        self.clamped_writes = 0
         self._enabled = False
         self._open = False
 
@@ -118,11 +126,18 @@ class SimulatedRig:
         return meas
 
     def write(self, Q_theta: float, Q_x: float) -> None:
-        """Flow commands [m³/s] held over the next period; ignored (counted) while disabled."""
+        """Flow commands [m³/s] held over the next period, clamped to the device limits.
+
+        Ignored (counted) while disabled.
+        """
+        self.written = (float(Q_theta), float(Q_x))
         if not self._enabled:
             self.ignored_writes += 1
             return
-        self.command = (float(Q_theta), float(Q_x))
+        Q = self._limits.clamp(self.written[0], self.written[1])
+        if Q != self.written:
+            self.clamped_writes += 1
+        self.command = Q
 
     # ------------------------------------------------------------------ simulation -----
     def advance(self) -> None:

@@ -33,6 +33,7 @@ from geometry_msgs.msg import WrenchStamped
 from hpa_core.control_loop import ControlLoop
 from hpa_core.guidance import Guidance
 from hpa_core.guidance_config import GuidanceParams
+from hpa_core.hardware import InputLimits
 from hpa_core.setup_run import RunConfig
 from hpa_ros.assembler import RESEND, STATE_TOPICS, Sample, SampleAssembler
 from hpa_ros.convert import (
@@ -74,6 +75,7 @@ SECTIONS = [
     sections.guidance(),
     sections.guidance_node(),
     sections.timing(),
+    sections.safety(),
 ]
 
 SUMMARY = ("HPA guidance: passive velocity field control with a virtual flywheel and "
@@ -112,8 +114,10 @@ class GuidanceNode(HpaNode):
             self.set_parameters([Parameter("use_sim_time", value=True)])
         self.wait_v_l = self.lockstep and effective_controller_kind(self.params) != "none"
         self.max_age_ns = int(timing.max_input_age * 1e9)
-        self.gate = InputGate(self.get_logger(), 0 if self.lockstep else self.max_age_ns)
-        self.samples = SampleAssembler(self.gate)
+        self.gate = InputGate(self.get_logger(), 0 if self.lockstep else self.max_age_ns,
+                              future_ns=int(timing.future_tolerance * 1e9))
+        self.limits = InputLimits.from_rig(self.params["rig"])
+        self.samples = SampleAssembler(self.gate, limits=self.limits, guidance=False)
         self.v_l: dict[int, tuple[float, float]] = {}   # controller_state stamp -> V_L
         self.latest_v_l: tuple[int, tuple[float, float]] | None = None
         self.last_ns: int | None = None   # the last sample answered
@@ -203,7 +207,8 @@ class GuidanceNode(HpaNode):
         if not self.active:
             self.gate.count(CONTROLLER_STATE, "inactive")
             return
-        if self.gate.check(CONTROLLER_STATE, msg, lambda m: controller_state_problem(m, V_L_NAMES),
+        if self.gate.check(CONTROLLER_STATE, msg,
+                           lambda m: controller_state_problem(m, V_L_NAMES, self.limits),
                            now_ns=self._now_ns()) is not None:
             return
         ns = time_to_ns(msg.header.stamp)

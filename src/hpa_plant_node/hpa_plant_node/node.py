@@ -20,8 +20,15 @@ Timing (``timing.mode``):
   ``simulate()``; they run as fast as the slowest node. A sample is re-published (same
   stamp, same values) when no answer came within ``plant.resend_timeout`` of wall time.
 * ``realtime``: a timer at the control rate on the node clock; each tick integrates one
-  period with the latest valid command (zero when none came within ``plant.command_timeout``:
-  watchdog), then publishes the next sample stamped with the node clock.
+  period with the latest valid command (zero when none was received within
+  ``plant.command_timeout`` of wall time: watchdog on the receive time), then publishes the
+  next sample stamped with the node clock.
+
+Every command passes the command gate (:class:`hpa_ros.command_gate.CommandGate`): content
+and stamp checks on the plant's clock, one publisher only (``plant.command_source``; another
+one in the graph: safe state, zero flow, ERROR on /diagnostics), clamp to the device limits;
+the rig clamps again. ``/hpa/sim/ground_truth`` carries the command written (``Q_*_written``)
+and applied (``Q_*_applied``) over the period that ended at the sample.
 
 In both modes the run starts (once active) when each sensor topic has ``plant.wait_subscribers``
 subscriptions and ``/hpa/flow_command`` a publisher (0: at once), so that no sample is lost
@@ -37,9 +44,9 @@ import time
 from geometry_msgs.msg import WrenchStamped
 from hpa_core.plant import STATE_NAMES
 from hpa_core.sim_rig import SimulatedRig
+from hpa_ros.command_gate import CommandGate
 from hpa_ros.convert import (
     labelled,
-    labelled_values,
     measurement_to_msgs,
     ns_to_time,
     sample_stamp_ns,
@@ -55,7 +62,7 @@ from hpa_ros.diagnostics import (
     RateMeter,
     steady_clock,
 )
-from hpa_ros.inputs import InputGate, labelled_problem
+from hpa_ros.inputs import InputGate
 from hpa_ros.main import HpaNode, run_node
 from hpa_ros.markers import arm_markers
 from hpa_ros.parameters import NodeParameters
@@ -64,7 +71,6 @@ from hpa_ros.topics import (
     CLOCK_QOS,
     DATA_QOS,
     FLOW_COMMAND,
-    FLOW_NAMES,
     GROUND_TRUTH,
     HANDLE_WRENCH,
     JOINT_STATES,
@@ -80,6 +86,9 @@ from visualization_msgs.msg import MarkerArray
 
 from hpa_ros import sections
 
+#: ground-truth labels of the flow command written to the rig and applied by it [m^3/s]
+APPLIED_NAMES = ("Q_theta_written", "Q_x_written", "Q_theta_applied", "Q_x_applied")
+
 SECTIONS = [
     sections.rig(),
     # the physics of the operator and environment may change at runtime, not the run set-up
@@ -87,15 +96,12 @@ SECTIONS = [
                                                    "scenario.name", "scenario.description")),
     sections.plant(),
     sections.timing(),
+    sections.safety(),
 ]
 
 SUMMARY = ("Simulated HPA plant: integrates the arm, hydraulics, operator and environment of "
            "the core model, publishes the sensors and applies the flow commands. "
            "timing.mode:=lockstep makes it the /clock source and deterministic.")
-
-
-def _flow_problem(msg: JointState) -> str | None:
-    return labelled_problem(msg, FLOW_NAMES, "position", empty_ok=("velocity", "effort"))
 
 
 class PlantNode(HpaNode):
@@ -120,10 +126,6 @@ class PlantNode(HpaNode):
         self.n = self.rig.n
         self.emitted = -1               # last sample index published
         self.current: tuple[int, tuple[JointState, JointState, WrenchStamped]] | None = None
-        self.cmd = (0.0, 0.0)           # realtime: latest valid command
-        self.cmd_time_ns: int | None = None
-        self.watchdog_zero = True
-        self.watchdog_trips = 0
         self.resends = 0
         self.started = False
         self.done = False
@@ -136,7 +138,10 @@ class PlantNode(HpaNode):
         mr = opts.marker_rate
         self.marker_every = max(1, int(round(self.rate / mr))) if mr > 0 else 0
         self.gate = InputGate(self.get_logger(),
-                              0 if self.lockstep else int(timing.max_input_age * 1e9))
+                              0 if self.lockstep else int(timing.max_input_age * 1e9),
+                              future_ns=int(timing.future_tolerance * 1e9))
+        self.commands = CommandGate(self.gate, self.rig.limits, opts.command_source,
+                                    opts.command_timeout, self.get_logger())
         # publishers and subscriptions
         self.pub_js = self.create_publisher(JointState, JOINT_STATES, DATA_QOS)
         self.pub_pr = self.create_publisher(JointState, PRESSURES, DATA_QOS)
@@ -163,6 +168,9 @@ class PlantNode(HpaNode):
         self.timer = None
         self.start_wall = time.monotonic()
         self.handshake = self.create_timer(0.02, self._poll, clock=steady_clock())
+        self.source_timer = self.create_timer(opts.source_check_period,
+                                              lambda: self.commands.poll_graph(self),
+                                              clock=steady_clock())
         self.get_logger().info(
             f"{timing.mode}: scenario {sc.name!r}, {self.n} samples at {self.rate:g} Hz, "
             f"{sim.substeps} substeps, sensor delay {sim.sensor_delay}, seed {sim.seed}")
@@ -179,7 +187,7 @@ class PlantNode(HpaNode):
     def deactivate(self) -> None:
         """Zero flow and hold: the rig is disabled and the loop stops."""
         self.rig.disable()
-        self.cmd, self.cmd_time_ns = (0.0, 0.0), None
+        self.commands.reset()
         if self.timer is not None:
             self.timer.cancel()
         if self.csv is not None:
@@ -196,7 +204,9 @@ class PlantNode(HpaNode):
             rig = changed.get("rig", self.params["rig"])
             sc = changed.get("scenario", self.params["scenario"])
             self.rig.rebuild(rig, sc)
+            self.commands.limits = self.rig.limits
         if "plant" in changed:
+            self.commands.timeout = changed["plant"].command_timeout
             mr = changed["plant"].marker_rate
             self.marker_every = max(1, int(round(self.rate / mr))) if mr > 0 else 0
 
@@ -223,8 +233,9 @@ class PlantNode(HpaNode):
             self.pub_clock.publish(Clock(clock=stamp))
         if self.pub_truth is not None:
             truth = rig.truth()
-            self.pub_truth.publish(labelled(stamp, (*STATE_NAMES, *truth),
-                                            (*rig.state, *truth.values())))
+            self.pub_truth.publish(labelled(stamp, (*STATE_NAMES, *truth, *APPLIED_NAMES),
+                                            (*rig.state, *truth.values(), *rig.written,
+                                             *rig.command)))
         self._publish(msgs)
         if self.marker_every and k % self.marker_every == 0:
             self.pub_markers.publish(arm_markers(stamp, rig.tip(), rig.exact().F_handle))
@@ -317,20 +328,17 @@ class PlantNode(HpaNode):
                 self.gate.rejected[FLOW_COMMAND]["unexpected"] += 1
                 return
             ns = self.current[0]
-            if self.gate.check(FLOW_COMMAND, msg, _flow_problem, expected_ns=ns) is not None:
+            Q = self.commands.offer(msg, expected_ns=ns)
+            if Q is None:
                 return
             self._latency(ns)
-            Q = tuple(labelled_values(msg, FLOW_NAMES))
             self._advance(Q)
             if not self.done:
                 self._emit()
             return
         now_ns = self.get_clock().now().nanoseconds
-        if self.gate.check(FLOW_COMMAND, msg, _flow_problem, now_ns=now_ns) is not None:
-            return
-        self._latency(time_to_ns(msg.header.stamp))
-        self.cmd = tuple(labelled_values(msg, FLOW_NAMES))
-        self.cmd_time_ns = time_to_ns(msg.header.stamp)  # the sample it answers
+        if self.commands.offer(msg, now_ns=now_ns) is not None:
+            self._latency(time_to_ns(msg.header.stamp))
 
     def _latency(self, ns: int) -> None:
         sent = self.emit_wall.get(ns)
@@ -342,16 +350,7 @@ class PlantNode(HpaNode):
         if self.done or not self.active:
             return
         if self.emitted == self.rig.k:  # the sample at t_k is out: integrate to t_k+1
-            now_ns = self.get_clock().now().nanoseconds
-            timeout_ns = self.params["plant"].command_timeout * 1e9
-            # the command answers a sample stamped cmd_time_ns: its age is the loop latency
-            fresh = self.cmd_time_ns is not None and now_ns - self.cmd_time_ns <= timeout_ns
-            if not fresh and not self.watchdog_zero:
-                self.watchdog_trips += 1
-                self.get_logger().warning("no flow command answering a sample of the last "
-                                          "plant.command_timeout: zero flow")
-            self.watchdog_zero = not fresh
-            self._advance(self.cmd if fresh else (0.0, 0.0))
+            self._advance(self.commands.current())  # zero: watchdog or safe state
             if self.done:
                 return
         self._emit()
@@ -372,8 +371,8 @@ class PlantNode(HpaNode):
             message = "inactive (lifecycle): zero flow, simulated time stands still"
         elif not self.started:
             level, message = WARN, "waiting for the controller (plant.wait_subscribers)"
-        elif not self.lockstep and self.watchdog_zero:
-            level, message = WARN, "watchdog: no valid flow command, zero flow"
+        elif self.commands.status(not self.lockstep) is not None:
+            level, message = self.commands.status(not self.lockstep)
         elif self.gate.n_rejected:
             level, message = WARN, f"{self.gate.n_rejected} inputs rejected"
         kv = [
@@ -386,8 +385,11 @@ class PlantNode(HpaNode):
             ("real-time factor", f"{rate / self.rate:.3f}"),
             ("latency mean [ms]", f"{self.last_latency[0] * 1e3:.3f}"),
             ("latency max [ms]", f"{self.last_latency[1] * 1e3:.3f}"),
-            ("watchdog", "zero flow" if (self.watchdog_zero and not self.lockstep) else "ok"),
-            ("watchdog trips", str(self.watchdog_trips)),
+            ("watchdog", "zero flow" if (self.commands.watchdog_zero and not self.lockstep)
+             else "ok"),
+            ("watchdog trips", str(self.commands.watchdog_trips)),
+            *self.commands.key_values(),
+            ("commands clamped by the rig", str(self.rig.clamped_writes)),
             ("resends", str(self.resends)),
             ("commands not applied (disabled)", str(self.rig.ignored_writes)),
             ("state finite", str(finite).lower()),

@@ -16,10 +16,18 @@ Rules (``docs/interfaces.md``, input validation):
 * a stamp not newer than the last sample handed out is ``out_of_order``;
 * when a sample completes, older incomplete ones are dropped (``incomplete``); at most
   ``max_pending`` incomplete samples are kept;
-* guidance: with ``wait_guidance`` (lock-step with guidance) a sample is complete only with
-  the ``guidance_force`` of the same stamp, which is its ``F_guide`` (what ``simulate()``
-  does); otherwise ``F_guide`` is the latest valid guidance force, zero when none came or it
-  is older than ``max_age_ns`` relative to the sample (``stale_guidance`` counts those).
+* guidance: without ``guidance`` (the scenario or node does not enable it) every
+  ``guidance_force`` is counted ``disabled`` and ignored, ``F_guide`` is zero. With
+  ``wait_guidance`` (lock-step with guidance) a sample is complete only with the
+  ``guidance_force`` of the same stamp, which is its ``F_guide`` (what ``simulate()`` does);
+  otherwise ``F_guide`` is the latest valid guidance force, and guidance is **lost** once it
+  answers no sample of the last ``max_age_ns`` (``timing.guidance_loss_periods`` control
+  periods, relative to the sample's stamp): ``F_guide`` is zero from then on until a newer
+  guidance force arrives (:attr:`SampleAssembler.guidance_lost`, ``guidance_losses``,
+  ``stale_guidance`` counts the samples).
+* every message is checked against the physical ranges of ``limits``
+  (:class:`hpa_core.hardware.InputLimits`, ``out_of_range``); the stamp against the
+  receiver's clock (``future``) by the gate.
 """
 
 from __future__ import annotations
@@ -28,25 +36,30 @@ from dataclasses import dataclass
 from typing import Final
 
 from geometry_msgs.msg import WrenchStamped
+from hpa_core.hardware import InputLimits
 from hpa_core.sensors import Measurement
 from sensor_msgs.msg import JointState
 
 from .convert import labelled_values, msgs_to_measurement, time_to_ns
-from .inputs import InputGate, joint_state_problem, labelled_problem, wrench_problem
-from .topics import GUIDANCE_FORCE, HANDLE_WRENCH, JOINT_NAMES, JOINT_STATES, PRESSURE_NAMES, PRESSURES
+from .inputs import (
+    InputGate,
+    guidance_problem,
+    joint_state_problem,
+    pressures_problem,
+    wrench_problem,
+)
+from .topics import GUIDANCE_FORCE, HANDLE_WRENCH, JOINT_NAMES, JOINT_STATES, PRESSURES
 
 __all__ = ["Sample", "SampleAssembler", "RESEND", "STATE_TOPICS", "PROBLEMS", "MAX_PENDING"]
 
 STATE_TOPICS: Final = (JOINT_STATES, PRESSURES, HANDLE_WRENCH)
 MAX_PENDING: Final = 64
-#: content checks of the assembler's inputs, by (relative) topic name
+#: content checks of the assembler's inputs, by (relative) topic name: ``f(msg, limits)``
 PROBLEMS: Final = {
     JOINT_STATES: joint_state_problem,
-    PRESSURES: lambda m: labelled_problem(m, PRESSURE_NAMES, "position",
-                                          empty_ok=("velocity", "effort")),
+    PRESSURES: pressures_problem,
     HANDLE_WRENCH: wrench_problem,
-    GUIDANCE_FORCE: lambda m: labelled_problem(m, JOINT_NAMES, "effort",
-                                               empty_ok=("position", "velocity")),
+    GUIDANCE_FORCE: guidance_problem,
 }
 
 
@@ -92,18 +105,31 @@ class SampleAssembler:
     wait_guidance : bool
         A sample also needs the ``guidance_force`` of its stamp (lock-step with guidance).
     max_age_ns : int
-        Otherwise: the latest guidance force is used while not older than this (0: always).
+        Otherwise: the latest guidance force is used while not older than this (0: always);
+        older, guidance is lost.
     max_pending : int
         Incomplete samples kept.
+    limits : InputLimits, optional
+        Physical ranges of the inputs (None: content checks only).
+    guidance : bool
+        Whether guidance is enabled (the scenario's ``sim.guidance`` or the node's choice);
+        otherwise every ``guidance_force`` is rejected as ``disabled``.
 
     """
 
     def __init__(self, gate: InputGate, *, wait_guidance: bool = False, max_age_ns: int = 0,
-                 max_pending: int = MAX_PENDING):
+                 max_pending: int = MAX_PENDING, limits: InputLimits | None = None,
+                 guidance: bool = True):
         self.gate = gate
         self.wait_guidance = wait_guidance
         self.max_age_ns = int(max_age_ns)
         self.max_pending = max_pending
+        self.limits = limits
+        self.guidance_enabled = bool(guidance or wait_guidance)
+        self.guidance_lost = False
+        self.guidance_losses = 0
+        self._jumps = gate.clock_jumps
+        self._problems = {t: (lambda m, f=f: f(m, limits)) for t, f in PROBLEMS.items()}
         self.pending: dict[int, dict[str, SensorMsg | Vec2]] = {}
         self.last_ns: int | None = None
         self.latest_guidance: tuple[int, Vec2] | None = None
@@ -121,7 +147,8 @@ class SampleAssembler:
             The completed sample, a lock-step resend of the last one, or nothing yet.
 
         """
-        reason = self.gate.check(topic, msg, PROBLEMS[topic], now_ns=now_ns)
+        reason = self.gate.check(topic, msg, self._problems[topic], now_ns=now_ns)
+        self._after_jump()
         ns = time_to_ns(msg.header.stamp)
         if reason == "duplicate" and topic == JOINT_STATES and ns == self.last_ns:
             self.resent += 1
@@ -136,8 +163,13 @@ class SampleAssembler:
 
     def guidance(self, msg: JointState, now_ns: int | None = None) -> Sample | None:
         """Offer a ``guidance_force``; returns the sample it completes, if any."""
-        if self.gate.check(GUIDANCE_FORCE, msg, PROBLEMS[GUIDANCE_FORCE], now_ns=now_ns):
+        if not self.guidance_enabled:
+            self.gate.count(GUIDANCE_FORCE, "disabled",
+                            "ignored guidance_force: guidance is not enabled for this run")
             return None
+        if self.gate.check(GUIDANCE_FORCE, msg, self._problems[GUIDANCE_FORCE], now_ns=now_ns):
+            return None
+        self._after_jump()
         ns = time_to_ns(msg.header.stamp)
         F = labelled_values(msg, JOINT_NAMES, "effort")
         if not self.wait_guidance:
@@ -156,6 +188,14 @@ class SampleAssembler:
         self.gate.reset_order()
 
     # ------------------------------------------------------------------ internals -------
+    def _after_jump(self) -> None:
+        """The receiver's clock jumped back (gate): the stamps start afresh."""
+        if self.gate.clock_jumps != self._jumps:
+            self._jumps = self.gate.clock_jumps
+            self.pending.clear()
+            self.last_ns = None
+            self.latest_guidance = None
+
     def _try(self, ns: int) -> Sample | None:
         entry = self.pending[ns]
         if any(t not in entry for t in STATE_TOPICS):
@@ -177,10 +217,14 @@ class SampleAssembler:
         if self.wait_guidance:
             F = entry[GUIDANCE_FORCE]
             return (F[0], F[1])  # type: ignore[index]
-        if self.latest_guidance is None:
+        if not self.guidance_enabled or self.latest_guidance is None:
             return (0.0, 0.0)
         g_ns, F = self.latest_guidance
         if self.max_age_ns > 0 and ns - g_ns > self.max_age_ns:
             self.stale_guidance += 1
+            if not self.guidance_lost:
+                self.guidance_lost = True
+                self.guidance_losses += 1
             return (0.0, 0.0)
+        self.guidance_lost = False
         return F

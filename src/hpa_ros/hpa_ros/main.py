@@ -70,6 +70,7 @@ class HpaNode(LifecycleNode):
         self.configured = False
         self.config_error: ConfigError | None = None
         self.log_config_errors = True
+        self.param_guard = None  # hpa_ros.param_guard.ParamGuard once configured
         self.declare_parameter(AUTOSTART, True, ParameterDescriptor(
             description="configure and activate at start-up (false: stay unconfigured until "
                         "a supervisor or hpa-lifecycle drives the node)", read_only=True))
@@ -101,12 +102,15 @@ class HpaNode(LifecycleNode):
             self._destroy_entities()
             return FAILURE
         self.configured = True
+        self._guard()
         self.get_logger().info("configured (inactive)")
         return SUCCESS
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Run :meth:`activate`; the node publishes and accepts commands."""
         self.active = True
+        if self.param_guard is not None:
+            self.param_guard.snapshot()  # the envelope is relative to the values now
         self.activate()
         self.get_logger().info("active")
         return super().on_activate(state)
@@ -138,7 +142,20 @@ class HpaNode(LifecycleNode):
         self.active = False
         return SUCCESS
 
+    def _guard(self) -> None:
+        """Install the safety-parameter guard (after the node's NodeParameters callback)."""
+        from .param_guard import ParamGuard
+
+        params = getattr(self, "params", None)
+        envelope = 0.0
+        if params is not None and "safety" in getattr(params, "values", {}):
+            envelope = params["safety"].change_envelope
+        self.param_guard = ParamGuard(self, lambda: self.active, envelope)
+
     def _release(self) -> None:
+        if self.param_guard is not None:
+            self.param_guard.close()
+            self.param_guard = None
         self.close()
         self.cleanup()
         self._destroy_entities()

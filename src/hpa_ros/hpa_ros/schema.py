@@ -8,6 +8,8 @@ machinery (:func:`hpa_core.params.param`, :func:`hpa_core.params.build`).
 * ``plant.*``   (plant node): watchdog, lock-step handshake, markers, debug trajectory dump.
 * ``controller.kind`` (controller node): which controller, default ``scenario.sim.controller``.
 * ``guidance_node.*`` (guidance node): its compute rate in real-time mode.
+* ``safety.*`` (every node): how safety parameters may change while the node is active
+  (:mod:`hpa_ros.param_guard`).
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from dataclasses import dataclass
 
 from hpa_core.params import param
 
-__all__ = ["TimingParams", "PlantNodeParams", "GuidanceNodeParams",
+__all__ = ["TimingParams", "PlantNodeParams", "GuidanceNodeParams", "SafetyParams",
            "TIMING_MODES"]
 
 TIMING_MODES = ("realtime", "lockstep")
@@ -35,6 +37,13 @@ class TimingParams:
         0, 100, default=0.5)
     diagnostics_period: float = param(
         "s", "period of the /diagnostics status (wall clock)", 0.05, 60, default=1.0)
+    future_tolerance: float = param(
+        "s", "reject an input stamped more than this ahead of the receiver's clock (clock "
+        "offset between machines plus the lock-step /clock lag; same machine: one clock)",
+        0, 10, default=0.02)
+    guidance_loss_periods: int = param(
+        "-", "real-time mode: guidance is lost (F_guide zero, WARN) once no guidance_force "
+        "answered the last this many control periods", 1, 100000, default=10)
 
 
 @dataclass(frozen=True)
@@ -65,6 +74,13 @@ class PlantNodeParams:
     ground_truth: bool = param(
         "-", "publish /hpa/sim/ground_truth every sample: true plant state and the forces no "
         "sensor sees (F_env), for analysis of simulated runs", default=True)
+    command_source: str = param(
+        "-", "fully qualified name of the only node whose flow_command is applied; another "
+        "flow_command publisher in the graph puts the plant in the safe state (zero flow, "
+        "ERROR) while it exists (empty: any publisher, no check)", default="/hpa/controller")
+    source_check_period: float = param(
+        "s", "how often the flow_command publishers are read from the graph (wall clock)",
+        0.001, 10, default=0.02)
     trajectory_csv: str = param(
         "-", "debug: write every sample's true state and applied command to this CSV file "
         "(empty: off)", default="")
@@ -82,11 +98,23 @@ class GuidanceNodeParams:
         default=1.0)
 
 
+@dataclass(frozen=True)
+class SafetyParams:
+    """How safety parameters may change at runtime (``safety.*``, every node)."""
+
+    change_envelope: float = param(
+        "-", "while the node is active a safety parameter (hpa_ros.param_guard.SAFETY_PARAMETERS:"
+        " gains, rho, limits, timeouts) may change by at most this fraction of its value at "
+        "activation (0: read-only while active); a timeout may always be shortened; every "
+        "change and refusal is logged", 0, 1, default=0.0)
+
+
 def node_sections() -> list[tuple[str, type, str]]:
     """(title, schema class, dotted prefix) of the node-only parameter sections."""
     return [("`timing.*` (every node)", TimingParams, "timing."),
             ("`plant.*` (hpa-plant)", PlantNodeParams, "plant."),
-            ("`guidance_node.*` (hpa-guidance)", GuidanceNodeParams, "guidance_node.")]
+            ("`guidance_node.*` (hpa-guidance)", GuidanceNodeParams, "guidance_node."),
+            ("`safety.*` (every node)", SafetyParams, "safety.")]
 
 
 def markdown_tables() -> str:

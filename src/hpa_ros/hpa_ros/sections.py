@@ -19,10 +19,10 @@ from hpa_core.config import (
 )
 
 from .parameters import Section
-from .schema import GuidanceNodeParams, PlantNodeParams, TimingParams
+from .schema import GuidanceNodeParams, PlantNodeParams, SafetyParams, TimingParams
 
 __all__ = ["rig", "scenario", "controller", "timing", "plant", "guidance",
-           "guidance_node", "prefix_in", "effective_controller_kind"]
+           "guidance_node", "safety", "prefix_in", "effective_controller_kind"]
 
 
 def prefix_in(*prefixes: str) -> Callable[[str], bool]:
@@ -81,3 +81,8 @@ def effective_controller_kind(params: Any) -> str:
 def guidance_node() -> Section:
     """``guidance_node.*``."""
     return Section("guidance_node", GuidanceNodeParams, "guidance_node.", read_only=True)
+
+
+def safety() -> Section:
+    """``safety.*`` (read-only): the envelope of runtime changes of safety parameters."""
+    return Section("safety", SafetyParams, "safety.", read_only=True)

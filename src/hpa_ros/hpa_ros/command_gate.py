@@ -1,0 +1,194 @@
+"""The command gate: what a flow command must pass before it reaches a rig.
+
+One reusable object for the plant node and any hardware driver (``docs/driver.md``). A
+``flow_command`` is applied only when
+
+* it comes while the graph shows **one** publisher of the topic, the configured source
+  (``plant.command_source``, a fully qualified node name; the publishers' node names and GIDs
+  come from ``get_publishers_info_by_topic``). DDS message info carries no publisher GID in
+  this rclpy, so a message cannot be attributed: while any other publisher exists the gate is
+  in the **safe state**: nothing is applied (zero flow), ``foreign_source`` is counted, and
+  the status is ERROR naming the intruder; it releases when the graph shows only the source
+  again;
+* its content is valid and its stamp passes :class:`hpa_ros.inputs.InputGate` on the
+  receiver's clock (not from the future beyond ``timing.future_tolerance``, newer than the
+  last one, not older than ``timing.max_input_age``; lock-step: exactly the expected stamp);
+* and then it is **clamped** to the rig's device limits
+  (:meth:`hpa_core.hardware.DeviceLimits.clamp`; ``clamped`` counts the changed ones) — the
+  rig clamps once more on its side.
+
+The watchdog runs on the **receive** time (``time.monotonic()`` when the command was
+accepted), never on the message stamp: :meth:`CommandGate.current` gives zero flow once no
+command was accepted for ``timeout`` seconds.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterable
+from typing import Any
+
+from hpa_core.hardware import DeviceLimits
+from sensor_msgs.msg import JointState
+
+from .convert import labelled_values
+from .diagnostics import ERROR, WARN
+from .inputs import InputGate, labelled_problem
+from .topics import FLOW_COMMAND, FLOW_NAMES
+
+__all__ = ["CommandGate", "flow_problem", "node_fqn"]
+
+Vec2 = tuple[float, float]
+
+
+def flow_problem(msg: JointState) -> str | None:
+    """Why a ``flow_command`` is invalid (labels, lengths, finite values)."""
+    return labelled_problem(msg, FLOW_NAMES, "position", empty_ok=("velocity", "effort"))
+
+
+def node_fqn(namespace: str, name: str) -> str:
+    """Fully qualified node name (``/hpa`` + ``controller`` → ``/hpa/controller``)."""
+    ns = namespace.rstrip("/")
+    return f"{ns}/{name}"
+
+
+class CommandGate:
+    """Single source, stamp and content checks, clamp and receive-time watchdog.
+
+    Parameters
+    ----------
+    gate : InputGate
+        The node's input gate (counters and stamp checks are shared with /diagnostics).
+    limits : DeviceLimits
+        The rig's device limits (the clamp).
+    source : str
+        Fully qualified name of the only accepted publisher node ('' disables the check).
+    timeout : float
+        Watchdog: zero flow when no command was accepted for this long [s] (wall clock).
+    logger : rclpy logger, optional
+    topic : str
+        The command topic (as counted by the gate).
+
+    """
+
+    def __init__(self, gate: InputGate, limits: DeviceLimits, source: str = "",
+                 timeout: float = 0.05, logger: Any = None, topic: str = FLOW_COMMAND):
+        self.gate = gate
+        self.limits = limits
+        self.source = source
+        self.timeout = float(timeout)
+        self.logger = logger
+        self.topic = topic
+        self.foreign: list[str] = []      # the other publishers now (safe state when any)
+        self.safe_since: float | None = None
+        self.safe_entries = 0
+        self.clamped = 0
+        self.commanded: Vec2 = (0.0, 0.0)  # last accepted command before the clamp
+        self.applied: Vec2 = (0.0, 0.0)    # and after it
+        self.received: float | None = None  # time.monotonic() of the last accepted command
+        self.watchdog_zero = True
+        self.watchdog_trips = 0
+
+    # ------------------------------------------------------------------ single source ---
+    @property
+    def safe(self) -> bool:
+        """Whether the gate is in the safe state (another publisher in the graph)."""
+        return bool(self.foreign)
+
+    def update_sources(self, publishers: Iterable[tuple[str, str]]) -> None:
+        """Set the current publishers of the command topic: ``[(node fqn, gid), ...]``."""
+        if not self.source:
+            return
+        foreign = sorted(f"{name} (gid {gid})" for name, gid in publishers
+                         if name != self.source)
+        if foreign and not self.foreign:
+            self.safe_entries += 1
+            self.safe_since = time.monotonic()
+            self._log("error", f"second {self.topic} publisher {', '.join(foreign)} besides "
+                               f"{self.source}: safe state, zero flow")
+        elif self.foreign and not foreign:
+            self._log("info", f"only {self.source} publishes {self.topic} again: commands "
+                              "accepted")
+            self.safe_since = None
+        self.foreign = foreign
+
+    def poll_graph(self, node: Any) -> None:
+        """Read the command topic's publishers from the ROS graph of ``node``."""
+        if not self.source:
+            return
+        name = node.resolve_topic_name(self.topic)
+        infos = node.get_publishers_info_by_topic(name)
+        self.update_sources((node_fqn(i.node_namespace, i.node_name),
+                             ".".join(f"{b:02x}" for b in bytes(i.endpoint_gid)[:16]))
+                            for i in infos)
+
+    # ------------------------------------------------------------------ commands --------
+    def offer(self, msg: JointState, now_ns: int | None = None,
+              expected_ns: int | None = None) -> Vec2 | None:
+        """Check a received command; return the clamped flows to apply, or None.
+
+        In the safe state a command that passes the checks returns zero flow (lock-step:
+        the rig still advances, with zero flow), counted as ``foreign_source``.
+        """
+        if self.gate.check(self.topic, msg, flow_problem, now_ns=now_ns,
+                           expected_ns=expected_ns) is not None:
+            return None
+        if self.safe:
+            self.gate.count(self.topic, "foreign_source")
+            self.gate.accepted[self.topic] -= 1  # counted as rejected, not accepted
+            self.applied = (0.0, 0.0)
+            return (0.0, 0.0)
+        Q = labelled_values(msg, FLOW_NAMES)
+        raw = (Q[0], Q[1])
+        applied = self.limits.clamp(*raw)
+        if applied != raw:
+            self.clamped += 1
+            self.gate.log.warning((self.topic, "clamped"),
+                                  f"{self.topic} {raw[0]:.6g}, {raw[1]:.6g} m^3/s beyond the "
+                                  f"device limits: clamped to {applied[0]:.6g}, "
+                                  f"{applied[1]:.6g}")
+        self.commanded, self.applied = raw, applied
+        self.received = time.monotonic()
+        return applied
+
+    def current(self, now: float | None = None) -> Vec2:
+        """Real time: the flows to apply now (zero in the safe state or after the watchdog)."""
+        now = time.monotonic() if now is None else now
+        fresh = (not self.safe and self.received is not None
+                 and now - self.received <= self.timeout)
+        if not fresh and not self.watchdog_zero:
+            self.watchdog_trips += 1
+            self._log("warning", f"no valid {self.topic} received for {self.timeout:g} s: "
+                                 "zero flow")
+        self.watchdog_zero = not fresh
+        return self.applied if fresh else (0.0, 0.0)
+
+    def reset(self) -> None:
+        """Forget the last command (deactivate): zero flow until a new one."""
+        self.received = None
+        self.applied = (0.0, 0.0)
+        self.watchdog_zero = True
+
+    # ------------------------------------------------------------------ reporting -------
+    def status(self, realtime: bool = True) -> tuple[bytes, str] | None:
+        """(level, message) when the gate overrides the node's status, else None."""
+        if self.safe:
+            return ERROR, f"second {self.topic} publisher: safe state, zero flow"
+        if realtime and self.watchdog_zero and self.received is not None:
+            return WARN, "watchdog: no valid flow command, zero flow"
+        return None
+
+    def key_values(self) -> list[tuple[str, str]]:
+        """Diagnostic key/values of the gate."""
+        return [
+            ("command source", self.source or "(any)"),
+            ("foreign publishers", ", ".join(self.foreign) or "none"),
+            ("safe state entries", str(self.safe_entries)),
+            ("commands clamped", str(self.clamped)),
+            ("commanded [m^3/s]", f"{self.commanded[0]:.6g}, {self.commanded[1]:.6g}"),
+            ("applied [m^3/s]", f"{self.applied[0]:.6g}, {self.applied[1]:.6g}"),
+        ]
+
+    def _log(self, level: str, text: str) -> None:
+        if self.logger is not None:
+            getattr(self.logger, level)(text)
