@@ -1,9 +1,22 @@
-"""Shared command-line helpers: stop-signal handling and ROS argument splitting."""
+"""Shared command-line helpers: stop signals, ROS argument splitting, discovery scope."""
 
 from __future__ import annotations
 
+import os
 import signal
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, MutableMapping, Sequence
+
+
+def default_discovery_range(environ: MutableMapping[str, str] | None = None) -> str:
+    """Set localhost-only discovery unless the user chose a range; return the one in effect.
+
+    The user's choice is ``ROS_AUTOMATIC_DISCOVERY_RANGE`` or ``ROS_LOCALHOST_ONLY``
+    (docs/security.md).
+    """
+    env = os.environ if environ is None else environ
+    if "ROS_AUTOMATIC_DISCOVERY_RANGE" not in env and "ROS_LOCALHOST_ONLY" not in env:
+        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    return env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST (ROS_LOCALHOST_ONLY)")
 
 
 class _StopFlag:

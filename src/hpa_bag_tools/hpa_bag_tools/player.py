@@ -25,7 +25,7 @@ from hpa_bag.qos import qos_profile_for_replay
 from hpa_bag.reader import BagReader
 from hpa_bag.schema import get_message_class
 
-from .cli import install_stop_handlers, split_ros_args
+from .cli import default_discovery_range, install_stop_handlers, split_ros_args
 
 READY_PREFIX = "hpa-play: ready"
 DONE_PREFIX = "hpa-play: done"
@@ -353,6 +353,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("hpa-play: --rate must be > 0", file=sys.stderr)
         return 2
 
+    default_discovery_range()  # localhost only unless the user chose (docs/security.md)
     rclpy.init(args=["hpa-play", *ros_args], signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node(args.node_name)
     player = None

@@ -30,7 +30,7 @@ from typing import Any
 
 from hpa_bag.writer import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_INTERVAL, BagWriter, BagWriterError
 
-from .cli import install_stop_handlers, split_ros_args
+from .cli import default_discovery_range, install_stop_handlers, split_ros_args
 from .node_params import DEFAULT_NODE_PATTERN, ParameterCapture
 
 CLOCK_TOPIC = "/clock"
@@ -625,6 +625,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"hpa-record: {exc}", file=sys.stderr)
         return 2
 
+    default_discovery_range()  # localhost only unless the user chose (docs/security.md)
     rclpy.init(args=["hpa-record", *ros_args], signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node(args.node_name)
     # The subscriptions' node is in no executor: Recorder.take_ready takes its messages.

@@ -33,12 +33,11 @@ import time
 
 from geometry_msgs.msg import WrenchStamped
 from hpa_core.control_loop import ControlLoop
-from hpa_core.hardware import InputLimits
 from hpa_core.setup_run import RunConfig, make_controller
 from hpa_ros.assembler import RESEND, STATE_TOPICS, Sample, SampleAssembler
 from hpa_ros.convert import controller_state, flow_command, ns_to_time
 from hpa_ros.diagnostics import OK, WARN, Diagnostics, InputWatch, LatencyMeter, RateMeter
-from hpa_ros.inputs import InputGate
+from hpa_ros.inputs import InputGate, input_limits
 from hpa_ros.main import HpaNode, run_node
 from hpa_ros.parameters import NodeParameters
 from hpa_ros.sections import effective_controller_kind
@@ -96,7 +95,7 @@ class ControllerNode(HpaNode):
                               future_ns=int(timing.future_tolerance * 1e9))
         loss_ns = int(timing.guidance_loss_periods * 1e9 / sc.sim.control_rate)
         self.samples = SampleAssembler(self.gate, wait_guidance=self.wait_guidance,
-                                       max_age_ns=loss_ns, limits=InputLimits.from_rig(rig),
+                                       max_age_ns=loss_ns, limits=input_limits(rig),
                                        guidance=sc.sim.guidance)
         self.guidance_lost_logged = False
         self.cached: tuple[JointState | None, JointState] | None = None

@@ -33,7 +33,6 @@ from geometry_msgs.msg import WrenchStamped
 from hpa_core.control_loop import ControlLoop
 from hpa_core.guidance import Guidance
 from hpa_core.guidance_config import GuidanceParams
-from hpa_core.hardware import InputLimits
 from hpa_core.setup_run import RunConfig
 from hpa_ros.assembler import RESEND, STATE_TOPICS, Sample, SampleAssembler
 from hpa_ros.convert import (
@@ -44,7 +43,7 @@ from hpa_ros.convert import (
     time_to_ns,
 )
 from hpa_ros.diagnostics import OK, WARN, Diagnostics, InputWatch, RateMeter, steady_clock
-from hpa_ros.inputs import InputGate, controller_state_problem
+from hpa_ros.inputs import InputGate, controller_state_problem, input_limits
 from hpa_ros.main import HpaNode, run_node
 from hpa_ros.markers import circle_markers, path_marker
 from hpa_ros.parameters import NodeParameters
@@ -116,7 +115,7 @@ class GuidanceNode(HpaNode):
         self.max_age_ns = int(timing.max_input_age * 1e9)
         self.gate = InputGate(self.get_logger(), 0 if self.lockstep else self.max_age_ns,
                               future_ns=int(timing.future_tolerance * 1e9))
-        self.limits = InputLimits.from_rig(self.params["rig"])
+        self.limits = input_limits(self.params["rig"])
         self.samples = SampleAssembler(self.gate, limits=self.limits, guidance=False)
         self.v_l: dict[int, tuple[float, float]] = {}   # controller_state stamp -> V_L
         self.latest_v_l: tuple[int, tuple[float, float]] | None = None

@@ -35,13 +35,18 @@ from sensor_msgs.msg import JointState
 from .convert import labelled_values, time_to_ns
 from .topics import FRAME, JOINT_NAMES, PRESSURE_NAMES
 
-__all__ = ["InputGate", "ThrottledLog", "labelled_problem", "joint_state_problem",
+__all__ = ["InputGate", "ThrottledLog", "input_limits", "labelled_problem", "joint_state_problem",
            "wrench_problem", "pressures_problem", "guidance_problem",
            "controller_state_problem", "REASONS"]
 
 #: Rejection reasons, in the order they are reported.
 REASONS = ("names", "length", "non_finite", "frame", "out_of_range", "future", "out_of_order",
            "stale", "unexpected", "inactive", "disabled", "foreign_source", "duplicate")
+
+
+def input_limits(rig: Any) -> InputLimits:
+    """The physical input ranges of a configured rig (:meth:`InputLimits.from_rig`)."""
+    return InputLimits.from_rig(rig)
 
 
 class ThrottledLog:

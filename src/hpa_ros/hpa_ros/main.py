@@ -16,6 +16,8 @@ activates itself at start-up; ``-p autostart:=false`` leaves it unconfigured for
 supervisor. :func:`run_node` is what each console script calls:
 
 * ``--help`` / ``-h`` before ``--ros-args`` prints the node's parameters and exits 0;
+* discovery is localhost-only unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` is set
+  (:mod:`hpa_ros.discovery`, ``docs/security.md``);
 * ``rclpy.init(args=sys.argv)`` parses ``--ros-args`` (params files, ``-p``, remaps);
 * SIGINT and SIGTERM only set a flag (processes started with ``&`` by a non-interactive shell
   ignore SIGINT by default; installing the handler explicitly restores it), the spin loop
@@ -44,6 +46,7 @@ from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackRet
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
+from .discovery import default_discovery_range
 from .parameters import Section, help_text
 
 __all__ = ["HpaNode", "run_node", "AUTOSTART"]
@@ -238,6 +241,7 @@ def run_node(name: str, factory: Callable[[], HpaNode], sections: Sequence[Secti
 
     signal.signal(signal.SIGINT, _on_signal)
     signal.signal(signal.SIGTERM, _on_signal)
+    default_discovery_range()  # localhost only unless the user set a range (docs/security.md)
     try:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # noqa: BLE001 - rcl reports bad --ros-args as a generic error
