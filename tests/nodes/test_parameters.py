@@ -19,7 +19,9 @@ def _call(probe, future, timeout=20.0):
 def test_descriptors_and_runtime_changes(procs, probe):
     from rclpy.parameter_client import AsyncParameterClient
 
-    ctrl = procs.start("controller", [exe("hpa-controller"), *ros_args("hold")])
+    # a safety envelope of 60 %: rho may go from 7 to 3 while active (default: read-only)
+    ctrl = procs.start("controller", [exe("hpa-controller"),
+                                      *ros_args("hold", "safety.change_envelope:=0.6")])
     ctrl.wait_line("hpa-controller: ready")
     client = AsyncParameterClient(probe.node, "/hpa/controller")
     assert probe.spin_until(lambda: client.services_are_ready(), timeout=30)
@@ -41,14 +43,53 @@ def test_descriptors_and_runtime_changes(procs, probe):
     assert ok.successful, ok.reason
     bad = set_one("controller.M_v", [1.0, 2.0, 3.0, 1.0])   # core: not symmetric
     assert not bad.successful and "controller.M_v" in bad.reason
-    bad = set_one("controller.rho", -1.0)                    # descriptor range
+    bad = set_one("controller.rho", -1.0)                    # descriptor range / envelope
     assert not bad.successful
+    bad = set_one("controller.rho", 1.0)                     # outside 3 +- 60 %
+    assert not bad.successful and "envelope" in bad.reason
     bad = set_one("scenario.sim.control_rate", 500.0)        # read-only after start-up
     assert not bad.successful and "read-only" in bad.reason
     got = _call(probe, client.get_parameters(["controller.rho", "controller.M_v"]))
     assert got.values[0].double_value == 3.0
     assert tuple(got.values[1].double_array_value) == load_run("hold").controller.M_v
     assert ctrl.stop() == 0
+    assert "safety parameter changed (active): controller.rho: 7.0 -> 3.0" in ctrl.stderr()
+
+
+def test_safety_parameters_are_read_only_while_active(procs, probe):
+    from hpa_ros.lifecycle import LifecycleClient
+    from rclpy.parameter_client import AsyncParameterClient
+
+    plant = procs.start("plant", [exe("hpa-plant"), *ros_args(
+        "hold", "scenario.sim.duration:=1000.0", "plant.wait_subscribers:=0")])
+    plant.wait_line("hpa-plant: ready")
+    client = AsyncParameterClient(probe.node, "/hpa/plant")
+    assert probe.spin_until(lambda: client.services_are_ready(), timeout=30)
+
+    def set_one(name, value):
+        return _call(probe, client.set_parameters([Parameter(name, value=value)])).results[0]
+
+    bad = set_one("plant.command_timeout", 10.0)   # a longer watchdog while active
+    assert not bad.successful and "read-only while the node is active" in bad.reason
+    bad = set_one("transformer.Q_max", 1e-3)        # a device limit
+    assert not bad.successful
+    ok = set_one("plant.command_timeout", 0.04)    # shorter: always allowed
+    assert ok.successful, ok.reason
+    lc = LifecycleClient()
+    try:
+        lc.change("plant", "deactivate")
+        ok = set_one("plant.command_timeout", 0.2)  # inactive: the core validates it
+        assert ok.successful, ok.reason
+        lc.change("plant", "activate")
+        bad = set_one("plant.command_timeout", 0.3)
+        assert not bad.successful
+    finally:
+        lc.close()
+    assert plant.stop() == 0
+    err = plant.stderr()
+    assert "parameter change refused: plant.command_timeout" in err
+    assert "safety parameter changed (active): plant.command_timeout: 0.05 -> 0.04" in err
+    assert "safety parameter changed (inactive): plant.command_timeout: 0.04 -> 0.2" in err
 
 
 def test_plant_rebuilds_its_model_on_a_valid_rig_change(procs, probe):
@@ -68,8 +109,10 @@ def test_plant_rebuilds_its_model_on_a_valid_rig_change(procs, probe):
     assert all(r.successful for r in ok), [r.reason for r in ok]
     bad = set_many(("arm.I_0", 0.0))  # inside the descriptor range, outside the core's (0, ..]
     assert not bad[0].successful and bad[0].reason.startswith("arm.I_0:")
-    bad = set_many(("arm.theta_min", 0.7))  # cross-field check of the core
-    assert not bad[0].successful and "arm.theta_max" in bad[0].reason
+    bad = set_many(("cylinder.A_2", 2e-3))  # cross-field check of the core (A_2 < A_1)
+    assert not bad[0].successful and bad[0].reason.startswith("cylinder.A_2")
+    bad = set_many(("arm.theta_min", 0.7))  # a travel limit: a safety parameter
+    assert not bad[0].successful and "read-only while the node is active" in bad[0].reason
     bad = set_many(("scenario.sim.seed", 3))
     assert not bad[0].successful and "read-only" in bad[0].reason
     assert plant.stop() == 0
