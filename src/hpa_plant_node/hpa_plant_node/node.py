@@ -289,7 +289,8 @@ class PlantNode(HpaNode):
         truth_ok = (self.pub_truth is None
                     or self.pub_truth.get_subscription_count() >= opts.wait_truth_subscribers)
         return need == 0 or (min(p.get_subscription_count() for p in pubs) >= need
-                             and self.sub_cmd.get_publisher_count() >= 1 and truth_ok)
+                             and self.sub_cmd.get_publisher_count() >= 1 and truth_ok
+                             and self.commands.source_present(self))
 
     def _poll(self) -> None:
         """Start once the peers are matched; in lock-step, re-send a sample left unanswered."""

@@ -9,7 +9,9 @@ One reusable object for the plant node and any hardware driver (``docs/driver.md
   this rclpy, so a message cannot be attributed: while any other publisher exists the gate is
   in the **safe state**: nothing is applied (zero flow), ``foreign_source`` is counted, and
   the status is ERROR naming the intruder; it releases when the graph shows only the source
-  again;
+  again. During discovery the graph may list an endpoint before its node's name
+  (``_NODE_NAME_UNKNOWN_``): such a publisher counts as foreign once it stays unnamed for
+  :data:`UNNAMED_GRACE` seconds;
 * its content is valid and its stamp passes :class:`hpa_ros.inputs.InputGate` on the
   receiver's clock (not from the future beyond ``timing.future_tolerance``, newer than the
   last one, not older than ``timing.max_input_age``; lock-step: exactly the expected stamp);
@@ -36,9 +38,12 @@ from .diagnostics import ERROR, WARN
 from .inputs import InputGate, labelled_problem
 from .topics import FLOW_COMMAND, FLOW_NAMES
 
-__all__ = ["CommandGate", "flow_problem", "node_fqn"]
+__all__ = ["CommandGate", "flow_problem", "node_fqn", "UNNAMED_GRACE"]
 
 Vec2 = tuple[float, float]
+#: how long a publisher may stay without a node name in the graph (discovery) [s]
+UNNAMED_GRACE = 1.0
+_UNKNOWN = "_NODE_NAME_UNKNOWN_"
 
 
 def flow_problem(msg: JointState) -> str | None:
@@ -80,6 +85,7 @@ class CommandGate:
         self.logger = logger
         self.topic = topic
         self.foreign: list[str] = []      # the other publishers now (safe state when any)
+        self._unnamed: dict[str, float] = {}  # gid -> first seen without a node name
         self.safe_since: float | None = None
         self.safe_entries = 0
         self.clamped = 0
@@ -99,18 +105,36 @@ class CommandGate:
         """Set the current publishers of the command topic: ``[(node fqn, gid), ...]``."""
         if not self.source:
             return
-        foreign = sorted(f"{name} (gid {gid})" for name, gid in publishers
-                         if name != self.source)
+        now = time.monotonic()
+        foreign, unnamed = [], {}
+        for name, gid in publishers:
+            if _UNKNOWN in name:
+                unnamed[gid] = self._unnamed.get(gid, now)
+                if now - unnamed[gid] < UNNAMED_GRACE:
+                    continue
+            if name != self.source:
+                foreign.append(f"{name} (gid {gid})")
+        self._unnamed = unnamed
+        foreign.sort()
         if foreign and not self.foreign:
             self.safe_entries += 1
-            self.safe_since = time.monotonic()
-            self._log("error", f"second {self.topic} publisher {', '.join(foreign)} besides "
-                               f"{self.source}: safe state, zero flow")
+            self.safe_since = now
+            if self.logger is not None:
+                self.logger.error(f"second {self.topic} publisher {', '.join(foreign)} besides "
+                                  f"{self.source}: safe state, zero flow")
         elif self.foreign and not foreign:
-            self._log("info", f"only {self.source} publishes {self.topic} again: commands "
-                              "accepted")
+            if self.logger is not None:
+                self.logger.info(f"only {self.source} publishes {self.topic} again: commands "
+                                 "accepted")
             self.safe_since = None
         self.foreign = foreign
+
+    def source_present(self, node: Any) -> bool:
+        """Whether the configured source is among the named publishers (or no check)."""
+        if not self.source:
+            return True
+        infos = node.get_publishers_info_by_topic(node.resolve_topic_name(self.topic))
+        return any(node_fqn(i.node_namespace, i.node_name) == self.source for i in infos)
 
     def poll_graph(self, node: Any) -> None:
         """Read the command topic's publishers from the ROS graph of ``node``."""
@@ -158,8 +182,9 @@ class CommandGate:
                  and now - self.received <= self.timeout)
         if not fresh and not self.watchdog_zero:
             self.watchdog_trips += 1
-            self._log("warning", f"no valid {self.topic} received for {self.timeout:g} s: "
-                                 "zero flow")
+            self.gate.log.warning((self.topic, "watchdog"),
+                                  f"no valid {self.topic} received for {self.timeout:g} s: "
+                                  "zero flow")
         self.watchdog_zero = not fresh
         return self.applied if fresh else (0.0, 0.0)
 
@@ -188,7 +213,3 @@ class CommandGate:
             ("commanded [m^3/s]", f"{self.commanded[0]:.6g}, {self.commanded[1]:.6g}"),
             ("applied [m^3/s]", f"{self.applied[0]:.6g}, {self.applied[1]:.6g}"),
         ]
-
-    def _log(self, level: str, text: str) -> None:
-        if self.logger is not None:
-            getattr(self.logger, level)(text)
