@@ -49,6 +49,7 @@ def test_plant_applies_no_flow_unless_active(procs, probe, tmp_path):
     plant = procs.start("plant", [exe("hpa-plant"), *ros_args(
         "hold", "timing.mode:=realtime", "scenario.sim.duration:=1000.0", "autostart:=false",
         "plant.wait_subscribers:=0", "plant.command_timeout:=1.0", "plant.ground_truth:=false",
+        "plant.command_source:=/hpa/probe",
         f"plant.trajectory_csv:={traj}")])
     plant.wait_line("hpa-plant: unconfigured (autostart:=false)")
     lc = procs.lifecycle

@@ -47,8 +47,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from hpa_bag.errors import BagError
 from hpa_bag.reader import BagReader
-from hpa_bag_tools.cli import install_stop_handlers
+from hpa_bag_tools.cli import install_stop_handlers, one_line
 
 from .columns import FLOW_NAMES, Progress, topic_names
 from .runconfig import (
@@ -745,6 +746,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ReplayError as exc:
         error = str(exc)
         human.write(f"hpa-replay-check: error: {exc}\n")
+        code = 2
+    except (BagError, OSError) as exc:
+        error = one_line(exc)
+        human.write(f"hpa-replay-check: error: {error}\n")
+        code = 2
+    except Exception as exc:  # noqa: BLE001 - one line, never a traceback
+        error = f"unexpected error: {type(exc).__name__}: {one_line(exc)}"
+        human.write(f"hpa-replay-check: {error}\n")
         code = 2
     if args.json:
         print(json.dumps(_result_json(args, rc, mode, cmp, inp, error), sort_keys=True))

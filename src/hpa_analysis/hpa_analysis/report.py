@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 from hpa_bag.reader import BagReader
+from hpa_bag_tools.cli import one_line
 from hpa_core.analysis import json_safe
 
 from .columns import BagColumns, bag_columns
@@ -483,7 +484,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("hpa-report: interrupted", file=sys.stderr)
         return 130
     except (ConfigError, FileNotFoundError, ValueError, OSError, RuntimeError) as exc:
-        print(f"hpa-report: {exc}", file=sys.stderr)
+        print(f"hpa-report: {one_line(exc)}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # noqa: BLE001 - one line, never a traceback
+        print(f"hpa-report: unexpected error: {type(exc).__name__}: {one_line(exc)}",
+              file=sys.stderr)
         return 2
     if args.json:
         print(json.dumps(result, sort_keys=True))

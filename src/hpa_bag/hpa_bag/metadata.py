@@ -11,6 +11,7 @@ from typing import Any
 
 import yaml
 
+from .errors import MetadataError
 from .qos import dump_yaml, qos_list_from_yaml
 
 METADATA_FILENAME = "metadata.yaml"
@@ -205,11 +206,34 @@ def read_metadata_yaml(bag_dir: str | os.PathLike) -> dict[str, Any] | None:
     path = Path(bag_dir) / METADATA_FILENAME
     if not path.is_file():
         return None
-    data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-    info = data.get("rosbag2_bagfile_information") or {}
-    for entry in info.get("topics_with_message_count") or []:
-        meta = entry.get("topic_metadata") or {}
-        meta["offered_qos_profiles"] = qos_list_from_yaml(meta.get("offered_qos_profiles"))
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as exc:
+        raise MetadataError(f"{path}: not a text file ({exc.reason} at byte {exc.start}); "
+                            f"rebuild it with: hpa-recover {bag_dir}") from None
+    except yaml.YAMLError as exc:
+        where = getattr(exc, "problem_mark", None)
+        at = f" at line {where.line + 1}, column {where.column + 1}" if where else ""
+        problem = getattr(exc, "problem", None) or type(exc).__name__
+        raise MetadataError(f"{path}: not valid YAML{at} ({problem}); rebuild it with: "
+                            f"hpa-recover {bag_dir}") from None
+    data = data or {}
+    info = data.get("rosbag2_bagfile_information") if isinstance(data, dict) else None
+    if not isinstance(data, dict) or not isinstance(info or {}, dict):
+        what = type(info if isinstance(data, dict) else data).__name__
+        raise MetadataError(f"{path}: not rosbag2 metadata (a {what} where the mapping "
+                            f"rosbag2_bagfile_information is expected); rebuild it with: "
+                            f"hpa-recover {bag_dir}")
+    info = info or {}
+    try:
+        for entry in info.get("topics_with_message_count") or []:
+            meta = entry.get("topic_metadata") or {}
+            meta["offered_qos_profiles"] = qos_list_from_yaml(meta.get("offered_qos_profiles"))
+        if not isinstance(info.get("custom_data") or {}, dict):
+            raise TypeError("custom_data is not a mapping")
+    except (AttributeError, TypeError, ValueError, yaml.YAMLError) as exc:
+        raise MetadataError(f"{path}: malformed rosbag2 metadata ({exc}); rebuild it with: "
+                            f"hpa-recover {bag_dir}") from None
     return info
 
 

@@ -16,6 +16,7 @@ from typing import Any, NamedTuple
 
 from mcap.reader import make_reader
 
+from .errors import BagError, CorruptBagError
 from .metadata import bag_files, read_metadata_yaml
 from .qos import qos_list_from_yaml
 from .schema import get_message_class
@@ -23,8 +24,17 @@ from .schema import get_message_class
 MAGIC = bytes([137, 77, 67, 65, 80, 48, 13, 10])
 
 
-class IncompleteBagError(RuntimeError):
+class IncompleteBagError(BagError):
     """A bag file has no summary/footer (its writer was killed): run ``hpa-recover``."""
+
+
+def has_magic(path: str | os.PathLike) -> bool:
+    """Whether a file starts with the MCAP magic."""
+    try:
+        with open(path, "rb") as stream:
+            return stream.read(len(MAGIC)) == MAGIC
+    except OSError:
+        return False
 
 
 def is_complete(path: str | os.PathLike) -> bool:
@@ -169,6 +179,8 @@ class BagReader:
         self.path = Path(path)
         self.files = bag_files(self.path)
         for file in self.files:
+            if not has_magic(file):
+                raise CorruptBagError(f"{file} is not an MCAP file (no MCAP magic at its start)")
             if not is_complete(file):
                 raise IncompleteBagError(
                     f"{file} is not a finished MCAP file (no summary/footer); "
@@ -241,6 +253,17 @@ class BagReader:
         return out
 
     def _iter_file(self, file: Path, predicate: Callable[[str], bool], start_ns, end_ns):
+        try:
+            yield from self._iter_file_unchecked(file, predicate, start_ns, end_ns)
+        except (BagError, OSError):
+            raise
+        except Exception as exc:  # noqa: BLE001 - mcap, zstd, lz4, struct: a damaged record
+            raise CorruptBagError(f"{file}: damaged data ({type(exc).__name__}: {exc}); "
+                                  f"salvage what is readable with: hpa-recover --force "
+                                  f"{self.path}") from None
+
+    def _iter_file_unchecked(self, file: Path, predicate: Callable[[str], bool], start_ns,
+                             end_ns):
         with open(file, "rb") as stream:
             reader = make_reader(stream)
             for schema, channel, message in reader.iter_messages(

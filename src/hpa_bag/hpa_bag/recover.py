@@ -25,6 +25,7 @@ from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, DataEnd, Footer, Message, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
 
+from .errors import CorruptBagError, MetadataError
 from .metadata import (
     FileRecord,
     TopicRecord,
@@ -36,7 +37,7 @@ from .metadata import (
     write_metadata_yaml,
 )
 from .qos import qos_list_from_yaml
-from .reader import MAGIC, is_complete
+from .reader import MAGIC, has_magic, is_complete
 from .writer import DEFAULT_CHUNK_SIZE, McapFileWriter
 
 _MAX_OPCODE = 0x0F
@@ -210,6 +211,9 @@ def recover_file(
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     topics: dict[str, TopicRecord] = {}
+    if not has_magic(src):
+        raise CorruptBagError(f"{src} is not an MCAP file (no MCAP magic at its start): "
+                              "nothing to recover")
     out = McapFileWriter(dst, chunk_size=chunk_size, flush_interval=0)
     try:
         for record in iter_complete_records(src, stats):
@@ -355,7 +359,10 @@ def recover_bag(
         bag_dir = src
         files = sorted_mcap_files(bag_dir.glob("*.mcap")) or bag_files(bag_dir)
         only = None
-    old_info = read_metadata_yaml(bag_dir) or {}
+    try:
+        old_info = read_metadata_yaml(bag_dir) or {}
+    except MetadataError:
+        old_info = {}  # rebuilt from the files below
     out_dir = Path(output) if output is not None else bag_dir
     if output is not None:
         out_dir.mkdir(parents=True, exist_ok=True)

@@ -29,6 +29,7 @@ from mcap.writer import Writer as McapWriter
 
 from . import cdr as _cdr
 from . import schema as _schema
+from .errors import BagError
 from .metadata import (
     METADATA_FILENAME,
     FileRecord,
@@ -65,7 +66,7 @@ _COMPRESSION = {
 _MESSAGE_OVERHEAD = 31
 
 
-class BagWriterError(RuntimeError):
+class BagWriterError(BagError):
     """Misuse of a bag writer (unknown topic, closed writer, existing output...)."""
 
 

@@ -29,6 +29,16 @@ class _StopFlag:
         self.signal = signum
 
 
+def one_line(exc: BaseException) -> str:
+    """An exception's message on one line (an OSError with its file name)."""
+    if isinstance(exc, OSError) and exc.strerror:
+        where = f"{exc.filename}: " if exc.filename else ""
+        text = f"{where}{exc.strerror}"
+    else:
+        text = str(exc) or type(exc).__name__
+    return " ".join(text.split())
+
+
 def install_stop_handlers(signals: Iterable[int] = (signal.SIGINT, signal.SIGTERM)) -> _StopFlag:
     """Install handlers that only set a flag (callers end their spin loop on it).
 

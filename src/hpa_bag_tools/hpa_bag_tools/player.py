@@ -21,11 +21,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from hpa_bag.errors import BagError
 from hpa_bag.qos import qos_profile_for_replay
 from hpa_bag.reader import BagReader
 from hpa_bag.schema import get_message_class
 
-from .cli import default_discovery_range, install_stop_handlers, split_ros_args
+from .cli import default_discovery_range, install_stop_handlers, one_line, split_ros_args
 
 READY_PREFIX = "hpa-play: ready"
 DONE_PREFIX = "hpa-play: done"
@@ -346,8 +347,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         remap = parse_remaps(args.remap)
         bag = BagReader(Path(args.bag))
         _ = bag.topics
-    except (ValueError, FileNotFoundError, OSError) as exc:
-        print(f"hpa-play: {exc}", file=sys.stderr)
+    except (ValueError, OSError, BagError) as exc:
+        print(f"hpa-play: {one_line(exc)}", file=sys.stderr)
         return 2
     if args.rate <= 0:
         print("hpa-play: --rate must be > 0", file=sys.stderr)
@@ -394,8 +395,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         # Let reliable transport deliver the last samples before the publishers go away.
         if not stop.stop:
             player.idle(0.2, stop, clock_ns=player.bag_end_ns)
-    except (ImportError, ValueError) as exc:
-        print(f"hpa-play: {exc}", file=sys.stderr)
+    except (ImportError, ValueError, OSError, BagError) as exc:
+        print(f"hpa-play: {one_line(exc)}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # noqa: BLE001 - one line, never a traceback
+        print(f"hpa-play: unexpected error: {type(exc).__name__}: {one_line(exc)}",
+              file=sys.stderr)
         return 2
     finally:
         node.destroy_node()

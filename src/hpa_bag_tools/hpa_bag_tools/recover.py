@@ -15,7 +15,10 @@ import argparse
 import json
 import sys
 
+from hpa_bag.errors import BagError
 from hpa_bag.recover import recover_bag
+
+from .cli import one_line as _one_line
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -47,8 +50,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         result = recover_bag(args.bag, args.output, force=args.force, backup=not args.no_backup)
-    except (FileNotFoundError, NotADirectoryError) as exc:
-        print(f"hpa-recover: {exc}", file=sys.stderr)
+    except (BagError, OSError) as exc:
+        print(f"hpa-recover: {_one_line(exc)}", file=sys.stderr)
+        return 1
+    except Exception as exc:  # noqa: BLE001 - one line, never a traceback
+        print(f"hpa-recover: unexpected error: {type(exc).__name__}: {_one_line(exc)}",
+              file=sys.stderr)
         return 1
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
