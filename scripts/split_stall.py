@@ -1,8 +1,8 @@
 """Measure how long a split stalls BagWriter.write (the recorder's receive path).
 
 Writes N serialized 200-byte messages on 8 topics with the custom_data of a real bag
-(node parameters), splitting every --max-bag-size bytes, and prints the longest write() call
-that split and the longest that did not [ms]. Usage:
+(node parameters), splitting every --max-bag-size bytes, and prints the median and longest
+write() call that split and the 99.9th percentile of the others [ms]. Usage:
 
     python scripts/split_stall.py [--messages 60000] [--max-bag-size 2000000] [--json]
 """
@@ -33,7 +33,8 @@ def measure(messages: int, max_bag_size: int) -> dict[str, float]:
         for t in topics:
             w.add_topic(t, "std_msgs/msg/String")
         data = b"\x00\x01\x00\x00" + (196).to_bytes(4, "little") + bytes(range(196))
-        split_max = other_max = 0.0
+        split_times: list[float] = []
+        other: list[float] = []
         files = 1
         for i in range(messages):
             t0 = time.perf_counter()
@@ -42,14 +43,19 @@ def measure(messages: int, max_bag_size: int) -> dict[str, float]:
             n = len(w.relative_file_paths)
             if n != files:
                 files = n
-                split_max = max(split_max, dt)
+                split_times.append(dt)
             else:
-                other_max = max(other_max, dt)
+                other.append(dt)
         t0 = time.perf_counter()
         w.close()
         close_s = time.perf_counter() - t0
-    return {"splits": files - 1, "split_write_max_ms": 1e3 * split_max,
-            "other_write_max_ms": 1e3 * other_max, "close_ms": 1e3 * close_s}
+    split_times.sort()
+    other.sort()
+    med = split_times[len(split_times) // 2] if split_times else 0.0
+    return {"splits": files - 1, "split_write_median_ms": 1e3 * med,
+            "split_write_max_ms": 1e3 * (split_times[-1] if split_times else 0.0),
+            "other_write_p999_ms": 1e3 * other[int(0.999 * (len(other) - 1))],
+            "close_ms": 1e3 * close_s}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -61,8 +67,9 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     r = measure(a.messages, a.max_bag_size)
     print(json.dumps(r) if a.json else
-          f"{r['splits']} splits: longest write with a split {r['split_write_max_ms']:.1f} ms, "
-          f"without {r['other_write_max_ms']:.1f} ms")
+          f"{r['splits']} splits: a write that splits takes {r['split_write_median_ms']:.2f} ms "
+          f"(median; max {r['split_write_max_ms']:.1f} ms); other writes 99.9 % below "
+          f"{r['other_write_p999_ms']:.3f} ms")
     return 0
 
 

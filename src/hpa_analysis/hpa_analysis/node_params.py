@@ -49,10 +49,11 @@ def bag_parameters(bag: str | Path | Any) -> dict[str, dict[str, Any]]:
 def _mcap_metadata(path: Path) -> dict[str, Any] | None:
     from mcap.reader import make_reader
 
+    last = None  # the writer checkpoints: the last rosbag2 record is the newest
     with open(path, "rb") as stream:
         for record in make_reader(stream).iter_metadata():
             if record.name == "rosbag2":
                 text = record.metadata.get("serialized_metadata", "")
                 doc = yaml.safe_load(text) or {}
-                return doc.get("rosbag2_bagfile_information", doc)
-    return None
+                last = doc.get("rosbag2_bagfile_information", doc)
+    return last

@@ -21,8 +21,9 @@ from io import BytesIO
 from pathlib import Path
 from typing import Any
 
+import yaml
 from mcap.reader import make_reader
-from mcap.records import Channel, Chunk, DataEnd, Footer, Message, Schema
+from mcap.records import Channel, Chunk, DataEnd, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
 
 from .errors import CorruptBagError, MetadataError
@@ -76,6 +77,7 @@ class FileRecovery:
     bytes_total: int = 0
     stopped: str = ""
     backup: str = ""
+    custom_data: dict[str, str] = field(default_factory=dict, repr=False)
 
 
 @dataclass
@@ -101,8 +103,11 @@ class BagRecovery:
     recovered_messages: int = 0
 
     def to_dict(self) -> dict[str, Any]:
-        """Return a JSON-ready dict."""
-        return asdict(self)
+        """Return a JSON-ready dict (the files' custom data left out: it is in metadata.yaml)."""
+        out = asdict(self)
+        for f in out.get("files", []):
+            f.pop("custom_data", None)
+        return out
 
 
 def iter_complete_records(path: str | os.PathLike, stats: dict[str, Any]) -> Iterator[Any]:
@@ -211,10 +216,14 @@ def recover_file(
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     topics: dict[str, TopicRecord] = {}
-    if not has_magic(src):
+    head = src.read_bytes()[:len(MAGIC)] if src.stat().st_size < len(MAGIC) else b""
+    if not has_magic(src) and not MAGIC.startswith(head if head else b"\x00"):
+        # a file cut before its magic ended (even 0 bytes) becomes an empty file; anything
+        # else without the magic is not an MCAP file
         raise CorruptBagError(f"{src} is not an MCAP file (no MCAP magic at its start): "
                               "nothing to recover")
     out = McapFileWriter(dst, chunk_size=chunk_size, flush_interval=0)
+    checkpoint = ""
     try:
         for record in iter_complete_records(src, stats):
             if isinstance(record, Schema):
@@ -243,6 +252,8 @@ def recover_file(
                         ),
                         type_description_hash=record.metadata.get("topic_type_hash", ""),
                     )
+            elif isinstance(record, Metadata) and record.name == "rosbag2":
+                checkpoint = record.metadata.get("serialized_metadata", "") or checkpoint
             elif isinstance(record, Message):
                 channel = channels.get(record.channel_id)
                 if channel is None:
@@ -258,6 +269,7 @@ def recover_file(
         out.close(_file_metadata(topics, dst.name, out))
     return FileRecovery(
         path=str(dst),
+        custom_data=_custom_data_of(checkpoint),
         status="recovered",
         messages=out.stats.message_count,
         chunks=int(stats.get("chunks", 0)),
@@ -265,6 +277,32 @@ def recover_file(
         bytes_total=int(stats.get("bytes_total", 0)),
         stopped=str(stats.get("stopped", "")),
     )
+
+
+def _last_custom_data(path: Path) -> dict[str, str]:
+    """``custom_data`` of the last ``rosbag2`` record of a complete file ({} if none)."""
+    text = ""
+    try:
+        with open(path, "rb") as stream:
+            for record in make_reader(stream).iter_metadata():
+                if record.name == "rosbag2":
+                    text = record.metadata.get("serialized_metadata", "") or text
+    except Exception:  # noqa: BLE001 - an unreadable record: no custom data
+        return {}
+    return _custom_data_of(text)
+
+
+def _custom_data_of(serialized: str) -> dict[str, str]:
+    """``custom_data`` of a serialized ``rosbag2`` record ({} when absent or unreadable)."""
+    if not serialized:
+        return {}
+    try:
+        doc = yaml.safe_load(serialized) or {}
+    except yaml.YAMLError:
+        return {}
+    info = doc.get("rosbag2_bagfile_information", doc) if isinstance(doc, dict) else {}
+    custom = info.get("custom_data") if isinstance(info, dict) else None
+    return {str(k): str(v) for k, v in custom.items()} if isinstance(custom, dict) else {}
 
 
 def metadata_from_files(
@@ -378,7 +416,8 @@ def recover_bag(
             with open(target, "rb") as stream:
                 summary = make_reader(stream).get_summary()
             count = summary.statistics.message_count if summary and summary.statistics else 0
-            result.files.append(FileRecovery(str(target), "ok", messages=count))
+            result.files.append(FileRecovery(str(target), "ok", messages=count,
+                                             custom_data=_last_custom_data(target)))
             final_files.append(target)
             continue
         tmp = target.with_name(target.name + ".recovering")
@@ -398,7 +437,11 @@ def recover_bag(
         result.files.append(rec)
         result.recovered_messages += rec.messages
         final_files.append(target)
-    info = metadata_from_files(out_dir, final_files, old_info.get("custom_data") or None)
+    custom = old_info.get("custom_data") or None
+    if not custom:  # metadata.yaml lost or unreadable: the files' last checkpoint record
+        for rec in result.files:
+            custom = getattr(rec, "custom_data", None) or custom
+    info = metadata_from_files(out_dir, final_files, custom or None)
     write_metadata_yaml(out_dir, info)
     result.messages = int(info["message_count"])
     return result

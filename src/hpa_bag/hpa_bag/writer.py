@@ -10,14 +10,31 @@ bag metadata, as ``rosbag2_storage_mcap`` does.
 Chunks are kept small and time-bounded (by default 64 KiB or 0.1 s of data, whichever comes
 first) and each finished chunk is handed to the OS at once, so a writer killed with SIGKILL
 loses at most the last ~0.1 s; :mod:`hpa_bag.recover` rebuilds the index of such a file.
+
+Crash safety and the receive path (:class:`BagWriter`):
+
+* a ``rosbag2`` metadata record (the serialized bag metadata, ``custom_data`` included) is
+  written when each file opens and again at every :meth:`BagWriter.checkpoint` (the recorder
+  calls it when node parameters arrive), and ``metadata.yaml`` is rewritten then, so a bag
+  whose writer was killed still carries its ``custom_data`` (``hpa-recover`` takes the last
+  record of the files when ``metadata.yaml`` lacks it);
+* a split does no YAML dump and no summary writing on the caller's thread: the full file is
+  finished (its final ``rosbag2`` record, indexes, summary) and ``metadata.yaml`` written by
+  one background thread; the caller only opens the next file (header, schemas, channels);
+  checkpoint records are serialized there too and appended by the caller's next write;
+* a failed write (``OSError``, e.g. a full disk) leaves the writer :attr:`BagWriter.failed`;
+  :meth:`BagWriter.abandon` then closes the files as they are (complete chunks on disk,
+  recoverable with ``hpa-recover``) and tries to write ``metadata.yaml``.
 """
 
 from __future__ import annotations
 
 import os
 import shutil
+import threading
 import time
 from collections.abc import Iterable
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError
 from importlib.metadata import version as _pkg_version
@@ -314,6 +331,22 @@ class McapFileWriter:
         return {t: c.count for t, c in self._channels.items()}
 
     # -- closing -------------------------------------------------------------------------
+    def add_metadata_record(self, serialized_metadata: str) -> None:
+        """Append a ``rosbag2`` metadata record now (between chunks) and hand it to the OS."""
+        self._check_open()
+        self._writer.add_metadata("rosbag2", {"serialized_metadata": serialized_metadata})
+        self._stream.flush()
+
+    def abandon(self) -> None:
+        """Close the file as it is, without summary (after a write error); never raises."""
+        if self.closed:
+            return
+        self.closed = True
+        try:
+            self._stream.close()
+        except OSError:
+            pass
+
     def close(self, serialized_metadata: str | None = None) -> None:
         """Write the ``rosbag2`` metadata record, the indexes and the summary; close.
 
@@ -405,6 +438,11 @@ class BagWriter:
         self._files: list[FileRecord] = []
         self._file: McapFileWriter | None = None
         self.closed = False
+        self.failed: BaseException | None = None  # the write error that stopped the bag
+        self._background = ThreadPoolExecutor(max_workers=1, thread_name_prefix="hpa_bag")
+        self._jobs: list[Future] = []
+        self._record_lock = threading.Lock()
+        self._pending_record: tuple[int, str] | None = None  # (file index, serialized)
         self._open_next_file()
 
     def _prepare_dir(self, overwrite: bool) -> None:
@@ -434,6 +472,7 @@ class BagWriter:
         self._files.append(FileRecord(path=rel))
         for topic in self._topics.values():
             self._register(topic)
+        self.checkpoint()  # the first rosbag2 record of the file
 
     def _register(self, topic: _Topic) -> None:
         assert self._file is not None
@@ -462,11 +501,60 @@ class BagWriter:
         self._file = None
 
     def split(self) -> None:
-        """Close the current file and continue in the next ``_<n>.mcap``."""
+        """Continue in the next ``_<n>.mcap``; the full file is finished in the background."""
         self._check_open()
-        self._close_current_file()
+        self._raise_background_error()
+        assert self._file is not None
+        self._sync_current_file_record()
+        old, info = self._file, self.metadata()
+        self._file = None
+        self._submit(self._finish_file, old, info)
         self._open_next_file()
-        write_metadata_yaml(self.path, self.metadata())
+
+    def checkpoint(self) -> None:
+        """Write the current metadata: a ``rosbag2`` record in the open file, ``metadata.yaml``.
+
+        Serialized in the background; the record is appended by the next :meth:`write` (or
+        :meth:`flush_if_due`, :meth:`close`).
+        """
+        if self.closed or self._file is None:
+            return
+        self._submit(self._serialize_checkpoint, len(self._files) - 1, self.metadata())
+
+    # -- background work (one thread, in submission order) ---------------------------------
+    def _submit(self, fn: Any, *args: Any) -> None:
+        self._jobs = [j for j in self._jobs if not j.done() or j.exception() is not None]
+        self._jobs.append(self._background.submit(fn, *args))
+
+    def _finish_file(self, file: McapFileWriter, info: dict[str, Any]) -> None:
+        file.close(serialize_metadata(info))
+        write_metadata_yaml(self.path, info)
+
+    def _serialize_checkpoint(self, index: int, info: dict[str, Any]) -> None:
+        text = serialize_metadata(info)
+        with self._record_lock:
+            self._pending_record = (index, text)
+        write_metadata_yaml(self.path, info)
+
+    def _append_pending_record(self) -> None:
+        if self._pending_record is None:
+            return
+        with self._record_lock:
+            pending, self._pending_record = self._pending_record, None
+        if pending is not None and self._file is not None and pending[0] == len(self._files) - 1:
+            self._file.add_metadata_record(pending[1])
+
+    def _raise_background_error(self) -> None:
+        for job in self._jobs:
+            if job.done() and job.exception() is not None:
+                exc = job.exception()
+                self._jobs.remove(job)
+                raise BagWriterError(f"finishing a file of {self.path} failed: {exc}") from exc
+
+    def _wait_background(self) -> None:
+        for job in list(self._jobs):
+            job.result()
+        self._jobs.clear()
 
     def _maybe_split(self, log_time: int) -> None:
         assert self._file is not None
@@ -576,9 +664,16 @@ class BagWriter:
         entry = self._topics.get(topic)
         if entry is None:
             raise BagWriterError(f"topic {topic!r} was not added")
-        self._maybe_split(int(log_time_ns))
-        assert self._file is not None
-        self._file.write(topic, data, int(log_time_ns), publish_time_ns)
+        if self.failed is not None:
+            raise BagWriterError(f"bag {self.path} stopped after a write error: {self.failed}")
+        try:
+            self._maybe_split(int(log_time_ns))
+            assert self._file is not None
+            self._append_pending_record()
+            self._file.write(topic, data, int(log_time_ns), publish_time_ns)
+        except OSError as exc:
+            self.failed = exc
+            raise
         entry.record.message_count += 1
 
     def write_message(
@@ -629,13 +724,20 @@ class BagWriter:
             Whether a chunk was written.
 
         """
-        if self.closed or self._file is None:
+        if self.closed or self._file is None or self.failed is not None:
             return False
-        return self._file.flush_if_due(now)
+        try:
+            self._append_pending_record()
+            return self._file.flush_if_due(now)
+        except OSError as exc:
+            self.failed = exc
+            raise
 
     def flush(self) -> None:
-        """Finish the open chunk now."""
+        """Finish the open chunk now and wait for the background work (files, metadata.yaml)."""
         if not self.closed and self._file is not None:
+            self._wait_background()
+            self._append_pending_record()
             self._file.flush()
 
     # -- state ------------------------------------------------------------------------------
@@ -678,10 +780,50 @@ class BagWriter:
         """
         if self.closed:
             return self.metadata()
-        self._close_current_file()
-        info = self.metadata()
-        write_metadata_yaml(self.path, info)
+        if self.failed is not None:
+            return self.abandon()
+        try:
+            self._wait_background()
+            self._pending_record = None  # the final record below supersedes it
+            self._close_current_file()
+            info = self.metadata()
+            write_metadata_yaml(self.path, info)
+        except OSError as exc:
+            self.failed = exc
+            return self.abandon()
+        finally:
+            self._background.shutdown(wait=True)
         self.closed = True
+        return info
+
+    def abandon(self) -> dict[str, Any]:
+        """After a write error: close the files as they are and try to write ``metadata.yaml``.
+
+        The open file keeps its complete chunks and checkpoint records (``hpa-recover``
+        rebuilds its index); never raises.
+
+        Returns
+        -------
+        dict
+            The bag metadata as far as known.
+
+        """
+        for job in list(self._jobs):
+            try:
+                job.result()
+            except Exception:  # noqa: BLE001,S110 - the bag is abandoned anyway
+                pass
+        self._background.shutdown(wait=True)
+        if self._file is not None:
+            self._sync_current_file_record()
+            self._file.abandon()
+        info = self.metadata()
+        self._file = None
+        self.closed = True
+        try:
+            write_metadata_yaml(self.path, info)
+        except OSError:
+            pass
         return info
 
     def _check_open(self) -> None:

@@ -38,7 +38,7 @@ def test_unfinished_file_is_recovered_in_place(tmp_path):
     unfinished_bag(path)
     mcap = path / "run_0.mcap"
     assert not is_complete(mcap)
-    assert not (path / "metadata.yaml").exists()
+    assert (path / "metadata.yaml").exists()  # written when the file opened (checkpoint)
     with pytest.raises(IncompleteBagError, match="hpa-recover"):
         BagReader(path)
     result = recover_bag(path)
@@ -106,8 +106,10 @@ def test_zero_byte_and_garbage_files(tmp_path):
     (path / "empty_0.mcap").write_bytes(b"")
     (path / "empty_1.mcap").write_bytes(os.urandom(100))
     result = recover_bag(path)
-    assert [f.status for f in result.files] == ["recovered", "recovered"]
+    # an empty file (killed before its header) becomes an empty bag file; garbage is no MCAP
+    assert [f.status for f in result.files] == ["recovered", "failed"]
+    assert "not an MCAP file" in result.files[1].stopped
     assert result.messages == 0
-    assert all(is_complete(path / f"empty_{k}.mcap") for k in range(2))
+    assert is_complete(path / "empty_0.mcap")
     with pytest.raises(FileNotFoundError):
         recover_bag(tmp_path / "missing")

@@ -111,8 +111,8 @@ def test_mcap_structure_is_rosbag2_like(sample_bag):
             assert qos[0]["history"] == "keep_last" and qos[0]["depth"] == 10
             assert qos[0]["deadline"] == {"sec": 9223372036, "nsec": 854775807}
         records = [m for m in reader.iter_metadata() if m.name == "rosbag2"]
-        assert len(records) == 1
-        meta = yaml.safe_load(records[0].metadata["serialized_metadata"])
+        assert len(records) >= 2  # one when the file opened (crash safety), the final one
+        meta = yaml.safe_load(records[-1].metadata["serialized_metadata"])
         assert meta["message_count"] == len(written)
         assert meta["relative_file_paths"] == ["sample_0.mcap"]
 
