@@ -183,8 +183,12 @@ def write_metadata_yaml(bag_dir: str | os.PathLike, info: dict[str, Any]) -> Pat
     """
     path = Path(bag_dir) / METADATA_FILENAME
     tmp = path.with_name(METADATA_FILENAME + ".tmp")
-    tmp.write_text(dump_yaml({"rosbag2_bagfile_information": info}), encoding="utf-8")
-    os.replace(tmp, path)
+    try:
+        tmp.write_text(dump_yaml({"rosbag2_bagfile_information": info}), encoding="utf-8")
+        os.replace(tmp, path)
+    except OSError:
+        tmp.unlink(missing_ok=True)  # e.g. a full disk: keep the previous metadata.yaml
+        raise
     return path
 
 

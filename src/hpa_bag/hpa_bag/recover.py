@@ -216,8 +216,8 @@ def recover_file(
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     topics: dict[str, TopicRecord] = {}
-    head = src.read_bytes()[:len(MAGIC)] if src.stat().st_size < len(MAGIC) else b""
-    if not has_magic(src) and not MAGIC.startswith(head if head else b"\x00"):
+    short = src.stat().st_size < len(MAGIC) and MAGIC.startswith(src.read_bytes())
+    if not has_magic(src) and not short:
         # a file cut before its magic ended (even 0 bytes) becomes an empty file; anything
         # else without the magic is not an MCAP file
         raise CorruptBagError(f"{src} is not an MCAP file (no MCAP magic at its start): "

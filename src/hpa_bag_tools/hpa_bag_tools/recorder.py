@@ -12,7 +12,15 @@ Default selection: every topic under ``/hpa`` plus ``/clock`` and ``/diagnostics
 The parameters of the nodes under ``/hpa`` are fetched once per node and stored in the bag's
 ``custom_data["hpa.parameters"]`` (see :mod:`hpa_bag_tools.node_params`; ``--node-params``,
 ``--no-node-params``), so ``hpa-report`` and ``hpa-replay-check`` know the configuration of
-the run.
+the run. They are checkpointed into the open file (a ``rosbag2`` metadata record) and
+``metadata.yaml`` as soon as they arrive, so a recorder killed with SIGKILL leaves a bag that
+``hpa-recover`` repairs with its parameters.
+
+Losses are counted where they happen: ``dropped`` (received, not written), ``lost in DDS``
+(the subscriptions' message-lost events, taken in the same wait set as the messages) and
+``sequence gaps`` (gaps in the publication sequence numbers of a topic with one publisher).
+A write error (a full disk, a removed directory) ends the recording: the bag is closed as it
+is (complete chunks on disk), one line says how to repair it, and the exit code is 1.
 """
 
 from __future__ import annotations
@@ -30,7 +38,7 @@ from typing import Any
 
 from hpa_bag.writer import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_INTERVAL, BagWriter, BagWriterError
 
-from .cli import default_discovery_range, install_stop_handlers, split_ros_args
+from .cli import default_discovery_range, install_stop_handlers, one_line, split_ros_args
 from .node_params import DEFAULT_NODE_PATTERN, ParameterCapture
 
 CLOCK_TOPIC = "/clock"
@@ -141,6 +149,10 @@ class TopicCounter:
     type_name: str
     received: int = 0
     written: int = 0
+    lost_dds: int = 0
+    sequence_gaps: int = 0
+    last_sequence: int | None = None
+    single_publisher: bool = False
 
     @property
     def dropped(self) -> int:
@@ -186,6 +198,8 @@ class Recorder:
         self._subscriptions: dict[str, Any] = {}
         self._wait_set: Any = None
         self._warned: set[str] = set()
+        self._events: dict[str, list[Any]] = {}  # topic -> message-lost event handlers
+        self.failed: BaseException | None = None  # the write error that ended the bag
         self.write_errors = 0
         self.started_monotonic = time.monotonic()
 
@@ -201,7 +215,14 @@ class Recorder:
         """
         new: list[str] = []
         for topic, types in self.node.get_topic_names_and_types():
-            if topic in self._subscriptions or not self.selection.matches(topic):
+            if topic in self._subscriptions:
+                # sequence gaps are meaningful only with one publisher (one sequence)
+                single = self.node.count_publishers(topic) == 1
+                counter = self.counters[topic]
+                if single != counter.single_publisher:
+                    counter.single_publisher, counter.last_sequence = single, None
+                continue
+            if not self.selection.matches(topic):
                 continue
             if not types:
                 continue
@@ -254,11 +275,20 @@ class Recorder:
                 DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE
             ),
         )
-        self.counters.setdefault(topic, TopicCounter(type_name))
-        # Never called: take_ready() takes the messages with their message info.
-        self._subscriptions[topic] = self.take_node.create_subscription(
-            msg_class, topic, _never_called, qos, raw=True
+        counter = self.counters.setdefault(topic, TopicCounter(type_name))
+        # Never called: take_ready() takes the messages with their message info, and the
+        # message-lost events in the same wait set.
+        from rclpy.event_handler import SubscriptionEventCallbacks
+
+        events = SubscriptionEventCallbacks(
+            message_lost=lambda status, c=counter: _count_lost(c, status),
+            use_default_callbacks=False)
+        sub = self.take_node.create_subscription(
+            msg_class, topic, _never_called, qos, raw=True, event_callbacks=events
         )
+        self._subscriptions[topic] = sub
+        self._events[topic] = list(sub.event_handlers)
+        counter.single_publisher = len(publishers) == 1
         self._wait_set = None  # rebuilt with the new subscription
         if topic == CLOCK_TOPIC and self._clock_sub is not None:
             self.take_node.destroy_subscription(self._clock_sub)  # the recorded one serves
@@ -310,16 +340,26 @@ class Recorder:
             if not subs:
                 time.sleep(timeout_s)
                 return 0
+            handlers = [h for t, _ in subs for h in self._events.get(t, ())]
             self._wait_set = (
-                _rclpy.WaitSet(len(subs), 0, 0, 0, 0, 0, self.take_node.context.handle),
+                _rclpy.WaitSet(len(subs), 0, 0, 0, 0, len(handlers),
+                               self.take_node.context.handle),
                 subs,
+                handlers,
             )
-        wait_set, subs = self._wait_set
+        wait_set, subs, handlers = self._wait_set
         wait_set.clear_entities()
         for _, sub in subs:
             wait_set.add_subscription(sub.handle)
+        for handler in handlers:
+            handler.add_to_wait_set(wait_set)
         wait_set.wait(int(timeout_s * 1e9))
         ready = set(wait_set.get_ready_entities("subscription"))
+        for handler in handlers:  # message-lost events: the callback counts them
+            if handler.is_ready(wait_set):
+                data = handler.take_data()
+                if data is not None:
+                    handler.callback(data)
         taken = 0
         clock = self.node.get_clock()
         for topic, sub in subs:
@@ -338,12 +378,20 @@ class Recorder:
                     continue  # /clock taken for the time base only
                 taken += 1
                 counter.received += 1
+                seq = info.get("publication_sequence_number")
+                if seq is not None and counter.single_publisher:
+                    if counter.last_sequence is not None and seq > counter.last_sequence + 1:
+                        counter.sequence_gaps += seq - counter.last_sequence - 1
+                    counter.last_sequence = seq
                 stamp = self._sim_now_ns if self.sim_time else clock.now().nanoseconds
                 sent = int(info.get("source_timestamp") or 0) or stamp
                 try:
                     self.writer.write(topic, data, stamp, sent)
                 except (BagWriterError, OSError, ValueError) as exc:
                     self.write_errors += 1
+                    if self.writer.failed is not None:
+                        self.failed = self.writer.failed
+                        return taken  # the bag is dead: the main loop ends the recording
                     if self.write_errors <= 5:
                         self.node.get_logger().error(f"write failed on {topic}: {exc}")
                     continue
@@ -372,6 +420,8 @@ class Recorder:
                 "received": c.received,
                 "written": c.written,
                 "dropped": c.dropped,
+                "lost_dds": c.lost_dds,
+                "sequence_gaps": c.sequence_gaps,
             }
             for name, c in sorted(self.counters.items())
         }
@@ -382,7 +432,10 @@ class Recorder:
             "received": sum(c.received for c in self.counters.values()),
             "written": sum(c.written for c in self.counters.values()),
             "dropped": sum(c.dropped for c in self.counters.values()),
+            "lost_dds": sum(c.lost_dds for c in self.counters.values()),
+            "sequence_gaps": sum(c.sequence_gaps for c in self.counters.values()),
             "write_errors": self.write_errors,
+            "failed": None if self.failed is None else str(self.failed),
             "wall_duration_s": round(time.monotonic() - self.started_monotonic, 3),
         }
 
@@ -398,7 +451,15 @@ class Recorder:
             except Exception:  # noqa: BLE001,S110 - shutting down anyway
                 pass
         self._subscriptions.clear()
-        self.writer.close()
+        self._events.clear()
+        if self.failed is not None:
+            self.writer.abandon()
+        else:
+            try:
+                self.writer.close()
+            except (BagWriterError, OSError) as exc:
+                self.failed = exc
+                self.writer.abandon()
         return self.summary()
 
 
@@ -422,11 +483,13 @@ def format_summary(summary: dict[str, Any]) -> str:
     for name, t in summary["topics"].items():
         lines.append(
             f"  {name} [{t['type']}]: received {t['received']}, written {t['written']}, "
-            f"dropped {t['dropped']}"
+            f"dropped {t['dropped']}, lost in DDS {t.get('lost_dds', 0)}, sequence gaps "
+            f"{t.get('sequence_gaps', 0)}"
         )
     lines.append(
         f"hpa-record: total received {summary['received']}, written {summary['written']}, "
-        f"dropped {summary['dropped']}"
+        f"dropped {summary['dropped']}, lost in DDS {summary.get('lost_dds', 0)}, sequence "
+        f"gaps {summary.get('sequence_gaps', 0)}"
     )
     return "\n".join(lines)
 
@@ -438,6 +501,11 @@ def _clock_ns(data: bytes) -> int:
 
     c = deserialize_message(data, Clock).clock
     return c.sec * 1_000_000_000 + c.nanosec
+
+
+def _count_lost(counter: TopicCounter, status: Any) -> None:
+    """Message-lost event of a subscription: add the newly lost messages to its counter."""
+    counter.lost_dds += int(getattr(status, "total_count_change", 0) or 0)
 
 
 def _never_called(_msg: bytes) -> None:  # pragma: no cover - no executor spins take_node
@@ -622,7 +690,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             overwrite=args.overwrite,
         )
     except (BagWriterError, OSError) as exc:
-        print(f"hpa-record: {exc}", file=sys.stderr)
+        print(f"hpa-record: cannot write {output}: {one_line(exc)}", file=sys.stderr)
         return 2
 
     default_discovery_range()  # localhost only unless the user chose (docs/security.md)
@@ -640,8 +708,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     bar = progress_bar(enabled=False if args.json else None)
     try:
         recorder.discover()
-        if capture is not None:
-            capture.poll()
+        if capture is not None and capture.poll():
+            writer.custom_data.update(capture.custom_data())
+            writer.checkpoint()
         print(
             f"{READY_PREFIX}, recording to {output} "
             f"({len(recorder.subscribed_topics)} topic(s) so far)",
@@ -654,13 +723,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         next_spin = next_capture = time.monotonic()
         # Wake often enough to honour the flush interval when messages stop arriving.
         spin_timeout = min(0.05, max(args.flush_interval / 4, 0.005))
-        while not flag.stop:
+        while not flag.stop and recorder.failed is None:
             recorder.take_ready(spin_timeout)
+            if recorder.failed is not None:
+                break
             now = time.monotonic()
             if now >= next_spin:  # the node's own events (parameter answers) at their rate
                 executor.spin_once(timeout_sec=0.0)
                 next_spin = now + EXECUTOR_PERIOD
-            writer.flush_if_due(now)
+            try:
+                writer.flush_if_due(now)
+            except OSError as exc:
+                recorder.failed = exc
+                break
             if now >= next_discovery:
                 for topic in recorder.discover():
                     print(
@@ -672,12 +747,16 @@ def main(argv: Sequence[str] | None = None) -> int:
             if capture is not None and now >= next_capture:
                 # often: a short lock-step run's plant is gone within a second
                 next_capture = now + PARAMETER_POLL_PERIOD
-                for name in capture.poll():
+                new_params = capture.poll()
+                for name in new_params:
                     print(
                         f"hpa-record: parameters of {name} ({len(capture.parameters[name])})",
                         file=human_out,
                         flush=True,
                     )
+                if new_params:  # into the open file and metadata.yaml now (crash safety)
+                    writer.custom_data.update(capture.custom_data())
+                    writer.checkpoint()
             if not bar.disable and now - bar.last_print_t >= 0.5:
                 bar.update(sum(c.written for c in recorder.counters.values()) - bar.n)
             if next_warning is not None and now >= next_warning:
@@ -706,6 +785,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(format_summary(summary), file=human_out, flush=True)
     if args.json:
         print(json.dumps(summary), flush=True)
+    if recorder.failed is not None:
+        print(f"hpa-record: writing {output} failed: {one_line(recorder.failed)}; recording "
+              f"stopped, the bag is left as written: repair it with: hpa-recover {output}",
+              file=sys.stderr, flush=True)
+        return 1
     return 0
 
 

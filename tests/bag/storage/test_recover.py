@@ -85,7 +85,7 @@ def test_split_bag_with_dead_last_file(tmp_path):
     for i in range(600):
         bag.write_message("/hpa/a", Float64MultiArray(data=[float(i)]), T0 + i * 1000)
     bag.flush()
-    files = sorted(p.name for p in path.glob("*.mcap"))
+    files = [p.name for p in sorted(path.glob("*.mcap"), key=lambda p: int(p.stem.split("_")[-1]))]
     assert len(files) >= 3
     # metadata.yaml exists (written at each split) but does not know the last file yet
     listed = yaml.safe_load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
