@@ -5,10 +5,12 @@ rig model, the controller gains, the guidance field, ``timing.mode`` ...) lives 
 ROS parameters. :class:`ParameterCapture` asks every node whose fully qualified name matches
 a pattern (default ``^/hpa/``: ``/hpa/plant``, ``/hpa/controller``, ``/hpa/guidance``) for all
 its parameters through the standard ``list_parameters`` / ``get_parameters`` services (rclpy's
-:class:`rclpy.parameter_client.AsyncParameterClient`), once,
-when the node first appears. The recorder stores the result in ``metadata.yaml`` (and in the
-``rosbag2`` metadata record of each MCAP file) as ``custom_data["hpa.parameters"]``: the text
-of a ROS 2 parameter file with one section per node, usable as ``--params-file``::
+:class:`rclpy.parameter_client.AsyncParameterClient`) when the node first appears, and again
+when its list of parameter names changes (checked every :data:`RECHECK_PERIOD` s: a managed
+node declares its parameters when it is configured, after it appeared). The recorder stores
+the result in ``metadata.yaml`` (and in the ``rosbag2`` metadata record of each MCAP file)
+as ``custom_data["hpa.parameters"]``: the text of a ROS 2 parameter file with one section
+per node, usable as ``--params-file``::
 
     /hpa/controller:
       ros__parameters:
@@ -29,6 +31,8 @@ import yaml
 
 CUSTOM_DATA_KEY = "hpa.parameters"
 DEFAULT_NODE_PATTERN = r"^/hpa/"
+#: how often a captured node's parameter names are listed again [s]
+RECHECK_PERIOD = 0.5
 
 __all__ = ["CUSTOM_DATA_KEY", "DEFAULT_NODE_PATTERN", "ParameterCapture", "parameters_yaml"]
 
@@ -106,7 +110,9 @@ class ParameterCapture:
         self.parameters: dict[str, dict[str, Any]] = {}
         self._clients: dict[str, Any] = {}
         self._busy: set[str] = set()
-        self._announced: set[str] = set()
+        self._announced: dict[str, int] = {}  # node -> version announced
+        self._version: dict[str, int] = {}
+        self._checked: dict[str, float] = {}
         own_ns = node.get_namespace().rstrip("/")
         self._own = f"{own_ns}/{node.get_name()}"
 
@@ -124,10 +130,15 @@ class ParameterCapture:
 
     def poll(self) -> list[str]:
         """Start requests for newly seen nodes; return the nodes completed since the last call."""
+        import time
+
         from rclpy.parameter_client import AsyncParameterClient
 
+        now = time.monotonic()
         for fq in self._targets():
-            if fq in self.parameters or fq in self._busy:
+            if fq in self._busy:
+                continue
+            if fq in self.parameters and now - self._checked.get(fq, 0.0) < RECHECK_PERIOD:
                 continue
             client = self._clients.get(fq)
             if client is None:
@@ -136,10 +147,13 @@ class ParameterCapture:
             if not client.services_are_ready():
                 continue
             self._busy.add(fq)
+            self._checked[fq] = now
             # depth None: recursive, every parameter; the answer comes on the node's executor
             client.list_parameters(callback=lambda f, _fq=fq: self._listed(_fq, f))
-        done = [fq for fq in self.parameters if fq not in self._announced]
-        self._announced.update(done)
+        done = [fq for fq in self.parameters
+                if self._announced.get(fq) != self._version.get(fq)]
+        for fq in done:
+            self._announced[fq] = self._version.get(fq, 0)
         return done
 
     def _listed(self, fq: str, future: Any) -> None:
@@ -147,6 +161,9 @@ class ParameterCapture:
             names = list(future.result().result.names)
         except Exception:  # noqa: BLE001 - node went away: try again on the next poll
             self._busy.discard(fq)
+            return
+        if fq in self.parameters and set(names) == set(self.parameters[fq]):
+            self._busy.discard(fq)  # unchanged since the capture
             return
         self._clients[fq].get_parameters(names, callback=lambda f: self._got(fq, names, f))
 
@@ -162,6 +179,7 @@ class ParameterCapture:
             if v is not None:
                 flat[name] = v
         self.parameters[fq] = flat
+        self._version[fq] = self._version.get(fq, 0) + 1
         self._busy.discard(fq)
 
     def custom_data(self) -> dict[str, str]:
