@@ -13,7 +13,9 @@ answer is late, and the receivers answer such a resend from their cache.
 
 When the receiver's clock is more than the future tolerance behind the last accepted stamp
 of a topic, the clock jumped back (a restarted lock-step plant, a clock step): the topic's
-order is forgotten (``clock jumps`` on /diagnostics), so the new stamps are accepted.
+order is forgotten (``clock jumps`` on /diagnostics), so the new stamps are accepted. A zero
+clock (a sim-time node that has received no ``/clock`` yet, e.g. the controller of the ROS
+replay) has nothing to compare with: the future check waits for the first ``/clock``.
 
 The problem functions return a reason of :data:`REASONS`, optionally followed by
 ``": <detail>"`` (``"out_of_range: pitch position 1e+12 rad"``); the reason is counted, the
@@ -227,14 +229,15 @@ class InputGate:
         ns = time_to_ns(msg.header.stamp)
         last = self.last_ns.get(topic)
         fut = self.future_ns
-        if (reason is None and fut is not None and now_ns is not None and last is not None
+        if (reason is None and fut is not None and now_ns and last is not None
                 and now_ns + fut < last):
             # our clock is behind what we accepted: it jumped back (new run, clock step)
             self.clock_jumps += 1
             self.last_ns.pop(topic, None)
             last = None
         if reason is None:
-            if fut is not None and now_ns is not None and ns - now_ns > fut:
+            # a zero clock is a sim-time node that has no /clock yet: nothing to compare with
+            if fut is not None and now_ns and ns - now_ns > fut:
                 reason = "future"
                 detail = f"{(ns - now_ns) * 1e-9:.6g} s ahead of the receiver's clock"
             elif last is not None and ns == last:
