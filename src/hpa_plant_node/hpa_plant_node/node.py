@@ -141,7 +141,8 @@ class PlantNode(HpaNode):
                               0 if self.lockstep else int(timing.max_input_age * 1e9),
                               future_ns=int(timing.future_tolerance * 1e9))
         self.commands = CommandGate(self.gate, self.rig.limits, opts.command_source,
-                                    opts.command_timeout, self.get_logger())
+                                    opts.command_timeout, self.get_logger(),
+                                    reject_factor=opts.command_reject_factor)
         # publishers and subscriptions
         self.pub_js = self.create_publisher(JointState, JOINT_STATES, DATA_QOS)
         self.pub_pr = self.create_publisher(JointState, PRESSURES, DATA_QOS)

@@ -15,6 +15,9 @@ One reusable object for the plant node and any hardware driver (``docs/driver.md
 * its content is valid and its stamp passes :class:`hpa_ros.inputs.InputGate` on the
   receiver's clock (not from the future beyond ``timing.future_tolerance``, newer than the
   last one, not older than ``timing.max_input_age``; lock-step: exactly the expected stamp);
+* it is not beyond ``reject_factor`` × a device limit (``plant.command_reject_factor``:
+  the controller saturates its output at the limits, so a much larger command is a fault and
+  is rejected as ``out_of_range`` — it never becomes a flow, not even a saturated one);
 * and then it is **clamped** to the rig's device limits
   (:meth:`hpa_core.hardware.DeviceLimits.clamp`; ``clamped`` counts the changed ones) — the
   rig clamps once more on its side.
@@ -73,12 +76,16 @@ class CommandGate:
     logger : rclpy logger, optional
     topic : str
         The command topic (as counted by the gate).
+    reject_factor : float
+        Commands beyond this multiple of a limit are rejected (``out_of_range``).
 
     """
 
     def __init__(self, gate: InputGate, limits: DeviceLimits, source: str = "",
-                 timeout: float = 0.05, logger: Any = None, topic: str = FLOW_COMMAND):
+                 timeout: float = 0.05, logger: Any = None, topic: str = FLOW_COMMAND,
+                 reject_factor: float = 2.0):
         self.gate = gate
+        self.reject_factor = float(reject_factor)
         self.limits = limits
         self.source = source
         self.timeout = float(timeout)
@@ -154,7 +161,7 @@ class CommandGate:
         In the safe state a command that passes the checks returns zero flow (lock-step:
         the rig still advances, with zero flow), counted as ``foreign_source``.
         """
-        if self.gate.check(self.topic, msg, flow_problem, now_ns=now_ns,
+        if self.gate.check(self.topic, msg, self._problem, now_ns=now_ns,
                            expected_ns=expected_ns) is not None:
             return None
         if self.safe:
@@ -174,6 +181,16 @@ class CommandGate:
         self.commanded, self.applied = raw, applied
         self.received = time.monotonic()
         return applied
+
+    def _problem(self, msg: JointState) -> str | None:
+        bad = flow_problem(msg)
+        if bad is None:
+            Q = labelled_values(msg, FLOW_NAMES)
+            f = self.reject_factor
+            if abs(Q[0]) > f * self.limits.Q_theta_max or abs(Q[1]) > f * self.limits.Q_x_max:
+                return (f"out_of_range: {Q[0]:.6g}, {Q[1]:.6g} m^3/s beyond {f:g} x the "
+                        "device limits")
+        return bad
 
     def current(self, now: float | None = None) -> Vec2:
         """Real time: the flows to apply now (zero in the safe state or after the watchdog)."""

@@ -78,6 +78,10 @@ class PlantNodeParams:
         "-", "fully qualified name of the only node whose flow_command is applied; another "
         "flow_command publisher in the graph puts the plant in the safe state (zero flow, "
         "ERROR) while it exists (empty: any publisher, no check)", default="/hpa/controller")
+    command_reject_factor: float = param(
+        "-", "a flow command beyond this multiple of a device limit is rejected as out of "
+        "range (a fault, not a saturation: the controller never sends more than the limits); "
+        "up to it, it is clamped to the limits", 1, 1e6, default=2.0)
     source_check_period: float = param(
         "s", "how often the flow_command publishers are read from the graph (wall clock)",
         0.001, 10, default=0.02)

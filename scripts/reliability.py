@@ -1,0 +1,514 @@
+"""Measure the suite under faults and node kills; write docs/reliability.md (issue 11).
+
+Part 1, faults: ``amplify_sine`` in real time with ``scripts/fault_relay.py`` between the
+plant and the controller (sensors one way, flow commands the other; the plant accepts only
+the relay, ``plant.command_source:=/hpa/fault_relay``), recorded with ``hpa-record``. For each
+fault window: the flows the controller published and the plant applied against the device
+limits, NaNs, inputs rejected by reason (the nodes' /diagnostics counters), the recovery
+time in control periods (from the end of the window until the plant applies the
+controller's own commands again for 20 consecutive samples) and, over the whole run, the
+passivity margin of (57) from the recorded ground truth (true forces, the controller's V_L
+and storage; ``hpa_core.analysis.storage_and_supply``).
+
+Part 2, kills: each node (plant, controller, guidance) and the recorder is killed (SIGKILL)
+and restarted; recovery = from the restart until the loop is closed again (see below).
+
+    python scripts/reliability.py [--out docs/reliability.md] [--work DIR] [--domain N]
+                                  [--json FILE] [--parts faults,kills]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = ROOT / "config"
+BIN = Path(sys.executable).parent
+PERIOD_NS = 1_000_000  # 1 kHz control rate of the shipped scenarios
+CLOSED_RUN = 20        # consecutive samples with the controller's own command: loop closed
+
+
+def _exe(name: str) -> str:
+    return str(BIN / name)
+
+
+def _params(scenario: str) -> list[str]:
+    files = [CONFIG / "rig.yaml", CONFIG / "controller.yaml"]
+    if scenario.startswith("guide"):
+        files.append(CONFIG / "guidance.yaml")
+    files.append(CONFIG / "scenarios" / f"{scenario}.yaml")
+    out: list[str] = []
+    for f in files:
+        out += ["--params-file", str(f)]
+    return out
+
+
+class Procs:
+    """Children by name; stopped by their own pid only."""
+
+    def __init__(self, env: dict[str, str], logs: Path):
+        self.env, self.logs, self.p = env, logs, {}
+        logs.mkdir(parents=True, exist_ok=True)
+
+    def start(self, name: str, cmd: list[str]) -> subprocess.Popen:
+        """Start ``cmd`` as ``name`` (stdout, stderr to the log folder)."""
+        out = open(self.logs / f"{name}.out", "w")  # noqa: SIM115 - closed with the process
+        err = open(self.logs / f"{name}.err", "w")  # noqa: SIM115
+        proc = subprocess.Popen(cmd, env=self.env, stdout=out, stderr=err, cwd=ROOT)
+        self.p[name] = proc
+        return proc
+
+    def wait_line(self, name: str, text: str, timeout: float = 60.0) -> bool:
+        """Wait until ``name`` printed ``text`` on stdout; False on exit or timeout."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if text in (self.logs / f"{name}.out").read_text(errors="replace"):
+                return True
+            if self.p[name].poll() is not None:
+                return False
+            time.sleep(0.05)
+        return False
+
+    def stop(self, name: str, sig: int = signal.SIGINT, timeout: float = 20.0) -> int | None:
+        """Signal one child by its pid and wait (SIGKILL after ``timeout``)."""
+        proc = self.p.get(name)
+        if proc is None or proc.poll() is not None:
+            return None if proc is None else proc.returncode
+        proc.send_signal(sig)
+        try:
+            return proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            return proc.wait(5)
+
+    def stop_all(self) -> None:
+        """Stop every child, the last started first."""
+        for name in reversed(list(self.p)):
+            self.stop(name)
+
+
+# ---------------------------------------------------------------------- bag reading ------
+def _ns(stamp: Any) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def read_bag(bag: Path) -> dict[str, list[Any]]:
+    """Deserialized messages per topic: [(log_ns, msg)]."""
+    from hpa_bag.reader import read_messages
+
+    out: dict[str, list[Any]] = {}
+    for topic, log_ns, msg in read_messages(bag):
+        out.setdefault(topic, []).append((log_ns, msg))
+    return out
+
+
+def diag_series(msgs: list[Any], status: str) -> list[tuple[int, dict[str, str]]]:
+    """(stamp, key/values) of one status name, in order."""
+    out = []
+    for _, arr in msgs:
+        for st in arr.status:
+            if st.name == status:
+                kv = {k.key: k.value for k in st.values}
+                kv["_level"] = str(int.from_bytes(st.level, "little") if isinstance(st.level, bytes)
+                                   else st.level)
+                kv["_message"] = st.message
+                out.append((_ns(arr.header.stamp), kv))
+    return out
+
+
+def rejected_between(series: list[tuple[int, dict[str, str]]], t0: int, t1: int
+                     ) -> dict[str, int]:
+    """Increase of every ``rejected <reason>`` counter from the last report ≤ t0 to the last ≤ t1."""
+    before = [kv for t, kv in series if t <= t0]
+    after = [kv for t, kv in series if t <= t1]
+    a = before[-1] if before else {}
+    b = after[-1] if after else {}
+    out = {}
+    for k, v in b.items():
+        if k.startswith("rejected "):
+            d = int(v) - int(a.get(k, "0"))
+            if d:
+                out[k[len("rejected "):]] = d
+    for k in ("safe state entries", "commands clamped", "watchdog trips", "clock jumps"):
+        if k in b:
+            d = int(b[k]) - int(a.get(k, "0"))
+            if d:
+                out[k] = d
+    return out
+
+
+# ---------------------------------------------------------------------- part 1 -----------
+def run_faults(work: Path, env: dict[str, str], faults: list[str]) -> dict[str, Any]:
+    """One real-time run with every fault in turn; returns the measured figures."""
+    from hpa_core.hardware import DeviceLimits
+    from hpa_core.setup_run import load_run
+
+    run = load_run("amplify_sine")
+    lim = DeviceLimits.from_rig(run.rig)
+    active, clear, warmup = 0.5, 1.0, 1.0
+    duration = warmup + len(faults) * (active + clear) + 1.5
+    bag = work / "faults_bag"
+    procs = Procs(env, work / "logs_faults")
+    common = [*_params("amplify_sine"), "-p", "timing.mode:=realtime",
+              "-p", f"scenario.sim.duration:={duration}", "-p", "timing.diagnostics_period:=0.1"]
+    try:
+        procs.start("record", [_exe("hpa-record"), "-o", str(bag), "--qos-depth", "2000"])
+        procs.wait_line("record", "hpa-record: ready")
+        procs.start("controller", [_exe("hpa-controller"), "--ros-args", *common,
+                                   "-r", "flow_command:=raw/flow_command"])
+        procs.wait_line("controller", "hpa-controller: ready")
+        procs.start("relay", [sys.executable, str(ROOT / "scripts/fault_relay.py"),
+                              "--faults", ",".join(faults), "--warmup", str(warmup),
+                              "--active", str(active), "--clear", str(clear), "--ros-args"])
+        time.sleep(2.0)
+        procs.start("plant", [_exe("hpa-plant"), "--ros-args", *common,
+                              "-p", "plant.command_source:=/hpa/fault_relay",
+                              "-p", "plant.wait_subscribers:=1",
+                              "-p", "plant.wait_truth_subscribers:=1",
+                              *[x for t in ("joint_states", "pressures", "handle_wrench")
+                                for x in ("-r", f"{t}:=raw/{t}")]])
+        plant_rc = procs.p["plant"].wait(timeout=duration + 120)
+        procs.p["relay"].wait(timeout=30)
+    finally:
+        time.sleep(0.5)
+        procs.stop_all()
+    relay = json.loads((procs.logs / "relay.out").read_text().strip().splitlines()[-1])
+    msgs = read_bag(bag)
+    truth = [m for _, m in msgs.get("/hpa/sim/ground_truth", [])]
+    names = list(truth[0].name)
+    idx = {n: i for i, n in enumerate(names)}
+    stamps = [_ns(m.header.stamp) for m in truth]
+    applied = [(m.position[idx["Q_theta_applied"]], m.position[idx["Q_x_applied"]])
+               for m in truth]
+    ctrl_flows = [(_ns(m.header.stamp), (m.position[0], m.position[1]))
+                  for _, m in msgs.get("/hpa/raw/flow_command", [])]
+    ctrl_set = {q for _, q in ctrl_flows}
+    states = {}
+    for _, m in msgs.get("/hpa/controller_state", []):
+        states[_ns(m.header.stamp)] = dict(zip(m.name, m.position, strict=False))
+    cdiag = diag_series(msgs.get("/diagnostics", []), "hpa_controller: loop")
+    pdiag = diag_series(msgs.get("/diagnostics", []), "hpa_plant: loop")
+    finite = all(math.isfinite(v) for m in truth for v in m.position)
+
+    def closed_from(k0: int) -> int | None:
+        run_len = 0
+        for k in range(k0, len(applied)):
+            run_len = run_len + 1 if applied[k] in ctrl_set else 0
+            if run_len >= CLOSED_RUN:
+                return k - CLOSED_RUN + 1
+        return None
+
+    rows = []
+    for w in relay["schedule"]:
+        t0, t1 = w["start_ros_ns"], w.get("end_ros_ns", stamps[-1])
+        k0 = next((k for k, s in enumerate(stamps) if s >= t0), len(stamps) - 1)
+        k1 = next((k for k, s in enumerate(stamps) if s >= t1), len(stamps) - 1)
+        k2 = next((k for k, s in enumerate(stamps) if s >= t1 + int(clear * 1e9)), len(stamps))
+        app = applied[k0:k2]
+        cw = [q for s, q in ctrl_flows if t0 <= s < t1 + int(clear * 1e9)]
+        kc = closed_from(k1)
+        rows.append({
+            "fault": w["fault"],
+            "injected": relay["injected"].get(w["fault"], 0),
+            "applied_max_theta": max(abs(q[0]) for q in app) / lim.Q_theta_max,
+            "applied_max_x": max(abs(q[1]) for q in app) / lim.Q_x_max,
+            "published_max_theta": max((abs(q[0]) for q in cw), default=0.0) / lim.Q_theta_max,
+            "published_max_x": max((abs(q[1]) for q in cw), default=0.0) / lim.Q_x_max,
+            "nan": any(not math.isfinite(v) for q in app for v in q)
+            or any(not math.isfinite(v) for q in cw for v in q),
+            "rejected_controller": rejected_between(cdiag, t0, t1 + int(clear * 1e9)),
+            "rejected_plant": rejected_between(pdiag, t0, t1 + int(clear * 1e9)),
+            "recovery_periods": None if kc is None else max(0, kc - k1),
+        })
+    passivity = _passivity(truth, idx, states, run)
+    return {"rows": rows, "plant_exit": plant_rc, "state_finite": finite,
+            "samples": len(truth), "passivity": passivity,
+            "Q_theta_max": lim.Q_theta_max, "Q_x_max": lim.Q_x_max,
+            "stops": {"theta": max(abs(m.position[idx["theta"]]) for m in truth),
+                      "x_min": min(m.position[idx["x"]] for m in truth),
+                      "x_max": max(m.position[idx["x"]] for m in truth)}}
+
+
+def _passivity(truth: list[Any], idx: dict[str, int], states: dict[int, dict[str, float]],
+               run: Any) -> dict[str, float]:
+    """(57) over the run from the ground truth and the controller's state (held over gaps)."""
+    import numpy as np
+    from hpa_core.analysis import storage_and_supply
+
+    keys = ("V_L_0", "V_L_1", "W", "F_E1_hat_0", "F_E1_hat_1", "F_E1_ff_0", "F_E1_ff_1",
+            "V_E_0", "V_E_1")
+    cols: dict[str, list[float]] = {f"ctrl_{k}": [] for k in keys}
+    for n in ("theta", "x", "F_human_0", "F_human_1", "F_env_0", "F_env_1"):
+        cols[n] = []
+    last = None
+    held = 0
+    for m in truth:
+        s = states.get(_ns(m.header.stamp))
+        if s is not None and all(math.isfinite(s.get(k, math.nan)) for k in keys):
+            last = s
+        elif last is not None:
+            held += 1
+        if last is None:
+            continue
+        for k in keys:
+            cols[f"ctrl_{k}"].append(last[k])
+        for n in ("theta", "x", "F_human_0", "F_human_1", "F_env_0", "F_env_1"):
+            cols[n].append(m.position[idx[n]])
+    d = {k: np.asarray(v) for k, v in cols.items()}
+    t = np.arange(len(d["theta"])) * 1e-3
+    ps = storage_and_supply(t, d, run.controller, run.rig)
+    k = int(np.argmin(ps["margin"]))
+    tail = max(1, len(t) - 1000)
+    return {"margin_min_J": float(ps["margin"][k]), "margin_min_t_s": float(t[k]),
+            "c2_J": float(ps["c2"][0]), "dissipation_final_J": float(ps["dissipation"][-1]),
+            "samples_held": held,
+            "V_E_rms_last_s": [float(np.sqrt(np.mean(d["ctrl_V_E_0"][tail:] ** 2))),
+                               float(np.sqrt(np.mean(d["ctrl_V_E_1"][tail:] ** 2)))]}
+
+
+# ---------------------------------------------------------------------- part 2 -----------
+def run_kills(work: Path, env: dict[str, str]) -> list[dict[str, Any]]:
+    """Kill and restart each node and the recorder; recovery times."""
+    out = []
+    for victim in ("controller", "guidance", "plant", "recorder"):
+        out.append(_kill_one(work, env, victim))
+    return out
+
+
+def _kill_one(work: Path, env: dict[str, str], victim: str) -> dict[str, Any]:
+    scenario = "guide_circle" if victim == "guidance" else "amplify_sine"
+    procs = Procs(env, work / f"logs_kill_{victim}")
+    bag = work / f"kill_{victim}_bag"
+    common = [*_params(scenario), "-p", "timing.mode:=realtime",
+              "-p", "scenario.sim.duration:=1000.0", "-p", "timing.diagnostics_period:=0.1"]
+    cmds = {
+        "controller": [_exe("hpa-controller"), "--ros-args", *common],
+        "guidance": [_exe("hpa-guidance"), "--ros-args", *common],
+        "plant": [_exe("hpa-plant"), "--ros-args", *common, "-p", "plant.wait_subscribers:=0"],
+        "recorder": [_exe("hpa-record"), "-o", str(bag)],
+    }
+    result: dict[str, Any] = {"victim": victim, "scenario": scenario}
+    try:
+        procs.start("recorder", cmds["recorder"])
+        procs.wait_line("recorder", "hpa-record: ready")
+        names = ["controller", *(["guidance"] if scenario.startswith("guide") else []), "plant"]
+        for n in names:
+            procs.start(n, cmds[n])
+            procs.wait_line(n, f"hpa-{n}: ready")
+        time.sleep(3.0)
+        t_kill = time.time_ns()
+        procs.p["recorder" if victim == "recorder" else victim].send_signal(signal.SIGKILL)
+        procs.p["recorder" if victim == "recorder" else victim].wait(10)
+        time.sleep(1.0)
+        t_restart = time.time_ns()
+        if victim == "recorder":
+            # the killed bag: repaired, then a report from it (parameters kept?)
+            rec = subprocess.run([_exe("hpa-recover"), str(bag)], env=env, capture_output=True,
+                                 text=True, timeout=120)
+            result["recover_exit"] = rec.returncode
+            rep = subprocess.run([_exe("hpa-report"), str(bag), "--no-figures", "--json",
+                                  "--out", str(work / "kill_recorder_report")], env=env,
+                                 capture_output=True, text=True, timeout=300)
+            result["report_exit"] = rep.returncode
+            result["report_error"] = rep.stderr.strip().splitlines()[-1:] if rep.returncode else []
+            bag2 = work / "kill_recorder_bag2"
+            t0 = time.monotonic()
+            procs.start("recorder2", [_exe("hpa-record"), "-o", str(bag2)])
+            procs.wait_line("recorder2", "hpa-record: subscribed /hpa/joint_states")
+            result["restart_to_subscribed_s"] = time.monotonic() - t0
+            time.sleep(1.0)
+        else:
+            procs.start(victim + "2", cmds[victim])
+            procs.wait_line(victim + "2", f"hpa-{victim}: ready")
+            result["restart_to_ready_s"] = (time.time_ns() - t_restart) / 1e9
+            time.sleep(3.0)
+        result["t_kill_ns"], result["t_restart_ns"] = t_kill, t_restart
+    finally:
+        procs.stop_all()
+    logs = procs.logs
+    if victim != "recorder":
+        rec = subprocess.run([_exe("hpa-recover"), str(bag)], env=env, capture_output=True,
+                             text=True, timeout=120)
+        msgs = read_bag(bag)
+        result.update(_kill_metrics(msgs, victim, t_kill, t_restart))
+    result["controller_log_tail"] = [ln for ln in (logs / "controller.err").read_text(
+        errors="replace").splitlines() if "guidance lost" in ln or "watchdog" in ln][:4]
+    return result
+
+
+def _kill_metrics(msgs: dict[str, list[Any]], victim: str, t_kill: int, t_restart: int
+                  ) -> dict[str, Any]:
+    """Zero flow while the loop is open, and the periods until it is closed again."""
+    out: dict[str, Any] = {}
+    truth = [m for _, m in msgs.get("/hpa/sim/ground_truth", [])]
+    if not truth:
+        return {"note": "no ground truth recorded"}
+    idx = {n: i for i, n in enumerate(truth[0].name)}
+    ctrl = {(m.position[0], m.position[1]) for _, m in msgs.get("/hpa/flow_command", [])}
+    stamps = [_ns(m.header.stamp) for m in truth]
+    applied = [(m.position[idx["Q_theta_applied"]], m.position[idx["Q_x_applied"]])
+               for m in truth]
+    if victim == "controller":
+        # the plant's watchdog: zero flow from k_zero; closed again after the restart
+        k_kill = next(k for k, s in enumerate(stamps) if s >= t_kill)
+        k_zero = next((k for k in range(k_kill, len(applied)) if applied[k] == (0.0, 0.0)), None)
+        out["zero_flow_after_kill_periods"] = None if k_zero is None else k_zero - k_kill
+        k_r = next((k for k, s in enumerate(stamps) if s >= t_restart), len(stamps) - 1)
+        run = 0
+        for k in range(k_r, len(applied)):
+            run = run + 1 if applied[k] in ctrl and applied[k] != (0.0, 0.0) else 0
+            if run >= CLOSED_RUN:
+                out["closed_after_restart_periods"] = k - CLOSED_RUN + 1 - k_r
+                break
+    if victim == "guidance":
+        g = [_ns(m.header.stamp) for _, m in msgs.get("/hpa/guidance_force", [])
+             if _ns(m.header.stamp) < t_restart]
+        last_g = max(g) if g else None
+        diag = diag_series(msgs.get("/diagnostics", []), "hpa_controller: loop")
+        lost = [(t, kv) for t, kv in diag if kv.get("guidance") == "lost"]
+        out["last_guidance_before_restart_ns"] = last_g
+        out["diag_lost_reported"] = bool(lost)
+        out["diag_lost_level"] = lost[0][1]["_level"] if lost else None
+        back = [t for t, kv in diag if t > t_restart and kv.get("guidance") == "ok"]
+        out["guidance_ok_after_restart_s"] = (back[0] - t_restart) / 1e9 if back else None
+    if victim == "plant":
+        c = [_ns(m.header.stamp) for _, m in msgs.get("/hpa/flow_command", [])]
+        after = [s for s in c if s >= t_restart]
+        out["flow_commands_after_restart"] = len(after)
+    return out
+
+
+# ---------------------------------------------------------------------- the document ------
+def _fmt_rej(d: dict[str, int]) -> str:
+    return ", ".join(f"{k} {v}" for k, v in sorted(d.items())) or "–"
+
+
+def write_doc(path: Path, res: dict[str, Any]) -> None:
+    """docs/reliability.md from the measured figures."""
+    f = res.get("faults")
+    lines = ["# Reliability: faults, kills and bad inputs (measured)", "",
+             "Generated by `python scripts/reliability.py` (issue 11); every figure below is "
+             "measured on one run of this machine (2 shared cores: timings are indicative). "
+             "Reproduce with the same command; `tests/nodes/test_reliability.py` checks the "
+             "properties on a shorter run.", ""]
+    if f:
+        lines += [
+            "## Faults between the nodes", "",
+            "`amplify_sine` in real time (1 kHz). `scripts/fault_relay.py` sits between the "
+            "plant and the controller (sensors one way, flow commands the other) and injects one "
+            "fault after the other (0.5 s each, 1 s clear between). The plant accepts commands "
+            "only from the relay (`plant.command_source`). Flows are given as a fraction of the "
+            f"device limits (Q_θ,max = {f['Q_theta_max']:.4g} m³/s, Q_x,max = {f['Q_x_max']:.4g}"
+            " m³/s): *published* = what the controller sent, *applied* = what the plant applied "
+            "(`Q_*_applied` of `/hpa/sim/ground_truth`). Rejections are the increase of the "
+            "nodes' `/diagnostics` counters over the window and its clear time. Recovery: "
+            f"control periods from the end of the window until the plant applies the "
+            f"controller's own commands for {CLOSED_RUN} consecutive samples.", "",
+            "| fault | injected | published max θ / x | applied max θ / x | NaN | "
+            "rejected by the controller | rejected / events at the plant | recovery [periods] |",
+            "|---|---|---|---|---|---|---|---|"]
+        for r in f["rows"]:
+            rec = "not within 1 s" if r["recovery_periods"] is None else str(r["recovery_periods"])
+            lines.append(
+                f"| {r['fault']} | {r['injected']} | {r['published_max_theta']:.3f} / "
+                f"{r['published_max_x']:.3f} | {r['applied_max_theta']:.3f} / "
+                f"{r['applied_max_x']:.3f} | {'yes' if r['nan'] else 'no'} | "
+                f"{_fmt_rej(r['rejected_controller'])} | {_fmt_rej(r['rejected_plant'])} | "
+                f"{rec} |")
+        p = f["passivity"]
+        lines += ["", f"Whole run ({f['samples']} samples, plant exit code {f['plant_exit']}): "
+                  f"true state finite: {'yes' if f['state_finite'] else 'NO'}; pitch within "
+                  f"±{f['stops']['theta']:.3f} rad, reach {f['stops']['x_min']:.3f}–"
+                  f"{f['stops']['x_max']:.3f} m. Passivity (57) from the ground truth: "
+                  f"min S(t) + c² = {p['margin_min_J']:.4g} J at t = {p['margin_min_t_s']:.2f} s "
+                  f"(c² = {p['c2_J']:.4g} J; holds: {'yes' if p['margin_min_J'] >= 0 else 'NO'}),"
+                  f" dissipated {p['dissipation_final_J']:.4g} J; V_E RMS over the last second "
+                  f"{p['V_E_rms_last_s'][0]:.4g} rad/s, {p['V_E_rms_last_s'][1]:.4g} m/s "
+                  f"({p['samples_held']} samples without a valid controller_state, V_L held).",
+                  ""]
+    k = res.get("kills")
+    if k:
+        lines += ["## Kill (SIGKILL) and restart", "",
+                  "Each process killed 3 s into a real-time run, restarted 1 s later.", "",
+                  "| killed | scenario | measured |", "|---|---|---|"]
+        for r in k:
+            keys = {kk: vv for kk, vv in r.items() if kk not in (
+                "victim", "scenario", "t_kill_ns", "t_restart_ns", "controller_log_tail",
+                "last_guidance_before_restart_ns")}
+            text = "; ".join(f"{kk} = {vv:.3g}" if isinstance(vv, float) else f"{kk} = {vv}"
+                             for kk, vv in keys.items())
+            lines.append(f"| {r['victim']} | {r['scenario']} | {text} |")
+        lines.append("")
+    b = res.get("bag_tools")
+    if b:
+        lines += ["## Bag tools on bad inputs", "",
+                  "Every tool on every bad input: exit code and its one line "
+                  "(`tests/bag/tools/test_bad_inputs.py` checks them).", "",
+                  "| input | tool | exit | line |", "|---|---|---|---|"]
+        for r in b:
+            lines.append(f"| {r['input']} | {r['tool']} | {r['exit']} | "
+                         f"{r['line'].replace('|', '/')} |")
+        lines.append("")
+    if "split_stall" in res:
+        s = res["split_stall"]
+        lines += ["## Split stall of the recorder's receive path", "",
+                  "`python scripts/split_stall.py --messages 150000 --max-bag-size 250000`: "
+                  "the `BagWriter.write` call that splits, before (two PyYAML dumps and the "
+                  "summary on the caller's thread) and after (finished on a background "
+                  "thread):", "",
+                  "| | splits | write that splits, median [ms] | max [ms] | other writes p99.9 [ms] |",
+                  "|---|---|---|---|---|"]
+        for label in ("before", "after"):
+            if label in s:
+                r = s[label]
+                lines.append(f"| {label} | {r['splits']} | {r['split_write_median_ms']:.1f} | "
+                             f"{r['split_write_max_ms']:.1f} | {r['other_write_p999_ms']:.2f} |")
+        lines.append("")
+    path.write_text("\n".join(lines))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the parts and write the document."""
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--out", default=str(ROOT / "docs" / "reliability.md"))
+    p.add_argument("--work")
+    p.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "0")) or
+                   (os.getpid() % 100 + 100))
+    p.add_argument("--json", help="also write the raw figures here")
+    p.add_argument("--parts", default="faults,kills")
+    p.add_argument("--faults", default="")
+    p.add_argument("--merge", help="a JSON of earlier parts to keep (bag_tools, split_stall)")
+    a = p.parse_args(argv)
+    work = Path(a.work) if a.work else Path(tempfile.mkdtemp(prefix="hpa-reliability-"))
+    work.mkdir(parents=True, exist_ok=True)
+    env = dict(os.environ, ROS_DOMAIN_ID=str(a.domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               PYTHONUNBUFFERED="1")
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from fault_relay import FAULTS
+
+    res: dict[str, Any] = json.loads(Path(a.merge).read_text()) if a.merge else {}
+    parts = a.parts.split(",")
+    if "faults" in parts:
+        res["faults"] = run_faults(work, env, [f for f in (a.faults or ",".join(FAULTS))
+                                               .split(",") if f])
+    if "kills" in parts:
+        res["kills"] = run_kills(work, env)
+    if a.json:
+        Path(a.json).write_text(json.dumps(res, indent=1, default=str))
+    write_doc(Path(a.out), res)
+    print(f"reliability: wrote {a.out} (work in {work})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
