@@ -7,13 +7,15 @@ other on a schedule of its own wall clock from the first sensor sample::
 
     warm-up WARMUP s, then for each fault: ACTIVE s with the fault, CLEAR s without
 
-Faults (both directions unless said): ``drop`` (every second message), ``delay`` (held 20 ms),
-``duplicate`` (each message twice), ``reorder`` (pairs swapped), ``corrupt`` (a random bit of
-one value flipped), ``nan_storm`` (every value NaN), ``huge`` (every value 1e12), ``future``
-(stamps +2 s), ``past`` (stamps −2 s), ``second_publisher`` (a second node publishes
-``flow_command`` 1e-3 m³/s at 200 Hz), ``clock_jump`` (the senders' clocks step +0.3 s: every
-stamp shifted while active). At the end it prints one JSON line: the schedule (relay wall
-time and ROS time of each window) and the messages injected per fault.
+Faults (both directions unless said): ``none`` (a baseline window), ``drop`` (every second
+message), ``delay`` (held 20 ms), ``duplicate`` (each message twice), ``reorder`` (pairs
+swapped), ``corrupt`` (a random bit of one value flipped), ``nan_storm`` (every value NaN),
+``huge`` (every value 1e12), ``future`` (stamps +2 s), ``past`` (stamps −2 s),
+``second_publisher`` (a second node publishes ``flow_command`` 1e-3 m³/s at 200 Hz),
+``clock_jump`` (the senders' clocks step +0.3 s: every stamp shifted while active).
+
+At the end it prints one JSON line: the schedule (relay wall time and ROS time of each
+window) and the messages injected per fault.
 
     python scripts/fault_relay.py [--faults drop,delay,...] [--warmup 1] [--active 0.5]
         [--clear 1] [--seed 1] --ros-args ...
@@ -30,7 +32,7 @@ import sys
 import time
 from collections import Counter, deque
 
-FAULTS = ("drop", "delay", "duplicate", "reorder", "corrupt", "nan_storm", "huge", "future",
+FAULTS = ("none", "drop", "delay", "duplicate", "reorder", "corrupt", "nan_storm", "huge", "future",
           "past", "second_publisher", "clock_jump")
 SENSORS = ("joint_states", "pressures", "handle_wrench")
 
@@ -76,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
     import rclpy
     from geometry_msgs.msg import WrenchStamped
     from hpa_ros.convert import flow_command
-    from hpa_ros.topics import REALTIME_INPUT_QOS
+    from hpa_ros.topics import DATA_QOS, REALTIME_INPUT_QOS
     from rclpy.signals import SignalHandlerOptions
     from sensor_msgs.msg import JointState
 
@@ -89,6 +91,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--active", type=float, default=0.5)
     p.add_argument("--clear", type=float, default=1.0)
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--lockstep", action="store_true",
+                   help="deep reliable QoS (every sample matters in lock-step)")
     a = p.parse_args(own)
     faults = [f for f in a.faults.split(",") if f]
     unknown = set(faults) - set(FAULTS)
@@ -103,7 +107,7 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, lambda *_: stop.update(flag=True))
     rclpy.init(args=["fault_relay", *ros], signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("fault_relay", namespace="hpa")
-    qos = REALTIME_INPUT_QOS
+    qos = DATA_QOS if a.lockstep else REALTIME_INPUT_QOS
     types = {"joint_states": JointState, "pressures": JointState,
              "handle_wrench": WrenchStamped, "flow_command": JointState}
     pubs = {t: node.create_publisher(c, t, qos) for t, c in types.items()}
@@ -127,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
         return faults[i]
 
     def forward(topic: str, msg, fault: str | None, now: float) -> None:
-        if fault is None:
+        if fault is None or fault == "none":  # "none": a baseline window
             pubs[topic].publish(msg)
             return
         if fault == "drop":

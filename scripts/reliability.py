@@ -113,16 +113,16 @@ def read_bag(bag: Path) -> dict[str, list[Any]]:
 
 
 def diag_series(msgs: list[Any], status: str) -> list[tuple[int, dict[str, str]]]:
-    """(stamp, key/values) of one status name, in order."""
+    """(log time, key/values) of one status name, in order."""
     out = []
-    for _, arr in msgs:
+    for log_ns, arr in msgs:
         for st in arr.status:
             if st.name == status:
                 kv = {k.key: k.value for k in st.values}
                 kv["_level"] = str(int.from_bytes(st.level, "little") if isinstance(st.level, bytes)
                                    else st.level)
                 kv["_message"] = st.message
-                out.append((_ns(arr.header.stamp), kv))
+                out.append((log_ns, kv))
     return out
 
 
@@ -148,19 +148,20 @@ def rejected_between(series: list[tuple[int, dict[str, str]]], t0: int, t1: int
 
 
 # ---------------------------------------------------------------------- part 1 -----------
-def run_faults(work: Path, env: dict[str, str], faults: list[str]) -> dict[str, Any]:
-    """One real-time run with every fault in turn; returns the measured figures."""
+def run_faults(work: Path, env: dict[str, str], faults: list[str], mode: str = "realtime"
+               ) -> dict[str, Any]:
+    """One run (``mode``) with every fault in turn; returns the measured figures."""
     from hpa_core.hardware import DeviceLimits
     from hpa_core.setup_run import load_run
 
     run = load_run("amplify_sine")
     lim = DeviceLimits.from_rig(run.rig)
     active, clear, warmup = 0.5, 1.0, 1.0
-    duration = warmup + len(faults) * (active + clear) + 1.5
-    bag = work / "faults_bag"
-    procs = Procs(env, work / "logs_faults")
-    common = [*_params("amplify_sine"), "-p", "timing.mode:=realtime",
-              "-p", f"scenario.sim.duration:={duration}", "-p", "timing.diagnostics_period:=0.1"]
+    bag = work / f"faults_{mode}_bag"
+    procs = Procs(env, work / f"logs_faults_{mode}")
+    # the relay's schedule is on its wall clock; the run ends when the relay is done
+    common = [*_params("amplify_sine"), "-p", f"timing.mode:={mode}",
+              "-p", "scenario.sim.duration:=1000.0", "-p", "timing.diagnostics_period:=0.1"]
     try:
         procs.start("record", [_exe("hpa-record"), "-o", str(bag), "--qos-depth", "2000"])
         procs.wait_line("record", "hpa-record: ready")
@@ -169,16 +170,18 @@ def run_faults(work: Path, env: dict[str, str], faults: list[str]) -> dict[str, 
         procs.wait_line("controller", "hpa-controller: ready")
         procs.start("relay", [sys.executable, str(ROOT / "scripts/fault_relay.py"),
                               "--faults", ",".join(faults), "--warmup", str(warmup),
-                              "--active", str(active), "--clear", str(clear), "--ros-args"])
+                              "--active", str(active), "--clear", str(clear),
+                              *(["--lockstep"] if mode == "lockstep" else []), "--ros-args"])
         time.sleep(2.0)
         procs.start("plant", [_exe("hpa-plant"), "--ros-args", *common,
                               "-p", "plant.command_source:=/hpa/fault_relay",
+                              "-p", "plant.resend_timeout:=0.05",
                               "-p", "plant.wait_subscribers:=1",
                               "-p", "plant.wait_truth_subscribers:=1",
                               *[x for t in ("joint_states", "pressures", "handle_wrench")
                                 for x in ("-r", f"{t}:=raw/{t}")]])
-        plant_rc = procs.p["plant"].wait(timeout=duration + 120)
-        procs.p["relay"].wait(timeout=30)
+        procs.p["relay"].wait(timeout=300)
+        plant_rc = procs.stop("plant")
     finally:
         time.sleep(0.5)
         procs.stop_all()
@@ -187,17 +190,19 @@ def run_faults(work: Path, env: dict[str, str], faults: list[str]) -> dict[str, 
     truth = [m for _, m in msgs.get("/hpa/sim/ground_truth", [])]
     names = list(truth[0].name)
     idx = {n: i for i, n in enumerate(names)}
-    stamps = [_ns(m.header.stamp) for m in truth]
+    # windows are on the relay's (system) clock: the recorder's log times are too
+    stamps = [t for t, _ in msgs.get("/hpa/sim/ground_truth", [])]
     applied = [(m.position[idx["Q_theta_applied"]], m.position[idx["Q_x_applied"]])
                for m in truth]
-    ctrl_flows = [(_ns(m.header.stamp), (m.position[0], m.position[1]))
-                  for _, m in msgs.get("/hpa/raw/flow_command", [])]
+    ctrl_flows = [(t, (m.position[0], m.position[1]))
+                  for t, m in msgs.get("/hpa/raw/flow_command", [])]
     ctrl_set = {q for _, q in ctrl_flows}
     states = {}
     for _, m in msgs.get("/hpa/controller_state", []):
         states[_ns(m.header.stamp)] = dict(zip(m.name, m.position, strict=False))
     cdiag = diag_series(msgs.get("/diagnostics", []), "hpa_controller: loop")
     pdiag = diag_series(msgs.get("/diagnostics", []), "hpa_plant: loop")
+    answered = sum(1 for m in truth if _ns(m.header.stamp) in states)
     finite = all(math.isfinite(v) for m in truth for v in m.position)
 
     def closed_from(k0: int) -> int | None:
@@ -231,8 +236,8 @@ def run_faults(work: Path, env: dict[str, str], faults: list[str]) -> dict[str, 
             "recovery_periods": None if kc is None else max(0, kc - k1),
         })
     passivity = _passivity(truth, idx, states, run)
-    return {"rows": rows, "plant_exit": plant_rc, "state_finite": finite,
-            "samples": len(truth), "passivity": passivity,
+    return {"mode": mode, "rows": rows, "plant_exit": plant_rc, "state_finite": finite,
+            "samples": len(truth), "answered": answered, "passivity": passivity,
             "Q_theta_max": lim.Q_theta_max, "Q_x_max": lim.Q_x_max,
             "stops": {"theta": max(abs(m.position[idx["theta"]]) for m in truth),
                       "x_min": min(m.position[idx["x"]] for m in truth),
@@ -305,7 +310,7 @@ def _kill_one(work: Path, env: dict[str, str], victim: str) -> dict[str, Any]:
         for n in names:
             procs.start(n, cmds[n])
             procs.wait_line(n, f"hpa-{n}: ready")
-        time.sleep(3.0)
+        time.sleep(6.0)  # the parameter capture and the loop settle (a loaded machine)
         t_kill = time.time_ns()
         procs.p["recorder" if victim == "recorder" else victim].send_signal(signal.SIGKILL)
         procs.p["recorder" if victim == "recorder" else victim].wait(10)
@@ -395,16 +400,18 @@ def _fmt_rej(d: dict[str, int]) -> str:
 
 def write_doc(path: Path, res: dict[str, Any]) -> None:
     """docs/reliability.md from the measured figures."""
-    f = res.get("faults")
     lines = ["# Reliability: faults, kills and bad inputs (measured)", "",
              "Generated by `python scripts/reliability.py` (issue 11); every figure below is "
              "measured on one run of this machine (2 shared cores: timings are indicative). "
              "Reproduce with the same command; `tests/nodes/test_reliability.py` checks the "
              "properties on a shorter run.", ""]
-    if f:
+    for f in (res.get("faults_lockstep"), res.get("faults")):
+        if not f:
+            continue
+        mode = f.get("mode", "realtime")
         lines += [
-            "## Faults between the nodes", "",
-            "`amplify_sine` in real time (1 kHz). `scripts/fault_relay.py` sits between the "
+            f"## Faults between the nodes ({mode})", "",
+            f"`amplify_sine`, timing.mode {mode} (1 kHz). `scripts/fault_relay.py` sits between the "
             "plant and the controller (sensors one way, flow commands the other) and injects one "
             "fault after the other (0.5 s each, 1 s clear between). The plant accepts commands "
             "only from the relay (`plant.command_source`). Flows are given as a fraction of the "
@@ -426,7 +433,8 @@ def write_doc(path: Path, res: dict[str, Any]) -> None:
                 f"{_fmt_rej(r['rejected_controller'])} | {_fmt_rej(r['rejected_plant'])} | "
                 f"{rec} |")
         p = f["passivity"]
-        lines += ["", f"Whole run ({f['samples']} samples, plant exit code {f['plant_exit']}): "
+        lines += ["", f"Whole run ({f['samples']} samples, {f.get('answered', '?')} answered by "
+                  f"the controller, plant exit code {f['plant_exit']}): "
                   f"true state finite: {'yes' if f['state_finite'] else 'NO'}; pitch within "
                   f"±{f['stops']['theta']:.3f} rad, reach {f['stops']['x_min']:.3f}–"
                   f"{f['stops']['x_max']:.3f} m. Passivity (57) from the ground truth: "
@@ -439,7 +447,7 @@ def write_doc(path: Path, res: dict[str, Any]) -> None:
     k = res.get("kills")
     if k:
         lines += ["## Kill (SIGKILL) and restart", "",
-                  "Each process killed 3 s into a real-time run, restarted 1 s later.", "",
+                  "Each process killed 6 s into a real-time run, restarted 1 s later.", "",
                   "| killed | scenario | measured |", "|---|---|---|"]
         for r in k:
             keys = {kk: vv for kk, vv in r.items() if kk not in (
@@ -485,7 +493,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "0")) or
                    (os.getpid() % 100 + 100))
     p.add_argument("--json", help="also write the raw figures here")
-    p.add_argument("--parts", default="faults,kills")
+    p.add_argument("--parts", default="lockstep,faults,kills")
     p.add_argument("--faults", default="")
     p.add_argument("--merge", help="a JSON of earlier parts to keep (bag_tools, split_stall)")
     a = p.parse_args(argv)
@@ -498,9 +506,11 @@ def main(argv: list[str] | None = None) -> int:
 
     res: dict[str, Any] = json.loads(Path(a.merge).read_text()) if a.merge else {}
     parts = a.parts.split(",")
+    faults = [f for f in (a.faults or ",".join(FAULTS)).split(",") if f]
     if "faults" in parts:
-        res["faults"] = run_faults(work, env, [f for f in (a.faults or ",".join(FAULTS))
-                                               .split(",") if f])
+        res["faults"] = run_faults(work, env, faults, "realtime")
+    if "lockstep" in parts:
+        res["faults_lockstep"] = run_faults(work, env, faults, "lockstep")
     if "kills" in parts:
         res["kills"] = run_kills(work, env)
     if a.json:

@@ -148,8 +148,8 @@ class SampleAssembler:
 
         """
         reason = self.gate.check(topic, msg, self._problems[topic], now_ns=now_ns)
-        self._after_jump()
         ns = time_to_ns(msg.header.stamp)
+        self._after_jump(ns)
         if reason == "duplicate" and topic == JOINT_STATES and ns == self.last_ns:
             self.resent += 1
             return RESEND
@@ -169,8 +169,8 @@ class SampleAssembler:
             return None
         if self.gate.check(GUIDANCE_FORCE, msg, self._problems[GUIDANCE_FORCE], now_ns=now_ns):
             return None
-        self._after_jump()
         ns = time_to_ns(msg.header.stamp)
+        self._after_jump(ns)
         F = labelled_values(msg, JOINT_NAMES, "effort")
         if not self.wait_guidance:
             self.latest_guidance = (ns, (F[0], F[1]))
@@ -188,13 +188,15 @@ class SampleAssembler:
         self.gate.reset_order()
 
     # ------------------------------------------------------------------ internals -------
-    def _after_jump(self) -> None:
-        """The receiver's clock jumped back (gate): the stamps start afresh."""
+    def _after_jump(self, ns: int) -> None:
+        """The receiver's clock jumped back (gate): the stamps start afresh from ``ns``."""
         if self.gate.clock_jumps != self._jumps:
             self._jumps = self.gate.clock_jumps
-            self.pending.clear()
+            for old in [k for k in self.pending if k > ns]:
+                del self.pending[old]
             self.last_ns = None
-            self.latest_guidance = None
+            if self.latest_guidance is not None and self.latest_guidance[0] > ns:
+                self.latest_guidance = None
 
     def _try(self, ns: int) -> Sample | None:
         entry = self.pending[ns]

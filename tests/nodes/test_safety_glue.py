@@ -1,0 +1,158 @@
+"""The command gate, the input checks and the parameter guard on messages, without processes."""
+
+from __future__ import annotations
+
+import math
+
+from hpa_core.hardware import DeviceLimits, InputLimits
+from hpa_core.sensors import Measurement
+from hpa_core.setup_run import load_run
+from hpa_ros.assembler import Sample, SampleAssembler
+from hpa_ros.command_gate import UNNAMED_GRACE, CommandGate
+from hpa_ros.convert import flow_command, guidance_force, measurement_to_msgs, ns_to_time
+from hpa_ros.inputs import InputGate, ThrottledLog
+from hpa_ros.param_guard import change_problem, is_safety
+from hpa_ros.topics import HANDLE_WRENCH, JOINT_STATES, PRESSURES
+
+RUN = load_run("hold")
+LIM = DeviceLimits.from_rig(RUN.rig)
+M = Measurement(0.0, (0.1, 0.6), (0.01, -0.02), (1e6, 3e5, 2e6, 1.5e6), (3.0, -4.0))
+
+
+class Log:
+    def __init__(self):
+        self.lines = []
+
+    def warning(self, text):
+        self.lines.append(("warn", text))
+
+    def error(self, text):
+        self.lines.append(("error", text))
+
+    def info(self, text):
+        self.lines.append(("info", text))
+
+
+def _msgs(ns, m=M):
+    return dict(zip((JOINT_STATES, PRESSURES, HANDLE_WRENCH),
+                    measurement_to_msgs(m, ns_to_time(ns), (0.0, 0.0)), strict=True))
+
+
+def test_future_stamps_are_rejected_against_the_receivers_clock():
+    g = InputGate(future_ns=20_000_000)
+    a = SampleAssembler(g, limits=InputLimits.from_rig(RUN.rig))
+    now = 10_000_000_000
+    bad = _msgs(now + 2_000_000_000)
+    assert a.state(JOINT_STATES, bad[JOINT_STATES], now_ns=now) is None
+    assert g.rejected[JOINT_STATES]["future"] == 1
+    ok = _msgs(now + 1_000_000)  # 1 ms ahead: within the tolerance, and not locked out
+    for t in (JOINT_STATES, PRESSURES):
+        a.state(t, ok[t], now_ns=now)
+    assert isinstance(a.state(HANDLE_WRENCH, ok[HANDLE_WRENCH], now_ns=now), Sample)
+
+
+def test_clock_jump_back_resets_the_order():
+    g = InputGate(future_ns=20_000_000)
+    a = SampleAssembler(g)
+    late = _msgs(5_000_000_000)
+    for t in (JOINT_STATES, PRESSURES, HANDLE_WRENCH):
+        a.state(t, late[t], now_ns=5_000_000_000)
+    early = _msgs(1_000_000)  # a restarted lock-step plant: its clock starts again at 0
+    for t in (JOINT_STATES, PRESSURES):
+        a.state(t, early[t], now_ns=1_000_000)
+    assert isinstance(a.state(HANDLE_WRENCH, early[HANDLE_WRENCH], now_ns=1_000_000), Sample)
+    assert g.clock_jumps >= 1
+
+
+def test_out_of_range_inputs_are_rejected_with_the_quantity():
+    log = Log()
+    g = InputGate(logger=log)
+    a = SampleAssembler(g, limits=InputLimits.from_rig(RUN.rig))
+    huge = Measurement(0.0, (1e12, 0.6), M.qd, (1e12, 0, 0, 0), (1e12, 0.0))
+    m = _msgs(1_000, huge)
+    for t in (JOINT_STATES, PRESSURES, HANDLE_WRENCH):
+        assert a.state(t, m[t]) is None
+    assert all(g.rejected[t]["out_of_range"] == 1 for t in (JOINT_STATES, PRESSURES,
+                                                              HANDLE_WRENCH))
+    assert any("pitch position 1e+12 rad" in text for _, text in log.lines)
+    # throttled per topic and reason: three topics give three lines
+    assert len(log.lines) == 3
+    assert ("rejected out_of_range", "3") in g.key_values()
+
+
+def test_guidance_is_ignored_unless_enabled_and_lost_after_the_window():
+    g = InputGate()
+    a = SampleAssembler(g, guidance=False)
+    a.guidance(guidance_force(ns_to_time(0), (1e12, 0.0)))
+    assert g.rejected["guidance_force"]["disabled"] == 1
+    b = SampleAssembler(InputGate(), guidance=True, max_age_ns=10_000_000,
+                        limits=InputLimits.from_rig(RUN.rig))
+    b.guidance(guidance_force(ns_to_time(0), (1e12, 0.0)))  # beyond any actuator force
+    assert b.gate.rejected["guidance_force"]["out_of_range"] == 1
+    b.guidance(guidance_force(ns_to_time(0), (5.0, 1.0)))
+    for k, expect in ((1, (5.0, 1.0)), (10, (5.0, 1.0)), (11, (0.0, 0.0)), (30, (0.0, 0.0))):
+        m = _msgs(k * 1_000_000)
+        for t in (JOINT_STATES, PRESSURES):
+            b.state(t, m[t])
+        s = b.state(HANDLE_WRENCH, m[HANDLE_WRENCH])
+        assert s.F_guide == expect, k
+    assert b.guidance_lost and b.guidance_losses == 1
+
+
+def test_command_gate_clamps_rejects_and_goes_safe_on_a_second_publisher():
+    log = Log()
+    g = InputGate(logger=log, future_ns=20_000_000)
+    c = CommandGate(g, LIM, source="/hpa/controller", timeout=0.05, logger=log)
+    now = 1_000_000_000
+    assert c.offer(flow_command(ns_to_time(now), 1e-5, -1e-5), now_ns=now) == (1e-5, -1e-5)
+    over = 1.5 * LIM.Q_theta_max  # beyond the limit but within the reject factor: clamped
+    assert c.offer(flow_command(ns_to_time(now + 1), over, 0.0), now_ns=now) == (
+        LIM.Q_theta_max, 0.0)
+    assert c.clamped == 1
+    assert c.offer(flow_command(ns_to_time(now + 2), 1e12, 0.0), now_ns=now) is None
+    assert g.rejected["flow_command"]["out_of_range"] == 1
+    assert c.offer(flow_command(ns_to_time(now + 3), math.nan, 0.0), now_ns=now) is None
+    assert c.offer(flow_command(ns_to_time(now + 2_000_000_000), 0.0, 0.0), now_ns=now) is None
+    assert g.rejected["flow_command"]["future"] == 1
+    # the graph shows a second publisher: safe state, zero flow, ERROR
+    c.update_sources([("/hpa/controller", "01"), ("/hpa/intruder", "02")])
+    assert c.safe and c.status()[0] == b"\x02"
+    assert c.offer(flow_command(ns_to_time(now + 4), 1e-5, 1e-5), now_ns=now) == (0.0, 0.0)
+    assert c.current() == (0.0, 0.0)
+    assert g.rejected["flow_command"]["foreign_source"] == 1
+    assert any(kind == "error" and "/hpa/intruder" in text for kind, text in log.lines)
+    c.update_sources([("/hpa/controller", "01")])
+    assert not c.safe
+    # an endpoint not yet named in the graph (discovery) is not foreign within the grace
+    c.update_sources([("/hpa/controller", "01"), ("_NODE_NAMESPACE_UNKNOWN_/_NODE_NAME_UNKNOWN_",
+                                                  "03")])
+    assert not c.safe and UNNAMED_GRACE > 0
+
+
+def test_watchdog_runs_on_the_receive_time():
+    g = InputGate()
+    c = CommandGate(g, LIM, timeout=0.05)
+    stamp_far_past = 1  # the stamp does not matter to the watchdog, the receive time does
+    c.offer(flow_command(ns_to_time(stamp_far_past), 1e-5, 0.0))
+    t = c.received
+    assert c.current(t + 0.01) == (1e-5, 0.0)
+    assert c.current(t + 0.06) == (0.0, 0.0) and c.watchdog_trips == 1
+
+
+def test_parameter_guard_rules():
+    assert is_safety("controller.rho") and is_safety("plant.command_timeout")
+    assert not is_safety("scenario.operator.amplitude") and not is_safety("plant.marker_rate")
+    assert "read-only" in change_problem("controller.rho", 7.0, 1000.0, 0.0)
+    assert change_problem("controller.rho", 7.0, 7.5, 0.1) is None
+    assert "envelope" in change_problem("controller.rho", 7.0, 9.0, 0.1)
+    assert change_problem("plant.command_timeout", 0.05, 0.01, 0.0) is None  # shorter: safer
+    assert change_problem("plant.command_timeout", 0.05, 10.0, 0.0) is not None
+    assert change_problem("controller.lag_compensation", True, False, 0.5) is not None
+
+
+def test_throttled_log_counts_the_suppressed_lines():
+    log = Log()
+    t = ThrottledLog(log, period=60.0)
+    assert t.warning(("a", "x"), "one") and not t.warning(("a", "x"), "two")
+    assert t.warning(("b", "x"), "other key")
+    assert len(log.lines) == 2
