@@ -393,6 +393,74 @@ def _kill_metrics(msgs: dict[str, list[Any]], victim: str, t_kill: int, t_restar
     return out
 
 
+# ---------------------------------------------------------------------- part 3, 4 --------
+def run_bag_tools(work: Path, env: dict[str, str]) -> list[dict[str, Any]]:
+    """Every reading tool and hpa-recover on every bad input: exit code and last line."""
+    import shutil
+
+    golden = ROOT / "tests" / "golden" / "hold_300ms"
+    inputs = {}
+
+    def copy(name: str) -> tuple[Path, Path]:
+        d = work / "bad" / name
+        shutil.rmtree(d, ignore_errors=True)
+        shutil.copytree(golden, d)
+        return d, next(d.glob("*.mcap"))
+
+    d, _ = copy("broken_yaml")
+    (d / "metadata.yaml").write_text("rosbag2_bagfile_information: [unclosed\n  x: {")
+    inputs["broken metadata.yaml"] = d
+    d, _ = copy("list_yaml")
+    (d / "metadata.yaml").write_text("- 1\n- 2\n")
+    inputs["non-mapping metadata.yaml"] = d
+    d, f = copy("truncated")
+    f.write_bytes(f.read_bytes()[: f.stat().st_size // 2])
+    inputs["truncated file"] = d
+    d, f = copy("random")
+    f.write_bytes(bytes((i * 7919 + 13) % 251 for i in range(200_000)))
+    inputs["random file"] = d
+    d, f = copy("damaged")
+    b = bytearray(f.read_bytes())
+    for i in range(len(b) // 3, len(b) // 3 + 2000):
+        b[i] ^= 0x5A
+    f.write_bytes(bytes(b))
+    inputs["damaged chunk"] = d
+    out = []
+    for name, bag in inputs.items():
+        for tool, cmd in (("hpa-report", [_exe("hpa-report"), str(bag), "--no-figures",
+                                          "--out", str(work / "bad_report")]),
+                          ("hpa-replay-check", [_exe("hpa-replay-check"), str(bag)]),
+                          ("hpa-play", [_exe("hpa-play"), str(bag)])):
+            r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120)
+            lines = [ln for ln in (r.stderr + r.stdout).splitlines() if ln.strip()]
+            out.append({"input": name, "tool": tool, "exit": r.returncode,
+                        "line": lines[-1] if lines else "",
+                        "traceback": "Traceback" in r.stderr + r.stdout})
+    for tool, cmd in (("hpa-report", [_exe("hpa-report"), str(golden), "--no-figures",
+                                      "--out", "/proc/hpa_none/out"]),
+                      ("hpa-recover", [_exe("hpa-recover"), str(golden), "-o",
+                                       "/proc/hpa_none/out"]),
+                      ("hpa-record", [_exe("hpa-record"), "-o", "/proc/hpa_none/out"])):
+        r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120)
+        lines = [ln for ln in (r.stderr + r.stdout).splitlines() if ln.strip()]
+        out.append({"input": "unwritable output", "tool": tool, "exit": r.returncode,
+                    "line": lines[-1] if lines else "", "traceback": "Traceback" in r.stderr})
+    return out
+
+
+def run_split_stall(old_hpa_bag: str | None) -> dict[str, Any]:
+    """``scripts/split_stall.py`` with this writer, and with an older one when given."""
+    cmd = [sys.executable, str(ROOT / "scripts/split_stall.py"), "--messages", "150000",
+           "--max-bag-size", "250000", "--json"]
+    out = {"after": json.loads(subprocess.run(cmd, capture_output=True, text=True,
+                                               check=True).stdout)}
+    if old_hpa_bag:
+        env = dict(os.environ, PYTHONPATH=old_hpa_bag)
+        out["before"] = json.loads(subprocess.run(cmd, capture_output=True, text=True,
+                                                  check=True, env=env).stdout)
+    return out
+
+
 # ---------------------------------------------------------------------- the document ------
 def _fmt_rej(d: dict[str, int]) -> str:
     return ", ".join(f"{k} {v}" for k, v in sorted(d.items())) or "–"
@@ -472,8 +540,9 @@ def write_doc(path: Path, res: dict[str, Any]) -> None:
         lines += ["## Split stall of the recorder's receive path", "",
                   "`python scripts/split_stall.py --messages 150000 --max-bag-size 250000`: "
                   "the `BagWriter.write` call that splits, before (two PyYAML dumps and the "
-                  "summary on the caller's thread) and after (finished on a background "
-                  "thread):", "",
+                  "summary on the caller's thread; the writer of commit 5eef5bb, passed with "
+                  "`--old-hpa-bag`) and after (finished on a background thread). What is left "
+                  "at a split is the GIL shared with that thread:", "",
                   "| | splits | write that splits, median [ms] | max [ms] | other writes p99.9 [ms] |",
                   "|---|---|---|---|---|"]
         for label in ("before", "after"):
@@ -493,7 +562,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "0")) or
                    (os.getpid() % 100 + 100))
     p.add_argument("--json", help="also write the raw figures here")
-    p.add_argument("--parts", default="lockstep,faults,kills")
+    p.add_argument("--parts", default="lockstep,faults,kills,bags,split")
+    p.add_argument("--old-hpa-bag", help="a folder holding an older hpa_bag package: the split "
+                   "stall is measured with it too ('before')")
     p.add_argument("--faults", default="")
     p.add_argument("--merge", help="a JSON of earlier parts to keep (bag_tools, split_stall)")
     a = p.parse_args(argv)
@@ -513,6 +584,10 @@ def main(argv: list[str] | None = None) -> int:
         res["faults_lockstep"] = run_faults(work, env, faults, "lockstep")
     if "kills" in parts:
         res["kills"] = run_kills(work, env)
+    if "bags" in parts:
+        res["bag_tools"] = run_bag_tools(work, env)
+    if "split" in parts:
+        res["split_stall"] = run_split_stall(a.old_hpa_bag)
     if a.json:
         Path(a.json).write_text(json.dumps(res, indent=1, default=str))
     write_doc(Path(a.out), res)
