@@ -21,10 +21,12 @@ from io import BytesIO
 from pathlib import Path
 from typing import Any
 
+import yaml
 from mcap.reader import make_reader
-from mcap.records import Channel, Chunk, DataEnd, Footer, Message, Schema
+from mcap.records import Channel, Chunk, DataEnd, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
 
+from .errors import CorruptBagError, MetadataError
 from .metadata import (
     FileRecord,
     TopicRecord,
@@ -36,7 +38,7 @@ from .metadata import (
     write_metadata_yaml,
 )
 from .qos import qos_list_from_yaml
-from .reader import MAGIC, is_complete
+from .reader import MAGIC, has_magic, is_complete
 from .writer import DEFAULT_CHUNK_SIZE, McapFileWriter
 
 _MAX_OPCODE = 0x0F
@@ -75,6 +77,7 @@ class FileRecovery:
     bytes_total: int = 0
     stopped: str = ""
     backup: str = ""
+    custom_data: dict[str, str] = field(default_factory=dict, repr=False)
 
 
 @dataclass
@@ -100,8 +103,11 @@ class BagRecovery:
     recovered_messages: int = 0
 
     def to_dict(self) -> dict[str, Any]:
-        """Return a JSON-ready dict."""
-        return asdict(self)
+        """Return a JSON-ready dict (the files' custom data left out: it is in metadata.yaml)."""
+        out = asdict(self)
+        for f in out.get("files", []):
+            f.pop("custom_data", None)
+        return out
 
 
 def iter_complete_records(path: str | os.PathLike, stats: dict[str, Any]) -> Iterator[Any]:
@@ -210,7 +216,14 @@ def recover_file(
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     topics: dict[str, TopicRecord] = {}
+    short = src.stat().st_size < len(MAGIC) and MAGIC.startswith(src.read_bytes())
+    if not has_magic(src) and not short:
+        # a file cut before its magic ended (even 0 bytes) becomes an empty file; anything
+        # else without the magic is not an MCAP file
+        raise CorruptBagError(f"{src} is not an MCAP file (no MCAP magic at its start): "
+                              "nothing to recover")
     out = McapFileWriter(dst, chunk_size=chunk_size, flush_interval=0)
+    checkpoint = ""
     try:
         for record in iter_complete_records(src, stats):
             if isinstance(record, Schema):
@@ -239,6 +252,8 @@ def recover_file(
                         ),
                         type_description_hash=record.metadata.get("topic_type_hash", ""),
                     )
+            elif isinstance(record, Metadata) and record.name == "rosbag2":
+                checkpoint = record.metadata.get("serialized_metadata", "") or checkpoint
             elif isinstance(record, Message):
                 channel = channels.get(record.channel_id)
                 if channel is None:
@@ -254,6 +269,7 @@ def recover_file(
         out.close(_file_metadata(topics, dst.name, out))
     return FileRecovery(
         path=str(dst),
+        custom_data=_custom_data_of(checkpoint),
         status="recovered",
         messages=out.stats.message_count,
         chunks=int(stats.get("chunks", 0)),
@@ -261,6 +277,32 @@ def recover_file(
         bytes_total=int(stats.get("bytes_total", 0)),
         stopped=str(stats.get("stopped", "")),
     )
+
+
+def _last_custom_data(path: Path) -> dict[str, str]:
+    """``custom_data`` of the last ``rosbag2`` record of a complete file ({} if none)."""
+    text = ""
+    try:
+        with open(path, "rb") as stream:
+            for record in make_reader(stream).iter_metadata():
+                if record.name == "rosbag2":
+                    text = record.metadata.get("serialized_metadata", "") or text
+    except Exception:  # noqa: BLE001 - an unreadable record: no custom data
+        return {}
+    return _custom_data_of(text)
+
+
+def _custom_data_of(serialized: str) -> dict[str, str]:
+    """``custom_data`` of a serialized ``rosbag2`` record ({} when absent or unreadable)."""
+    if not serialized:
+        return {}
+    try:
+        doc = yaml.safe_load(serialized) or {}
+    except yaml.YAMLError:
+        return {}
+    info = doc.get("rosbag2_bagfile_information", doc) if isinstance(doc, dict) else {}
+    custom = info.get("custom_data") if isinstance(info, dict) else None
+    return {str(k): str(v) for k, v in custom.items()} if isinstance(custom, dict) else {}
 
 
 def metadata_from_files(
@@ -355,7 +397,10 @@ def recover_bag(
         bag_dir = src
         files = sorted_mcap_files(bag_dir.glob("*.mcap")) or bag_files(bag_dir)
         only = None
-    old_info = read_metadata_yaml(bag_dir) or {}
+    try:
+        old_info = read_metadata_yaml(bag_dir) or {}
+    except MetadataError:
+        old_info = {}  # rebuilt from the files below
     out_dir = Path(output) if output is not None else bag_dir
     if output is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -371,7 +416,8 @@ def recover_bag(
             with open(target, "rb") as stream:
                 summary = make_reader(stream).get_summary()
             count = summary.statistics.message_count if summary and summary.statistics else 0
-            result.files.append(FileRecovery(str(target), "ok", messages=count))
+            result.files.append(FileRecovery(str(target), "ok", messages=count,
+                                             custom_data=_last_custom_data(target)))
             final_files.append(target)
             continue
         tmp = target.with_name(target.name + ".recovering")
@@ -391,7 +437,11 @@ def recover_bag(
         result.files.append(rec)
         result.recovered_messages += rec.messages
         final_files.append(target)
-    info = metadata_from_files(out_dir, final_files, old_info.get("custom_data") or None)
+    custom = old_info.get("custom_data") or None
+    if not custom:  # metadata.yaml lost or unreadable: the files' last checkpoint record
+        for rec in result.files:
+            custom = getattr(rec, "custom_data", None) or custom
+    info = metadata_from_files(out_dir, final_files, custom or None)
     write_metadata_yaml(out_dir, info)
     result.messages = int(info["message_count"])
     return result

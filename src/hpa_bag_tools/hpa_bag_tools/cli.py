@@ -1,9 +1,22 @@
-"""Shared command-line helpers: stop-signal handling and ROS argument splitting."""
+"""Shared command-line helpers: stop signals, ROS argument splitting, discovery scope."""
 
 from __future__ import annotations
 
+import os
 import signal
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, MutableMapping, Sequence
+
+
+def default_discovery_range(environ: MutableMapping[str, str] | None = None) -> str:
+    """Set localhost-only discovery unless the user chose a range; return the one in effect.
+
+    The user's choice is ``ROS_AUTOMATIC_DISCOVERY_RANGE`` or ``ROS_LOCALHOST_ONLY``
+    (docs/security.md).
+    """
+    env = os.environ if environ is None else environ
+    if "ROS_AUTOMATIC_DISCOVERY_RANGE" not in env and "ROS_LOCALHOST_ONLY" not in env:
+        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    return env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST (ROS_LOCALHOST_ONLY)")
 
 
 class _StopFlag:
@@ -14,6 +27,16 @@ class _StopFlag:
     def __call__(self, signum: int, _frame: object) -> None:
         self.stop = True
         self.signal = signum
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception's message on one line (an OSError with its file name)."""
+    if isinstance(exc, OSError) and exc.strerror:
+        where = f"{exc.filename}: " if exc.filename else ""
+        text = f"{where}{exc.strerror}"
+    else:
+        text = str(exc) or type(exc).__name__
+    return " ".join(text.split())
 
 
 def install_stop_handlers(signals: Iterable[int] = (signal.SIGINT, signal.SIGTERM)) -> _StopFlag:

@@ -42,7 +42,7 @@ from hpa_ros.convert import (
     time_to_ns,
 )
 from hpa_ros.diagnostics import OK, WARN, Diagnostics, InputWatch, RateMeter, steady_clock
-from hpa_ros.inputs import InputGate, controller_state_problem
+from hpa_ros.inputs import InputGate, controller_state_problem, input_limits
 from hpa_ros.main import HpaNode, run_node
 from hpa_ros.markers import circle_markers, path_marker
 from hpa_ros.parameters import NodeParameters
@@ -72,6 +72,7 @@ SECTIONS = [
     sections.guidance(),
     sections.guidance_node(),
     sections.timing(),
+    sections.safety(),
 ]
 
 SUMMARY = ("HPA guidance: passive velocity field control with a virtual flywheel and "
@@ -111,8 +112,10 @@ class GuidanceNode(HpaNode):
         run = RunConfig(self.params["rig"], sc, self.params["controller"])
         self.wait_v_l = self.lockstep and run.kind != "none"
         self.max_age_ns = int(timing.max_input_age * 1e9)
-        self.gate = InputGate(self.get_logger(), 0 if self.lockstep else self.max_age_ns)
-        self.samples = SampleAssembler(self.gate)
+        self.gate = InputGate(self.get_logger(), 0 if self.lockstep else self.max_age_ns,
+                              future_ns=int(timing.future_tolerance * 1e9))
+        self.limits = input_limits(self.params["rig"])
+        self.samples = SampleAssembler(self.gate, limits=self.limits, guidance=False)
         self.v_l: dict[int, tuple[float, float]] = {}   # controller_state stamp -> V_L
         self.latest_v_l: tuple[int, tuple[float, float]] | None = None
         self.last_ns: int | None = None   # the last sample answered
@@ -201,7 +204,8 @@ class GuidanceNode(HpaNode):
         if not self.active:
             self.gate.count(CONTROLLER_STATE, "inactive")
             return
-        if self.gate.check(CONTROLLER_STATE, msg, lambda m: controller_state_problem(m, V_L_NAMES),
+        if self.gate.check(CONTROLLER_STATE, msg,
+                           lambda m: controller_state_problem(m, V_L_NAMES, self.limits),
                            now_ns=self._now_ns()) is not None:
             return
         ns = time_to_ns(msg.header.stamp)

@@ -20,8 +20,15 @@ Timing (``timing.mode``):
   ``simulate()``; they run as fast as the slowest node. A sample is re-published (same
   stamp, same values) when no answer came within ``plant.resend_timeout`` of wall time.
 * ``realtime``: a timer at the control rate on the node clock; each tick integrates one
-  period with the latest valid command (zero when none came within ``plant.command_timeout``:
-  watchdog), then publishes the next sample stamped with the node clock.
+  period with the latest valid command (zero when none was received within
+  ``plant.command_timeout`` of wall time: watchdog on the receive time), then publishes the
+  next sample stamped with the node clock.
+
+Every command passes the command gate (:class:`hpa_ros.command_gate.CommandGate`): content
+and stamp checks on the plant's clock, one publisher only (``plant.command_source``; another
+one in the graph: safe state, zero flow, ERROR on /diagnostics), clamp to the device limits;
+the rig clamps again. ``/hpa/sim/ground_truth`` carries the command written (``Q_*_written``)
+and applied (``Q_*_applied``) over the period that ended at the sample.
 
 Real time reports every late or missed tick and the age of the command it applied on
 /diagnostics, and WARNs with the achieved real-time factor when it cannot keep wall-clock time;
@@ -49,11 +56,11 @@ from geometry_msgs.msg import WrenchStamped
 from hpa_core.control_loop import ControlLoop
 from hpa_core.plant import STATE_NAMES
 from hpa_core.port_loop import PortLoop, TickStats
-from hpa_core.setup_run import RunConfig, make_controller
+from hpa_core.setup_run import RunConfig, build_guidance, make_controller
 from hpa_core.sim_rig import SimulatedRig
+from hpa_ros.command_gate import CommandGate
 from hpa_ros.convert import (
     labelled,
-    labelled_values,
     measurement_to_msgs,
     ns_to_time,
     sample_stamp_ns,
@@ -70,17 +77,15 @@ from hpa_ros.diagnostics import (
     steady_clock,
 )
 from hpa_ros.inprocess import LoopTopics
-from hpa_ros.inputs import InputGate, labelled_problem
+from hpa_ros.inputs import InputGate
 from hpa_ros.main import HpaNode, run_node
 from hpa_ros.markers import arm_markers
 from hpa_ros.parameters import NodeParameters
-from hpa_ros.sections import effective_controller_kind
 from hpa_ros.topics import (
     CLOCK,
     CLOCK_QOS,
     DATA_QOS,
     FLOW_COMMAND,
-    FLOW_NAMES,
     GROUND_TRUTH,
     HANDLE_WRENCH,
     JOINT_STATES,
@@ -96,6 +101,9 @@ from visualization_msgs.msg import MarkerArray
 
 from hpa_ros import sections
 
+#: ground-truth labels of the flow command written to the rig and applied by it [m^3/s]
+APPLIED_NAMES = ("Q_theta_written", "Q_x_written", "Q_theta_applied", "Q_x_applied")
+
 SECTIONS = [
     sections.rig(),
     # the physics of the operator and environment may change at runtime, not the run set-up
@@ -106,15 +114,12 @@ SECTIONS = [
     # plant.in_process: the controller and guidance of this process (read at configure)
     sections.controller(read_only=True),
     sections.guidance(read_only=True),
+    sections.safety(),
 ]
 
 SUMMARY = ("Simulated HPA plant: integrates the arm, hydraulics, operator and environment of "
            "the core model, publishes the sensors and applies the flow commands. "
            "timing.mode:=lockstep makes it the /clock source and deterministic.")
-
-
-def _flow_problem(msg: JointState) -> str | None:
-    return labelled_problem(msg, FLOW_NAMES, "position", empty_ok=("velocity", "effort"))
 
 
 class PlantNode(HpaNode):
@@ -138,11 +143,8 @@ class PlantNode(HpaNode):
         self.rig.open()
         self.n = self.rig.n
         self.emitted = -1               # last sample index published
+        self.cmd_time_ns: int | None = None  # stamp of the sample the latest command answers
         self.current: tuple[int, tuple[JointState, JointState, WrenchStamped]] | None = None
-        self.cmd = (0.0, 0.0)           # realtime: latest valid command
-        self.cmd_time_ns: int | None = None
-        self.watchdog_zero = True
-        self.watchdog_trips = 0
         self.resends = 0
         self.started = False
         self.done = False
@@ -157,7 +159,11 @@ class PlantNode(HpaNode):
         mr = opts.marker_rate
         self.marker_every = max(1, int(round(self.rate / mr))) if mr > 0 else 0
         self.gate = InputGate(self.get_logger(),
-                              0 if self.lockstep else int(timing.max_input_age * 1e9))
+                              0 if self.lockstep else int(timing.max_input_age * 1e9),
+                              future_ns=int(timing.future_tolerance * 1e9))
+        self.commands = CommandGate(self.gate, self.rig.limits, opts.command_source,
+                                    opts.command_timeout, self.get_logger(),
+                                    reject_factor=opts.command_reject_factor)
         # publishers and subscriptions
         self.pub_js = self.create_publisher(JointState, JOINT_STATES, DATA_QOS)
         self.pub_pr = self.create_publisher(JointState, PRESSURES, DATA_QOS)
@@ -175,14 +181,9 @@ class PlantNode(HpaNode):
         self.port_loop: PortLoop | None = None
         self.sub_cmd = None
         if self.in_process:
-            run = RunConfig(rig, sc, self.params["controller"], {})
-            guidance = None
-            if sc.sim.guidance:
-                from hpa_core.guidance import Guidance
-
-                guidance = Guidance(self.params["guidance"], rig, run.controller, self.dt)
-            loop = ControlLoop(make_controller(run, effective_controller_kind(self.params)),
-                               guidance)
+            run = RunConfig(rig, sc, self.params["controller"])
+            guidance = build_guidance(self.params["guidance"], run) if sc.sim.guidance else None
+            loop = ControlLoop(make_controller(run), guidance)
             self.port_loop = PortLoop(self.rig, loop, self.dt)
             self.loop_topics = LoopTopics(self, guidance is not None, always=self.lockstep)
         else:
@@ -206,6 +207,9 @@ class PlantNode(HpaNode):
         self.timer = None
         self.start_wall = time.monotonic()
         self.handshake = self.create_timer(0.02, self._poll, clock=steady_clock())
+        self.source_timer = self.create_timer(opts.source_check_period,
+                                              lambda: self.commands.poll_graph(self),
+                                              clock=steady_clock())
         self.get_logger().info(
             f"{timing.mode}{' in-process' if self.in_process else ''}: scenario {sc.name!r}, "
             f"{self.n} samples at {self.rate:g} Hz, "
@@ -223,7 +227,7 @@ class PlantNode(HpaNode):
     def deactivate(self) -> None:
         """Zero flow and hold: the rig is disabled and the loop stops."""
         self.rig.disable()
-        self.cmd, self.cmd_time_ns = (0.0, 0.0), None
+        self.commands.reset()
         if self.timer is not None:
             self.timer.cancel()
         if self.csv is not None:
@@ -240,7 +244,9 @@ class PlantNode(HpaNode):
             rig = changed.get("rig", self.params["rig"])
             sc = changed.get("scenario", self.params["scenario"])
             self.rig.rebuild(rig, sc)
+            self.commands.limits = self.rig.limits
         if "plant" in changed:
+            self.commands.timeout = changed["plant"].command_timeout
             mr = changed["plant"].marker_rate
             self.marker_every = max(1, int(round(self.rate / mr))) if mr > 0 else 0
 
@@ -278,8 +284,9 @@ class PlantNode(HpaNode):
         if self.pub_truth is not None and (self.lockstep
                                            or self.pub_truth.get_subscription_count()):
             truth = rig.truth()
-            self.pub_truth.publish(labelled(stamp, (*STATE_NAMES, *truth),
-                                            (*rig.state, *truth.values())))
+            self.pub_truth.publish(labelled(stamp, (*STATE_NAMES, *truth, *APPLIED_NAMES),
+                                            (*rig.state, *truth.values(), *rig.written,
+                                             *rig.command)))
         if self.marker_every and k % self.marker_every == 0:
             self.pub_markers.publish(arm_markers(stamp, rig.tip(), rig.exact().F_handle))
 
@@ -339,7 +346,8 @@ class PlantNode(HpaNode):
             return need == 0 or (min(p.get_subscription_count() for p in pubs) >= need
                                  and truth_ok)
         return need == 0 or (min(p.get_subscription_count() for p in pubs) >= need
-                             and self.sub_cmd.get_publisher_count() >= 1 and truth_ok)
+                             and self.sub_cmd.get_publisher_count() >= 1 and truth_ok
+                             and self.commands.source_present(self))
 
     def _poll(self) -> None:
         """Start once the peers are matched; in lock-step, re-send a sample left unanswered."""
@@ -386,20 +394,18 @@ class PlantNode(HpaNode):
                 self.gate.rejected[FLOW_COMMAND]["unexpected"] += 1
                 return
             ns = self.current[0]
-            if self.gate.check(FLOW_COMMAND, msg, _flow_problem, expected_ns=ns) is not None:
+            Q = self.commands.offer(msg, expected_ns=ns)
+            if Q is None:
                 return
             self._latency(ns)
-            Q = tuple(labelled_values(msg, FLOW_NAMES))
             self._advance(Q)
             if not self.done:
                 self._emit()
             return
         now_ns = self.get_clock().now().nanoseconds
-        if self.gate.check(FLOW_COMMAND, msg, _flow_problem, now_ns=now_ns) is not None:
-            return
-        self._latency(time_to_ns(msg.header.stamp))
-        self.cmd = tuple(labelled_values(msg, FLOW_NAMES))
-        self.cmd_time_ns = time_to_ns(msg.header.stamp)  # the sample it answers
+        if self.commands.offer(msg, now_ns=now_ns) is not None:
+            self.cmd_time_ns = time_to_ns(msg.header.stamp)  # the sample it answers
+            self._latency(self.cmd_time_ns)
 
     def _latency(self, ns: int) -> None:
         sent = self.emit_wall.get(ns)
@@ -415,12 +421,13 @@ class PlantNode(HpaNode):
         self.ticks.begin(time.monotonic())
         t0 = time.perf_counter()
         if self.emitted == self.rig.k:  # the sample at t_k is out: integrate to t_k+1
+            Q = self.commands.current()  # zero: watchdog on the receive time, or safe state
             now_ns = self.get_clock().now().nanoseconds
             timeout_ns = self.params["plant"].command_timeout * 1e9
             # the command answers a sample stamped cmd_time_ns: its age is the loop latency
-            fresh = self.cmd_time_ns is not None and now_ns - self.cmd_time_ns <= timeout_ns
             age = None
-            if fresh and self.current is not None:
+            if (not self.commands.watchdog_zero and self.current is not None
+                    and self.cmd_time_ns is not None):
                 age = max(0, round((self.current[0] - self.cmd_time_ns) * 1e-9 * self.rate))
             if (age is not None and age > 0 and self.params["plant"].slow_clock
                     and now_ns - self.current[0] <= timeout_ns):
@@ -428,12 +435,7 @@ class PlantNode(HpaNode):
                 self.ticks.end(time.perf_counter() - t0)
                 return
             self.cmd_age[3 if age is None else min(age, 2)] += 1
-            if not fresh and not self.watchdog_zero:
-                self.watchdog_trips += 1
-                self.get_logger().warning("no flow command answering a sample of the last "
-                                          "plant.command_timeout: zero flow")
-            self.watchdog_zero = not fresh
-            self._advance(self.cmd if fresh else (0.0, 0.0))
+            self._advance(Q)
             if self.done:
                 return
         self._emit()
@@ -494,8 +496,8 @@ class PlantNode(HpaNode):
             message = "inactive (lifecycle): zero flow, simulated time stands still"
         elif not self.started:
             level, message = WARN, "waiting for the controller (plant.wait_subscribers)"
-        elif not self.lockstep and self.watchdog_zero and not self.in_process:
-            level, message = WARN, "watchdog: no valid flow command, zero flow"
+        elif self.commands.status(not self.lockstep and not self.in_process) is not None:
+            level, message = self.commands.status(not self.lockstep and not self.in_process)
         elif not self.lockstep and self.started and rate < 0.95 * self.rate:
             level = WARN
             message = (f"real-time factor {rate / self.rate:.2f}: the plant cannot keep "
@@ -534,8 +536,11 @@ class PlantNode(HpaNode):
             ("latency p50 [ms]", f"{p50 * 1e3:.3f}"),
             ("latency p99 [ms]", f"{p99 * 1e3:.3f}"),
             ("process CPU per sample [us]", f"{cpu_tick * 1e6:.1f}"),
-            ("watchdog", "zero flow" if (self.watchdog_zero and not self.lockstep) else "ok"),
-            ("watchdog trips", str(self.watchdog_trips)),
+            ("watchdog", "zero flow" if (self.commands.watchdog_zero and not self.lockstep)
+             else "ok"),
+            ("watchdog trips", str(self.commands.watchdog_trips)),
+            *self.commands.key_values(),
+            ("commands clamped by the rig", str(self.rig.clamped_writes)),
             ("resends", str(self.resends)),
             ("ticks", str(st.ticks)),
             ("late ticks", str(st.late)),

@@ -16,6 +16,8 @@ activates itself at start-up; ``-p autostart:=false`` leaves it unconfigured for
 supervisor. :func:`run_node` is what each console script calls:
 
 * ``--help`` / ``-h`` before ``--ros-args`` prints the node's parameters and exits 0;
+* discovery is localhost-only unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` is set
+  (:mod:`hpa_ros.discovery`, ``docs/security.md``);
 * ``rclpy.init(args=sys.argv)`` parses ``--ros-args`` (params files, ``-p``, remaps);
 * SIGINT and SIGTERM only set a flag (processes started with ``&`` by a non-interactive shell
   ignore SIGINT by default; installing the handler explicitly restores it), the spin loop
@@ -43,6 +45,7 @@ from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackRet
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
+from .discovery import default_discovery_range
 from .parameters import Section, descriptor_for, help_text
 from .schema import NodeBaseParams
 
@@ -72,6 +75,7 @@ class HpaNode(LifecycleNode):
         self.log_config_errors = True
         #: the process's command line: its --params-file and -p go through the core's loader
         self.ros_argv: list[str] = list(sys.argv)
+        self.param_guard = None  # hpa_ros.param_guard.ParamGuard once configured
         spec = next(s for s in iter_specs(NodeBaseParams) if s.name == AUTOSTART)
         self.declare_parameter(AUTOSTART, spec.default, descriptor_for(spec, read_only=True))
         self._base = (set(self.publishers), set(self.subscriptions), set(self.timers))
@@ -102,12 +106,15 @@ class HpaNode(LifecycleNode):
             self._destroy_entities()
             return FAILURE
         self.configured = True
+        self._guard()
         self.get_logger().info("configured (inactive)")
         return SUCCESS
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Run :meth:`activate`; the node publishes and accepts commands."""
         self.active = True
+        if self.param_guard is not None:
+            self.param_guard.snapshot()  # the envelope is relative to the values now
         self.activate()
         self.get_logger().info("active")
         return super().on_activate(state)
@@ -139,7 +146,20 @@ class HpaNode(LifecycleNode):
         self.active = False
         return SUCCESS
 
+    def _guard(self) -> None:
+        """Install the safety-parameter guard (after the node's NodeParameters callback)."""
+        from .param_guard import ParamGuard
+
+        params = getattr(self, "params", None)
+        envelope = 0.0
+        if params is not None and "safety" in getattr(params, "values", {}):
+            envelope = params["safety"].change_envelope
+        self.param_guard = ParamGuard(self, lambda: self.active, envelope)
+
     def _release(self) -> None:
+        if self.param_guard is not None:
+            self.param_guard.close()
+            self.param_guard = None
         self.close()
         self.cleanup()
         self._destroy_entities()
@@ -222,6 +242,7 @@ def run_node(name: str, factory: Callable[[], HpaNode], sections: Sequence[Secti
 
     signal.signal(signal.SIGINT, _on_signal)
     signal.signal(signal.SIGTERM, _on_signal)
+    default_discovery_range()  # localhost only unless the user set a range (docs/security.md)
     try:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # noqa: BLE001 - rcl reports bad --ros-args as a generic error

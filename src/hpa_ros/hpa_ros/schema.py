@@ -12,6 +12,8 @@ one of them is an error everywhere.
 * ``plant.*``   (plant node): watchdog, lock-step handshake, markers, debug trajectory dump.
 * ``controller.watchdog_timeout`` (controller node): its watchdog.
 * ``guidance_node.*`` (guidance node): its compute rate in real-time mode.
+* ``safety.*`` (every node): how safety parameters may change while the node is active
+  (:mod:`hpa_ros.param_guard`).
 
 ``docs/parameters.md`` lists them under "Node settings" (``python -m hpa_core.paramdoc``).
 """
@@ -24,7 +26,7 @@ from hpa_core.loader import Section
 from hpa_core.params import param
 
 __all__ = ["NodeBaseParams", "TimingParams", "PlantNodeParams", "ControllerNodeParams",
-           "GuidanceNodeParams", "TIMING_MODES", "node_sections"]
+           "GuidanceNodeParams", "SafetyParams", "TIMING_MODES", "node_sections"]
 
 TIMING_MODES = ("realtime", "lockstep")
 
@@ -54,6 +56,13 @@ class TimingParams:
         0, 100, default=0.5)
     diagnostics_period: float = param(
         "s", "period of the /diagnostics status (wall clock)", 0.05, 60, default=1.0)
+    future_tolerance: float = param(
+        "s", "reject an input stamped more than this ahead of the receiver's clock (clock "
+        "offset between machines plus the lock-step /clock lag; same machine: one clock)",
+        0, 10, default=0.02)
+    guidance_loss_periods: int = param(
+        "-", "real-time mode: guidance is lost (F_guide zero, WARN) once no guidance_force "
+        "answered the last this many control periods", 1, 100000, default=10)
 
 
 @dataclass(frozen=True)
@@ -92,6 +101,17 @@ class PlantNodeParams:
         "-", "real-time mode: when the answer to the current sample has not come by the next "
         "tick, hold (simulated time slows, /clock published) instead of integrating the "
         "older command; the real-time factor is reported", default=False)
+    command_source: str = param(
+        "-", "fully qualified name of the only node whose flow_command is applied; another "
+        "flow_command publisher in the graph puts the plant in the safe state (zero flow, "
+        "ERROR) while it exists (empty: any publisher, no check)", default="/hpa/controller")
+    command_reject_factor: float = param(
+        "-", "a flow command beyond this multiple of a device limit is rejected as out of "
+        "range (a fault, not a saturation: the controller never sends more than the limits); "
+        "up to it, it is clamped to the limits", 1, 1e6, default=2.0)
+    source_check_period: float = param(
+        "s", "how often the flow_command publishers are read from the graph (wall clock)",
+        0.001, 10, default=0.02)
     trajectory_csv: str = param(
         "-", "debug: write every sample's true state and applied command to this CSV file "
         "(empty: off)", default="")
@@ -118,6 +138,17 @@ class GuidanceNodeParams:
         default=1.0)
 
 
+@dataclass(frozen=True)
+class SafetyParams:
+    """How safety parameters may change at runtime (``safety.*``, every node)."""
+
+    change_envelope: float = param(
+        "-", "while the node is active a safety parameter (hpa_ros.param_guard.SAFETY_PARAMETERS:"
+        " gains, rho, limits, timeouts) may change by at most this fraction of its value at "
+        "activation (0: read-only while active); a timeout may always be shortened; every "
+        "change and refusal is logged", 0, 1, default=0.0)
+
+
 def node_sections() -> list[Section]:
     """The node-only parameter sections (registered with :mod:`hpa_core.loader`)."""
     return [Section("node", NodeBaseParams, "", "Every node (top level)", node=True),
@@ -126,4 +157,5 @@ def node_sections() -> list[Section]:
             Section("controller_node", ControllerNodeParams, "controller.",
                     "`controller.*` node settings (hpa-controller)", node=True),
             Section("guidance_node", GuidanceNodeParams, "guidance_node.",
-                    "`guidance_node.*` (hpa-guidance)", node=True)]
+                    "`guidance_node.*` (hpa-guidance)", node=True),
+            Section("safety", SafetyParams, "safety.", "`safety.*` (every node)", node=True)]

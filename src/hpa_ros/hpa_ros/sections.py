@@ -15,7 +15,7 @@ from hpa_core import loader
 from .parameters import Section
 
 __all__ = ["rig", "scenario", "controller", "controller_node", "timing", "plant", "guidance",
-           "guidance_node", "prefix_in"]
+           "guidance_node", "safety", "prefix_in"]
 
 ReadOnly = bool | Callable[[str], bool]
 
@@ -68,3 +68,8 @@ def guidance(read_only: ReadOnly = False) -> Section:
 def guidance_node() -> Section:
     """``guidance_node.*``."""
     return _mount("guidance_node", True)
+
+
+def safety() -> Section:
+    """``safety.*`` (read-only): the envelope of runtime changes of safety parameters."""
+    return _mount("safety", True)

@@ -38,7 +38,7 @@ def test_unfinished_file_is_recovered_in_place(tmp_path):
     unfinished_bag(path)
     mcap = path / "run_0.mcap"
     assert not is_complete(mcap)
-    assert not (path / "metadata.yaml").exists()
+    assert (path / "metadata.yaml").exists()  # written when the file opened (checkpoint)
     with pytest.raises(IncompleteBagError, match="hpa-recover"):
         BagReader(path)
     result = recover_bag(path)
@@ -85,7 +85,7 @@ def test_split_bag_with_dead_last_file(tmp_path):
     for i in range(600):
         bag.write_message("/hpa/a", Float64MultiArray(data=[float(i)]), T0 + i * 1000)
     bag.flush()
-    files = sorted(p.name for p in path.glob("*.mcap"))
+    files = [p.name for p in sorted(path.glob("*.mcap"), key=lambda p: int(p.stem.split("_")[-1]))]
     assert len(files) >= 3
     # metadata.yaml exists (written at each split) but does not know the last file yet
     listed = yaml.safe_load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
@@ -106,8 +106,10 @@ def test_zero_byte_and_garbage_files(tmp_path):
     (path / "empty_0.mcap").write_bytes(b"")
     (path / "empty_1.mcap").write_bytes(os.urandom(100))
     result = recover_bag(path)
-    assert [f.status for f in result.files] == ["recovered", "recovered"]
+    # an empty file (killed before its header) becomes an empty bag file; garbage is no MCAP
+    assert [f.status for f in result.files] == ["recovered", "failed"]
+    assert "not an MCAP file" in result.files[1].stopped
     assert result.messages == 0
-    assert all(is_complete(path / f"empty_{k}.mcap") for k in range(2))
+    assert is_complete(path / "empty_0.mcap")
     with pytest.raises(FileNotFoundError):
         recover_bag(tmp_path / "missing")
