@@ -52,6 +52,7 @@ NODE_CORE_API: dict[str, set[str] | None] = {
     # the architecture's objects: the loop of one sample and the simulated rig behind the port
     "hpa_core.control_loop": {"ControlLoop", "ControllerLike", "GuidanceLike"},
     "hpa_core.sim_rig": {"SimulatedRig"},
+    "hpa_core.port_loop": {"PortLoop", "TickStats"},  # the in-process loop on a port
     "hpa_core.guidance_config": {"GuidanceParams"},
     "hpa_core.records": None,
     "hpa_core.params": {"ConfigError"},
