@@ -74,7 +74,6 @@ from hpa_ros.inputs import InputGate, labelled_problem
 from hpa_ros.main import HpaNode, run_node
 from hpa_ros.markers import arm_markers
 from hpa_ros.parameters import NodeParameters
-from hpa_ros.sections import effective_controller_kind
 from hpa_ros.topics import (
     CLOCK,
     CLOCK_QOS,
@@ -103,10 +102,9 @@ SECTIONS = [
                                                    "scenario.name", "scenario.description")),
     sections.plant(),
     sections.timing(),
-    # plant.in_process: the controller and guidance of this process (read at configure)
-    sections.controller(read_only=True),
-    sections.guidance(read_only=True),
 ]
+#: declared only with plant.in_process (the controller and guidance of this process)
+IN_PROCESS_SECTIONS = [sections.controller(read_only=True), sections.guidance(read_only=True)]
 
 SUMMARY = ("Simulated HPA plant: integrates the arm, hydraulics, operator and environment of "
            "the core model, publishes the sensors and applies the flow commands. "
@@ -174,15 +172,18 @@ class PlantNode(HpaNode):
         self.in_process = opts.in_process
         self.port_loop: PortLoop | None = None
         self.sub_cmd = None
+        self.inproc_params: NodeParameters | None = None
         if self.in_process:
-            run = RunConfig(rig, sc, self.params["controller"], {})
+            self.inproc_params = NodeParameters(
+                self, IN_PROCESS_SECTIONS[:2 if sc.sim.guidance else 1])
+            run = RunConfig(rig, sc, self.inproc_params["controller"], {})
             guidance = None
             if sc.sim.guidance:
                 from hpa_core.guidance import Guidance
 
-                guidance = Guidance(self.params["guidance"], rig, run.controller, self.dt)
-            loop = ControlLoop(make_controller(run, effective_controller_kind(self.params)),
-                               guidance)
+                guidance = Guidance(self.inproc_params["guidance"], rig, run.controller,
+                                    self.dt)
+            loop = ControlLoop(make_controller(run), guidance)
             self.port_loop = PortLoop(self.rig, loop, self.dt)
             self.loop_topics = LoopTopics(self, guidance is not None, always=self.lockstep)
         else:
@@ -233,6 +234,8 @@ class PlantNode(HpaNode):
         """Close the rig; stop validating parameter changes."""
         self.rig.close()
         self.params.close()
+        if self.inproc_params is not None:
+            self.inproc_params.close()
 
     # ------------------------------------------------------------------ parameters -----
     def _reconfigure(self, changed: dict[str, object]) -> None:
@@ -563,7 +566,7 @@ class PlantNode(HpaNode):
 
 def main() -> int:
     """Console script ``hpa-plant``."""
-    return run_node("plant", PlantNode, SECTIONS, SUMMARY)
+    return run_node("plant", PlantNode, [*SECTIONS, *IN_PROCESS_SECTIONS], SUMMARY)
 
 
 if __name__ == "__main__":
