@@ -111,11 +111,10 @@ SECTIONS = [
                                                    "scenario.name", "scenario.description")),
     sections.plant(),
     sections.timing(),
-    # plant.in_process: the controller and guidance of this process (read at configure)
-    sections.controller(read_only=True),
-    sections.guidance(read_only=True),
     sections.safety(),
 ]
+#: declared only with plant.in_process (the controller and guidance of this process)
+IN_PROCESS_SECTIONS = [sections.controller(read_only=True), sections.guidance(read_only=True)]
 
 SUMMARY = ("Simulated HPA plant: integrates the arm, hydraulics, operator and environment of "
            "the core model, publishes the sensors and applies the flow commands. "
@@ -180,9 +179,13 @@ class PlantNode(HpaNode):
         self.in_process = opts.in_process
         self.port_loop: PortLoop | None = None
         self.sub_cmd = None
+        self.inproc_params: NodeParameters | None = None
         if self.in_process:
-            run = RunConfig(rig, sc, self.params["controller"])
-            guidance = build_guidance(self.params["guidance"], run) if sc.sim.guidance else None
+            self.inproc_params = NodeParameters(
+                self, IN_PROCESS_SECTIONS[:2 if sc.sim.guidance else 1])
+            run = RunConfig(rig, sc, self.inproc_params["controller"])
+            guidance = (build_guidance(self.inproc_params["guidance"], run) if sc.sim.guidance
+                        else None)
             loop = ControlLoop(make_controller(run), guidance)
             self.port_loop = PortLoop(self.rig, loop, self.dt)
             self.loop_topics = LoopTopics(self, guidance is not None, always=self.lockstep)
@@ -237,6 +240,8 @@ class PlantNode(HpaNode):
         """Close the rig; stop validating parameter changes."""
         self.rig.close()
         self.params.close()
+        if self.inproc_params is not None:
+            self.inproc_params.close()
 
     # ------------------------------------------------------------------ parameters -----
     def _reconfigure(self, changed: dict[str, object]) -> None:
@@ -568,7 +573,7 @@ class PlantNode(HpaNode):
 
 def main() -> int:
     """Console script ``hpa-plant``."""
-    return run_node("plant", PlantNode, SECTIONS, SUMMARY)
+    return run_node("plant", PlantNode, [*SECTIONS, *IN_PROCESS_SECTIONS], SUMMARY)
 
 
 if __name__ == "__main__":
