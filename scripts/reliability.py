@@ -551,6 +551,7 @@ def write_doc(path: Path, res: dict[str, Any]) -> None:
                 lines.append(f"| {label} | {r['splits']} | {r['split_write_median_ms']:.1f} | "
                              f"{r['split_write_max_ms']:.1f} | {r['other_write_p999_ms']:.2f} |")
         lines.append("")
+    path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines))
 
 
