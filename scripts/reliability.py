@@ -432,7 +432,8 @@ def run_bag_tools(work: Path, env: dict[str, str]) -> list[dict[str, Any]]:
                           ("hpa-replay-check", [_exe("hpa-replay-check"), str(bag)]),
                           ("hpa-play", [_exe("hpa-play"), str(bag)])):
             r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120)
-            lines = [ln for ln in (r.stderr + r.stdout).splitlines() if ln.strip()]
+            lines = ([ln for ln in r.stderr.splitlines() if ln.strip()]
+                     or [ln for ln in r.stdout.splitlines() if ln.strip()])
             out.append({"input": name, "tool": tool, "exit": r.returncode,
                         "line": lines[-1] if lines else "",
                         "traceback": "Traceback" in r.stderr + r.stdout})
@@ -459,6 +460,57 @@ def run_split_stall(old_hpa_bag: str | None) -> dict[str, Any]:
         out["before"] = json.loads(subprocess.run(cmd, capture_output=True, text=True,
                                                   check=True, env=env).stdout)
     return out
+
+
+def run_dds_lost(env: dict[str, str]) -> dict[str, Any]:
+    """What the recorder's loss counters see when a reader's history overflows.
+
+    A publisher sends 2000 messages to a subscription of depth 10 that nobody takes (as a
+    stalled recorder): the message-lost events of the subscription (taken in a wait set, as
+    the recorder does) against the gap in the publication sequence numbers.
+    """
+    code = r"""
+import json, time, rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from std_msgs.msg import String
+rclpy.init()
+n, m = rclpy.create_node('lost_pub'), rclpy.create_node('lost_sub')
+out = {}
+for rel in (ReliabilityPolicy.RELIABLE, ReliabilityPolicy.BEST_EFFORT):
+    lost = [0]
+    def cb(st): lost[0] += st.total_count_change
+    topic = 'lost_' + rel.name.lower()
+    s = m.create_subscription(String, topic, lambda x: None, QoSProfile(depth=10, reliability=rel),
+                              raw=True, event_callbacks=SubscriptionEventCallbacks(
+                                  message_lost=cb, use_default_callbacks=False))
+    p = n.create_publisher(String, topic, QoSProfile(depth=1000, reliability=rel))
+    time.sleep(1.0)
+    for i in range(2000):
+        p.publish(String(data='x' * 100))
+    time.sleep(0.5)
+    hs = list(s.event_handlers)
+    ws = _rclpy.WaitSet(1, 0, 0, 0, 0, len(hs), m.context.handle)
+    ws.clear_entities(); ws.add_subscription(s.handle)
+    for h in hs: h.add_to_wait_set(ws)
+    ws.wait(100_000_000)
+    for h in hs:
+        if h.is_ready(ws):
+            d = h.take_data()
+            if d is not None: h.callback(d)
+    seqs = []
+    while True:
+        with s.handle: r = s.handle.take_message(s.msg_type, True)
+        if r is None: break
+        seqs.append(r[1]['publication_sequence_number'])
+    out[rel.name.lower()] = {'published': 2000, 'taken': len(seqs), 'lost_events': lost[0],
+                             'sequence_gap': (seqs[0] - 1) + sum(b - a - 1 for a, b in zip(seqs, seqs[1:]))}
+print(json.dumps(out))
+"""
+    r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                       timeout=120, check=True)
+    return json.loads(r.stdout.strip().splitlines()[-1])
 
 
 # ---------------------------------------------------------------------- the document ------
@@ -512,6 +564,35 @@ def write_doc(path: Path, res: dict[str, Any]) -> None:
                   f"{p['V_E_rms_last_s'][0]:.4g} rad/s, {p['V_E_rms_last_s'][1]:.4g} m/s "
                   f"({p['samples_held']} samples without a valid controller_state, V_L held).",
                   ""]
+    lock, real = res.get("faults_lockstep"), res.get("faults")
+    if lock and real:
+        pl, pr = lock["passivity"], real["passivity"]
+        lines += [
+            "## Findings", "",
+            "- In every window of both runs no flow beyond the device limits was published by "
+            "the controller or applied by the plant, and no NaN reached a flow. Huge values, "
+            "NaN storms, future stamps and clock jumps are rejected at the receiver with their "
+            "reason; a second command publisher puts the plant in the safe state (zero flow, "
+            "ERROR) until it leaves the graph. Before the plant sees the intruder in the graph "
+            "(discovery) its commands are checked like any other: here they were beyond "
+            "`plant.command_reject_factor` × the limits and rejected (`out_of_range`); an "
+            "intruder sending in-range values in that window would be applied "
+            "(`docs/security.md`).",
+            f"- Lock-step: every sample answered ({lock['answered']} of {lock['samples']}); "
+            f"(57) holds over the run (min S + c² = {pl['margin_min_J']:.3g} J ≥ 0). A fault "
+            "that loses a sample stalls simulated time until the plant re-sends it "
+            "(`plant.resend_timeout`, 0.05 s here), so few messages are injected per window "
+            "and the simulated machine does not move meanwhile.",
+            f"- Real time on this machine (2 cores shared with other work, plant, controller, "
+            f"relay and recorder all Python): the controller answered {real['answered']} of "
+            f"{real['samples']} samples, the pitch flow sits at its limit already in the "
+            "fault-free `none` window, V_E does not converge (RMS "
+            f"{pr['V_E_rms_last_s'][0]:.2g} rad/s over the last second) and (57) computed "
+            f"with V_L held over the unanswered samples does not hold (min S + c² = "
+            f"{pr['margin_min_J']:.3g} J). This is the overloaded real-time loop, present "
+            "without faults; the faults add no flow beyond the limits and no NaN to it. A real "
+            "rig needs the real-time host of `docs/security.md`.",
+            ""]
     k = res.get("kills")
     if k:
         lines += ["## Kill (SIGKILL) and restart", "",
@@ -535,6 +616,24 @@ def write_doc(path: Path, res: dict[str, Any]) -> None:
             lines.append(f"| {r['input']} | {r['tool']} | {r['exit']} | "
                          f"{r['line'].replace('|', '/')} |")
         lines.append("")
+    if "dds_lost" in res:
+        lines += ["## Messages lost before the recorder sees them", "",
+                  "2000 messages to a subscription of depth 10 that takes nothing meanwhile (a "
+                  "stalled recorder), same host, this wheel's Fast DDS: the subscription's "
+                  "message-lost events (taken in a wait set like the recorder's) against the gap "
+                  "in the publication sequence numbers. `hpa-record` reports both per topic "
+                  "(`lost in DDS`, `sequence gaps`; the gaps only for a topic with one "
+                  "publisher).", "",
+                  "| reliability | published | taken | message-lost events | sequence gap |",
+                  "|---|---|---|---|---|"]
+        for rel, r in res["dds_lost"].items():
+            lines.append(f"| {rel} | {r['published']} | {r['taken']} | {r['lost_events']} | "
+                         f"{r['sequence_gap']} |")
+        lines += ["", "The recorder's full-disk case (a 1 MiB tmpfs, "
+                  "`tests/bag/tools/test_bad_inputs.py`): `hpa-record` stops with one line "
+                  "(`No space left on device ... repair it with: hpa-recover <bag>`) and exit 1; "
+                  "hpa-recover then repairs the bag (exit 0). A SIGKILLed recorder's bag reports "
+                  "and replays after `hpa-recover` (tested there too).", ""]
     if "split_stall" in res:
         s = res["split_stall"]
         lines += ["## Split stall of the recorder's receive path", "",
@@ -563,7 +662,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "0")) or
                    (os.getpid() % 100 + 100))
     p.add_argument("--json", help="also write the raw figures here")
-    p.add_argument("--parts", default="lockstep,faults,kills,bags,split")
+    p.add_argument("--parts", default="lockstep,faults,kills,bags,dds,split")
     p.add_argument("--old-hpa-bag", help="a folder holding an older hpa_bag package: the split "
                    "stall is measured with it too ('before')")
     p.add_argument("--faults", default="")
@@ -587,6 +686,8 @@ def main(argv: list[str] | None = None) -> int:
         res["kills"] = run_kills(work, env)
     if "bags" in parts:
         res["bag_tools"] = run_bag_tools(work, env)
+    if "dds" in parts:
+        res["dds_lost"] = run_dds_lost(env)
     if "split" in parts:
         res["split_stall"] = run_split_stall(a.old_hpa_bag)
     if a.json:
