@@ -26,8 +26,7 @@ def rig():
 
 def quiet(rig):
     """The rig with every sensor exact."""
-    s = rig.sensors
-    return dc.replace(rig, sensors=dc.replace(s, **{f.name: 0.0 for f in dc.fields(s)}))
+    return dc.replace(rig, sensors=rig.sensors.exact())
 
 
 def frictionless(rig):

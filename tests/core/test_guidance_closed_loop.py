@@ -234,7 +234,8 @@ def obstacle_tree(base, angle_deg, speed, duration=0.8):
     """
     tree = copy.deepcopy(base.tree)
     for k in tree["sensors"]:
-        tree["sensors"][k] = 0.0
+        if k.startswith(("noise_", "quant_")):  # exact sensors; the input ranges stay
+            tree["sensors"][k] = 0.0
     (X0, Y0, r_o, *_), = read(base=tree).section("guidance").obstacle_rows()
     a = math.radians(angle_deg)
     u = (math.cos(a), math.sin(a))

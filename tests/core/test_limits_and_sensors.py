@@ -88,7 +88,7 @@ def test_noise_off_is_exact_and_noise_is_reproducible(rig, quiet_rig):
 
 
 def test_quantization_only(rig):
-    s = dc.replace(rig.sensors, **{f.name: 0.0 for f in dc.fields(rig.sensors)})
+    s = rig.sensors.exact()
     s = dc.replace(s, quant_force=0.5)
     m = PlantModel.build(rig, ScenarioConfig())
     from hpa_core.sensors import Measurement

@@ -188,6 +188,11 @@ class SensorParams:
         "valve is proportional: the pressure rises above cracking with its flow)", 0, 1e8,
         default=3.0e6)
 
+    def exact(self) -> SensorParams:
+        """These sensors without noise and quantization (the input-range settings kept)."""
+        return dataclasses.replace(self, **{f.name: 0.0 for f in dataclasses.fields(self)
+                                   if f.name.startswith(("noise_", "quant_"))})
+
 
 @dataclass(frozen=True)
 class RigConfig:

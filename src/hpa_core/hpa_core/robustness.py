@@ -107,8 +107,7 @@ class Outcome:
 
 
 def _quiet(rig: RigConfig) -> RigConfig:
-    s = rig.sensors
-    return dc.replace(rig, sensors=dc.replace(s, **{f.name: 0.0 for f in dc.fields(s)}))
+    return dc.replace(rig, sensors=rig.sensors.exact())
 
 
 def run_condition(run: RunConfig, kind: str, condition: str, duration: float = 4.0) -> Outcome:
