@@ -140,8 +140,9 @@ def test_every_readme_command_runs_from_a_fresh_clone(tmp_path):
                 continue
         err = open(f"{log}.err").read()
         if p.returncode != 0 or "Traceback" in err:
+            out = open(f"{log}.out").read()
             failures.append(f"{c.text}: exit {p.returncode} after {time.monotonic() - t0:.0f} s\n"
-                            f"{err[-1500:]}")
+                            f"stderr: {err[-1500:]}\nstdout: {out[-800:]}")
     assert not failures, "\n\n".join(failures)
     missing = sorted(n for n in _named_paths(text) if not (clone / n).exists())
     assert not missing, f"the README names files that do not exist: {missing}"
