@@ -187,7 +187,15 @@ def assemble(inp: ReplayInputs, rc: ResolvedRun, mode: str) -> None:
                           max_age_ns=rc.guidance_loss_ns, limits=InputLimits.from_rig(rc.run.rig),
                           guidance=guided)
     inp.assembled.clear()
-    for r, msg in inp.log:
+    log = inp.log
+    if mode == "lockstep":
+        # The controller got every message of sample k before sample k+1 existed; a recorder
+        # that fell behind may log them interleaved (several samples taken topic by topic at
+        # one clock value), so feed them in stamp order (stable: log order within a stamp).
+        from hpa_ros.convert import time_to_ns
+
+        log = sorted(log, key=lambda item: time_to_ns(item[1].header.stamp))
+    for r, msg in log:
         got = asm.guidance(msg) if r == "guidance_force" else asm.state(r, msg)
         if isinstance(got, Sample):
             inp.assembled[got.ns] = got
