@@ -163,8 +163,11 @@ def test_sigkilled_recorder_bag_still_reports_and_replays(procs, tmp_path, ros_e
     ctrl = procs.start("controller", [exe("hpa-controller"), *ros_args(
         "hold", "timing.mode:=lockstep", "scenario.sim.duration:=1000.0")])
     ctrl.wait_line("hpa-controller: ready")
+    # sample 0 waits for the recorder too (controller + recorder): a bag that starts mid-run
+    # cannot replay bit-exact, the controller's state carries the run's history
     plant = procs.start("plant", [exe("hpa-plant"), *ros_args(
-        "hold", "timing.mode:=lockstep", "scenario.sim.duration:=1000.0")])
+        "hold", "timing.mode:=lockstep", "scenario.sim.duration:=1000.0",
+        "plant.wait_subscribers:=2")])
     plant.wait_line("hpa-plant: ready")
     end = time.monotonic() + 60
     while time.monotonic() < end and sum(ln.startswith("hpa-record: parameters of")
