@@ -93,3 +93,19 @@ def test_control_loop_runs_guidance_then_controller_and_hands_V_L_over():
     open_loop = ControlLoop(None, g)
     assert open_loop.step(m).Q == (0.0, 0.0)
     assert g.V_L[-1] == tuple(m.qd)  # no controller: always q̇
+
+
+def test_truth_row_names_are_fixed_and_match_values():
+    """The ground-truth row has the fixed labels of truth_names(), one value per label."""
+    from hpa_core.sim_rig import truth_names
+
+    _, rig = _rig()
+    rig.open()
+    rig.enable()
+    rig.write(1e-6, -2e-6)
+    rig.advance()
+    names, values = rig.truth_row()
+    assert names == truth_names()
+    assert len(values) == len(names)
+    assert values[:len(rig.state)] == tuple(rig.state)
+    assert values[-4:] == (1e-6, -2e-6, 1e-6, -2e-6)

@@ -26,10 +26,13 @@ from collections import deque
 from .arm import Vec2
 from .config import RigConfig, ScenarioConfig
 from .hardware import DeviceLimits
-from .plant import Plant, PlantModel
+from .plant import STATE_NAMES, Plant, PlantModel
 from .sensors import Measurement, Sensors
 
-__all__ = ["SimulatedRig"]
+__all__ = ["SimulatedRig", "APPLIED_NAMES", "truth_names"]
+
+#: ground-truth labels of the flow command written to the rig and applied by it [m^3/s]
+APPLIED_NAMES = ("Q_theta_written", "Q_x_written", "Q_theta_applied", "Q_x_applied")
 
 
 class SimulatedRig:
@@ -165,6 +168,16 @@ class SimulatedRig:
         """True forces at t_k no sensor sees (:meth:`PlantModel.ground_truth`)."""
         return self.model.ground_truth(self.k * self.dt, self.plant.y)
 
+    def truth_row(self) -> tuple[tuple[str, ...], tuple[float, ...]]:
+        """The ground-truth row at t_k: names and values (:func:`truth_names` order).
+
+        The true state (``hpa_core.plant.STATE_NAMES``), the true forces (:meth:`truth`) and
+        the flow command written and applied over the period that ended at t_k [m³/s].
+        """
+        truth = self.truth()
+        return ((*STATE_NAMES, *truth, *APPLIED_NAMES),
+                (*self.plant.y, *truth.values(), *self.written, *self.command))
+
     def actuator_force(self, m: Measurement) -> Vec2:
         """Actuator generalized force F_a [N·m, N] from the measured pressures of ``m``."""
         P = m.pressures
@@ -188,3 +201,9 @@ class SimulatedRig:
         self.plant.set_model(model)
         self.sensors.params = rig.sensors
         self._limits = DeviceLimits.from_rig(rig)
+
+
+def truth_names() -> tuple[str, ...]:
+    """Labels of :meth:`SimulatedRig.truth_row` (fixed: state, true forces, commands)."""
+    return (*STATE_NAMES, "F_handle_X", "F_handle_Y", "F_human_0", "F_human_1", "F_env_0",
+            "F_env_1", *APPLIED_NAMES)

@@ -101,9 +101,6 @@ from visualization_msgs.msg import MarkerArray
 
 from hpa_ros import sections
 
-#: ground-truth labels of the flow command written to the rig and applied by it [m^3/s]
-APPLIED_NAMES = ("Q_theta_written", "Q_x_written", "Q_theta_applied", "Q_x_applied")
-
 SECTIONS = [
     sections.rig(),
     # the physics of the operator and environment may change at runtime, not the run set-up
@@ -288,10 +285,7 @@ class PlantNode(HpaNode):
         rig = self.rig
         if self.pub_truth is not None and (self.lockstep
                                            or self.pub_truth.get_subscription_count()):
-            truth = rig.truth()
-            self.pub_truth.publish(labelled(stamp, (*STATE_NAMES, *truth, *APPLIED_NAMES),
-                                            (*rig.state, *truth.values(), *rig.written,
-                                             *rig.command)))
+            self.pub_truth.publish(labelled(stamp, *rig.truth_row()))
         if self.marker_every and k % self.marker_every == 0:
             self.pub_markers.publish(arm_markers(stamp, rig.tip(), rig.exact().F_handle))
 
