@@ -156,3 +156,16 @@ def test_throttled_log_counts_the_suppressed_lines():
     assert t.warning(("a", "x"), "one") and not t.warning(("a", "x"), "two")
     assert t.warning(("b", "x"), "other key")
     assert len(log.lines) == 2
+
+
+def test_safety_parameters_come_from_the_schema_flag_alone():
+    """One list: the guard's safety set is exactly the schema's ``safety`` flag."""
+    from hpa_core.loader import known_specs
+    from hpa_ros.param_guard import safety_names
+
+    flagged = {n for n, s in known_specs().items() if s.safety}
+    assert safety_names() == flagged
+    # whole sections (@safety_section) and single fields (safety=True) both count
+    assert {"controller.rho", "controller.model_error.inertia", "sensors.force_range",
+            "transformer.Q_max", "arm.theta_max", "plant.command_source"} <= flagged
+    assert not flagged & {"arm.I_0", "scenario.sim.duration", "plant.marker_rate"}

@@ -19,7 +19,7 @@ from typing import Any
 
 import yaml
 
-from .params import ConfigError, param
+from .params import ConfigError, param, safety_section
 
 INF = math.inf
 
@@ -43,14 +43,14 @@ class ArmParams:
     m_x: float = param("kg", "reach carriage mass", 0, 1e3, lo_open=True)
     J_m: float = param("kg*m^2", "reach motor and pulley inertia", 0, 10)
     g: float = param("m/s^2", "gravitational acceleration", 0, 20)
-    theta_min: float = param("rad", "lower pitch hard stop", -1.5, 1.5)
-    theta_max: float = param("rad", "upper pitch hard stop", -1.5, 1.5)
-    x_min: float = param("m", "shortest reach (hard stop)", 0, 5, lo_open=True)
-    x_max: float = param("m", "longest reach (hard stop)", 0, 5, lo_open=True)
+    theta_min: float = param("rad", "lower pitch hard stop", -1.5, 1.5, safety=True)
+    theta_max: float = param("rad", "upper pitch hard stop", -1.5, 1.5, safety=True)
+    x_min: float = param("m", "shortest reach (hard stop)", 0, 5, lo_open=True, safety=True)
+    x_max: float = param("m", "longest reach (hard stop)", 0, 5, lo_open=True, safety=True)
     rated_payload: float = param(
         "kg", "rated payload at the tip: the controller's F_E1_hat bound is derived from it, so "
         "any payload up to it is held with V_E -> 0 (a heavier one saturates the estimate)",
-        0, 1e3, default=15.0)
+        0, 1e3, default=15.0, safety=True)
 
     def validate(self, prefix: str) -> None:
         """Cross-field checks."""
@@ -102,6 +102,7 @@ class FluidParams:
                                hi_open=True)
 
 
+@safety_section
 @dataclass(frozen=True)
 class SupplyParams:
     """Supply and relief."""
@@ -113,6 +114,7 @@ class SupplyParams:
                                lo_open=True)
 
 
+@safety_section
 @dataclass(frozen=True)
 class TransformerParams:
     """Hydraulic transformer feeding the pitch cap side: a lagged, limited flow source."""
@@ -121,6 +123,7 @@ class TransformerParams:
     Q_max: float = param("m^3/s", "flow limit (symmetric)", 0, 1e-2, lo_open=True)
 
 
+@safety_section
 @dataclass(frozen=True)
 class ValveParams:
     """Four-way servo valve of the reach motor: orifice equation and 2nd-order spool."""
@@ -157,6 +160,7 @@ class StopParams:
     b_x: float = param("N*s/m", "reach stop damping", 0, 1e7)
 
 
+@safety_section
 @dataclass(frozen=True)
 class SensorParams:
     """Sensor noise (RMS, Gaussian, seeded) and quantization steps; 0 disables each."""
@@ -461,6 +465,7 @@ class ModelErrorParams:
         return all(getattr(self, f.name) == 1.0 for f in dataclasses.fields(self))
 
 
+@safety_section
 @dataclass(frozen=True)
 class ControllerParams:
     """Virtual-coordination passivity-based controller, equations.md §3 (and the baseline)."""

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .params import ConfigError, param
+from .params import ConfigError, param, safety_section
 
 FIELD_KINDS = ("circle", "ellipse", "polyline")
 FLYWHEEL_INIT = ("matched", "zero", "charged")
@@ -73,6 +73,7 @@ class PolylineFieldParams:
                 raise ConfigError(prefix + "vertices", f"vertex {i} repeats vertex {(i + 1) % n}")
 
 
+@safety_section
 @dataclass(frozen=True)
 class GuidanceParams:
     """Passive velocity field control and obstacle avoidance, equations.md §4-§5.

@@ -15,7 +15,9 @@ def _table(sec: Section, level: str) -> list[str]:
              "|---|---|---|---|---|"]
     for s in iter_specs(sec.cls, sec.prefix):
         default = "required" if s.required else f"`{s.default}`"
-        lines.append(f"| `{s.name}` | {s.units} | {s.range_text()} | {default} | {s.description} |")
+        flag = " (safety)" if s.safety else ""
+        lines.append(f"| `{s.name}`{flag} | {s.units} | {s.range_text()} | {default} "
+                     f"| {s.description} |")
     return [*lines, ""]
 
 

@@ -19,7 +19,8 @@ from collections.abc import Iterator, Mapping
 from dataclasses import MISSING, dataclass, field
 from typing import Any
 
-__all__ = ["ConfigError", "ParamSpec", "param", "build", "iter_specs", "flatten", "unflatten"]
+__all__ = ["ConfigError", "ParamSpec", "param", "safety_section", "build", "iter_specs",
+           "flatten", "unflatten"]
 
 
 class ConfigError(ValueError):
@@ -219,14 +220,29 @@ def _spec(cls: type, f: dataclasses.Field, prefix: str) -> ParamSpec:
     )
 
 
-def iter_specs(cls: type, prefix: str = "") -> Iterator[ParamSpec]:
-    """Yield the :class:`ParamSpec` of every leaf parameter of a schema class, depth first."""
+def safety_section(cls: type) -> type:
+    """Mark every parameter of a schema class (and of its nested sections) as safety.
+
+    As if each were declared ``safety=True`` (:attr:`ParamSpec.safety`).
+    """
+    cls.__hpa_safety__ = True
+    return cls
+
+
+def iter_specs(cls: type, prefix: str = "", safety: bool = False) -> Iterator[ParamSpec]:
+    """Yield the :class:`ParamSpec` of every leaf parameter of a schema class, depth first.
+
+    ``safety`` (or a class marked with :func:`safety_section`) marks every leaf below as a
+    safety parameter.
+    """
+    safety = safety or bool(cls.__dict__.get("__hpa_safety__", False))
     for f in dataclasses.fields(cls):
         tp = _field_type(cls, f)
         if dataclasses.is_dataclass(tp):
-            yield from iter_specs(tp, prefix + f.name + ".")
+            yield from iter_specs(tp, prefix + f.name + ".", safety)
         else:
-            yield _spec(cls, f, prefix)
+            spec = _spec(cls, f, prefix)
+            yield dataclasses.replace(spec, safety=True) if safety and not spec.safety else spec
 
 
 def build(cls: type, data: Mapping[str, Any] | None, prefix: str = "") -> Any:

@@ -16,37 +16,36 @@ rclpy calls it first: a refused change never reaches the core's validation or th
   post-set-parameters callback, i.e. after the core validated it) and every refusal (WARN,
   with the reason).
 
-The list of safety parameters is :data:`SAFETY_PARAMETERS` (dotted prefixes and names); a
-schema flag for safety relevance can replace it by passing ``safety=`` to :class:`ParamGuard`.
+Which parameters govern safety is declared once, in the schema: ``safety=True`` on a
+parameter or ``@safety_section`` on a whole section (:attr:`hpa_core.params.ParamSpec.safety`,
+marked "(safety)" in ``docs/parameters.md``); :func:`safety_names` reads that flag.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Iterable
 from typing import Any
 
+from hpa_core.loader import known_specs
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.parameter import Parameter
 
-__all__ = ["SAFETY_PARAMETERS", "ParamGuard", "is_safety", "change_problem"]
+__all__ = ["safety_names", "ParamGuard", "is_safety", "change_problem"]
 
-#: Dotted prefixes (ending in ``.``) and names of the parameters that govern safety.
-SAFETY_PARAMETERS: tuple[str, ...] = (
-    "controller.",            # ρ, λ, λ_p, σ, the anti-windup and lag compensation, watchdog
-    "plant.command_timeout",  # the plant's command watchdog
-    "plant.command_source",
-    "transformer.", "valve.", "supply.",  # device limits and relief (command clamp)
-    "sensors.",               # input range checks
-    "arm.theta_min", "arm.theta_max", "arm.x_min", "arm.x_max", "arm.rated_payload",
-    "guidance.",              # the guidance force's gains
-    "timing.", "safety.",
-)
+@functools.cache
+def safety_names() -> frozenset[str]:
+    """Dotted names of every known parameter flagged ``safety`` in the schema."""
+    return frozenset(name for name, spec in known_specs().items() if spec.safety)
 
 
-def is_safety(name: str, safety: Iterable[str] = SAFETY_PARAMETERS) -> bool:
-    """Whether the dotted parameter ``name`` is a safety parameter."""
-    return any(name.startswith(s) if s.endswith(".") else name == s for s in safety)
+def is_safety(name: str, safety: Iterable[str] | None = None) -> bool:
+    """Whether the dotted parameter ``name`` is a safety parameter.
+
+    Of ``safety`` when given, else of :func:`safety_names` (the schema flag).
+    """
+    return name in (safety_names() if safety is None else frozenset(safety))
 
 
 def _number(v: Any) -> bool:
@@ -105,17 +104,17 @@ class ParamGuard:
         ``is_active() -> bool``.
     envelope : float
         ``safety.change_envelope``.
-    safety : iterable of str
-        Safety parameter prefixes and names (default :data:`SAFETY_PARAMETERS`).
+    safety : iterable of str, optional
+        Dotted names of the safety parameters (default :func:`safety_names`, the schema flag).
 
     """
 
     def __init__(self, node: Any, is_active: Callable[[], bool], envelope: float = 0.0,
-                 safety: Iterable[str] = SAFETY_PARAMETERS):
+                 safety: Iterable[str] | None = None):
         self.node = node
         self.is_active = is_active
         self.envelope = float(envelope)
-        self.safety = tuple(safety)
+        self.safety = safety_names() if safety is None else frozenset(safety)
         self.reference: dict[str, Any] = {}
         self.accepted = 0
         self.refused = 0

@@ -23,7 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from hpa_core.loader import Section
-from hpa_core.params import param
+from hpa_core.params import param, safety_section
 
 __all__ = ["NodeBaseParams", "TimingParams", "PlantNodeParams", "ControllerNodeParams",
            "GuidanceNodeParams", "SafetyParams", "TIMING_MODES", "node_sections"]
@@ -43,6 +43,7 @@ class NodeBaseParams:
         "themselves)", default=False)
 
 
+@safety_section
 @dataclass(frozen=True)
 class TimingParams:
     """How the suite keeps time (``timing.*``, shared by every node)."""
@@ -104,11 +105,12 @@ class PlantNodeParams:
     command_source: str = param(
         "-", "fully qualified name of the only node whose flow_command is applied; another "
         "flow_command publisher in the graph puts the plant in the safe state (zero flow, "
-        "ERROR) while it exists (empty: any publisher, no check)", default="/hpa/controller")
+        "ERROR) while it exists (empty: any publisher, no check)", default="/hpa/controller",
+        safety=True)
     command_reject_factor: float = param(
         "-", "a flow command beyond this multiple of a device limit is rejected as out of "
         "range (a fault, not a saturation: the controller never sends more than the limits); "
-        "up to it, it is clamped to the limits", 1, 1e6, default=2.0)
+        "up to it, it is clamped to the limits", 1, 1e6, default=2.0, safety=True)
     source_check_period: float = param(
         "s", "how often the flow_command publishers are read from the graph (wall clock)",
         0.001, 10, default=0.02)
@@ -138,12 +140,13 @@ class GuidanceNodeParams:
         default=1.0)
 
 
+@safety_section
 @dataclass(frozen=True)
 class SafetyParams:
     """How safety parameters may change at runtime (``safety.*``, every node)."""
 
     change_envelope: float = param(
-        "-", "while the node is active a safety parameter (hpa_ros.param_guard.SAFETY_PARAMETERS:"
+        "-", "while the node is active a safety parameter (marked safety in docs/parameters.md:"
         " gains, rho, limits, timeouts) may change by at most this fraction of its value at "
         "activation (0: read-only while active); a timeout may always be shortened; every "
         "change and refusal is logged", 0, 1, default=0.0)
