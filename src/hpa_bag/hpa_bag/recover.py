@@ -267,6 +267,10 @@ def recover_file(
                 )
     finally:
         out.close(_file_metadata(topics, dst.name, out))
+    stopped = str(stats.get("stopped", ""))
+    if out.stats.message_count == 0:  # a valid file now, but it holds no message
+        stopped = f"no complete message before the damage ({stopped})" if stopped else \
+            "no complete message in the file"
     return FileRecovery(
         path=str(dst),
         custom_data=_custom_data_of(checkpoint),
@@ -275,7 +279,7 @@ def recover_file(
         chunks=int(stats.get("chunks", 0)),
         bytes_used=int(stats.get("bytes_used", 0)),
         bytes_total=int(stats.get("bytes_total", 0)),
-        stopped=str(stats.get("stopped", "")),
+        stopped=stopped,
     )
 
 

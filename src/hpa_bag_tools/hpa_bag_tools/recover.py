@@ -32,7 +32,8 @@ def main(argv: list[str] | None = None) -> int:
     Returns
     -------
     int
-        Exit status: 0 when every file is readable afterwards, 1 otherwise.
+        Exit status: 0 when every file is readable afterwards and the bag holds a message,
+        1 otherwise (a file that could not be rewritten, or nothing recovered at all).
 
     """
     parser = argparse.ArgumentParser(
@@ -74,8 +75,11 @@ def main(argv: list[str] | None = None) -> int:
             f"hpa-recover: done, {result.messages} messages in {len(result.files)} files, "
             f"{result.recovered_messages} recovered; metadata.yaml written to {result.bag}"
         )
+    if result.messages == 0 and not args.json:
+        print(f"hpa-recover: nothing recovered: no complete message in {result.bag}",
+              file=sys.stderr)
     sys.stdout.flush()
-    return 0 if all(f.status != "failed" for f in result.files) else 1
+    return 0 if result.messages and all(f.status != "failed" for f in result.files) else 1
 
 
 if __name__ == "__main__":
