@@ -26,6 +26,7 @@
   <test_depend>python3-yaml</test_depend>
   <test_depend>rcl_interfaces</test_depend>
   <test_depend>rclpy</test_depend>
+  <test_depend>rosgraph_msgs</test_depend>
   <test_depend>sensor_msgs</test_depend>
   <test_depend>visualization_msgs</test_depend>
   <!-- tests/nodes/test_colcon.py builds the workspace -->

@@ -227,6 +227,11 @@ def run_suite(repeat: int, duration: float, domain: int, log=print) -> dict:
             log(f"[hpa-bench]   {json.dumps(res[key][-1])}")
     log("[hpa-bench] recorder write path")
     res["recorder"] = recorder_throughput()
+    log("[hpa-bench] recorder end to end (publisher process -> DDS -> hpa-record)")
+    from .bench_recorder import ladder
+
+    res["recorder_e2e"] = ladder([10000, 20000, 30000, 40000, 60000], 3.0, domain,
+                                 serialize=True, log=log)
     res["loadavg_after"] = os.getloadavg()
     res["machine"] = {"python": platform.python_version(), "machine": platform.machine(),
                       "cpus": os.cpu_count(), "processor": _cpu_model()}
@@ -358,6 +363,26 @@ def markdown(res: dict) -> str:
         f"walk of `hpa_bag.cdr` {rec['exact_length_us']:.1f} µs.",
         "",
     ]
+    e2e = res.get("recorder_e2e")
+    if e2e:
+        L += [
+            "End to end (`python -m hpa_analysis.bench_recorder --serialize`): a publisher "
+            "process publishes the same five messages in turn (rclpy serializes each one) at "
+            f"a fixed total rate for {e2e['seconds']:g} s; `hpa-record` records them in its "
+            "own process. Zero loss: every message published is in the bag, and the "
+            "recorder counts no drop, no DDS loss and no sequence gap.",
+            "",
+            "| target [msg/s] | published at [msg/s] | missing | dropped / lost in DDS / "
+            "sequence gaps | zero loss |",
+            "|---|---|---|---|---|",
+        ]
+        for row in e2e["rows"]:
+            c = row["recorder_counters"]
+            L.append(f"| {row['target_rate']:.0f} | {row['publish_rate']:.0f} | "
+                     f"{row['missing']} | {c['dropped']} / {c['lost_dds']} / "
+                     f"{c['sequence_gaps']} | {'yes' if row['zero_loss'] else 'no'} |")
+        L += ["", f"Highest rate with zero loss: {e2e['zero_loss_max_msg_per_s']:.0f} msg/s "
+              "(target ≥ 20 000).", ""]
     return "\n".join(L)
 
 
