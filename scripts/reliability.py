@@ -148,20 +148,21 @@ def rejected_between(series: list[tuple[int, dict[str, str]]], t0: int, t1: int
 
 
 # ---------------------------------------------------------------------- part 1 -----------
-def run_faults(work: Path, env: dict[str, str], faults: list[str], mode: str = "realtime"
-               ) -> dict[str, Any]:
-    """One run (``mode``) with every fault in turn; returns the measured figures."""
+def run_faults(work: Path, env: dict[str, str], faults: list[str], mode: str = "realtime",
+               rate: float = 1000.0) -> dict[str, Any]:
+    """One run (``mode``, control ``rate`` [Hz]) with every fault in turn; the figures."""
     from hpa_core.hardware import DeviceLimits
     from hpa_core.setup_run import load_run
 
     run = load_run("amplify_sine")
     lim = DeviceLimits.from_rig(run.rig)
     active, clear, warmup = 0.5, 1.0, 1.0
-    bag = work / f"faults_{mode}_bag"
-    procs = Procs(env, work / f"logs_faults_{mode}")
+    bag = work / f"faults_{mode}_{rate:g}_bag"
+    procs = Procs(env, work / f"logs_faults_{mode}_{rate:g}")
     # the relay's schedule is on its wall clock; the run ends when the relay is done
     common = [*_params("amplify_sine"), "-p", f"timing.mode:={mode}",
-              "-p", "scenario.sim.duration:=1000.0", "-p", "timing.diagnostics_period:=0.1"]
+              "-p", "scenario.sim.duration:=1000.0", "-p", "timing.diagnostics_period:=0.1",
+              "-p", f"scenario.sim.control_rate:={rate:g}"]
     try:
         procs.start("record", [_exe("hpa-record"), "-o", str(bag), "--qos-depth", "2000"])
         procs.wait_line("record", "hpa-record: ready")
@@ -235,8 +236,8 @@ def run_faults(work: Path, env: dict[str, str], faults: list[str], mode: str = "
             "rejected_plant": rejected_between(pdiag, t0, t1 + int(clear * 1e9)),
             "recovery_periods": None if kc is None else max(0, kc - k1),
         })
-    passivity = _passivity(truth, idx, states, run)
-    return {"mode": mode, "rows": rows, "plant_exit": plant_rc, "state_finite": finite,
+    passivity = _passivity(truth, idx, states, run, rate)
+    return {"mode": mode, "rate": rate, "rows": rows, "plant_exit": plant_rc, "state_finite": finite,
             "samples": len(truth), "answered": answered, "passivity": passivity,
             "Q_theta_max": lim.Q_theta_max, "Q_x_max": lim.Q_x_max,
             "stops": {"theta": max(abs(m.position[idx["theta"]]) for m in truth),
@@ -245,7 +246,7 @@ def run_faults(work: Path, env: dict[str, str], faults: list[str], mode: str = "
 
 
 def _passivity(truth: list[Any], idx: dict[str, int], states: dict[int, dict[str, float]],
-               run: Any) -> dict[str, float]:
+               run: Any, rate: float = 1000.0) -> dict[str, float]:
     """(57) over the run from the ground truth and the controller's state (held over gaps)."""
     import numpy as np
     from hpa_core.analysis import storage_and_supply
@@ -270,10 +271,10 @@ def _passivity(truth: list[Any], idx: dict[str, int], states: dict[int, dict[str
         for n in ("theta", "x", "F_human_0", "F_human_1", "F_env_0", "F_env_1"):
             cols[n].append(m.position[idx[n]])
     d = {k: np.asarray(v) for k, v in cols.items()}
-    t = np.arange(len(d["theta"])) * 1e-3
+    t = np.arange(len(d["theta"])) / rate
     ps = storage_and_supply(t, d, run.controller, run.rig)
     k = int(np.argmin(ps["margin"]))
-    tail = max(1, len(t) - 1000)
+    tail = max(1, len(t) - int(rate))
     return {"margin_min_J": float(ps["margin"][k]), "margin_min_t_s": float(t[k]),
             "c2_J": float(ps["c2"][0]), "dissipation_final_J": float(ps["dissipation"][-1]),
             "samples_held": held,
@@ -525,13 +526,16 @@ def write_doc(path: Path, res: dict[str, Any]) -> None:
              "measured on one run of this machine (2 shared cores: timings are indicative). "
              "Reproduce with the same command; `tests/nodes/test_reliability.py` checks the "
              "properties on a shorter run.", ""]
-    for f in (res.get("faults_lockstep"), res.get("faults")):
+    fault_runs = [res.get("faults_lockstep"), res.get("faults"),
+                  *(res[k] for k in sorted(res) if k.startswith("faults_rt_"))]
+    for f in fault_runs:
         if not f:
             continue
         mode = f.get("mode", "realtime")
+        hz = f.get("rate", 1000.0)
         lines += [
-            f"## Faults between the nodes ({mode})", "",
-            f"`amplify_sine`, timing.mode {mode} (1 kHz). `scripts/fault_relay.py` sits between the "
+            f"## Faults between the nodes ({mode}, {hz:g} Hz)", "",
+            f"`amplify_sine`, timing.mode {mode} ({hz:g} Hz). `scripts/fault_relay.py` sits between the "
             "plant and the controller (sensors one way, flow commands the other) and injects one "
             "fault after the other (0.5 s each, 1 s clear between). The plant accepts commands "
             "only from the relay (`plant.command_source`). Flows are given as a fraction of the "
@@ -592,7 +596,22 @@ def write_doc(path: Path, res: dict[str, Any]) -> None:
             f"{pr['margin_min_J']:.3g} J). This is the overloaded real-time loop, present "
             "without faults; the faults add no flow beyond the limits and no NaN to it. A real "
             "rig needs the real-time host of `docs/security.md`.",
-            ""]
+            ]
+        for key in sorted(k for k in res if k.startswith("faults_rt_")):
+            f = res[key]
+            pf = f["passivity"]
+            ok = pf["margin_min_J"] >= 0
+            worst = max(max(r["applied_max_theta"], r["applied_max_x"]) for r in f["rows"])
+            lines.append(
+                f"- Real time at {f['rate']:g} Hz (the same run with a {1e3 / f['rate']:g} ms "
+                f"period, so that this machine keeps up with the relay in the loop): the "
+                f"controller answered {f['answered']} of {f['samples']} samples; (57) "
+                f"{'holds' if ok else 'does NOT hold'} over the run with every fault injected "
+                f"(min S + c² = {pf['margin_min_J']:.3g} J), V_E RMS over the last second "
+                f"{pf['V_E_rms_last_s'][0]:.2g} rad/s, {pf['V_E_rms_last_s'][1]:.2g} m/s; the "
+                f"largest applied flow in any window is {worst:.3f} of its device limit and "
+                f"no NaN reached a flow: {'yes' if not any(r['nan'] for r in f['rows']) else 'NO'}.")
+        lines.append("")
     k = res.get("kills")
     if k:
         lines += ["## Kill (SIGKILL) and restart", "",
@@ -666,6 +685,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--old-hpa-bag", help="a folder holding an older hpa_bag package: the split "
                    "stall is measured with it too ('before')")
     p.add_argument("--faults", default="")
+    p.add_argument("--realtime-rates", default="1000,500",
+                   help="control rates [Hz] of the real-time fault runs (1000: key 'faults')")
     p.add_argument("--merge", help="a JSON of earlier parts to keep (bag_tools, split_stall)")
     a = p.parse_args(argv)
     work = Path(a.work) if a.work else Path(tempfile.mkdtemp(prefix="hpa-reliability-"))
@@ -679,7 +700,9 @@ def main(argv: list[str] | None = None) -> int:
     parts = a.parts.split(",")
     faults = [f for f in (a.faults or ",".join(FAULTS)).split(",") if f]
     if "faults" in parts:
-        res["faults"] = run_faults(work, env, faults, "realtime")
+        for hz in (float(r) for r in a.realtime_rates.split(",") if r.strip()):
+            key = "faults" if hz == 1000.0 else f"faults_rt_{hz:g}"
+            res[key] = run_faults(work, env, faults, "realtime", hz)
     if "lockstep" in parts:
         res["faults_lockstep"] = run_faults(work, env, faults, "lockstep")
     if "kills" in parts:

@@ -76,3 +76,17 @@ def test_bench_json(capsys):
     assert bench_main(["--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["controller_step_us"] > 0 and out["simulator_real_time_factor"] > 0
+
+
+def test_sim_p_overrides_a_parameter_and_names_a_bad_one(capsys):
+    """``-p name:=value`` as ros2 run's: applied after the files; a bad one is one line."""
+    assert sim_main(["hold", "--json", "-p", "scenario.sim.duration:=0.1",
+                     "-p", "scenario.sim.control_rate:=500.0"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["samples"] == 50  # 0.1 s at 500 Hz
+    for bad, text in ((["-p", "controller.rho:=-3"], "controller.rho: -3"),
+                      (["-p", "nonsense"], "expected name:=value"),
+                      (["-p", "controler.rho:=3"], "did you mean controller.rho?")):
+        assert sim_main(["hold", *bad]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and text in err[0] and err[0].startswith("hpa-sim: "), err

@@ -10,7 +10,7 @@ import time
 import numpy as np
 
 from .analysis import json_safe
-from .loader import load
+from .loader import load, parse_override
 from .params import ConfigError
 from .progress import progress_bar
 from .run_summary import guidance_geometry, run_summary
@@ -27,6 +27,9 @@ def sim_main(argv: list[str] | None = None) -> int:
                     help="scenario name under config/scenarios or a YAML path")
     ap.add_argument("--params-file", action="append", default=[],
                     help="extra ROS parameter file(s) overriding the defaults")
+    ap.add_argument("-p", "--param", action="append", default=[], metavar="NAME:=VALUE",
+                    help="override one parameter, as ros2 run's -p (e.g. "
+                         "-p scenario.sim.control_rate:=500.0); after the files")
     ap.add_argument("--controller", choices=("passive", "baseline", "none"),
                     help="override scenario.sim.controller")
     ap.add_argument("--duration", type=float, help="override scenario.sim.duration [s]")
@@ -37,10 +40,12 @@ def sim_main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     a = ap.parse_args(argv)
     try:
-        # --controller is the override controller.kind:=KIND
-        run = load([*default_files(a.scenario), *a.params_file],
-                   {"controller.kind": a.controller} if a.controller else {},
-                   override_source="--controller")
+        overrides = dict(parse_override(text) for text in a.param)
+        # --controller is the override controller.kind:=KIND (it wins over -p)
+        if a.controller:
+            overrides["controller.kind"] = a.controller
+        run = load([*default_files(a.scenario), *a.params_file], overrides,
+                   override_source="--controller" if a.controller and not a.param else "-p")
         ctrl = make_controller(run)
         guide = make_guidance(run)
     except (ConfigError, FileNotFoundError) as exc:
