@@ -604,13 +604,21 @@ def write_doc(path: Path, res: dict[str, Any]) -> None:
             worst = max(max(r["applied_max_theta"], r["applied_max_x"]) for r in f["rows"])
             lines.append(
                 f"- Real time at {f['rate']:g} Hz (the same run with a {1e3 / f['rate']:g} ms "
-                f"period, so that this machine keeps up with the relay in the loop): the "
+                f"period: {f['rate'] / 1e3:g} × the messages per second): the "
                 f"controller answered {f['answered']} of {f['samples']} samples; (57) "
                 f"{'holds' if ok else 'does NOT hold'} over the run with every fault injected "
                 f"(min S + c² = {pf['margin_min_J']:.3g} J), V_E RMS over the last second "
                 f"{pf['V_E_rms_last_s'][0]:.2g} rad/s, {pf['V_E_rms_last_s'][1]:.2g} m/s; the "
                 f"largest applied flow in any window is {worst:.3f} of its device limit and "
-                f"no NaN reached a flow: {'yes' if not any(r['nan'] for r in f['rows']) else 'NO'}.")
+                f"no NaN reached a flow: {'yes' if not any(r['nan'] for r in f['rows']) else 'NO'}."
+                + (" The loop is still degraded without faults (the pitch flow at its limit in "
+                   "the `none` window, V_E not converging): the commands the plant applies are "
+                   "one or more periods old (real time through two message hops each way). "
+                   "Offline, two samples of delay give the same picture (`hpa-sim "
+                   "amplify_sine -p scenario.sim.sensor_delay:=2`: V_E RMS 0.36 rad/s, "
+                   "0.22 m/s, passive; one sample: 0.0063 rad/s, 0.0021 m/s); the in-process "
+                   "loop (`plant.in_process`) has no such delay."
+                   if pf["V_E_rms_last_s"][0] > 0.1 else ""))
         lines.append("")
     k = res.get("kills")
     if k:
