@@ -370,6 +370,15 @@ def _kill_metrics(msgs: dict[str, list[Any]], victim: str, t_kill: int, t_restar
         k_zero = next((k for k in range(k_kill, len(applied)) if applied[k] == (0.0, 0.0)), None)
         out["zero_flow_after_kill_periods"] = None if k_zero is None else k_zero - k_kill
         k_r = next((k for k, s in enumerate(stamps) if s >= t_restart), len(stamps) - 1)
+        # where the gap goes: the first flow the plant applies after the restart (the new
+        # controller answered a sample: its subscriptions matched the plant's publishers, i.e.
+        # DDS discovery), and the first command the recorder logged (its own match, later)
+        k_nz = next((k for k in range(k_r, len(applied)) if applied[k] != (0.0, 0.0)), None)
+        out["first_flow_applied_after_restart_s"] = (
+            None if k_nz is None else round((stamps[k_nz] - t_restart) / 1e9, 3))
+        rec = [t for t, _ in msgs.get("/hpa/flow_command", []) if t >= t_restart]
+        out["first_command_recorded_after_restart_s"] = (
+            round((rec[0] - t_restart) / 1e9, 3) if rec else None)
         run = 0
         for k in range(k_r, len(applied)):
             run = run + 1 if applied[k] in ctrl and applied[k] != (0.0, 0.0) else 0
@@ -633,6 +642,17 @@ def write_doc(path: Path, res: dict[str, Any]) -> None:
                              for kk, vv in keys.items())
             lines.append(f"| {r['victim']} | {r['scenario']} | {text} |")
         lines.append("")
+        c = next((r for r in k if r["victim"] == "controller"), None)
+        if c and c.get("first_flow_applied_after_restart_s") is not None:
+            lines += [
+                f"Where the controller's gap goes: its process is ready "
+                f"{c['restart_to_ready_s']:.2f} s after the restart, but the plant applies its "
+                f"first flow only {c['first_flow_applied_after_restart_s']:.2f} s after it: the "
+                "new controller answers nothing until its subscriptions have matched the "
+                "plant's three sensor publishers (DDS discovery of a new participant, seconds "
+                "on this loaded VM). The recorder logs its first command at "
+                f"{c['first_command_recorded_after_restart_s']:.2f} s (its own match comes "
+                "later still). The plant holds zero flow (watchdog) the whole time.", ""]
     b = res.get("bag_tools")
     if b:
         lines += ["## Bag tools on bad inputs", "",
