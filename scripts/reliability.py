@@ -652,7 +652,10 @@ def write_doc(path: Path, res: dict[str, Any]) -> None:
                 "plant's three sensor publishers (DDS discovery of a new participant, seconds "
                 "on this loaded VM). The recorder logs its first command at "
                 f"{c['first_command_recorded_after_restart_s']:.2f} s (its own match comes "
-                "later still). The plant holds zero flow (watchdog) the whole time.", ""]
+                "later still), and `closed_after_restart_periods` matches the applied flows "
+                "against the recorded commands, so it includes the recorder's delay: the loop "
+                "is closed from the first applied flow on. The plant holds zero flow "
+                "(watchdog) the whole gap.", ""]
     b = res.get("bag_tools")
     if b:
         lines += ["## Bag tools on bad inputs", "",
