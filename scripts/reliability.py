@@ -149,16 +149,20 @@ def rejected_between(series: list[tuple[int, dict[str, str]]], t0: int, t1: int
 
 # ---------------------------------------------------------------------- part 1 -----------
 def run_faults(work: Path, env: dict[str, str], faults: list[str], mode: str = "realtime",
-               rate: float = 1000.0) -> dict[str, Any]:
-    """One run (``mode``, control ``rate`` [Hz]) with every fault in turn; the figures."""
+               rate: float = 1000.0, slow_clock: bool = False) -> dict[str, Any]:
+    """One run with every fault in turn; the figures.
+
+    ``mode``, the control ``rate`` [Hz] and ``plant.slow_clock`` as given.
+    """
     from hpa_core.hardware import DeviceLimits
     from hpa_core.setup_run import load_run
 
     run = load_run("amplify_sine")
     lim = DeviceLimits.from_rig(run.rig)
     active, clear, warmup = 0.5, 1.0, 1.0
-    bag = work / f"faults_{mode}_{rate:g}_bag"
-    procs = Procs(env, work / f"logs_faults_{mode}_{rate:g}")
+    tag = f"{mode}_{rate:g}{'_slow' if slow_clock else ''}"
+    bag = work / f"faults_{tag}_bag"
+    procs = Procs(env, work / f"logs_faults_{tag}")
     # the relay's schedule is on its wall clock; the run ends when the relay is done
     common = [*_params("amplify_sine"), "-p", f"timing.mode:={mode}",
               "-p", "scenario.sim.duration:=1000.0", "-p", "timing.diagnostics_period:=0.1",
@@ -179,6 +183,7 @@ def run_faults(work: Path, env: dict[str, str], faults: list[str], mode: str = "
                               "-p", "plant.resend_timeout:=0.05",
                               "-p", "plant.wait_subscribers:=1",
                               "-p", "plant.wait_truth_subscribers:=1",
+                              "-p", f"plant.slow_clock:={str(slow_clock).lower()}",
                               *[x for t in ("joint_states", "pressures", "handle_wrench")
                                 for x in ("-r", f"{t}:=raw/{t}")]])
         procs.p["relay"].wait(timeout=300)
@@ -237,7 +242,8 @@ def run_faults(work: Path, env: dict[str, str], faults: list[str], mode: str = "
             "recovery_periods": None if kc is None else max(0, kc - k1),
         })
     passivity = _passivity(truth, idx, states, run, rate)
-    return {"mode": mode, "rate": rate, "rows": rows, "plant_exit": plant_rc, "state_finite": finite,
+    return {"mode": mode, "rate": rate, "slow_clock": slow_clock, "rows": rows,
+            "plant_exit": plant_rc, "state_finite": finite,
             "samples": len(truth), "answered": answered, "passivity": passivity,
             "Q_theta_max": lim.Q_theta_max, "Q_x_max": lim.Q_x_max,
             "stops": {"theta": max(abs(m.position[idx["theta"]]) for m in truth),
@@ -542,12 +548,14 @@ def write_doc(path: Path, res: dict[str, Any]) -> None:
             continue
         mode = f.get("mode", "realtime")
         hz = f.get("rate", 1000.0)
+        slow = ", plant.slow_clock" if f.get("slow_clock") else ""
         lines += [
-            f"## Faults between the nodes ({mode}, {hz:g} Hz)", "",
-            f"`amplify_sine`, timing.mode {mode} ({hz:g} Hz). `scripts/fault_relay.py` sits between the "
-            "plant and the controller (sensors one way, flow commands the other) and injects one "
-            "fault after the other (0.5 s each, 1 s clear between). The plant accepts commands "
-            "only from the relay (`plant.command_source`). Flows are given as a fraction of the "
+            f"## Faults between the nodes ({mode}, {hz:g} Hz{slow})", "",
+            f"`amplify_sine`, timing.mode {mode} ({hz:g} Hz{slow}). `scripts/fault_relay.py` "
+            "sits between the plant and the controller (sensors one way, flow commands the "
+            "other) and injects one fault after the other (0.5 s each, 1 s clear between). "
+            "The plant accepts commands only from the relay (`plant.command_source`). Flows "
+            "are given as a fraction of the "
             f"device limits (Q_θ,max = {f['Q_theta_max']:.4g} m³/s, Q_x,max = {f['Q_x_max']:.4g}"
             " m³/s): *published* = what the controller sent, *applied* = what the plant applied "
             "(`Q_*_applied` of `/hpa/sim/ground_truth`). Rejections are the increase of the "
@@ -611,9 +619,13 @@ def write_doc(path: Path, res: dict[str, Any]) -> None:
             pf = f["passivity"]
             ok = pf["margin_min_J"] >= 0
             worst = max(max(r["applied_max_theta"], r["applied_max_x"]) for r in f["rows"])
+            how = ("with `plant.slow_clock` (the plant holds each tick until the answer to "
+                   "its sample has come, up to `plant.command_timeout`: simulated time slows "
+                   "instead of old commands being integrated)" if f.get("slow_clock") else
+                   f"(the same run with a {1e3 / f['rate']:g} ms period: "
+                   f"{f['rate'] / 1e3:g} × the messages per second)")
             lines.append(
-                f"- Real time at {f['rate']:g} Hz (the same run with a {1e3 / f['rate']:g} ms "
-                f"period: {f['rate'] / 1e3:g} × the messages per second): the "
+                f"- Real time at {f['rate']:g} Hz {how}: the "
                 f"controller answered {f['answered']} of {f['samples']} samples; (57) "
                 f"{'holds' if ok else 'does NOT hold'} over the run with every fault injected "
                 f"(min S + c² = {pf['margin_min_J']:.3g} J), V_E RMS over the last second "
@@ -716,8 +728,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--old-hpa-bag", help="a folder holding an older hpa_bag package: the split "
                    "stall is measured with it too ('before')")
     p.add_argument("--faults", default="")
-    p.add_argument("--realtime-rates", default="1000,500",
-                   help="control rates [Hz] of the real-time fault runs (1000: key 'faults')")
+    p.add_argument("--realtime-rates", default="1000,500,1000s",
+                   help="control rates [Hz] of the real-time fault runs (1000: key 'faults'; "
+                   "a trailing s: with plant.slow_clock)")
     p.add_argument("--merge", help="a JSON of earlier parts to keep (bag_tools, split_stall)")
     a = p.parse_args(argv)
     work = Path(a.work) if a.work else Path(tempfile.mkdtemp(prefix="hpa-reliability-"))
@@ -731,9 +744,12 @@ def main(argv: list[str] | None = None) -> int:
     parts = a.parts.split(",")
     faults = [f for f in (a.faults or ",".join(FAULTS)).split(",") if f]
     if "faults" in parts:
-        for hz in (float(r) for r in a.realtime_rates.split(",") if r.strip()):
-            key = "faults" if hz == 1000.0 else f"faults_rt_{hz:g}"
-            res[key] = run_faults(work, env, faults, "realtime", hz)
+        for r in (r.strip() for r in a.realtime_rates.split(",") if r.strip()):
+            slow = r.endswith("s")
+            hz = float(r.rstrip("s"))
+            key = "faults" if hz == 1000.0 and not slow else (
+                f"faults_rt_{hz:g}{'_slow' if slow else ''}")
+            res[key] = run_faults(work, env, faults, "realtime", hz, slow)
     if "lockstep" in parts:
         res["faults_lockstep"] = run_faults(work, env, faults, "lockstep")
     if "kills" in parts:
