@@ -174,7 +174,7 @@ class RigServer:
                 select.select([self.sock], [], [], deadline - now)
             except InterruptedError:  # pragma: no cover - PEP 475 retries
                 pass
-        self._drain()
+        self.drain()
         self._timers()
 
     def close(self) -> None:
@@ -244,7 +244,8 @@ class RigServer:
                                     done=rig.done, resent=resent, truth=truth,
                                     rig_counters=counters)))
 
-    def _drain(self) -> None:
+    def drain(self) -> None:
+        """Handle every datagram already received (no waiting, no timers)."""
         while True:
             try:
                 data, addr = self.sock.recvfrom(_MAX_DATAGRAM)
