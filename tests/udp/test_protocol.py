@@ -6,12 +6,11 @@ import random
 import struct
 import zlib
 
+import hpa_udp.protocol as proto
 import pytest
 from hpa_core.sim_rig import truth_names
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from hpa_udp import protocol as proto
 
 F64 = st.floats(allow_nan=True, allow_infinity=True, width=64)
 SEQ = st.integers(0, 2**64 - 1)

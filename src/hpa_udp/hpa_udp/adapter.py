@@ -241,6 +241,11 @@ class UdpAdapter:
         return self._read
 
     @property
+    def latest(self) -> Sample | None:
+        """The newest sample received (read or not)."""
+        return self._newest
+
+    @property
     def counters(self) -> dict[str, int]:
         """Transport counters (module docstring); ``rig_*``: the rig's, from its newest sample."""
         t = self._tracker
