@@ -5,7 +5,8 @@ bag storage (hpa_bag)  <-  bag tools (hpa_bag_tools)  <-  bag analysis (hpa_anal
 
 - the core imports no ROS (rclpy, rcl_interfaces, rosidl_*, launch*, any *_msgs/*_srvs/
   *_interfaces) and no other package of the workspace; ament_index_python (a file lookup in
-  share/, no middleware) is allowed, for config_dir();
+  share/, no middleware) is allowed, for config_dir(); the UDP test rig (hpa_udp) is
+  ROS-free in the same way and imports only the core (ROS_FREE);
 - the storage imports no package of the workspace and names nothing of the HPA (no /hpa
   topics, no hpa.* keys, no hpa_core/hpa_ros) in its code;
 - the tools import only the storage from the workspace; the analysis no node package;
@@ -43,6 +44,7 @@ ALLOWED_WORKSPACE = {
     "hpa_description": {"hpa_core"},
     "hpa_bringup": {"hpa_core"},
     "hpa_sweep": {"hpa_core"},
+    "hpa_udp": {"hpa_core"},  # the UDP test rig: ROS-free like the core
     **{n: {"hpa_core", "hpa_ros"} for n in NODES},
 }
 #: the core's public API for nodes: factories, records, names; None = every name
@@ -87,9 +89,15 @@ def core_violations(imports: list[Import]) -> list[str]:
     return [str(i) for i in imports if is_ros(i.top)]
 
 
-def test_core_imports_no_ros():
-    imports = imports_of_package(PACKAGES["hpa_core"])
-    assert len(imports) > 50  # the scan sees the core
+#: packages that must run without ROS (no rclpy, no message packages), with the least
+#: number of imports the scan must see in each (guards against a vacuous pass)
+ROS_FREE = {"hpa_core": 50, "hpa_udp": 20}
+
+
+@pytest.mark.parametrize("package", sorted(ROS_FREE))
+def test_ros_free_packages_import_no_ros(package):
+    imports = imports_of_package(PACKAGES[package])
+    assert len(imports) > ROS_FREE[package]  # the scan sees the package
     assert core_violations(imports) == []
 
 

@@ -48,6 +48,7 @@ TEST_OWNERS = {
     "tests/core/test_urdf.py": "hpa_description",
     "tests/processes.py": "hpa_ros",  # the supervisor's processes, for the integration tests
     "tests/sweep": "hpa_sweep",
+    "tests/udp": "hpa_udp",
     "tests/bag": "hpa_bag",  # the shared fixtures and helper processes
     "tests/bag/storage": "hpa_bag",
     "tests/bag/tools": "hpa_bag_tools",

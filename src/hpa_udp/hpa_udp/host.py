@@ -63,6 +63,8 @@ class HostRun:
         Ground truth of the done sample (the state after the last period).
     counters : dict of str to int
         The adapter's transport counters at the end.
+    watchdog : int
+        Samples read that carried the rig's watchdog flag (real time: zero flow applied).
 
     """
 
@@ -70,6 +72,7 @@ class HostRun:
     data: dict[str, list[float]] = field(default_factory=dict)
     final_truth: tuple[float, ...] | None = None
     counters: dict[str, int] = field(default_factory=dict)
+    watchdog: int = 0
 
 
 def run_host(adapter: UdpAdapter, loop: ControlLoop, dt: float, *, sample_timeout: float = 5.0,
@@ -112,6 +115,7 @@ def run_host(adapter: UdpAdapter, loop: ControlLoop, dt: float, *, sample_timeou
         step = port_loop.tick()
         m = port_loop.last[0]
         out.k.append(adapter.sample.seq)
+        out.watchdog += adapter.sample.watchdog
         tr = adapter.truth_row()
         truth = dict(zip(*tr, strict=True)) if tr is not None else {}
         vals: list[tuple[str, float]] = [(n, truth[n]) for n in (*STATE_NAMES, *TRUTH_KEYS)
@@ -248,8 +252,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     c = rec.counters
     out: dict[str, Any] = {"scenario": run.scenario.name, "rig": f"{a.host}:{port}",
                            "samples": len(rec.k), "wall_time_s": round(wall, 3),
+                           "watchdog_samples": rec.watchdog,
                            **{k: c[k] for k in ("lost", "late", "duplicate", "resent",
-                                                "corrupt", "command_resends", "rig_resent")
+                                                "corrupt", "overwritten", "command_resends",
+                                                "rig_resent")
                               if k in c}}
     code = 0
     if a.compare:
