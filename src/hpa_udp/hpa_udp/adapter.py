@@ -26,6 +26,7 @@ Measurement stamps are the rig's time (``Measurement.t`` = t_k of the rig).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import select
 import socket
@@ -53,6 +54,7 @@ from .protocol import (
 __all__ = ["UdpAdapter", "RigUnavailable"]
 
 _MAX_DATAGRAM = 2048
+_RCVBUF = 1 << 20  # bytes requested (the kernel may cap it: net.core.rmem_max)
 
 
 class UdpAdapter:
@@ -157,6 +159,8 @@ class UdpAdapter:
             sock.close()
             raise RigUnavailable(f"cannot bind local UDP port {self.local_port} to reach the "
                                  f"rig at {where}: {exc.strerror or exc}") from None
+        with contextlib.suppress(OSError):  # room for more samples while the host stalls
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, _RCVBUF)
         sock.setblocking(False)
         self._sock = self._wrap(sock) if self._wrap is not None else sock
         self._addr = addr
