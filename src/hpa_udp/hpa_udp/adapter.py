@@ -165,7 +165,9 @@ class UdpAdapter:
         self._sock = self._wrap(sock) if self._wrap is not None else sock
         self._addr = addr
         self._session = int.from_bytes(os.urandom(4), "little")
-        self._tracker.reset()
+        self._tracker.reset()  # counters count from this open()
+        self._c = dict.fromkeys(self._c, 0)
+        self._reasons = {}
         self._newest = self._read = None
         self._last_cmd = None
         self._enabled = False
@@ -193,6 +195,7 @@ class UdpAdapter:
 
     def enable(self) -> None:
         """Apply the commands written from now on (the rig is told at once)."""
+        self._require_open()
         self._enabled = True
         self._Q = (0.0, 0.0)
         self._send_state()
@@ -251,7 +254,10 @@ class UdpAdapter:
 
     @property
     def counters(self) -> dict[str, int]:
-        """Transport counters (module docstring); ``rig_*``: the rig's, from its newest sample."""
+        """Transport counters since :meth:`open` (module docstring).
+
+        ``rig_*``: the rig's own counters (since it started), from its newest sample.
+        """
         t = self._tracker
         out = {**self._c, "lost": t.lost, "late": t.late, "duplicate": t.duplicate,
                "resent": t.resent}
