@@ -518,7 +518,10 @@ def ros_replay(reader: BagReader, inp: ReplayInputs, rc: ResolvedRun, mode: str,
     play_cmd = [*_exe("hpa-play", "hpa_bag_tools", "hpa_bag_tools.player"), str(reader.path),
                 "--rate", f"{rate:g}",
                 "--topics", *play_topics, "--wait-for-subscribers", "1", "--delay", "0.5",
-                "--wait-timeout", "30"]
+                "--wait-timeout", "30",
+                # a publisher history as deep as the bag: a node that falls behind on a loaded
+                # machine gets every sample late, none lost (its lock-step inputs keep all)
+                "--qos-depth", str(min(max(100, len(seq) + 10), 1_000_000))]
     for t in play_topics:
         play_cmd += ["--remap", f"{t}:={private}/{t.rsplit('/', 1)[-1]}"]
     ctx = rclpy.Context()

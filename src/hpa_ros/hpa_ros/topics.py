@@ -14,7 +14,7 @@ __all__ = [
     "NAMESPACE", "FRAME", "JOINT_STATES", "PRESSURES", "HANDLE_WRENCH", "FLOW_COMMAND",
     "GUIDANCE_FORCE", "CONTROLLER_STATE", "GUIDANCE_STATE", "GROUND_TRUTH", "MARKERS", "DIAGNOSTICS", "CLOCK",
     "JOINT_NAMES", "FLOW_NAMES", "PRESSURE_NAMES", "DATA_QOS", "LATCHED_QOS", "CLOCK_QOS",
-    "REALTIME_INPUT_QOS", "input_qos",
+    "REALTIME_INPUT_QOS", "LOCKSTEP_INPUT_QOS", "input_qos",
 ]
 
 NAMESPACE = "hpa"
@@ -47,9 +47,17 @@ REALTIME_INPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
                                 durability=DurabilityPolicy.VOLATILE)
 
 
+#: Inputs of a lock-step node: reliable and keep-all, so that no sample is ever overwritten
+#: in the reader's history, however far behind the node falls (the lock-step suite has one
+#: sample in flight; a bag replayed to a node at a fixed rate can have thousands).
+LOCKSTEP_INPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                                reliability=ReliabilityPolicy.RELIABLE,
+                                durability=DurabilityPolicy.VOLATILE)
+
+
 def input_qos(lockstep: bool) -> QoSProfile:
     """QoS of a node's data subscriptions: every sample in lock-step, the newest in real time."""
-    return DATA_QOS if lockstep else REALTIME_INPUT_QOS
+    return LOCKSTEP_INPUT_QOS if lockstep else REALTIME_INPUT_QOS
 
 
 #: Markers: the last array is what matters; transient-local so a late RViz gets it.

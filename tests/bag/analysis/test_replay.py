@@ -181,3 +181,18 @@ def test_ros_replay_of_golden_bag_within_tolerance(ros_env, tmp_path):
     # the node ran in its own namespace, not in /hpa
     assert "hpa_replay_" in (tmp_path / "logs" / "controller.err").read_text()
     print(f"ros replay: max deviation {res['max_rel_diff']} of scale", file=sys.stderr)
+
+
+@pytest.mark.integration
+def test_ros_replay_faster_than_the_node_loses_nothing(ros_env, tmp_path):
+    """Played at 20x, the node falls hundreds of samples behind: every one still arrives.
+
+    The lock-step inputs keep all (``hpa_ros.topics.LOCKSTEP_INPUT_QOS``) and the player's
+    history is as deep as the bag; with depth-100 histories this run lost samples and
+    differed from sample 6 on (measured before the change).
+    """
+    p = subprocess.run([*HPA_REPLAY, str(AMPLIFY), "--mode", "ros", "--json", "--rate", "20"],
+                       env=ros_env, capture_output=True, text=True, timeout=150)
+    assert p.returncode == 0, p.stdout + p.stderr
+    res = json.loads(p.stdout.strip().splitlines()[-1])
+    assert res["passed"] and res["replay_missing"] == 0 and res["compared_states"] == 1000
