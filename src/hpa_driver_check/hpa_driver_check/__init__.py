@@ -1,0 +1,1 @@
+"""hpa-driver-check: the conformance checker of a driver against the suite's contract."""
