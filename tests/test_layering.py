@@ -43,6 +43,9 @@ ALLOWED_WORKSPACE = {
     "hpa_description": {"hpa_core"},
     "hpa_bringup": {"hpa_core"},
     "hpa_sweep": {"hpa_core"},
+    # a tool like the analysis (it may compute with the core's models); it drives a node
+    # through ROS only, so it imports no node package
+    "hpa_driver_check": {"hpa_core", "hpa_ros"},
     **{n: {"hpa_core", "hpa_ros"} for n in NODES},
 }
 #: the core's public API for nodes: factories, records, names; None = every name

@@ -30,7 +30,7 @@ from .stats import (
     moving_median,
     non_increasing,
     percentile,
-    settle_time,
+    stop_time,
     window_median,
 )
 from .tolerances import Tolerances
@@ -47,6 +47,8 @@ COMMAND_TYPE = JOINT_STATE
 SPEED_WINDOW = 10
 #: the window [s] a position is taken as the median of (start and end of a window)
 EDGE_WINDOW = 0.1
+#: a joint's mean speed over this window [s] tells whether it moves (averages the ringing)
+STOP_WINDOW = 0.1
 JOINTS = ("pitch", "reach")
 UNITS = ("rad", "m")
 
@@ -100,11 +102,6 @@ def _speeds(js: Sequence[JointRec], joint: int) -> tuple[list[float], list[float
 
 def _position(js: Sequence[JointRec], joint: int, t0: float, t1: float) -> float:
     return window_median([r.recv for r in js], [r.q[joint] for r in js], t0, t1)
-
-
-def _bands(tol: Tolerances) -> tuple[float, float]:
-    """A joint has stopped once it stays this close to its rest position [rad, m]."""
-    return tol.stop_band_theta, tol.stop_band_x
 
 
 def _thresholds(tol: Tolerances) -> tuple[float, float]:
@@ -399,19 +396,18 @@ def check_direction(g: Gathered, exp: Expectation, tol: Tolerances) -> Result:
                           ratios=figures)
 
 
-def _stop_delay(js: Sequence[JointRec], joint: int, t_from: float, band: float
+def _stop_delay(js: Sequence[JointRec], joint: int, t_from: float, threshold: float
                 ) -> tuple[float | None, float]:
-    """(seconds from ``t_from`` until the joint rests, its speed just before ``t_from``).
+    """(seconds from ``t_from`` until the joint stopped, its speed just before ``t_from``).
 
-    At rest = inside ``band`` of the median position of the last 0.2 s of ``js`` for good
-    (:func:`hpa_driver_check.stats.settle_time`); None when no sample came after ``t_from``.
+    Stopped: its mean speed over :data:`STOP_WINDOW` fell below ``threshold`` for good
+    (:func:`hpa_driver_check.stats.stop_time`); None when no sample came after ``t_from``.
     """
     times = [r.recv for r in js]
     q = [r.q[joint] for r in js]
     before = window_median(times, [r.qd[joint] for r in js], t_from - EDGE_WINDOW, t_from)
-    final = window_median(times, q, times[-1] - 2 * EDGE_WINDOW, times[-1])
-    settled = settle_time(times, q, band, t_from, final)
-    return (None if settled is None else settled - t_from), before
+    stopped = stop_time(times, q, threshold, STOP_WINDOW, t_from, before)
+    return (None if stopped is None else stopped - t_from), before
 
 
 def check_watchdog(g: Gathered, exp: Expectation, tol: Tolerances) -> Result:
@@ -426,10 +422,10 @@ def check_watchdog(g: Gathered, exp: Expectation, tol: Tolerances) -> Result:
     if t_last is None or len(js) < 2 * SPEED_WINDOW:
         return _no_samples("watchdog")
     moves = [m for m in g.moves if m.phase == "watchdog" and not m.skipped]
-    band = _bands(tol)
+    thr = _thresholds(tol)
     delays, bad, notes = {}, [], []
     for m in moves:
-        delay, before = _stop_delay(js, m.joint, t_last, band[m.joint])
+        delay, before = _stop_delay(js, m.joint, t_last, thr[m.joint])
         name = JOINTS[m.joint]
         if not abs(before) >= 0.5 * abs(m.expected):  # NaN: no sample, not moving
             notes.append(f"{name} was not moving when the commands stopped ({before:.3g} "
@@ -443,7 +439,7 @@ def check_watchdog(g: Gathered, exp: Expectation, tol: Tolerances) -> Result:
             bad.append(f"{name} still moving {delay:.3g} s after the last command")
     if not delays and not bad:
         return Result.skip("watchdog", "; ".join(notes) or "no motion was commanded", limit)
-    measured = ", ".join(f"{k} at rest {v:.3f} s" for k, v in delays.items()) or "-"
+    measured = ", ".join(f"{k} stopped after {v:.3f} s" for k, v in delays.items()) or "-"
     return Result.verdict("watchdog", not bad, measured, limit, "; ".join([*bad, *notes]),
                           stop_delay_s=delays, command_timeout_s=g.command_timeout)
 
@@ -465,7 +461,7 @@ def check_single_source(g: Gathered, exp: Expectation, tol: Tolerances) -> Resul
     if not moves:
         return Result.skip("single_source", "no motion was commanded", limit)
     m = moves[0]
-    delay, before = _stop_delay(js, m.joint, t_i, _bands(tol)[m.joint])
+    delay, before = _stop_delay(js, m.joint, t_i, _thresholds(tol)[m.joint])
     if not abs(before) >= 0.5 * abs(m.expected):
         return Result.skip("single_source", f"{JOINTS[m.joint]} was not moving before the "
                            f"second publisher appeared ({before:.3g} {UNITS[m.joint]}/s; see "
@@ -485,7 +481,7 @@ def check_single_source(g: Gathered, exp: Expectation, tol: Tolerances) -> Resul
                         + (f" from {g.diag_prefix}*" if g.diag_prefix else ""))
     elif err_delay > tol.source_error_limit:
         problems.append(f"ERROR only after {err_delay:.3g} s")
-    measured = (f"at rest {delay:.3f} s" if delay is not None else "no samples") + ", " + (
+    measured = (f"stopped after {delay:.3f} s" if delay is not None else "no samples") + ", " + (
         f"ERROR {err_delay:.3f} s" if err_delay is not None else "no ERROR")
     detail = "; ".join(problems)
     if errors:

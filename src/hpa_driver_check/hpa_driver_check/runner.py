@@ -252,17 +252,21 @@ class Runner:
         g.phases["watchdog"] = (t0, time.monotonic())
 
     def _stopped_since(self, t: float, joint: int) -> bool:
-        """Whether the joint stayed within its stop band over the last 0.15 s (after t)."""
-        band = (self.tol.stop_band_theta, self.tol.stop_band_x)[joint]
+        """Whether the joint's mean speed over the last 0.15 s (after t) is below threshold.
+
+        The single-source phase ends early on it.
+        """
+        thr = self.tol.stop_fraction * (self.tol.test_speed_theta, self.tol.test_speed_x)[joint]
         now = time.monotonic()
         if now - t < 0.15:
             return False
-        recent = [r.q[joint] for r in self.g.joints[-400:]
+        recent = [(r.recv, r.q[joint]) for r in self.g.joints[-400:]
                   if r.problem is None and r.q is not None and r.recv >= now - 0.15]
         if len(recent) < 2 * SPEED_WINDOW:
             return False
-        mid = median(recent)
-        return all(abs(v - mid) <= band for v in recent)
+        head = median([q for _, q in recent[:SPEED_WINDOW]])
+        tail = median([q for _, q in recent[-SPEED_WINDOW:]])
+        return abs(tail - head) / max(recent[-1][0] - recent[0][0], 1e-3) < thr
 
     def source(self) -> None:
         """Phase 5: a second flow_command publisher during a motion."""

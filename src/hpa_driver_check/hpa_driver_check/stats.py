@@ -12,7 +12,7 @@ from collections.abc import Sequence
 
 __all__ = ["percentile", "median", "periods", "median_rate", "jitter", "delivered_fraction",
            "non_increasing", "matched_fraction", "moving_median", "window", "window_median",
-           "last_above", "time_to_value", "settle_time"]
+           "last_above", "time_to_value", "stop_time"]
 
 
 def percentile(values: Sequence[float], p: float) -> float:
@@ -128,23 +128,35 @@ def time_to_value(times: Sequence[float], values: Sequence[float], threshold: fl
     return None
 
 
-def settle_time(times: Sequence[float], values: Sequence[float], band: float, t_from: float,
-                final: float) -> float | None:
-    """The last time at or after ``t_from`` the value was farther than ``band`` from ``final``.
 
-    A joint has come to rest at ``final`` (the median position at the end of the
-    observation) once it stays inside the band: this is blind to a decaying oscillation about
-    the rest position (the open-loop hydraulics ring for ~0.1 s at 20-30 Hz) and to sensor
-    noise, but not to a joint that keeps moving. ``t_from`` itself when it never left the
-    band; None when no sample came after ``t_from``.
+def stop_time(times: Sequence[float], values: Sequence[float], threshold: float,
+              window: float, t_from: float, speed_before: float) -> float | None:
+    """When a joint stopped moving after ``t_from``, from its mean speed over ``window``.
+
+    The mean speed over [t, t + window] (positions smoothed by a 5-sample median) averages
+    out a decaying oscillation about the rest position (the open-loop hydraulics ring for
+    ~0.1 s at 20-30 Hz) and ignores a slow sag below ``threshold``, but not a joint that
+    keeps moving. With t* the last window start whose mean speed is at least ``threshold``,
+    the joint stopped at ``t* + window · threshold/|speed_before|``: exact for a joint that
+    stops abruptly from ``speed_before``. ``t_from`` itself when it was not moving after it,
+    None when no sample came after ``t_from`` or the speed before is unknown.
     """
-    out = None
-    seen = False
-    for t, v in zip(times, values, strict=True):
-        if t >= t_from:
-            seen = True
-            if abs(v - final) > band:
-                out = t
-    if not seen:
+    n = len(times)
+    if not any(t > t_from for t in times) or not speed_before or speed_before != speed_before:
         return None
-    return t_from if out is None else out
+    qs = moving_median(values, 5)
+    last = None
+    j = 0
+    for i in range(n):
+        if times[i] < t_from - window:
+            continue
+        j = max(j, i + 1)
+        while j < n and times[j] < times[i] + window:
+            j += 1
+        if j >= n:
+            break
+        if abs(qs[j] - qs[i]) / (times[j] - times[i]) >= threshold:
+            last = times[i]
+    if last is None:
+        return t_from
+    return max(t_from, last + window * threshold / abs(speed_before))

@@ -46,9 +46,6 @@ class Tolerances:
     gravity_min: float = opt(0.5, "-", "gravity: lowest (F_a + F_human)/G of the pitch "
                              "joint under zero flow (1: the actuator holds the arm's weight)")
     gravity_max: float = opt(2.0, "-", "gravity: highest (F_a + F_human)/G of the pitch joint")
-    effort_tolerance: float = opt(0.05, "-", "effort: |median(effort − F_a from the "
-                                  "pressures)| as a fraction of the pitch gravity torque "
-                                  "(pitch) and of the reach weight m_x g (reach)")
     # ---- motion (zero flow, direction, watchdog, single source, lifecycle)
     drift_theta: float = opt(2e-3, "rad", "zero_hold, inactive_hold: largest pitch drift "
                              "over the window (median of the first and last 0.1 s)")
@@ -62,13 +59,10 @@ class Tolerances:
                            "commanded")
     settle_time: float = opt(0.3, "s", "zero flow commanded after each motion before the "
                              "next one")
-    stop_fraction: float = opt(0.2, "-", "zero_hold: the 90th percentile of each joint's "
-                               "speed (median over 10 samples) must stay below this fraction "
-                               "of its test speed")
-    stop_band_theta: float = opt(1e-3, "rad", "watchdog, single_source: pitch has stopped "
-                                 "once it stays within this of where it comes to rest")
-    stop_band_x: float = opt(1e-3, "m", "watchdog, single_source: reach has stopped once it "
-                             "stays within this of where it comes to rest")
+    stop_fraction: float = opt(0.2, "-", "a joint is moving while its mean speed over 0.1 s "
+                               "is at least this fraction of its test speed (watchdog, "
+                               "single_source); zero_hold: the 90th percentile of its speed "
+                               "(median over 10 samples) must stay below it")
     direction_min: float = opt(0.3, "-", "direction: lowest measured/expected speed of each "
                                "joint and sign (negative: the wrong way)")
     direction_max: float = opt(3.0, "-", "direction: highest measured/expected speed")
