@@ -121,34 +121,23 @@ class Runner:
         """Phase 1 (module docstring). Raises NoDriverError."""
         p, g = self.p, self.g
         deadline = time.monotonic() + self.timeout
-        self.log(f"looking for {p.driver} (up to {self.timeout:g} s)")
         self.spin(self.timeout, lambda: p.driver in p.nodes() or bool(p.publishers("joint_states")))
         if p.driver not in p.nodes() and not p.publishers("joint_states"):
-            raise NoDriverError(f"no node {p.driver} and no publisher of {p.topic('joint_states')} "
-                           f"within {self.timeout:g} s (is the driver running, on this "
-                           "ROS_DOMAIN_ID?)")
+            raise NoDriverError(f"no node {p.driver} and no publisher of "
+                                f"{p.topic('joint_states')} within {self.timeout:g} s (is the "
+                                "driver running, on this ROS_DOMAIN_ID?)")
         if p.nodes().count(p.fqn) > 1:
-            raise NoDriverError(f"another node {p.fqn} is running: stop the controller, the checker "
-                           "commands the driver itself")
+            raise NoDriverError(f"another node {p.fqn} is running: stop the controller, the "
+                                "checker commands the driver itself")
         others = [e.node for e in p.publishers("flow_command") if e.node != p.fqn]
         if others:
             raise NoDriverError(f"{', '.join(sorted(set(others)))} publishes "
-                           f"{p.topic('flow_command')}: stop it, the checker commands the "
-                           "driver itself")
+                                f"{p.topic('flow_command')}: stop it, the checker commands the "
+                                "driver itself")
         self.lifecycle = p.lifecycle_ready(min(2.0, max(0.5, deadline - time.monotonic())))
         if not self.lifecycle:
             g.skipped["lifecycle"] = (f"{p.driver} serves no lifecycle services "
                                       f"({p.driver}/get_state, change_state)")
-        params = p.get_parameters(["plant.command_timeout", "plant.command_source"], 1.5)
-        g.driver_params.update(params)
-        if isinstance(params.get("plant.command_timeout"), float):
-            g.command_timeout = params["plant.command_timeout"]
-            g.command_timeout_from = "the driver's plant.command_timeout"
-        elif self.command_timeout is not None:
-            g.command_timeout, g.command_timeout_from = self.command_timeout, "--command-timeout"
-        else:
-            g.command_timeout = self.exp.command_timeout
-            g.command_timeout_from = "plant.command_timeout of the parameter files"
         if self.lifecycle:
             state = p.get_state()
             self.log(f"{p.driver} is {state}")
@@ -159,6 +148,17 @@ class Runner:
                 state = p.get_state()
             if state == "inactive":
                 self.transition("activate", "active")
+        # after the bring-up: an unconfigured node has not declared its parameters yet
+        params = p.get_parameters(["plant.command_timeout", "plant.command_source"], 1.5)
+        g.driver_params.update(params)
+        if isinstance(params.get("plant.command_timeout"), float):
+            g.command_timeout = params["plant.command_timeout"]
+            g.command_timeout_from = "the driver's plant.command_timeout"
+        elif self.command_timeout is not None:
+            g.command_timeout, g.command_timeout_from = self.command_timeout, "--command-timeout"
+        else:
+            g.command_timeout = self.exp.command_timeout
+            g.command_timeout_from = "plant.command_timeout of the parameter files"
         left = max(1.0, deadline - time.monotonic())
         if not self.wait_samples(20, left):
             if not p.publishers("joint_states"):

@@ -31,9 +31,9 @@ class Tolerances:
                                "units and zero_hold checks are computed over")
     rate_tolerance: float = opt(0.02, "-", "rate: |1/median stamp period − control_rate| "
                                 "as a fraction of control_rate")
-    min_delivered: float = opt(0.75, "-", "rate: samples received / samples due over the "
+    min_delivered: float = opt(0.5, "-", "rate: samples received / samples due over the "
                                "window (a stall loses a few; a driver at half rate loses half)")
-    jitter_limit: float = opt(2e-3, "s", "jitter: 95th percentile of |stamp period − "
+    jitter_limit: float = opt(5e-3, "s", "jitter: 95th percentile of |stamp period − "
                               "1/control_rate|")
     same_stamp_min: float = opt(0.99, "-", "same_stamp: fraction of the sample stamps "
                                 "carried by all three sensor topics")

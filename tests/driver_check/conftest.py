@@ -1,0 +1,5 @@
+"""The node tests' fixtures (private DDS domain, child processes) for the checker's tests."""
+
+from __future__ import annotations
+
+from ..nodes.conftest import exe, procs, ros_args, ros_env  # noqa: F401 - fixtures and helpers
