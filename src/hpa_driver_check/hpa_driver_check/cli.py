@@ -50,13 +50,14 @@ def build_parser() -> argparse.ArgumentParser:
         "Check a driver (or hpa-plant in real time) against the suite's driver contract "
         "(docs/driver_check.md): message types, names, rate and jitter, stamps and clock, "
         "units, zero flow, flow direction, watchdog, single command source and lifecycle. "
-        "Joins as /hpa/controller: stop the controller first."),
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        "Joins as /hpa/controller: stop the controller first. Exit 0: nothing failed; 1: a "
+        "check failed; 2: usage or configuration error, or no driver found."))
     p.add_argument("--node", default="/hpa/plant",
-                   help="fully qualified name of the driver node; its namespace holds the topics")
+                   help="fully qualified name of the driver node; its namespace holds the topics "
+                        "(default /hpa/plant)")
     p.add_argument("--scenario", default="hold",
                    help="scenario whose default parameter files (rig, controller, guidance, "
-                        "scenario) describe the rig")
+                        "scenario) describe the rig (default hold)")
     p.add_argument("--params-file", action="append", default=[], metavar="FILE",
                    help="more ROS parameter files merged on top, e.g. your my_rig.yaml "
                         "(repeatable)")
@@ -66,9 +67,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the driver's watchdog timeout when it has no parameter service "
                         "(default: plant.command_timeout of the parameter files)")
     p.add_argument("--timeout", type=float, default=10.0, metavar="S",
-                   help="how long to wait for the driver and its first samples")
+                   help="how long to wait for the driver and its first samples (default 10)")
     p.add_argument("--only", metavar="ID,ID", help="run only these checks (see --list)")
-    p.add_argument("--json", metavar="FILE", help="also write the results as JSON")
+    p.add_argument("--json", metavar="FILE",
+                   help="also write the results as JSON (results[id] is PASS, FAIL or SKIP)")
     p.add_argument("--list", action="store_true", help="list the checks and exit")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     add_options(p)
@@ -115,9 +117,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ConfigError as exc:
         return fail(f"invalid parameter {exc}")
     if args.json:
-        out = Path(args.json)
-        if not out.parent.is_dir():
-            return fail(f"--json {args.json}: no directory {out.parent}")
+        try:
+            Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            return fail(f"--json {args.json}: {exc.strerror}")
 
     stop = {"signal": 0}
 

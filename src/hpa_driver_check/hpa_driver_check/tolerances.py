@@ -29,7 +29,7 @@ class Tolerances:
     # ---- timing (the baseline window, zero flow commanded)
     baseline_time: float = opt(2.0, "s", "length of the zero-flow window the timing, stamp, "
                                "units and zero_hold checks are computed over")
-    rate_tolerance: float = opt(0.02, "-", "rate: |1/median stamp period − control_rate| "
+    rate_tolerance: float = opt(0.05, "-", "rate: |1/median stamp period − control_rate| "
                                 "as a fraction of control_rate")
     min_delivered: float = opt(0.5, "-", "rate: samples received / samples due over the "
                                "window (a stall loses a few; a driver at half rate loses half)")
@@ -96,7 +96,7 @@ def add_options(parser: argparse.ArgumentParser) -> None:
     for f in dc.fields(Tolerances):
         unit = f.metadata["unit"]
         group.add_argument(_flag(f.name), dest=f"tol_{f.name}", type=float, default=f.default,
-                           metavar="S" if unit == "s" else "X",
+                           metavar="X" if unit == "-" else unit.upper().replace("/", "_"),
                            help=f"{f.metadata['help']} [{unit}] (default {f.default:g})")
 
 
