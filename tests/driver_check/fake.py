@@ -33,6 +33,8 @@ class Faults:
     rate: float = 1000.0          # publish rate [Hz]
     stall: float = 0.0            # one stall of this many seconds in the baseline
     jitter: float = 0.0           # 10 % of the ticks this late [s] (then catching up)
+    gap_every: int = 0            # every n-th period is `gap` longer (a loop that blocks)
+    gap: float = 0.0
     pitch_sign: int = 1           # -1: the pitch flow applied with the wrong sign
     watchdog: bool = True         # False: the last command is held for ever
     single_source: bool = True    # False: a second publisher changes nothing
@@ -91,6 +93,8 @@ def run(exp: Expectation, tol: Tolerances, f: Faults | None = None, seed: int = 
                 emit(state["t"])
             if f.stall and abs(state["t"] - 1.0) < dt / 2:
                 state["t"] += f.stall
+            if f.gap_every and state["k"] % f.gap_every == 0:
+                state["t"] += f.gap
 
     q0 = (0.0, 0.65)
     flows = exp.flow_for_speed(q0, speeds)

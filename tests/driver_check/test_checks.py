@@ -48,7 +48,8 @@ def test_an_ideal_driver_passes_every_check(exp, tol):
 # every fault: exactly the check of its class fails
 FAULTS = [
     ("rate", Faults(rate=500.0)),
-    ("jitter", Faults(jitter=3e-3)),
+    ("jitter", Faults(gap_every=15, gap=0.006)),  # blocks 6 ms every 15 samples
+    ("jitter", Faults(jitter=0.9e-3)),  # late ticks that catch up: within the limit ...
     ("monotonic", Faults(backwards_every=100)),
     ("names", Faults(names=False)),
     ("finite", Faults(nan_every=50)),
@@ -66,6 +67,8 @@ FAULTS = [
 
 @pytest.mark.parametrize(("check", "faults"), FAULTS, ids=[c for c, _ in FAULTS])
 def test_each_fault_fails_exactly_its_check(exp, tol, check, faults):
+    if faults.jitter:  # ... of 5 ms, but not of 0.5 ms
+        tol = dc.replace(tol, jitter_limit=0.5e-3)
     res = verdicts(exp, tol, faults)
     assert failed(res) == [check], {k: (r.measured, r.detail) for k, r in res.items()
                                     if r.status != PASS}
