@@ -48,6 +48,7 @@ class Faults:
     drift: float = 0.0            # pitch speed under zero flow while active [rad/s]
     backwards_every: int = 0      # every n-th stamp goes back by one period
     nan_every: int = 0            # every n-th joint_states has a NaN
+    dies: bool = False            # publishes nothing after the watchdog phase
 
 
 def run(exp: Expectation, tol: Tolerances, f: Faults | None = None, seed: int = 1) -> Gathered:
@@ -156,6 +157,7 @@ def run(exp: Expectation, tol: Tolerances, f: Faults | None = None, seed: int = 
     state["answering"] = True
     step(tol.settle_time)
     g.phases["watchdog"] = (t0, state["t"] + f.age)
+    state["publishing"] = not f.dies
     # second publisher
     t0 = state["t"]
     flow = (-flows[0], 0.0)

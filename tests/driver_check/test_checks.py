@@ -51,6 +51,7 @@ FAULTS = [
     ("jitter", Faults(gap_every=15, gap=0.006)),  # blocks 6 ms every 15 samples
     ("jitter", Faults(jitter=0.9e-3)),  # late ticks that catch up: within the limit ...
     ("monotonic", Faults(backwards_every=100)),
+    ("continuity", Faults(dies=True)),
     ("names", Faults(names=False)),
     ("finite", Faults(nan_every=50)),
     ("frame", Faults(frame="base_link")),

@@ -49,7 +49,8 @@ def test_the_simulated_plant_passes_every_check(procs, ros_env, tmp_path, capsys
     with capsys.disabled():
         print(f"\n[driver-check] hpa-plant in {doc['duration_s']} s: "
               + "; ".join(f"{k}: {checks[k]['measured']}" for k in
-                          ("rate", "jitter", "clock", "direction", "watchdog", "single_source")))
+                          ("rate", "jitter", "continuity", "clock", "direction", "watchdog",
+                           "single_source")))
 
 
 BROKEN = [("flow_sign", "direction"), ("names", "names"), ("no_watchdog", "watchdog"),
@@ -65,6 +66,16 @@ def test_a_broken_plant_fails_exactly_its_check(procs, ros_env, tmp_path, varian
     assert r.returncode == 1, r.stdout + r.stderr
     failed = sorted(k for k, v in doc["results"].items() if v == "FAIL")
     assert failed == [check_id], r.stdout
+
+
+def test_a_driver_that_dies_during_the_run_fails_continuity(procs, ros_env, tmp_path):
+    plant = procs.start("plant", [exe("hpa-plant"), *ros_args("hold", "timing.mode:=realtime",
+                                                               "scenario.sim.duration:=2.0")])
+    plant.wait_line("hpa-plant: ready")
+    r, doc = check(ros_env, tmp_path)
+    assert plant.wait() == 0  # the end of its scenario
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert doc["results"]["continuity"] == "FAIL", r.stdout
 
 
 def test_nothing_to_check_exits_2_with_one_line(ros_env, tmp_path):

@@ -19,7 +19,7 @@ from collections.abc import Callable, Sequence
 from hpa_core.sensors import PRESSURE_NAMES
 
 from .expect import Expectation
-from .records import Gathered, JointRec, Move
+from .records import DiagRec, Gathered, JointRec, Move
 from .report import Result
 from .stats import (
     delivered_fraction,
@@ -36,7 +36,7 @@ from .stats import (
 from .tolerances import Tolerances
 
 __all__ = ["CHECKS", "PHASES", "SENSOR_TYPES", "COMMAND_TYPE", "evaluate", "SPEED_WINDOW",
-           "EDGE_WINDOW"]
+           "EDGE_WINDOW", "driver_errors"]
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
 #: relative topic name -> the message type the contract requires
@@ -49,6 +49,8 @@ SPEED_WINDOW = 10
 EDGE_WINDOW = 0.1
 #: a joint's mean speed over this window [s] tells whether it moves (averages the ringing)
 STOP_WINDOW = 0.1
+#: diagnostic_msgs/DiagnosticStatus.ERROR
+ERROR_LEVEL = 2
 JOINTS = ("pitch", "reach")
 UNITS = ("rad", "m")
 
@@ -61,6 +63,7 @@ CHECKS: dict[str, str] = {
     "frame": "header.frame_id of joint_states and handle_wrench",
     "rate": "sample rate (median stamp period) and samples delivered vs scenario.sim.control_rate",
     "jitter": "95th percentile of the deviation of the stamp period from its median",
+    "continuity": "samples keep coming while the driver is active (the longest gap)",
     "monotonic": "stamps strictly increase on every sensor topic",
     "same_stamp": "the three sensor messages of a sample carry the same stamp",
     "clock": "stamps are near the checker's ROS time (median sample age)",
@@ -78,7 +81,7 @@ CHECKS: dict[str, str] = {
 #: check id -> the run phase it needs
 PHASES: dict[str, str] = {
     "types": "baseline", "names": "baseline", "finite": "baseline", "frame": "baseline",
-    "rate": "baseline", "jitter": "baseline", "monotonic": "baseline",
+    "rate": "baseline", "jitter": "baseline", "continuity": "baseline", "monotonic": "baseline",
     "same_stamp": "baseline", "clock": "baseline", "pressure_range": "baseline",
     "gravity": "baseline", "zero_hold": "baseline", "direction": "direction",
     "watchdog": "watchdog", "single_source": "source", "lifecycle": "lifecycle",
@@ -227,6 +230,43 @@ def check_jitter(g: Gathered, exp: Expectation, tol: Tolerances) -> Result:
                           limit, p95_s=j95, p50_s=j50)
 
 
+#: the phases the driver must publish through (not "inactive": no sample before active)
+ACTIVE_PHASES = ("baseline", "direction", "watchdog", "source", "reactivated", "final")
+
+
+def check_continuity(g: Gathered, exp: Expectation, tol: Tolerances) -> Result:
+    """The longest time without a joint_states sample in the phases the driver is active.
+
+    Between two samples the gap is that of their stamps (the driver's clock: a stall of the
+    checker, which receives a burst afterwards, is not the driver's); from a phase's start
+    to its first sample and from its last sample to its end, on the checker's clock, so a
+    driver that died has a gap to the end. One long gap is the fault here (a hung or dead
+    driver), so this is the maximum.
+    """
+    limit = f"≤ {tol.max_gap:g} s"
+    worst, where = 0.0, ""
+    for phase in ACTIVE_PHASES:
+        if phase not in g.phases:
+            continue
+        t0, t1 = g.phases[phase]
+        recs = [r for r in g.joints if t0 <= r.recv <= t1]
+        if not recs:
+            gaps = [(t1 - t0, t0)]
+        else:
+            gaps = [(recs[0].recv - t0, t0), (t1 - recs[-1].recv, recs[-1].recv)]
+            gaps += [((b.stamp_ns - a.stamp_ns) * 1e-9, a.recv)
+                     for a, b in zip(recs, recs[1:], strict=False)]
+        gap, at = max(gaps)
+        if gap > worst:
+            worst, where = gap, f"{phase}, {at - t0:.2f} s into it"
+    if not where:
+        return Result.skip("continuity", "no phase with the driver active ran", limit)
+    ok = worst <= tol.max_gap
+    detail = "" if ok else f"no sample for {worst:.2f} s ({where}): did the driver stop?"
+    return Result.verdict("continuity", ok, f"longest gap {_ms(worst)} ({where})", limit,
+                          detail, max_gap_s=worst)
+
+
 def check_monotonic(g: Gathered, exp: Expectation, tol: Tolerances) -> Result:
     """Stamps strictly increase on each sensor topic (the whole run)."""
     counts = {"joint_states": non_increasing([r.stamp_ns for r in g.joints]),
@@ -316,15 +356,19 @@ def check_gravity(g: Gathered, exp: Expectation, tol: Tolerances) -> Result:
                                    / exp.gravity(j.q)[0] for j, w in with_effort])
     ok = all(tol.gravity_min <= r <= tol.gravity_max for r in ratios.values())
     measured = ", ".join(f"{k} {v:.3f}" for k, v in ratios.items()) + f" (G = {G:.4g} N·m)"
+    P_cap = median([p[0] for _, p, _ in pairs])
+    P_hold = exp.holding_pressure(q_med)
     detail = "" if ok else "; ".join(
         f"(F_a + F_human)/G from the {k} is {v:.3g}"
-        + (" (the wrong sign: gravity or the pressures inverted?)" if v < 0 else
-           " (units? bar or kPa instead of Pa, N·m scaled?)" if abs(v) < tol.gravity_min
-           else " (too large)" if v > tol.gravity_max else "")
         for k, v in ratios.items() if not tol.gravity_min <= v <= tol.gravity_max)
+    if not tol.gravity_min <= r_p <= tol.gravity_max:
+        detail += (f"; the cap pressure is {P_cap / 1e6:.4g} MPa where holding the arm takes "
+                   f"{P_hold / 1e6:.4g} MPa (ratio {P_cap / P_hold:.3g}: pressures in bar, kPa, "
+                   "psi? gauge vs absolute? the channels swapped?)")
     if not with_effort:
         detail = (detail + "; " if detail else "") + "joint_states carries no effort (optional)"
-    return Result.verdict("gravity", ok, measured, limit, detail, gravity_torque=G, **ratios)
+    return Result.verdict("gravity", ok, measured, limit, detail, gravity_torque=G,
+                          cap_pressure=P_cap, holding_pressure=P_hold, **ratios)
 
 
 # ------------------------------------------------------------------ motion -----------------
@@ -444,6 +488,18 @@ def check_watchdog(g: Gathered, exp: Expectation, tol: Tolerances) -> Result:
                           stop_delay_s=delays, command_timeout_s=g.command_timeout)
 
 
+def driver_errors(g: Gathered, t_from: float) -> list[DiagRec]:
+    """The ERROR statuses on /diagnostics since ``t_from`` that come from the driver.
+
+    The driver's are those named ``<diag_prefix>...`` (``hpa_plant: loop``); when no status
+    of that name ever came (a driver that names its statuses otherwise), every status counts.
+    """
+    recs = g.diagnostics
+    if g.diag_prefix and any(d.name.startswith(g.diag_prefix) for d in recs):
+        recs = [d for d in recs if d.name.startswith(g.diag_prefix)]
+    return [d for d in recs if d.recv >= t_from and d.level == ERROR_LEVEL]
+
+
 def check_single_source(g: Gathered, exp: Expectation, tol: Tolerances) -> Result:
     """A second flow_command publisher: the arm stops, the driver reports ERROR."""
     limit = (f"stop ≤ {tol.source_stop_limit:g} s, ERROR ≤ {tol.source_error_limit:g} s after "
@@ -466,10 +522,7 @@ def check_single_source(g: Gathered, exp: Expectation, tol: Tolerances) -> Resul
         return Result.skip("single_source", f"{JOINTS[m.joint]} was not moving before the "
                            f"second publisher appeared ({before:.3g} {UNITS[m.joint]}/s; see "
                            "direction)", limit)
-    diags = [d for d in g.diagnostics if d.recv >= t_i]
-    if g.diag_prefix and any(d.name.startswith(g.diag_prefix) for d in g.diagnostics):
-        diags = [d for d in diags if d.name.startswith(g.diag_prefix)]
-    errors = [d for d in diags if d.level == 2]
+    errors = driver_errors(g, t_i)
     err_delay = errors[0].recv - t_i if errors else None
     problems = []
     if delay is None:
@@ -540,7 +593,8 @@ def check_inactive_hold(g: Gathered, exp: Expectation, tol: Tolerances) -> Resul
 
 _FUNCS: dict[str, Callable[[Gathered, Expectation, Tolerances], Result]] = {
     "types": check_types, "names": check_names, "finite": check_finite, "frame": check_frame,
-    "rate": check_rate, "jitter": check_jitter, "monotonic": check_monotonic,
+    "rate": check_rate, "jitter": check_jitter, "continuity": check_continuity,
+    "monotonic": check_monotonic,
     "same_stamp": check_same_stamp, "clock": check_clock,
     "pressure_range": check_pressure_range, "gravity": check_gravity,
     "zero_hold": check_zero_hold, "direction": check_direction, "watchdog": check_watchdog,

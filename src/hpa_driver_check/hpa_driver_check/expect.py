@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -77,11 +78,11 @@ class Expectation:
         """Control period [s]."""
         return 1.0 / self.control_rate
 
-    @property
+    @cached_property
     def _arm(self) -> Arm:
         return Arm(self.rig.arm, self.rig.motor)
 
-    @property
+    @cached_property
     def _act(self) -> Actuators:
         return Actuators.from_config(self.rig.cylinder, self.rig.motor, self.rig.arm)
 
@@ -97,6 +98,10 @@ class Expectation:
         model, as in the controller.
         """
         return self._act.force_f(q[0], pressures[0], pressures[2], pressures[3])
+
+    def holding_pressure(self, q: Vec2) -> float:
+        """Cap pressure whose cylinder force holds the gravity torque at q, eq. (27) [Pa]."""
+        return self._act.cylinder.pressure_for_torque(self.gravity(q)[0], q[0])
 
     def human_force(self, q: Vec2, F_handle: Vec2) -> Vec2:
         """J_tipᵀ F_handle: the person's generalized force [N·m, N] (tip X, Y force [N])."""

@@ -24,7 +24,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 
-from .checks import PHASES, SPEED_WINDOW
+from .checks import PHASES, SPEED_WINDOW, driver_errors
 from .expect import Expectation
 from .probe import Probe
 from .records import Gathered, Move, Transition
@@ -199,8 +199,13 @@ class Runner:
               stop: Callable[[], bool] | None = None) -> list[Move]:
         """Command the test flows of ``joints`` (sign ±1) for ``seconds``; record the moves."""
         q = self.latest_q()
-        flows = self._test_flows(q)
         per = (self.tol.test_speed_theta, self.tol.test_speed_x)
+        if q is None:  # the driver stopped publishing
+            out = [Move(j, sign, 0.0, sign * per[j], 0.0, 0.0, "no sample to start from",
+                        phase) for j in joints]
+            self.g.moves.extend(out)
+            return out
+        flows = self._test_flows(q)
         flow = [0.0, 0.0]
         moves = []
         for j in joints:
@@ -287,12 +292,9 @@ class Runner:
         p.flow = (flow, 0.0)
         self.spin(0.3)
         g.intruder_created = t_i = p.add_intruder()
-        prefix = g.diag_prefix
 
         def done() -> bool:
-            err = any(d.level == 2 and d.recv >= t_i and (not prefix or d.name.startswith(prefix))
-                      for d in g.diagnostics[-50:])
-            return err and self._stopped_since(t_i, 0)
+            return bool(driver_errors(g, t_i)) and self._stopped_since(t_i, 0)
 
         try:
             self.spin(limit, done)
@@ -308,6 +310,9 @@ class Runner:
         """Phase 6: deactivate, flows while inactive, activate; the reconfigure cycle."""
         p, g = self.p, self.g
         if not self.lifecycle:
+            return
+        if not p.lifecycle_ready(1.0):
+            g.skipped["lifecycle"] = f"{p.driver}'s lifecycle services disappeared during the run"
             return
         self.log("lifecycle: deactivate, flows while inactive, activate; deactivate, cleanup, "
                  "configure, activate")
@@ -333,8 +338,11 @@ class Runner:
         for name, expected in (("deactivate", "inactive"), ("cleanup", "unconfigured"),
                                ("configure", "inactive"), ("activate", "active")):
             if not self.transition(name, expected):
-                break
+                return
+        t_up = time.monotonic()
         self.wait_samples(50, 5.0)
+        self.spin(0.1)
+        g.phases["final"] = (t_up, time.monotonic())
 
     def run(self) -> Gathered:
         """Every phase the selected checks need; the gathered data."""

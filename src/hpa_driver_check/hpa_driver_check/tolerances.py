@@ -35,6 +35,10 @@ class Tolerances:
                                "window (a stall loses a few; a driver at half rate loses half)")
     jitter_limit: float = opt(5e-3, "s", "jitter: 95th percentile of |stamp period − "
                               "1/control_rate|")
+    max_gap: float = opt(1.0, "s", "continuity: longest time without a joint_states sample "
+                         "while the driver is active, commanded or not (hpa-plant here: up to "
+                         "0.38 s at load 4.4 on 2 cores; a driver that died or hung has a gap "
+                         "to the end of the phase, 2-5 s)")
     same_stamp_min: float = opt(0.99, "-", "same_stamp: fraction of the sample stamps "
                                 "carried by all three sensor topics")
     clock_tolerance: float = opt(0.05, "s", "clock: largest median age of a sample (checker's "
