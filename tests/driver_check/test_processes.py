@@ -86,6 +86,17 @@ def test_nothing_to_check_exits_2_with_one_line(ros_env, tmp_path):
     assert doc is None
 
 
+def test_a_driver_taking_commands_from_another_node_exits_2_with_one_line(procs, ros_env,
+                                                                          tmp_path):
+    plant = procs.start("plant", [exe("hpa-plant"), *ros_args(
+        "hold", *PLANT_ARGS, "plant.command_source:=/hpa/other", "plant.wait_subscribers:=0")])
+    plant.wait_line("hpa-plant: ready")
+    r, _ = check(ros_env, tmp_path)
+    assert r.returncode == 2, r.stdout + r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "only from /hpa/other" in lines[0], lines
+
+
 def test_usage_errors_exit_2_with_one_line(ros_env, tmp_path):
     for args in (["--only", "rate,nonsense"], ["--bogus"], ["-p", "arm.I_0:=-1.0"],
                  ["--jitter-limit", "-1"]):

@@ -10,8 +10,9 @@ watchdog test). While the driver is inactive no sample comes, so the runner can 
 commands on a timer instead (stamped with the checker's clock).
 
 Lifecycle and parameter services are called from this node too (asynchronously, while it
-keeps spinning), so the answers never stop during a transition. Everything spins on one
-``EventsExecutor``, always with a finite timeout.
+keeps spinning), so the answers never stop during a transition; this is why it does not use
+:class:`hpa_ros.lifecycle.LifecycleClient`, which blocks on its own context (it reuses its
+transition table). Everything spins on one ``EventsExecutor``, always with a finite timeout.
 """
 
 from __future__ import annotations

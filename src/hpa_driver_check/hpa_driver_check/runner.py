@@ -138,9 +138,10 @@ class Runner:
         if not self.lifecycle:
             g.skipped["lifecycle"] = (f"{p.driver} serves no lifecycle services "
                                       f"({p.driver}/get_state, change_state)")
+        found = "no lifecycle services"
         if self.lifecycle:
             state = p.get_state()
-            self.log(f"{p.driver} is {state}")
+            found = state
             if state == "finalized":
                 raise NoDriverError(f"{p.driver} is finalized: restart it")
             if state == "unconfigured":
@@ -151,6 +152,11 @@ class Runner:
         # after the bring-up: an unconfigured node has not declared its parameters yet
         params = p.get_parameters(["plant.command_timeout", "plant.command_source"], 1.5)
         g.driver_params.update(params)
+        source = params.get("plant.command_source", self.exp.command_source)
+        if source and source != p.fqn:
+            raise NoDriverError(f"{p.driver} accepts flow commands only from {source} "
+                                f"(plant.command_source) and the checker is {p.fqn}: run the "
+                                f"driver with -p plant.command_source:={p.fqn} for the check")
         if isinstance(params.get("plant.command_timeout"), float):
             g.command_timeout = params["plant.command_timeout"]
             g.command_timeout_from = "the driver's plant.command_timeout"
@@ -159,11 +165,13 @@ class Runner:
         else:
             g.command_timeout = self.exp.command_timeout
             g.command_timeout_from = "plant.command_timeout of the parameter files"
+        self.log(f"found {p.driver} ({found}; command timeout {g.command_timeout:g} s from "
+                 f"{g.command_timeout_from})")
         left = max(1.0, deadline - time.monotonic())
         if not self.wait_samples(20, left):
             if not p.publishers("joint_states"):
-                raise NoDriverError(f"{p.driver} publishes no {p.topic('joint_states')} within "
-                               f"{self.timeout:g} s")
+                raise NoDriverError(f"{p.driver} publishes no {p.topic('joint_states')} "
+                                    f"within {self.timeout:g} s")
             self.log("no samples yet: the checks that need samples will be skipped")
 
     def baseline(self) -> None:
