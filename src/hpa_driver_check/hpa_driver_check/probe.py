@@ -49,14 +49,11 @@ from sensor_msgs.msg import JointState
 
 from .records import DiagRec, Endpoint, Gathered, JointRec, PressureRec, WrenchRec
 
-__all__ = ["Probe", "split_name", "SHUTDOWN_IDS"]
+__all__ = ["Probe", "split_name"]
 
 #: the checker's node name: the default command source of a driver
 NODE_NAME = "controller"
 INTRUDER_NAME = "driver_check_intruder"
-SHUTDOWN_IDS = {"unconfigured": Transition.TRANSITION_UNCONFIGURED_SHUTDOWN,
-                "inactive": Transition.TRANSITION_INACTIVE_SHUTDOWN,
-                "active": Transition.TRANSITION_ACTIVE_SHUTDOWN}
 DIAG_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 SPIN_STEP = 0.005  # s: the executor's spin timeout (never spin without one)
 
@@ -254,15 +251,10 @@ class Probe:
     def change_state(self, transition: str, timeout: float = 10.0) -> tuple[bool, str | None]:
         """Trigger a transition; (success, the state label after it).
 
-        ``transition``: a key of :data:`hpa_ros.lifecycle.TRANSITIONS` or ``shutdown``.
+        ``transition``: a key of :data:`hpa_ros.lifecycle.TRANSITIONS` (configure, activate,
+        deactivate, cleanup).
         """
-        if transition == "shutdown":
-            tid = SHUTDOWN_IDS.get(self.get_state(timeout) or "", None)
-            if tid is None:
-                return False, self.get_state(timeout)
-        else:
-            tid = TRANSITIONS[transition][0]
-        req = ChangeState.Request(transition=Transition(id=tid))
+        req = ChangeState.Request(transition=Transition(id=TRANSITIONS[transition][0]))
         resp = self._wait_future(self._client("change_state").call_async(req), timeout)
         return (resp is not None and bool(resp.success)), self.get_state(timeout)
 

@@ -204,8 +204,12 @@ class Runner:
         return ""
 
     def _move(self, joints: Sequence[int], sign: int, seconds: float, phase: str,
-              stop: Callable[[], bool] | None = None) -> list[Move]:
-        """Command the test flows of ``joints`` (sign ±1) for ``seconds``; record the moves."""
+              room: float | None = None) -> list[Move]:
+        """Command the test flows of ``joints`` (sign ±1) for ``seconds``; record the moves.
+
+        A joint moves only when ``room`` seconds (default ``seconds``) at its test speed keep
+        it away from the hard stops.
+        """
         q = self.latest_q()
         per = (self.tol.test_speed_theta, self.tol.test_speed_x)
         if q is None:  # the driver stopped publishing
@@ -217,13 +221,13 @@ class Runner:
         flow = [0.0, 0.0]
         moves = []
         for j in joints:
-            why = self._room(q, j, sign, seconds)
+            why = self._room(q, j, sign, seconds if room is None else room)
             if not why:
                 flow[j] = sign * flows[j]
             moves.append((j, why))
         self.p.flow = (flow[0], flow[1])
         t0 = time.monotonic()
-        self.spin(seconds, stop)
+        self.spin(seconds)
         t1 = time.monotonic()
         out = [Move(j, sign, sign * flows[j], sign * per[j], t0, t1, why, phase)
                for j, why in moves]
@@ -253,12 +257,15 @@ class Runner:
         self.log(f"watchdog: commands stop during a motion (timeout {g.command_timeout:g} s "
                  f"from {g.command_timeout_from})")
         t0 = time.monotonic()
-        moves = self._move([0, 1], 1, self.tol.move_time, "watchdog")
+        silence = g.command_timeout + self.tol.watchdog_margin + 0.4
+        # a driver without a watchdog keeps moving through the silence
+        moves = self._move([0, 1], 1, self.tol.move_time, "watchdog",
+                           room=self.tol.move_time + silence)
         if all(m.skipped for m in moves):
             g.skipped["watchdog"] = "; ".join(m.skipped for m in moves)
         p.answering = False
         g.watchdog_last_command = p.last_command
-        self.spin(g.command_timeout + self.tol.watchdog_margin + 0.4)
+        self.spin(silence)
         p.flow = (0.0, 0.0)
         p.answering = True
         self.spin(self.tol.settle_time)

@@ -11,8 +11,7 @@ import math
 from collections.abc import Sequence
 
 __all__ = ["percentile", "median", "periods", "median_rate", "jitter", "delivered_fraction",
-           "non_increasing", "matched_fraction", "moving_median", "window", "window_median",
-           "last_above", "time_to_value", "stop_time"]
+           "non_increasing", "matched_fraction", "moving_median", "window_median", "stop_time"]
 
 
 def percentile(values: Sequence[float], p: float) -> float:
@@ -97,36 +96,10 @@ def moving_median(values: Sequence[float], n: int) -> list[float]:
     return [median(values[max(0, i - h):i + h + 1]) for i in range(len(values))]
 
 
-def window(times: Sequence[float], values: Sequence[float], t0: float, t1: float
-           ) -> list[float]:
-    """The values whose time is in [t0, t1]."""
-    return [v for t, v in zip(times, values, strict=True) if t0 <= t <= t1]
-
-
 def window_median(times: Sequence[float], values: Sequence[float], t0: float, t1: float
                   ) -> float:
     """Median of the values whose time is in [t0, t1] (NaN if none)."""
-    return median(window(times, values, t0, t1))
-
-
-def last_above(times: Sequence[float], values: Sequence[float], threshold: float,
-               t0: float = -math.inf) -> float | None:
-    """The last time at or after ``t0`` with |value| ≥ ``threshold``; None when there is none."""
-    out = None
-    for t, v in zip(times, values, strict=True):
-        if t >= t0 and abs(v) >= threshold:
-            out = t
-    return out
-
-
-def time_to_value(times: Sequence[float], values: Sequence[float], threshold: float,
-                  t0: float = -math.inf) -> float | None:
-    """The first time at or after ``t0`` with |value| ≥ ``threshold``; None when there is none."""
-    for t, v in zip(times, values, strict=True):
-        if t >= t0 and abs(v) >= threshold:
-            return t
-    return None
-
+    return median([v for t, v in zip(times, values, strict=True) if t0 <= t <= t1])
 
 
 def stop_time(times: Sequence[float], values: Sequence[float], threshold: float,
