@@ -183,12 +183,14 @@ def passivity_margin(run, sc, ctrl, duration=2.5):
     return float(np.min(ps["margin"]))
 
 
-def test_flipped_coupling_fails_the_passivity_check(amplify_run):
+def test_flipped_coupling_fails_the_passivity_check(amplify_run, monkeypatch):
     """Flip the plant-to-virtual coupling −F_a of (11): the same check (margin > −0.01 J) fails."""
     run = amplify_run
     prof = ProfileParams(kind="multisine", amplitude=(1.0, -1.2), f0=0.2, f1=3.0, components=6, seed=3)
     sc = dc.replace(run.scenario, operator=OperatorParams(model="profile", profile=prof))
     assert passivity_margin(run, sc, make_controller(run)) > -0.01
+    # the flip patches the reference's actuator object (the compiled kernel packs constants)
+    monkeypatch.setenv("HPA_KERNEL", "python")
     bad = make_controller(run)
     bad.act = _FlippedCoupling(bad.act)
     assert passivity_margin(run, sc, bad) < -1.0

@@ -35,7 +35,7 @@ The controller integrates its state once per call; it never sees the plant's tru
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -46,6 +46,7 @@ from .decomposition import F_E2_f, decompose_f, locked_shape_f
 from .fluid import Fluid, beta_scalar
 from .friction import coulomb_level, friction_force
 from .hardware import DeviceLimits
+from .kernels import choose as choose_kernel
 from .lagcomp import DeviceLagCompensator
 from .records import flat_fields
 from .sensors import Measurement
@@ -93,6 +94,23 @@ class ControllerOutput:
     def flat(self) -> dict[str, float]:
         """Flat mapping ``name -> value`` with ``_0``/``_1`` suffixes for pairs."""
         return flat_fields(self)
+
+    @classmethod
+    def _from_fields(cls, t: float, rest: tuple) -> ControllerOutput:
+        """The record of ``t`` and every other field in order, without the dataclass ``__init__``.
+
+        The same object as ``ControllerOutput(t, *rest)`` (tested), ≈ 2 µs cheaper: the
+        frozen dataclass's ``__init__`` sets each of its 21 fields through
+        ``object.__setattr__``; the compiled step returns them as one tuple.
+        """
+        out = object.__new__(cls)
+        d = out.__dict__
+        d["t"] = t
+        d.update(zip(_OUTPUT_FIELDS, rest, strict=True))
+        return out
+
+
+_OUTPUT_FIELDS = tuple(f.name for f in fields(ControllerOutput))[1:]  # after t
 
 
 class _Common:
@@ -231,29 +249,121 @@ class VirtualCoordinationController(_Common):
     dt : float
         Sample period [s].
     compute_storage : bool
-        Evaluate W (30) every sample (costs ~0.1 ms); NaN when false.
+        Evaluate W (30) every sample; NaN when false.
+    kernel : {"compiled", "python"}, optional
+        ``compiled`` (default): :func:`hpa_core.controller_kernel.passive_step`, the same
+        step compiled with numba (agrees with the reference to round-off, tested; loaded or
+        compiled here, so no compile lands inside a control loop). ``python``:
+        :meth:`step_reference`, the readable implementation. Default: the environment
+        variable ``HPA_KERNEL`` (:mod:`hpa_core.kernels`).
+
+    Attributes
+    ----------
+    q_v, qd_v : tuple of 2 floats
+        The virtual inertia's position [rad, m] and velocity [rad/s, m/s].
+    F_E1_hat : tuple of 2 floats
+        The adaptive estimate F̂_E1 of (29) [N·m, N].
+    F_E1_saturated_samples : int
+        Samples on which the F̂_E1 projection was active (payload beyond the rating).
 
     """
 
     def __init__(self, params: ControllerParams, model: RigConfig, dt: float,
-                 compute_storage: bool = True):
+                 compute_storage: bool = True, kernel: str | None = None):
+        self.kernel = choose_kernel(kernel, "controller kernel")
+        self._C: np.ndarray | None = None  # packed constants (compiled kernel)
+        self._S: np.ndarray | None = None  # packed state (compiled kernel)
         #: projection bound of F̂_E1 [N·m, N], from the rated payload (:func:`F_E1_bound`)
         self.F_E1_bound = F_E1_bound(params, model)
         super().__init__(params, model, dt, compute_storage)
+        if self.kernel == "compiled":
+            from . import controller_kernel as ck
+
+            ck.warm_up()
+            self._C = ck.pack(self)
+            self._S = np.zeros(ck.N_STATE)
+            self._kstep = ck.passive_step
+
+    @property
+    def params(self) -> ControllerParams:
+        """Gains, ρ, M_v; assigning new ones takes effect from the next sample."""
+        return self._params
+
+    @params.setter
+    def params(self, p: ControllerParams) -> None:
+        self._params = p
+        if self._C is not None:
+            from .controller_kernel import pack_gains
+
+            pack_gains(self._C, p)
+
+    # the state: attributes of the reference, the packed array of the compiled kernel
+    @property
+    def q_v(self) -> Vec2:  # noqa: D102 (class docstring)
+        return self._q_v if self._S is None else (float(self._S[1]), float(self._S[2]))
+
+    @q_v.setter
+    def q_v(self, v: Vec2) -> None:
+        if self._S is None:
+            self._q_v = v
+        else:
+            self._S[1], self._S[2] = v
+
+    @property
+    def qd_v(self) -> Vec2:  # noqa: D102
+        return self._qd_v if self._S is None else (float(self._S[3]), float(self._S[4]))
+
+    @qd_v.setter
+    def qd_v(self, v: Vec2) -> None:
+        if self._S is None:
+            self._qd_v = v
+        else:
+            self._S[3], self._S[4] = v
+
+    @property
+    def F_E1_hat(self) -> Vec2:  # noqa: D102
+        return self._F_E1_hat if self._S is None else (float(self._S[5]), float(self._S[6]))
+
+    @F_E1_hat.setter
+    def F_E1_hat(self, v: Vec2) -> None:
+        if self._S is None:
+            self._F_E1_hat = v
+        else:
+            self._S[5], self._S[6] = v
+
+    @property
+    def F_E1_saturated_samples(self) -> int:  # noqa: D102
+        return self._saturated if self._S is None else int(self._S[21])
 
     def reset(self) -> None:
         """Forget all state; the next sample re-initialises q_v = q, q̇_v = q̇."""
         super().reset()
-        #: samples on which the F̂_E1 projection was active (payload beyond the rating)
-        self.F_E1_saturated_samples = 0
+        self._saturated = 0
         self._init_pd = False
         self.q_v = (0.0, 0.0)
         self.qd_v = (0.0, 0.0)
         self.F_E1_hat = (0.0, 0.0)
         self.t = 0.0
+        if self._S is not None:
+            self._S[:] = 0.0
 
     def step(self, m: Measurement, F_guide: Vec2 = (0.0, 0.0)) -> ControllerOutput:
-        """Process one sample and return the flow commands with the internal state."""
+        """Process one sample and return the flow commands with the internal state.
+
+        Runs the compiled kernel, or :meth:`step_reference` with ``kernel="python"``.
+        """
+        if self._S is None:
+            return self.step_reference(m, F_guide)
+        q, qd, P, F = m.q, m.qd, m.pressures, m.F_handle
+        return ControllerOutput._from_fields(m.t, self._kstep(
+            self._C, self._S, q[0], q[1], qd[0], qd[1], P[0], P[2], P[3], F[0], F[1],
+            F_guide[0], F_guide[1], bool(self.compute_storage)))
+
+    def step_reference(self, m: Measurement, F_guide: Vec2 = (0.0, 0.0)) -> ControllerOutput:
+        """:meth:`step` in readable Python (the reference the compiled kernel is tested on)."""
+        if self._S is not None:
+            raise RuntimeError("step_reference needs a controller built with kernel='python' "
+                               "(the compiled kernel keeps its state in a packed array)")
         p = self.params
         th, x = m.q
         qd = m.qd
@@ -293,7 +403,7 @@ class VirtualCoordinationController(_Common):
         fe = [self.F_E1_hat[i] + dt * p.sigma * V_E[i] for i in range(2)]
         at = (1.0 if abs(fe[0]) >= b[0] else 0.0, 1.0 if abs(fe[1]) >= b[1] else 0.0)
         if at[0] or at[1]:
-            self.F_E1_saturated_samples += 1
+            self._saturated += 1
         out = ControllerOutput(
             t=m.t, Q_theta=Q_th, Q_x=Q_x, q_v=self.q_v, qd_v=self.qd_v, V_L=V_L, V_E=V_E,
             F_human=F_h, F_a=F_a, F_a_d=F_ad, F_E1_hat=FE1, P_d=Pd, P_tilde=Pt,

@@ -16,7 +16,6 @@ substep pressures are clamped to the vapour-pressure floor, which the derivative
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,6 +27,7 @@ from .devices import ServoValve, Transformer, relief_flow
 from .environment import Environment
 from .fluid import Fluid, beta_scalar
 from .friction import friction_force
+from .kernels import choose as choose_kernel
 from .operator import Operator
 from .sensors import Measurement
 
@@ -258,7 +258,6 @@ def _beta_cache(model: PlantModel):
     return b
 
 
-KERNELS = ("compiled", "python")
 
 
 class Plant:
@@ -275,16 +274,15 @@ class Plant:
         ``compiled`` (default): :mod:`hpa_core.plant_kernel`, the same RK4 and derivative
         compiled with numba (≈ 60× faster; agrees with the reference to round-off, tested);
         it is loaded (or compiled) here, so no compile lands inside a control loop.
-        ``python``: :meth:`advance_reference`, the readable implementation. The environment
-        variable ``HPA_PLANT_KERNEL`` overrides the default.
+        ``python``: :meth:`advance_reference`, the readable implementation. Default: the
+        environment variable ``HPA_KERNEL`` (the switch of the whole compiled core,
+        :mod:`hpa_core.kernels`), or ``HPA_PLANT_KERNEL`` for the plant alone.
 
     """
 
     def __init__(self, model: PlantModel, y0: list[float], dt_sub: float,
                  kernel: str | None = None):
-        kernel = kernel or os.environ.get("HPA_PLANT_KERNEL", "compiled")
-        if kernel not in KERNELS:
-            raise ValueError(f"plant kernel {kernel!r}: expected one of {KERNELS}")
+        kernel = choose_kernel(kernel, "plant kernel", legacy_env="HPA_PLANT_KERNEL")
         self.kernel = kernel
         self.y = list(map(float, y0))
         self.t = 0.0

@@ -25,6 +25,7 @@ import numpy as np
 from .config import RigConfig, ScenarioConfig
 from .control_loop import ControllerLike, ControlLoop, GuidanceLike
 from .plant import STATE_NAMES
+from .records import flat_columns
 from .sim_rig import SimulatedRig
 
 __all__ = ["SimResult", "simulate", "ControllerLike", "GuidanceLike", "TRUTH_KEYS"]
@@ -97,43 +98,34 @@ def simulate(
     loop = ControlLoop(controller, guidance)
     plant.open()
     plant.enable()
-    rows: dict[str, list[float]] = {k: [] for k in STATE_NAMES}
     extra_keys = (*TRUTH_KEYS, "meas_theta", "meas_x", "meas_theta_dot", "meas_x_dot", "meas_P_theta",
                   "meas_P_rod", "meas_P_m1", "meas_P_m2", "meas_F_X", "meas_F_Y",
                   "Q_theta_cmd", "Q_x_cmd", "F_guide_0", "F_guide_1")
-    for k in extra_keys:
-        rows[k] = []
-    ctrl_rows: dict[str, list[float]] = {}
-    guide_rows: dict[str, list[float]] = {}
+    # one tuple (or record) per sample, turned into columns once at the end
+    rows: list[tuple[float, ...]] = []
+    ctrl_out: list = []
+    guide_out: list = []
     ts = np.arange(n) * dt
     for k in range(n):
         meas = plant.read()
         step = loop.step(meas)
         plant.write(*step.Q)
         if step.guidance is not None:
-            _log(guide_rows, step.guidance.flat(), "guide_")
+            guide_out.append(step.guidance)
         if step.control is not None:
-            _log(ctrl_rows, step.control.flat(), "ctrl_")
+            ctrl_out.append(step.control)
         # record the true state and forces at t_k
-        y = plant.state
-        for name, v in zip(STATE_NAMES, y, strict=True):
-            rows[name].append(v)
         gt = plant.truth()
         Qc, F_guide = step.Q, step.F_guide
-        vals = (*(gt[key] for key in TRUTH_KEYS),
-                *meas.q, *meas.qd, *meas.pressures, *meas.F_handle, Qc[0], Qc[1], *F_guide)
-        for key, v in zip(extra_keys, vals, strict=True):
-            rows[key].append(v)
+        rows.append((*plant.state, *map(gt.__getitem__, TRUTH_KEYS), *meas.q, *meas.qd,
+                     *meas.pressures, *meas.F_handle, Qc[0], Qc[1], *F_guide))
         plant.advance()
         if progress is not None and k % 1000 == 0:
             progress(k, n)
     plant.close()
-    data = {k: np.asarray(v) for k, v in rows.items()}
-    data.update({k: np.asarray(v) for k, v in ctrl_rows.items()})
-    data.update({k: np.asarray(v) for k, v in guide_rows.items()})
+    keys = (*STATE_NAMES, *extra_keys)
+    cols = zip(*rows, strict=True) if rows else ((),) * len(keys)
+    data = {key: np.asarray(col) for key, col in zip(keys, cols, strict=True)}
+    data.update(flat_columns(ctrl_out, "ctrl_"))
+    data.update(flat_columns(guide_out, "guide_"))
     return SimResult(ts, data, scenario, rig, {"dt": dt, "final_state": list(plant.state)})
-
-
-def _log(rows: dict[str, list[float]], flat: dict[str, float], prefix: str) -> None:
-    for key, v in flat.items():
-        rows.setdefault(prefix + key, []).append(v)
