@@ -20,7 +20,7 @@ from hpa_core.controller import ControllerOutput, VirtualCoordinationController
 from hpa_core.fluid import Fluid, natural_storage
 from hpa_core.records import flat_columns, flat_fields
 from hpa_core.sensors import Measurement
-from hpa_core.setup_run import controller_model, load_run, make_guidance
+from hpa_core.setup_run import controller_model, load_run, make_controller, make_guidance
 from hpa_core.simulator import simulate
 
 from hpa_core import controller_kernel as ck
@@ -246,6 +246,39 @@ def test_flat_columns_are_the_stacked_flat_records():
         want = np.asarray([r[k] for r in rows])
         assert cols["ctrl_" + k].dtype == want.dtype and np.array_equal(cols["ctrl_" + k], want)
     assert flat_columns([]) == {}
+
+
+def test_record_log_of_a_one_field_record():
+    @dc.dataclass(frozen=True)
+    class One:
+        v: tuple
+
+    cols = flat_columns([One((1.0, 2.0)), One((3.0, 4.0))])
+    assert list(cols) == ["v_0", "v_1"] and cols["v_1"].tolist() == [2.0, 4.0]
+
+
+def test_simulate_logs_every_output_field_of_every_sample():
+    run = load_run("guide_circle")
+    outs: list[ControllerOutput] = []
+
+    class Keeping:
+        def __init__(self, c):
+            self.c = c
+
+        def reset(self):
+            self.c.reset()
+
+        def step(self, m, F_guide=(0.0, 0.0)):
+            outs.append(self.c.step(m, F_guide))
+            return outs[-1]
+
+    res = simulate(run.rig, run.scenario, Keeping(make_controller(run)), make_guidance(run),
+                   duration=0.05)
+    assert len(outs) == 50 and any(k.startswith("guide_") for k in res.data)
+    for k in outs[0].flat():
+        want = np.asarray([o.flat()[k] for o in outs])
+        got = res.data["ctrl_" + k]
+        assert got.dtype == want.dtype and np.array_equal(got, want, equal_nan=True), k
 
 
 def test_kernel_switch(monkeypatch):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import fields
+from operator import attrgetter
 
 import numpy as np
 
@@ -32,20 +33,61 @@ def flat_fields(record: object) -> dict[str, float]:
     return out
 
 
-def flat_columns(records: Sequence[object], prefix: str = "") -> dict[str, np.ndarray]:
-    """Columns of the :func:`flat_fields` of equally typed records, keys with ``prefix``.
 
-    The same arrays as ``np.asarray`` of each key's values collected record by record
-    (tested), built once at the end of a run instead of a dict per sample.
+class RecordLog:
+    """The values of equally typed records, one tuple per record; flat columns at the end.
+
+    For a run's per-sample log: appending keeps a tuple of the record's field values (floats
+    and pairs, which the garbage collector stops tracking), not the record, so neither a dict
+    per sample nor a growing set of tracked objects for every collection to walk.
     """
-    out: dict[str, np.ndarray] = {}
-    if not records:
+
+    def __init__(self) -> None:
+        self._names: tuple[tuple[str, str, str], ...] = ()
+        self._get: attrgetter | None = None
+        self.rows: list[tuple] = []
+
+    def append(self, record: object) -> None:
+        """Keep ``record``'s field values (the first record fixes the type)."""
+        if self._get is None:
+            self._names = _names(record)
+            self._get = attrgetter(*(name for name, _, _ in self._names))
+        self.rows.append(self._get(record))
+
+    def columns(self, prefix: str = "") -> dict[str, np.ndarray]:
+        """``prefix + key -> array`` for every :func:`flat_fields` key, in field order.
+
+        The same arrays as ``np.asarray`` of each key's values collected record by record
+        (tested).
+        """
+        out: dict[str, np.ndarray] = {}
+        rows = self.rows
+        if not rows:
+            return out
+        if len(self._names) == 1:  # attrgetter of one name returns the value, not a tuple
+            rows = [(r,) for r in rows]
+        for i, (name, n0, n1) in enumerate(self._names):
+            vals = column(rows, i)
+            if isinstance(vals[0], tuple):
+                out[prefix + n0] = np.asarray(column(vals, 0))
+                out[prefix + n1] = np.asarray(column(vals, 1))
+            else:
+                out[prefix + name] = np.asarray(vals)
         return out
-    for name, n0, n1 in _names(records[0]):
-        vals = [getattr(r, name) for r in records]
-        if isinstance(vals[0], tuple):
-            v0, v1 = zip(*vals, strict=True)
-            out[prefix + n0], out[prefix + n1] = np.asarray(v0), np.asarray(v1)
-        else:
-            out[prefix + name] = np.asarray(vals)
-    return out
+
+
+def column(rows: Sequence[Sequence], i: int) -> list:
+    """``[row[i] for row in rows]``.
+
+    Unlike ``zip(*rows)``, which holds one live iterator per row, this allocates one list: a
+    transpose of a long run's rows by ``zip`` triggers a full garbage collection (tens of ms
+    in a process that has imported numba).
+    """
+    return [r[i] for r in rows]
+
+def flat_columns(records: Sequence[object], prefix: str = "") -> dict[str, np.ndarray]:
+    """:meth:`RecordLog.columns` of ``records`` (equally typed)."""
+    log = RecordLog()
+    for r in records:
+        log.append(r)
+    return log.columns(prefix)

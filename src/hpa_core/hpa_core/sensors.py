@@ -62,18 +62,24 @@ class Sensors:
 
     def __post_init__(self) -> None:
         self._rng = np.random.default_rng(self.seed)
+        self._channels_of: SensorParams | None = None
+
+    def _channels(self, p: SensorParams) -> tuple[tuple[float, float], ...]:
+        """(noise RMS, quantization step) of the 10 channels, in :class:`Measurement` order."""
+        if p is not self._channels_of:  # once per params object (rebuilt when they change)
+            P = (p.noise_pressure, p.quant_pressure)
+            F = (p.noise_force, p.quant_force)
+            self._chan = ((p.noise_theta, p.quant_theta), (p.noise_x, p.quant_x),
+                          (p.noise_theta_dot, 0.0), (p.noise_x_dot, 0.0), P, P, P, P, F, F)
+            self._channels_of = p
+        return self._chan
 
     def measure(self, exact: Measurement) -> Measurement:
         """Apply noise and quantization to an exact measurement."""
-        p = self.params
         r = self._rng.standard_normal(10).tolist()
-
-        def ch(v: float, rms: float, step: float, k: int) -> float:
-            return _quant(v + rms * r[k] if rms > 0.0 else v, step)
-
-        q = (ch(exact.q[0], p.noise_theta, p.quant_theta, 0), ch(exact.q[1], p.noise_x, p.quant_x, 1))
-        qd = (ch(exact.qd[0], p.noise_theta_dot, 0.0, 2), ch(exact.qd[1], p.noise_x_dot, 0.0, 3))
-        P = tuple(ch(exact.pressures[i], p.noise_pressure, p.quant_pressure, 4 + i) for i in range(4))
-        F = (ch(exact.F_handle[0], p.noise_force, p.quant_force, 8),
-             ch(exact.F_handle[1], p.noise_force, p.quant_force, 9))
-        return Measurement(exact.t, q, qd, P, F)  # type: ignore[arg-type]
+        q, qd, P, F = exact.q, exact.qd, exact.pressures, exact.F_handle
+        v = [_quant(x + rms * n if rms > 0.0 else x, step) for x, n, (rms, step) in
+             zip((q[0], q[1], qd[0], qd[1], P[0], P[1], P[2], P[3], F[0], F[1]), r,
+                 self._channels(self.params), strict=True)]
+        return Measurement(exact.t, (v[0], v[1]), (v[2], v[3]), (v[4], v[5], v[6], v[7]),
+                           (v[8], v[9]))

@@ -25,7 +25,7 @@ import numpy as np
 from .config import RigConfig, ScenarioConfig
 from .control_loop import ControllerLike, ControlLoop, GuidanceLike
 from .plant import STATE_NAMES
-from .records import flat_columns
+from .records import RecordLog, column
 from .sim_rig import SimulatedRig
 
 __all__ = ["SimResult", "simulate", "ControllerLike", "GuidanceLike", "TRUTH_KEYS"]
@@ -103,17 +103,16 @@ def simulate(
                   "Q_theta_cmd", "Q_x_cmd", "F_guide_0", "F_guide_1")
     # one tuple (or record) per sample, turned into columns once at the end
     rows: list[tuple[float, ...]] = []
-    ctrl_out: list = []
-    guide_out: list = []
+    ctrl_log, guide_log = RecordLog(), RecordLog()
     ts = np.arange(n) * dt
     for k in range(n):
         meas = plant.read()
         step = loop.step(meas)
         plant.write(*step.Q)
         if step.guidance is not None:
-            guide_out.append(step.guidance)
+            guide_log.append(step.guidance)
         if step.control is not None:
-            ctrl_out.append(step.control)
+            ctrl_log.append(step.control)
         # record the true state and forces at t_k
         gt = plant.truth()
         Qc, F_guide = step.Q, step.F_guide
@@ -124,8 +123,9 @@ def simulate(
             progress(k, n)
     plant.close()
     keys = (*STATE_NAMES, *extra_keys)
-    cols = zip(*rows, strict=True) if rows else ((),) * len(keys)
-    data = {key: np.asarray(col) for key, col in zip(keys, cols, strict=True)}
-    data.update(flat_columns(ctrl_out, "ctrl_"))
-    data.update(flat_columns(guide_out, "guide_"))
+    if rows and len(rows[0]) != len(keys):
+        raise AssertionError(f"{len(rows[0])} values logged per sample for {len(keys)} keys")
+    data = {key: np.asarray(column(rows, i)) for i, key in enumerate(keys)}
+    data.update(ctrl_log.columns("ctrl_"))
+    data.update(guide_log.columns("guide_"))
     return SimResult(ts, data, scenario, rig, {"dt": dt, "final_state": list(plant.state)})
