@@ -97,3 +97,35 @@ def test_quantization_only(rig):
     out = Sensors(s).measure(meas)
     assert out.F_handle == (1.5, -0.5)
     del m
+
+
+def test_sensors_match_a_per_sample_numpy_reference(rig):
+    """Noise drawn in blocks is the stream of one draw of 10 per sample; rounding as np.round
+    (half to even) on every channel, including ties, huge and non-finite values; params
+    replaced mid-run (SimulatedRig.rebuild) take effect on the next sample."""
+    from hpa_core.sensors import Measurement
+
+    p = rig.sensors
+    rng, s = np.random.default_rng(11), Sensors(p, seed=11)
+    vals = np.random.default_rng(2).normal(size=(700, 10)) * [1, 1, 1, 1, 1e6, 1e6, 1e6, 1e6, 50, 50]
+    vals[450, 8], vals[451, 9] = 1.25, -0.75  # ties (x/step = 2.5, -1.5) once noise is off
+    vals[6, 4], vals[7, 4], vals[8, 9] = 1e300, np.inf, np.nan
+    for k, v in enumerate(vals):
+        if k == 400:
+            p = dc.replace(p, noise_force=0.0, quant_force=0.5, quant_pressure=0.0)
+            s.params = p
+        f = v.tolist()
+        out = s.measure(Measurement(0.0, (f[0], f[1]), (f[2], f[3]), tuple(f[4:8]), (f[8], f[9])))
+        n = rng.standard_normal(10)
+        rms = np.array([p.noise_theta, p.noise_x, p.noise_theta_dot, p.noise_x_dot,
+                        *[p.noise_pressure] * 4, p.noise_force, p.noise_force])
+        step = np.array([p.quant_theta, p.quant_x, 0, 0, *[p.quant_pressure] * 4,
+                         p.quant_force, p.quant_force])
+        x = np.where(rms > 0, v + rms * n, v)
+        with np.errstate(invalid="ignore", over="ignore"):
+            want = np.where(step > 0, np.round(x / np.where(step > 0, step, 1)) * step, x)
+        got = np.array([*out.q, *out.qd, *out.pressures, *out.F_handle])
+        assert np.array_equal(got, want, equal_nan=True), (k, got, want)
+        assert all(type(g) is float for g in (*out.q, *out.pressures, *out.F_handle))
+        if k in (450, 451):
+            assert out.F_handle[k - 450] == (1.0, -1.0)[k - 450]  # half to even

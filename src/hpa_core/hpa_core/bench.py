@@ -1,9 +1,9 @@
 """``hpa-bench``: measure the core's speed (never asserted in tests; figures go to the docs).
 
 Measures, on this machine: the plant's cost per control period (``sim.substeps`` RK4 substeps;
-the compiled kernel and the Python reference),
-the passive controller's step with and without the storage function W, the baseline's step,
-and the offline simulator's real-time factor on the reference scenario.
+the compiled kernel and the Python reference), the passive controller's step with and without
+the storage function W (compiled; the readable reference beside it), W alone, the baseline's
+step, and the offline simulator's real-time factor on the reference scenario.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import platform
 import sys
 import time
 
-from .setup_run import load_run, make_controller
+from .setup_run import controller_model, load_run, make_controller
 from .simulator import simulate
 
 
@@ -27,6 +27,16 @@ def _best_of(fn, n: int, repeat: int = 5) -> float:
             fn()
         best = min(best, (time.perf_counter() - t0) / n)
     return best
+
+
+def _controller(run, kind: str, storage: bool, kernel: str | None):
+    from .controller import VirtualCoordinationController
+
+    if kind == "passive":
+        return VirtualCoordinationController(
+            run.controller, controller_model(run.rig, run.controller.model_error),
+            1.0 / run.scenario.sim.control_rate, storage, kernel)
+    return make_controller(run, kind, compute_storage=storage)
 
 
 def measure(scenario: str = "amplify_sine") -> dict[str, float | str]:
@@ -47,11 +57,26 @@ def measure(scenario: str = "amplify_sine") -> dict[str, float | str]:
     out["plant_period_python_us"] = 1e6 * _best_of(
         lambda: ref.advance(0.0, 0.0, sc.sim.substeps), 200)
     out["sensors_us"] = 1e6 * _best_of(lambda: sensors.measure(meas), 2000)
-    for name, kind, storage in (("controller_step_us", "passive", False),
-                                ("controller_step_with_W_us", "passive", True),
-                                ("baseline_step_us", "baseline", False)):
-        ctrl = make_controller(run, kind, compute_storage=storage)
+    for name, kind, storage, kernel in (
+            ("controller_step_us", "passive", False, "compiled"),
+            ("controller_step_with_W_us", "passive", True, "compiled"),
+            ("controller_step_python_us", "passive", False, "python"),
+            ("controller_step_with_W_python_us", "passive", True, "python"),
+            ("baseline_step_us", "baseline", False, None)):
+        ctrl = _controller(run, kind, storage, kernel)
         out[name] = 1e6 * _best_of(lambda c=ctrl: c.step(meas, (0.0, 0.0)), 500)
+    # the storage function alone: the fluid terms of (30) at this sample
+    ref = _controller(run, "passive", True, "python")
+    o = ref.step(meas, (0.0, 0.0))
+    args = (o.P_d, o.P_tilde, ref.act.cylinder.geometry(meas.q[0])[2],
+            0.5 * (meas.pressures[2] + meas.pressures[3]))
+    out["storage_W_python_us"] = 1e6 * _best_of(lambda: ref._fluid_storage(*args), 500)
+    from .controller_kernel import fluid_storage, pack_fluid
+
+    F = pack_fluid(run.rig.fluid)
+    (Pd, Pt, V1, P_mean), Vm = args, run.rig.motor.V_m
+    out["storage_W_us"] = 1e6 * _best_of(
+        lambda: fluid_storage(F, Pt[0], Pd[0], Pt[1], Pd[1], V1, Vm, P_mean), 2000)
     for key, storage in (("simulator_real_time_factor", False),
                          ("simulator_real_time_factor_with_W", True)):
         t0 = time.perf_counter()

@@ -43,14 +43,7 @@ PRESSURE_NAMES = ("pitch_cap", "pitch_rod", "reach_motor_a", "reach_motor_b")
 _EXACT_INT = 2.0**52  # below this |v/step| Python's round() is exact and ties go to even
 
 
-def _quant(v: float, step: float) -> float:
-    """V rounded to a multiple of step (half to even, as ``np.round``); plain floats."""
-    if step > 0.0:
-        x = v / step
-        if -_EXACT_INT < x < _EXACT_INT:
-            return round(x) * step
-        return float(np.round(x) * step)  # huge or non-finite: numpy's rules
-    return v
+_BLOCK = 256  # samples of noise drawn at once
 
 
 @dataclass
@@ -63,6 +56,21 @@ class Sensors:
     def __post_init__(self) -> None:
         self._rng = np.random.default_rng(self.seed)
         self._channels_of: SensorParams | None = None
+        self._noise: list[float] = []
+        self._next = 0
+
+    def _draw(self) -> list[float]:
+        """The next sample's 10 standard normal draws.
+
+        Drawn ``_BLOCK`` samples at a time: the generator's stream is the same as one draw of
+        10 per sample (tested), at a fraction of the per-call cost.
+        """
+        i = self._next
+        if i >= len(self._noise):
+            self._noise = self._rng.standard_normal(10 * _BLOCK).tolist()
+            i = 0
+        self._next = i + 10
+        return self._noise[i:i + 10]
 
     def _channels(self, p: SensorParams) -> tuple[tuple[float, float], ...]:
         """(noise RMS, quantization step) of the 10 channels, in :class:`Measurement` order."""
@@ -75,11 +83,22 @@ class Sensors:
         return self._chan
 
     def measure(self, exact: Measurement) -> Measurement:
-        """Apply noise and quantization to an exact measurement."""
-        r = self._rng.standard_normal(10).tolist()
+        """Apply noise and quantization to an exact measurement.
+
+        Each channel: v + rms·n (n the channel's standard normal draw, when rms > 0), then
+        rounded to a multiple of its step (half to even, as ``np.round``; when step > 0).
+        """
+        r = self._draw()
         q, qd, P, F = exact.q, exact.qd, exact.pressures, exact.F_handle
-        v = [_quant(x + rms * n if rms > 0.0 else x, step) for x, n, (rms, step) in
-             zip((q[0], q[1], qd[0], qd[1], P[0], P[1], P[2], P[3], F[0], F[1]), r,
-                 self._channels(self.params), strict=True)]
+        v = []
+        for x, n, (rms, step) in zip((q[0], q[1], qd[0], qd[1], P[0], P[1], P[2], P[3],
+                                      F[0], F[1]), r, self._channels(self.params), strict=True):
+            if rms > 0.0:
+                x = x + rms * n
+            if step > 0.0:
+                y = x / step
+                # plain floats: round() is exact below 2^52; huge or non-finite: numpy's rules
+                x = round(y) * step if -_EXACT_INT < y < _EXACT_INT else float(np.round(y) * step)
+            v.append(x)
         return Measurement(exact.t, (v[0], v[1]), (v[2], v[3]), (v[4], v[5], v[6], v[7]),
                            (v[8], v[9]))
