@@ -39,6 +39,8 @@ def _pair(run, **kw):
 
 
 def _close(a: float, b: float) -> bool:
+    if a == b:
+        return True
     if math.isnan(a) or math.isnan(b):
         return math.isnan(a) and math.isnan(b)
     return abs(a - b) <= REL * max(abs(a), abs(b))
@@ -180,6 +182,23 @@ def test_integer_and_numpy_inputs_are_converted():
     fa, fb = a.flat(), b.flat()
     assert all(_close(fa[k], fb[k]) for k in fa) and b.t == 0
     assert len(ck.passive_step.signatures) == 1
+
+
+def test_non_finite_inputs_give_the_same_outputs():
+    """A NaN or infinite sample (the nodes' input gate stops them first) reaches both alike:
+    the flows saturate (NaN → 0), the state goes non-finite the same way."""
+    run = load_run("amplify_sine")
+    ref, fast = _pair(run)
+    tw = Twin(ref, fast)
+    good = Measurement(0.0, (0.0, 0.6), (0.0, 0.0), (8e5, 3e5, 3.6e6, 3.6e6), (1.0, 0.0))
+    for bad in (Measurement(0.001, (0.0, 0.6), (0.0, 0.0), (math.nan, 3e5, 3.6e6, 3.6e6), (1.0, 0.0)),
+                Measurement(0.002, (0.0, 0.6), (math.inf, 0.0), (8e5, 3e5, 3.6e6, 3.6e6), (1.0, 0.0)),
+                Measurement(0.003, (0.0, 0.6), (0.0, 0.0), (8e5, 3e5, 3.6e6, 3.6e6), (math.nan, 0.0))):
+        tw.reset()
+        tw.step(good)
+        out = tw.step(bad)
+        assert math.isfinite(out.Q_theta) and math.isfinite(out.Q_x)  # a bad number is no flow
+        tw.step(good)
 
 
 # ------------------------------------------------------------------ W alone ----------------

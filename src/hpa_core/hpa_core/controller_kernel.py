@@ -15,6 +15,10 @@ a flat float array (:func:`pack`, indices below, rebuilt when the gains change);
 (``_S_*`` indices) that :func:`passive_step` updates in place. The step returns the fields of
 :class:`~hpa_core.controller.ControllerOutput` as one tuple, in field order.
 
+Arithmetic follows numpy's error model, as the plant kernel: a division by zero gives ±inf or
+NaN where the reference would raise ZeroDivisionError (only reachable with a degenerate
+geometry outside the validated travel); NaN and inf inputs propagate alike (tested).
+
 Compile time: as :mod:`hpa_core.plant_kernel`: the first call of a process loads the machine
 code from numba's on-disk cache (or compiles it, ≈ 10 s once per installation);
 :func:`warm_up` does that first call, and the controller calls it when it is built (the
