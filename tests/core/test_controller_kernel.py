@@ -16,9 +16,11 @@ import math
 
 import numpy as np
 import pytest
+from hpa_core.control_loop import LoopStep
 from hpa_core.controller import ControllerOutput, VirtualCoordinationController
 from hpa_core.fluid import Fluid, natural_storage
-from hpa_core.records import flat_columns, flat_fields
+from hpa_core.guidance import GuidanceOutput
+from hpa_core.records import fast_init, flat_columns, flat_fields
 from hpa_core.sensors import Measurement
 from hpa_core.setup_run import controller_model, load_run, make_controller, make_guidance
 from hpa_core.simulator import simulate
@@ -243,16 +245,45 @@ def test_storage_function_matches_the_constant_beta_closed_form(rig):
 
 
 # ------------------------------------------------------------------ plumbing ---------------
-def test_fast_output_record_is_the_dataclass():
-    vals = [0.25, 1.0, 2.0, *[(float(i), -float(i)) for i in range(11)], 3.0, 4.0, 5.0,
-            *[(float(i), 0.5) for i in range(4)]]
-    a = ControllerOutput(*vals)
-    b = ControllerOutput._from_fields(vals[0], tuple(vals[1:]))
-    assert a == b and repr(a) == repr(b) and a.flat() == b.flat() and vars(a) == vars(b)
+@pytest.mark.parametrize("cls", [ControllerOutput, Measurement, LoopStep, GuidanceOutput])
+def test_fast_init_builds_the_dataclass_record(cls):
+    """The records made every sample (fast_init) equal what the dataclass __init__ makes."""
+    flds = dc.fields(cls)
+    vals = [(float(i), -0.5 * i) for i in range(len(flds))]
+    # the same fields, with the dataclass-generated __init__
+    plain = dc.dataclass(frozen=True)(type(cls.__name__, (), {
+        "__annotations__": {f.name: f.type for f in flds},
+        **{f.name: f.default for f in flds if f.default is not dc.MISSING}}))
+    a, ref = cls(*vals), plain(*vals)
+    assert vars(a) == vars(ref) and list(vars(a)) == [f.name for f in flds]
+    assert repr(a) == repr(ref) and hash(a) == hash(ref)
+    assert a == cls(**{f.name: v for f, v in zip(flds, vals, strict=True)})
+    first = flds[0].name
+    assert getattr(dc.replace(a, **{first: 7.0}), first) == 7.0
     with pytest.raises(dc.FrozenInstanceError):
-        b.W = 0.0  # type: ignore[misc]
-    with pytest.raises(ValueError):
-        ControllerOutput._from_fields(0.0, tuple(vals[1:-1]))
+        setattr(a, first, 0.0)
+    n_required = sum(f.default is dc.MISSING for f in flds)
+    with pytest.raises(TypeError):
+        cls(*vals[:n_required - 1])
+    short = cls(*vals[:n_required])  # ControllerOutput: the trailing pairs default to (0.0, 0.0)
+    assert vars(short) == vars(plain(*vals[:n_required]))
+
+
+def test_fast_init_refuses_what_it_cannot_copy():
+    @dc.dataclass(frozen=True)
+    class Hooked:
+        x: float
+
+        def __post_init__(self):
+            pass
+
+    @dc.dataclass(frozen=True)
+    class Factory:
+        x: list = dc.field(default_factory=list)
+
+    for cls in (Hooked, Factory):
+        with pytest.raises(TypeError, match="fast_init"):
+            fast_init(cls)
 
 
 def test_flat_columns_are_the_stacked_flat_records():

@@ -21,6 +21,7 @@ from typing import Protocol
 from .arm import Vec2
 from .controller import ControllerOutput
 from .guidance import GuidanceOutput
+from .records import fast_init
 from .sensors import Measurement
 
 __all__ = ["ControllerLike", "GuidanceLike", "ControlLoop", "LoopStep"]
@@ -48,6 +49,7 @@ class GuidanceLike(Protocol):
         """Forget the flywheel state."""
 
 
+@fast_init
 @dataclass(frozen=True)
 class LoopStep:
     """What one sample of the loop produced.

@@ -35,7 +35,7 @@ The controller integrates its state once per call; it never sees the plant's tru
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -48,12 +48,13 @@ from .friction import coulomb_level, friction_force
 from .hardware import DeviceLimits
 from .kernels import choose as choose_kernel
 from .lagcomp import DeviceLagCompensator
-from .records import flat_fields
+from .records import fast_init, flat_fields
 from .sensors import Measurement
 
 Vec2 = tuple[float, float]
 
 
+@fast_init
 @dataclass(frozen=True)
 class ControllerOutput:
     """Flow commands and the controller's internal state for one sample (all SI).
@@ -94,23 +95,6 @@ class ControllerOutput:
     def flat(self) -> dict[str, float]:
         """Flat mapping ``name -> value`` with ``_0``/``_1`` suffixes for pairs."""
         return flat_fields(self)
-
-    @classmethod
-    def _from_fields(cls, t: float, rest: tuple) -> ControllerOutput:
-        """The record of ``t`` and every other field in order, without the dataclass ``__init__``.
-
-        The same object as ``ControllerOutput(t, *rest)`` (tested), ≈ 2 µs cheaper: the
-        frozen dataclass's ``__init__`` sets each of its 21 fields through
-        ``object.__setattr__``; the compiled step returns them as one tuple.
-        """
-        out = object.__new__(cls)
-        d = out.__dict__
-        d["t"] = t
-        d.update(zip(_OUTPUT_FIELDS, rest, strict=True))
-        return out
-
-
-_OUTPUT_FIELDS = tuple(f.name for f in fields(ControllerOutput))[1:]  # after t
 
 
 class _Common:
@@ -355,7 +339,7 @@ class VirtualCoordinationController(_Common):
         if self._S is None:
             return self.step_reference(m, F_guide)
         q, qd, P, F = m.q, m.qd, m.pressures, m.F_handle
-        return ControllerOutput._from_fields(m.t, self._kstep(
+        return ControllerOutput(m.t, *self._kstep(
             self._C, self._S, q[0], q[1], qd[0], qd[1], P[0], P[2], P[3], F[0], F[1],
             F_guide[0], F_guide[1], bool(self.compute_storage)))
 

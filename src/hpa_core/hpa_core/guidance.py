@@ -49,7 +49,7 @@ from .fields import VelocityField, field_from_params
 from .guidance_config import GuidanceParams
 from .obstacles import ObstacleField, obstacles_from_params
 from .params import ConfigError
-from .records import flat_fields
+from .records import fast_init, flat_fields
 from .sensors import Measurement
 
 __all__ = [
@@ -298,6 +298,7 @@ class PVFC:
 
 
 # ------------------------------------------------------------------------ runtime -----------
+@fast_init
 @dataclass(frozen=True)
 class GuidanceOutput:
     """The guidance force and the PVFC / obstacle state of one sample (SI units).

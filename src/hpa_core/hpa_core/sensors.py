@@ -11,8 +11,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import SensorParams
+from .records import fast_init
 
 
+@fast_init
 @dataclass(frozen=True)
 class Measurement:
     """One sample of every sensor.
