@@ -76,3 +76,4 @@ def test_bench_json(capsys):
     assert bench_main(["--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["controller_step_us"] > 0 and out["simulator_real_time_factor"] > 0
+    assert out["storage_W_us"] > 0 and out["controller_step_python_us"] > 0

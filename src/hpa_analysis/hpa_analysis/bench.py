@@ -282,14 +282,22 @@ def markdown(res: dict) -> str:
         f"| the same, readable Python reference (`Plant.advance_reference`) [µs] | "
         f"{_fmt(c('plant_period_python_us'), 0)} | |",
         f"| sensor sampling (noise, quantization) [µs] | {_fmt(c('sensors_us'), 1)} | |",
-        f"| passive controller step [µs] | {_fmt(c('controller_step_us'), 1)} | ≤ 15 |",
-        f"| passive controller step with the storage function W [µs] | "
-        f"{_fmt(c('controller_step_with_W_us'), 0)} | |",
+        f"| passive controller step, compiled kernel [µs] | {_fmt(c('controller_step_us'), 1)} "
+        "| ≤ 15 |",
+        f"| the same, readable Python reference (`step_reference`) [µs] | "
+        f"{_fmt(c('controller_step_python_us'), 1)} | |",
+        f"| passive controller step with the storage function W, compiled [µs] | "
+        f"{_fmt(c('controller_step_with_W_us'), 1)} | |",
+        f"| the same, readable Python reference [µs] | "
+        f"{_fmt(c('controller_step_with_W_python_us'), 0)} | |",
+        f"| storage function W alone (the fluid terms of (30)), compiled [µs] | "
+        f"{_fmt(c('storage_W_us'), 1)} | |",
+        f"| the same, readable numpy reference [µs] | {_fmt(c('storage_W_python_us'), 0)} | |",
         f"| direct-force baseline step [µs] | {_fmt(c('baseline_step_us'), 1)} | |",
         f"| offline simulator, amplify_sine, without W [× real time] | "
-        f"{_fmt(c('simulator_real_time_factor'), 1)} | ≥ 30 |",
+        f"{_fmt(c('simulator_real_time_factor'), 1)} | |",
         f"| offline simulator, amplify_sine, with W (what `hpa-sim` runs) [× real time] | "
-        f"{_fmt(c('simulator_real_time_factor_with_W'), 1)} | |",
+        f"{_fmt(c('simulator_real_time_factor_with_W'), 1)} | ≥ 30 |",
         "",
         "## Real time at 1 kHz: the suite beside the bare loop",
         "",

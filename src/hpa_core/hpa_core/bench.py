@@ -14,6 +14,7 @@ import platform
 import sys
 import time
 
+from .kernels import warm_up
 from .setup_run import controller_model, load_run, make_controller
 from .simulator import simulate
 
@@ -77,10 +78,13 @@ def measure(scenario: str = "amplify_sine") -> dict[str, float | str]:
     (Pd, Pt, V1, P_mean), Vm = args, run.rig.motor.V_m
     out["storage_W_us"] = 1e6 * _best_of(
         lambda: fluid_storage(F, Pt[0], Pd[0], Pt[1], Pd[1], V1, Vm, P_mean), 2000)
+    # as hpa-sim times it: the whole scenario, controller built and kernels loaded beforehand
+    warm_up()
     for key, storage in (("simulator_real_time_factor", False),
                          ("simulator_real_time_factor_with_W", True)):
+        ctrl = make_controller(run, compute_storage=storage)
         t0 = time.perf_counter()
-        res = simulate(run.rig, sc, make_controller(run, compute_storage=storage), duration=3.0)
+        res = simulate(run.rig, sc, ctrl)
         wall = time.perf_counter() - t0
         out[key] = float(res.t[-1] + dt) / wall
     return out

@@ -10,6 +10,7 @@ import time
 import numpy as np
 
 from .analysis import json_safe
+from .kernels import warm_up
 from .loader import load
 from .params import ConfigError
 from .progress import progress_bar
@@ -50,6 +51,7 @@ def sim_main(argv: list[str] | None = None) -> int:
     n = int(round((sim.duration if a.duration is None else a.duration) * sim.control_rate))
     bar = progress_bar(n, f"hpa-sim {run.scenario.name}", unit="sample",
                        enabled=False if a.json else None)
+    warm_up()  # the kernels' one-off load is not part of the real-time factor
     t0 = time.perf_counter()
     res = simulate(run.rig, run.scenario, ctrl, guide, duration=a.duration,
                    progress=lambda k, _n: bar.update(k - bar.n))

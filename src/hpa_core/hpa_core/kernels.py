@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import os
 
-__all__ = ["KERNELS", "ENV", "choose"]
+__all__ = ["KERNELS", "ENV", "choose", "warm_up"]
 
 KERNELS = ("compiled", "python")
 ENV = "HPA_KERNEL"
@@ -47,3 +47,16 @@ def choose(kernel: str | None = None, what: str = "kernel", legacy_env: str | No
     if kernel not in KERNELS:
         raise ValueError(f"{what} {kernel!r} (from the {source}): expected one of {KERNELS}")
     return kernel
+
+
+def warm_up() -> None:
+    """Load (or compile) the compiled kernels now, unless ``HPA_KERNEL`` selects the references.
+
+    The plant and the controller do this when they are built; a tool that times a run calls it
+    first so that the one-off load (≈ 15 ms each from the cache) stays out of the figure.
+    """
+    if choose() == "compiled":
+        from . import controller_kernel, plant_kernel
+
+        plant_kernel.warm_up()
+        controller_kernel.warm_up()
