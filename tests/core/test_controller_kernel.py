@@ -298,6 +298,28 @@ def test_flat_columns_are_the_stacked_flat_records():
     assert flat_columns([]) == {}
 
 
+def test_chunked_logs_join_to_the_whole_columns():
+    """More rows than records.CHUNK: the chunks join to np.asarray of each column's values."""
+    from hpa_core import records
+
+    n = 2 * records.CHUNK + 17
+    recs = [ControllerOutput(0.001 * k, 1.0 * k, -1.0 * k, *[(k * 0.5, 2.0 * k)] * 11,
+                             3.0, 4.0, math.nan) for k in range(n)]
+    cols = flat_columns(recs)
+    for k, v in recs[0].flat().items():
+        want = np.asarray([r.flat()[k] for r in recs])
+        assert cols[k].dtype == want.dtype and np.array_equal(cols[k], want, equal_nan=True), k
+    rows = records.RowLog(("a", "b"))
+    for k in range(n):
+        rows.append((float(k), -k))
+    c = rows.columns("x_")
+    assert c["x_a"].tolist() == list(map(float, range(n))) and c["x_b"].dtype == np.int64
+    bad = records.RowLog(("a", "b"))
+    bad.append((1.0,))
+    with pytest.raises(ValueError, match="1 values in a row for 2 keys"):
+        bad.columns()
+
+
 def test_record_log_of_a_one_field_record():
     @dc.dataclass(frozen=True)
     class One:

@@ -66,45 +66,90 @@ def flat_fields(record: object) -> dict[str, float]:
 
 
 
-class RecordLog:
-    """The values of equally typed records, one tuple per record; flat columns at the end.
+CHUNK = 256  # rows converted to arrays at a time
 
-    For a run's per-sample log: appending keeps a tuple of the record's field values (floats
-    and pairs, which the garbage collector stops tracking), not the record, so neither a dict
-    per sample nor a growing set of tracked objects for every collection to walk.
+
+class RowLog:
+    """Rows of values, one per sample, as column arrays at the end.
+
+    Every ``CHUNK`` rows are converted to arrays while they are still in the processor's
+    cache (a run's rows converted at its end cost ~3 µs per sample more: every value is a
+    pointer to chase) and the chunks are joined by :meth:`columns`: the same values as
+    ``np.asarray`` of each column's list (tested); float columns stay float64.
+
+    Parameters
+    ----------
+    keys : tuple of str
+        The name of each value of a row, in order.
+
+    """
+
+    def __init__(self, keys: Sequence[str]) -> None:
+        self.keys = tuple(keys)
+        self.rows: list[tuple] = []
+        self._chunks: list[list[np.ndarray]] = []
+
+    def append(self, row: tuple) -> None:
+        """Keep one row (``len(keys)`` values)."""
+        self.rows.append(row)
+        if len(self.rows) >= CHUNK:
+            self._flush()
+
+    def _flush(self) -> None:
+        if self.rows:
+            self._chunks.append(self._convert(self.rows))
+            self.rows = []
+
+    def _convert(self, rows: list[tuple]) -> list[np.ndarray]:
+        """One array per key of ``rows``."""
+        if len(rows[0]) != len(self.keys):
+            raise ValueError(f"{len(rows[0])} values in a row for {len(self.keys)} keys")
+        return [np.asarray(column(rows, i)) for i in range(len(self.keys))]
+
+    def columns(self, prefix: str = "") -> dict[str, np.ndarray]:
+        """``prefix + key -> array`` of every value logged, in key order."""
+        self._flush()
+        chunks = self._chunks
+        if not chunks:
+            return {}
+        return {prefix + key: (chunks[0][i] if len(chunks) == 1
+                               else np.concatenate([c[i] for c in chunks]))
+                for i, key in enumerate(self.keys)}
+
+
+class RecordLog(RowLog):
+    """The :func:`flat_fields` of equally typed records, one record per sample, as columns.
+
+    Appending keeps the tuple of the record's field values (floats and pairs, which the
+    garbage collector stops tracking), not the record: no dict per sample, no growing set of
+    tracked objects for every collection to walk. The first record fixes the type.
     """
 
     def __init__(self) -> None:
-        self._names: tuple[tuple[str, str, str], ...] = ()
+        super().__init__(())
         self._get: attrgetter | None = None
-        self.rows: list[tuple] = []
+        self._pairs: tuple[bool, ...] = ()
 
-    def append(self, record: object) -> None:
-        """Keep ``record``'s field values (the first record fixes the type)."""
+    def append(self, record: object) -> None:  # type: ignore[override]
+        """Keep ``record``'s field values."""
         if self._get is None:
-            self._names = _names(record)
-            self._get = attrgetter(*(name for name, _, _ in self._names))
-        self.rows.append(self._get(record))
+            names = _names(record)
+            self._pairs = tuple(isinstance(getattr(record, name), tuple) for name, _, _ in names)
+            self.keys = tuple(k for (name, n0, n1), pair in zip(names, self._pairs, strict=True)
+                              for k in ((n0, n1) if pair else (name,)))
+            # one getter of every field (a tuple even for a record of one field)
+            get = attrgetter(*(name for name, _, _ in names))
+            self._get = get if len(names) > 1 else (lambda r: (get(r),))
+        super().append(self._get(record))
 
-    def columns(self, prefix: str = "") -> dict[str, np.ndarray]:
-        """``prefix + key -> array`` for every :func:`flat_fields` key, in field order.
-
-        The same arrays as ``np.asarray`` of each key's values collected record by record
-        (tested).
-        """
-        out: dict[str, np.ndarray] = {}
-        rows = self.rows
-        if not rows:
-            return out
-        if len(self._names) == 1:  # attrgetter of one name returns the value, not a tuple
-            rows = [(r,) for r in rows]
-        for i, (name, n0, n1) in enumerate(self._names):
+    def _convert(self, rows: list[tuple]) -> list[np.ndarray]:
+        out = []
+        for i, pair in enumerate(self._pairs):
             vals = column(rows, i)
-            if isinstance(vals[0], tuple):
-                out[prefix + n0] = np.asarray(column(vals, 0))
-                out[prefix + n1] = np.asarray(column(vals, 1))
+            if pair:
+                out += [np.asarray(column(vals, 0)), np.asarray(column(vals, 1))]
             else:
-                out[prefix + name] = np.asarray(vals)
+                out.append(np.asarray(vals))
         return out
 
 
@@ -112,10 +157,11 @@ def column(rows: Sequence[Sequence], i: int) -> list:
     """``[row[i] for row in rows]``.
 
     Unlike ``zip(*rows)``, which holds one live iterator per row, this allocates one list: a
-    transpose of a long run's rows by ``zip`` triggers a full garbage collection (tens of ms
-    in a process that has imported numba).
+    transpose of a long run's rows by ``zip`` can trigger a full garbage collection (tens of
+    ms in a process that has imported numba).
     """
     return [r[i] for r in rows]
+
 
 def flat_columns(records: Sequence[object], prefix: str = "") -> dict[str, np.ndarray]:
     """:meth:`RecordLog.columns` of ``records`` (equally typed)."""

@@ -25,7 +25,7 @@ import numpy as np
 from .config import RigConfig, ScenarioConfig
 from .control_loop import ControllerLike, ControlLoop, GuidanceLike
 from .plant import STATE_NAMES
-from .records import RecordLog, column
+from .records import RecordLog, RowLog
 from .sim_rig import SimulatedRig
 
 __all__ = ["SimResult", "simulate", "ControllerLike", "GuidanceLike", "TRUTH_KEYS"]
@@ -101,8 +101,8 @@ def simulate(
     extra_keys = (*TRUTH_KEYS, "meas_theta", "meas_x", "meas_theta_dot", "meas_x_dot", "meas_P_theta",
                   "meas_P_rod", "meas_P_m1", "meas_P_m2", "meas_F_X", "meas_F_Y",
                   "Q_theta_cmd", "Q_x_cmd", "F_guide_0", "F_guide_1")
-    # one tuple (or record) per sample, turned into columns once at the end
-    rows: list[tuple[float, ...]] = []
+    # one tuple per sample, turned into columns chunk by chunk (records.RowLog)
+    rows = RowLog((*STATE_NAMES, *extra_keys))
     ctrl_log, guide_log = RecordLog(), RecordLog()
     ts = np.arange(n) * dt
     for k in range(n):
@@ -122,10 +122,9 @@ def simulate(
         if progress is not None and k % 1000 == 0:
             progress(k, n)
     plant.close()
-    keys = (*STATE_NAMES, *extra_keys)
-    if rows and len(rows[0]) != len(keys):
-        raise AssertionError(f"{len(rows[0])} values logged per sample for {len(keys)} keys")
-    data = {key: np.asarray(column(rows, i)) for i, key in enumerate(keys)}
+    data = rows.columns()
+    if not data:  # no samples: empty columns
+        data = {key: np.asarray([]) for key in rows.keys}
     data.update(ctrl_log.columns("ctrl_"))
     data.update(guide_log.columns("guide_"))
     return SimResult(ts, data, scenario, rig, {"dt": dt, "final_state": list(plant.state)})
