@@ -306,7 +306,7 @@ def test_chunked_logs_join_to_the_whole_columns():
     recs = [ControllerOutput(0.001 * k, 1.0 * k, -1.0 * k, *[(k * 0.5, 2.0 * k)] * 11,
                              3.0, 4.0, math.nan) for k in range(n)]
     cols = flat_columns(recs)
-    for k, v in recs[0].flat().items():
+    for k in recs[0].flat():
         want = np.asarray([r.flat()[k] for r in recs])
         assert cols[k].dtype == want.dtype and np.array_equal(cols[k], want, equal_nan=True), k
     rows = records.RowLog(("a", "b"))
