@@ -266,6 +266,9 @@ class VirtualCoordinationController(_Common):
             ck.warm_up()
             self._C = ck.pack(self)
             self._S = np.zeros(ck.N_STATE)
+            self._state_index = {"q_v": ck._S_Q_V_0, "qd_v": ck._S_QD_V_0,
+                                 "F_E1_hat": ck._S_F_E1_HAT_0,
+                                 "saturated_samples": ck._S_SATURATED_SAMPLES}
             self._kstep = ck.passive_step
 
     @property
@@ -282,42 +285,31 @@ class VirtualCoordinationController(_Common):
             pack_gains(self._C, p)
 
     # the state: attributes of the reference, the packed array of the compiled kernel
-    @property
-    def q_v(self) -> Vec2:  # noqa: D102 (class docstring)
-        return self._q_v if self._S is None else (float(self._S[1]), float(self._S[2]))
-
-    @q_v.setter
-    def q_v(self, v: Vec2) -> None:
+    def _get_pair(self, name: str) -> Vec2:
         if self._S is None:
-            self._q_v = v
-        else:
-            self._S[1], self._S[2] = v
+            return getattr(self, "_" + name)
+        i = self._state_index[name]
+        return (float(self._S[i]), float(self._S[i + 1]))
 
-    @property
-    def qd_v(self) -> Vec2:  # noqa: D102
-        return self._qd_v if self._S is None else (float(self._S[3]), float(self._S[4]))
-
-    @qd_v.setter
-    def qd_v(self, v: Vec2) -> None:
+    def _set_pair(self, name: str, v: Vec2) -> None:
         if self._S is None:
-            self._qd_v = v
+            setattr(self, "_" + name, v)
         else:
-            self._S[3], self._S[4] = v
+            i = self._state_index[name]
+            self._S[i], self._S[i + 1] = v
+
+    q_v = property(lambda self: self._get_pair("q_v"),
+                   lambda self, v: self._set_pair("q_v", v))
+    qd_v = property(lambda self: self._get_pair("qd_v"),
+                    lambda self, v: self._set_pair("qd_v", v))
+    F_E1_hat = property(lambda self: self._get_pair("F_E1_hat"),
+                        lambda self, v: self._set_pair("F_E1_hat", v))
 
     @property
-    def F_E1_hat(self) -> Vec2:  # noqa: D102
-        return self._F_E1_hat if self._S is None else (float(self._S[5]), float(self._S[6]))
-
-    @F_E1_hat.setter
-    def F_E1_hat(self, v: Vec2) -> None:
+    def F_E1_saturated_samples(self) -> int:  # noqa: D102 (class docstring)
         if self._S is None:
-            self._F_E1_hat = v
-        else:
-            self._S[5], self._S[6] = v
-
-    @property
-    def F_E1_saturated_samples(self) -> int:  # noqa: D102
-        return self._saturated if self._S is None else int(self._S[21])
+            return self._saturated
+        return int(self._S[self._state_index["saturated_samples"]])
 
     def reset(self) -> None:
         """Forget all state; the next sample re-initialises q_v = q, q̇_v = q̇."""
