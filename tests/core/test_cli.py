@@ -76,6 +76,7 @@ def test_bench_json(capsys):
     assert bench_main(["--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["controller_step_us"] > 0 and out["simulator_real_time_factor"] > 0
+    assert out["storage_W_us"] > 0 and out["controller_step_python_us"] > 0
 
 
 def test_sim_p_overrides_a_parameter_and_names_a_bad_one(capsys):

@@ -46,13 +46,15 @@ from .decomposition import F_E2_f, decompose_f, locked_shape_f
 from .fluid import Fluid, beta_scalar
 from .friction import coulomb_level, friction_force
 from .hardware import DeviceLimits
+from .kernels import choose as choose_kernel
 from .lagcomp import DeviceLagCompensator
-from .records import flat_fields
+from .records import fast_init, flat_fields
 from .sensors import Measurement
 
 Vec2 = tuple[float, float]
 
 
+@fast_init
 @dataclass(frozen=True)
 class ControllerOutput:
     """Flow commands and the controller's internal state for one sample (all SI).
@@ -231,29 +233,113 @@ class VirtualCoordinationController(_Common):
     dt : float
         Sample period [s].
     compute_storage : bool
-        Evaluate W (30) every sample (costs ~0.1 ms); NaN when false.
+        Evaluate W (30) every sample; NaN when false.
+    kernel : {"compiled", "python"}, optional
+        ``compiled`` (default): :func:`hpa_core.controller_kernel.passive_step`, the same
+        step compiled with numba (agrees with the reference to round-off, tested; loaded or
+        compiled here, so no compile lands inside a control loop). ``python``:
+        :meth:`step_reference`, the readable implementation. Default: the environment
+        variable ``HPA_KERNEL`` (:mod:`hpa_core.kernels`).
+
+    Attributes
+    ----------
+    q_v, qd_v : tuple of 2 floats
+        The virtual inertia's position [rad, m] and velocity [rad/s, m/s].
+    F_E1_hat : tuple of 2 floats
+        The adaptive estimate F̂_E1 of (29) [N·m, N].
+    F_E1_saturated_samples : int
+        Samples on which the F̂_E1 projection was active (payload beyond the rating).
 
     """
 
     def __init__(self, params: ControllerParams, model: RigConfig, dt: float,
-                 compute_storage: bool = True):
+                 compute_storage: bool = True, kernel: str | None = None):
+        self.kernel = choose_kernel(kernel, "controller kernel")
+        self._C: np.ndarray | None = None  # packed constants (compiled kernel)
+        self._S: np.ndarray | None = None  # packed state (compiled kernel)
         #: projection bound of F̂_E1 [N·m, N], from the rated payload (:func:`F_E1_bound`)
         self.F_E1_bound = F_E1_bound(params, model)
         super().__init__(params, model, dt, compute_storage)
+        if self.kernel == "compiled":
+            from . import controller_kernel as ck
+
+            ck.warm_up()
+            self._C = ck.pack(self)
+            self._S = np.zeros(ck.N_STATE)
+            self._state_index = {"q_v": ck._S_Q_V_0, "qd_v": ck._S_QD_V_0,
+                                 "F_E1_hat": ck._S_F_E1_HAT_0,
+                                 "saturated_samples": ck._S_SATURATED_SAMPLES}
+            self._kstep = ck.passive_step
+
+    @property
+    def params(self) -> ControllerParams:
+        """Gains, ρ, M_v; assigning new ones takes effect from the next sample."""
+        return self._params
+
+    @params.setter
+    def params(self, p: ControllerParams) -> None:
+        self._params = p
+        if self._C is not None:
+            from .controller_kernel import pack_gains
+
+            pack_gains(self._C, p)
+
+    # the state: attributes of the reference, the packed array of the compiled kernel
+    def _get_pair(self, name: str) -> Vec2:
+        if self._S is None:
+            return getattr(self, "_" + name)
+        i = self._state_index[name]
+        return (float(self._S[i]), float(self._S[i + 1]))
+
+    def _set_pair(self, name: str, v: Vec2) -> None:
+        if self._S is None:
+            setattr(self, "_" + name, v)
+        else:
+            i = self._state_index[name]
+            self._S[i], self._S[i + 1] = v
+
+    q_v = property(lambda self: self._get_pair("q_v"),
+                   lambda self, v: self._set_pair("q_v", v))
+    qd_v = property(lambda self: self._get_pair("qd_v"),
+                    lambda self, v: self._set_pair("qd_v", v))
+    F_E1_hat = property(lambda self: self._get_pair("F_E1_hat"),
+                        lambda self, v: self._set_pair("F_E1_hat", v))
+
+    @property
+    def F_E1_saturated_samples(self) -> int:  # noqa: D102 (class docstring)
+        if self._S is None:
+            return self._saturated
+        return int(self._S[self._state_index["saturated_samples"]])
 
     def reset(self) -> None:
         """Forget all state; the next sample re-initialises q_v = q, q̇_v = q̇."""
         super().reset()
-        #: samples on which the F̂_E1 projection was active (payload beyond the rating)
-        self.F_E1_saturated_samples = 0
+        self._saturated = 0
         self._init_pd = False
         self.q_v = (0.0, 0.0)
         self.qd_v = (0.0, 0.0)
         self.F_E1_hat = (0.0, 0.0)
         self.t = 0.0
+        if self._S is not None:
+            self._S[:] = 0.0
 
     def step(self, m: Measurement, F_guide: Vec2 = (0.0, 0.0)) -> ControllerOutput:
-        """Process one sample and return the flow commands with the internal state."""
+        """Process one sample and return the flow commands with the internal state.
+
+        Runs the compiled kernel, or :meth:`step_reference` with ``kernel="python"``.
+        """
+        if self._S is None:
+            return self.step_reference(m, F_guide)
+        q, qd, P, F = m.q, m.qd, m.pressures, m.F_handle
+        return ControllerOutput(m.t, *self._kstep(
+            self._C, self._S, q[0], q[1], qd[0], qd[1], P[0], P[2], P[3], F[0], F[1],
+            F_guide[0], F_guide[1], bool(self.compute_storage)))
+
+    def step_reference(self, m: Measurement, F_guide: Vec2 = (0.0, 0.0)) -> ControllerOutput:
+        """:meth:`step` in readable Python (the reference the compiled kernel is tested on)."""
+        if self._S is not None:
+            raise RuntimeError("step_reference needs a controller built with kernel='python' "
+                               "(the compiled kernel keeps its state in a packed array)")
         p = self.params
         th, x = m.q
         qd = m.qd
@@ -293,7 +379,7 @@ class VirtualCoordinationController(_Common):
         fe = [self.F_E1_hat[i] + dt * p.sigma * V_E[i] for i in range(2)]
         at = (1.0 if abs(fe[0]) >= b[0] else 0.0, 1.0 if abs(fe[1]) >= b[1] else 0.0)
         if at[0] or at[1]:
-            self.F_E1_saturated_samples += 1
+            self._saturated += 1
         out = ControllerOutput(
             t=m.t, Q_theta=Q_th, Q_x=Q_x, q_v=self.q_v, qd_v=self.qd_v, V_L=V_L, V_E=V_E,
             F_human=F_h, F_a=F_a, F_a_d=F_ad, F_E1_hat=FE1, P_d=Pd, P_tilde=Pt,
