@@ -27,7 +27,8 @@ from .imports import Import, imports_of_package, imports_of_source, package_modu
 
 PACKAGES = workspace_packages()
 OURS = set(PACKAGES)
-NODES = sorted(p for p in OURS if p.endswith("_node"))
+#: node packages: the *_node ones and the driver template (a node a lab copies)
+NODES = sorted(p for p in OURS if p.endswith("_node") or p == "hpa_driver")
 
 ROS_TOPS = {"rclpy", "rcl_interfaces", "rosidl_parser", "rosidl_runtime_py", "rosidl_pycommon",
             "builtin_interfaces", "launch", "launch_ros", "rosbag2_py", "ros2cli", "tf2_ros",
@@ -52,10 +53,14 @@ NODE_CORE_API: dict[str, set[str] | None] = {
     # the architecture's objects: the loop of one sample and the simulated rig behind the port
     "hpa_core.control_loop": {"ControlLoop", "ControllerLike", "GuidanceLike"},
     "hpa_core.sim_rig": {"SimulatedRig"},
+    # the port's contract: what a driver reads, writes, checks and clamps (hpa_driver)
+    "hpa_core.hardware": {"HardwarePort", "DeviceLimits", "InputLimits", "ActuatorForce"},
+    "hpa_core.config": {"RigConfig", "ScenarioConfig"},  # the validated records an adapter gets
     "hpa_core.port_loop": {"PortLoop", "TickStats"},  # the in-process loop on a port
     "hpa_core.guidance_config": {"GuidanceParams"},
     "hpa_core.records": None,
-    "hpa_core.params": {"ConfigError"},
+    "hpa_core.params": {"ConfigError", "param"},  # param: a node's own settings schema
+    "hpa_core.loader": {"Section"},                # ... registered with the loader
     "hpa_core.sensors": {"Measurement", "PRESSURE_NAMES"},
     "hpa_core.plant": {"STATE_NAMES"},
     "hpa_core.fields": {"field_from_params"},  # the path geometry for the markers
@@ -71,7 +76,7 @@ def is_ros(top: str) -> bool:
 
 def test_every_package_has_a_rule():
     assert {"hpa_core", "hpa_ros", "hpa_bag", "hpa_bag_tools", "hpa_analysis"} <= OURS
-    assert len(NODES) == 3, NODES
+    assert len(NODES) == 4, NODES
     assert OURS == set(ALLOWED_WORKSPACE), OURS ^ set(ALLOWED_WORKSPACE)
 
 

@@ -54,6 +54,7 @@ TEST_OWNERS = {
     "tests/bag/analysis": "hpa_analysis",
     "tests/nodes": "hpa_bringup",  # the suite: nodes, glue, colcon, launch file
     "tests/readme": "hpa_bringup",
+    "tests/driver": "hpa_driver",  # the driver template: real processes and the adapters
 }
 
 

@@ -334,6 +334,11 @@ class SimParams:
                             choices=("passive", "baseline", "none"), default="passive")
     guidance: bool = param("-", "add the guidance force (PVFC + obstacles)", default=False)
 
+    @property
+    def samples(self) -> int:
+        """Control samples in ``duration``: round(duration / dt), dt = 1/``control_rate``."""
+        return int(round(self.duration / (1.0 / self.control_rate)))
+
 
 @dataclass(frozen=True)
 class ScenarioConfig:

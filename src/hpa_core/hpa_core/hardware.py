@@ -20,6 +20,10 @@ Life of a rig, as the nodes use it (``docs/interfaces.md``, lifecycle)::
 speeds, pressures up to relief, the force sensor's range, the actuators' largest force), derived
 from the rig and ``sensors.*``; :meth:`InputLimits.measurement_problem` names the first value
 of a sample outside them. The ROS input checks (``hpa_ros.inputs``) and a driver use them.
+
+:class:`ActuatorForce` is the actuator generalized force F_a of a sample's measured pressures
+(eq. (2)), what a node publishes as the joint effort; the simulated rig and a driver give the
+same number for the same sample.
 """
 
 from __future__ import annotations
@@ -28,10 +32,12 @@ import math
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
+from .actuators import Actuators
 from .config import RigConfig
 from .sensors import PRESSURE_NAMES, Measurement
 
-__all__ = ["DeviceLimits", "InputLimits", "HardwarePort", "REPORTED_CHANNELS", "saturate"]
+__all__ = ["DeviceLimits", "InputLimits", "HardwarePort", "ActuatorForce", "REPORTED_CHANNELS",
+           "saturate"]
 
 #: What every rig must report in each sample (``Measurement`` fields, the pressures by name).
 REPORTED_CHANNELS: tuple[str, ...] = ("t", "q", "qd", *PRESSURE_NAMES, "F_handle")
@@ -193,6 +199,23 @@ class InputLimits:
         if not abs(V[1]) <= self.x_dot_max:
             return f"reach {what} {V[1]:.6g} m/s"
         return None
+
+
+class ActuatorForce:
+    """F_a [N·m, N] from the measured pressures of a sample, eq. (2), on a configured rig.
+
+    ``ActuatorForce(rig)(m)`` = [J_A(θ)(P_θ A_1 − P_T A_2), D_m (P_m1 − P_m2)/r_m] with θ and
+    the pressures of ``m`` and the rig's tank pressure P_T (:class:`hpa_core.actuators.Actuators`,
+    the formula the simulated rig uses).
+    """
+
+    def __init__(self, rig: RigConfig):
+        self._act = Actuators.from_config(rig.cylinder, rig.motor, rig.arm)
+
+    def __call__(self, m: Measurement) -> tuple[float, float]:
+        """F_a of sample ``m`` [N·m, N]."""
+        P = m.pressures
+        return self._act.force_f(m.q[0], P[0], P[2], P[3])
 
 
 @runtime_checkable

@@ -69,7 +69,7 @@ class SimulatedRig:
         self.dt = 1.0 / sim.control_rate
         self.substeps = sim.substeps
         self.delay = sim.sensor_delay
-        self.n = int(round(sim.duration / self.dt))
+        self.n = sim.samples
         self.model = PlantModel.build(rig, scenario)
         self.plant = Plant(self.model, self.model.initial_state(scenario.initial),
                            self.dt / sim.substeps)

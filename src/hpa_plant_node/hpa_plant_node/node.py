@@ -52,50 +52,22 @@ from __future__ import annotations
 import math
 import time
 
-from geometry_msgs.msg import WrenchStamped
 from hpa_core.control_loop import ControlLoop
 from hpa_core.plant import STATE_NAMES
 from hpa_core.port_loop import PortLoop, TickStats
 from hpa_core.setup_run import RunConfig, build_guidance, make_controller
 from hpa_core.sim_rig import SimulatedRig
 from hpa_ros.command_gate import CommandGate
-from hpa_ros.convert import (
-    labelled,
-    measurement_to_msgs,
-    ns_to_time,
-    sample_stamp_ns,
-    time_to_ns,
-)
-from hpa_ros.diagnostics import (
-    ERROR,
-    OK,
-    WARN,
-    Diagnostics,
-    InputWatch,
-    LatencyMeter,
-    RateMeter,
-    steady_clock,
-)
+from hpa_ros.convert import ns_to_time, sample_stamp_ns, time_to_ns
+from hpa_ros.diagnostics import ERROR, OK, WARN, Diagnostics, InputWatch, steady_clock
 from hpa_ros.inprocess import LoopTopics
 from hpa_ros.inputs import InputGate
+from hpa_ros.loop_report import LoopMeter, watchdog_key_values
 from hpa_ros.main import HpaNode, run_node
 from hpa_ros.markers import arm_markers
 from hpa_ros.parameters import NodeParameters
-from hpa_ros.topics import (
-    CLOCK,
-    CLOCK_QOS,
-    DATA_QOS,
-    FLOW_COMMAND,
-    GROUND_TRUTH,
-    HANDLE_WRENCH,
-    JOINT_STATES,
-    LATCHED_QOS,
-    MARKERS,
-    NAMESPACE,
-    PRESSURES,
-    input_qos,
-)
-from rosgraph_msgs.msg import Clock
+from hpa_ros.samples import SampleOutput
+from hpa_ros.topics import FLOW_COMMAND, LATCHED_QOS, MARKERS, NAMESPACE, input_qos
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import MarkerArray
 
@@ -140,18 +112,11 @@ class PlantNode(HpaNode):
         self.n = self.rig.n
         self.emitted = -1               # last sample index published
         self.cmd_time_ns: int | None = None  # stamp of the sample the latest command answers
-        self.current: tuple[int, tuple[JointState, JointState, WrenchStamped]] | None = None
-        self.resends = 0
         self.started = False
         self.done = False
         self.t_wall0 = time.monotonic()
-        self.sent_wall = 0.0
-        self.emit_wall: dict[int, float] = {}
-        self.rate_meter = RateMeter()
-        self.latency = LatencyMeter()
-        self.lat_window: list[float] = []  # this diagnostics window's latencies, for p50/p99
-        self.cpu0 = (time.process_time(), 0)
-        self.last_latency = (0.0, 0.0, 0)
+        # rate, latency, CPU and the age of the command applied (hpa_ros.loop_report)
+        self.meter = LoopMeter(self.rate)
         mr = opts.marker_rate
         self.marker_every = max(1, int(round(self.rate / mr))) if mr > 0 else 0
         self.gate = InputGate(self.get_logger(),
@@ -160,18 +125,12 @@ class PlantNode(HpaNode):
         self.commands = CommandGate(self.gate, self.rig.limits, opts.command_source,
                                     opts.command_timeout, self.get_logger(),
                                     reject_factor=opts.command_reject_factor)
-        # publishers and subscriptions
-        self.pub_js = self.create_publisher(JointState, JOINT_STATES, DATA_QOS)
-        self.pub_pr = self.create_publisher(JointState, PRESSURES, DATA_QOS)
-        self.pub_wr = self.create_publisher(WrenchStamped, HANDLE_WRENCH, DATA_QOS)
+        # publishers and subscriptions: the sample path (and /clock) is shared with hpa-driver
+        self.out = SampleOutput(self, truth=opts.ground_truth,
+                                clock=self.lockstep or opts.slow_clock)
         self.pub_markers = self.create_publisher(MarkerArray, MARKERS, LATCHED_QOS)
-        self.pub_truth = (self.create_publisher(JointState, GROUND_TRUTH, DATA_QOS)
-                          if opts.ground_truth else None)
-        # overrun accounting (real time): tick lateness, and the age of the command applied,
-        # in periods (0: the answer to the previous sample, what an ideal loop applies)
+        # overrun accounting (real time): tick lateness (the command ages are in self.meter)
         self.ticks = TickStats(self.dt)
-        self.cmd_age = [0, 0, 0, 0]  # age 0, 1, >= 2 periods, none (zero flow)
-        self.held = 0                # plant.slow_clock: ticks held waiting for the answer
         self.rtf_warned = 0.0
         self.in_process = opts.in_process
         self.port_loop: PortLoop | None = None
@@ -199,11 +158,9 @@ class PlantNode(HpaNode):
                                                   lambda: () if self.in_process else (FLOW_COMMAND,),
                                                   lambda: self.active and self.started
                                                   and not self.done))
-        if self.lockstep or opts.slow_clock:
-            if self.lockstep and self.get_parameter("use_sim_time").value:
-                self.get_logger().warning("use_sim_time is ignored in lock-step: the plant is "
-                                          "the /clock source")
-            self.pub_clock = self.create_publisher(Clock, CLOCK, CLOCK_QOS)
+        if self.lockstep and self.get_parameter("use_sim_time").value:
+            self.get_logger().warning("use_sim_time is ignored in lock-step: the plant is "
+                                      "the /clock source")
         self.timer = None
         self.start_wall = time.monotonic()
         self.handshake = self.create_timer(0.02, self._poll, clock=steady_clock())
@@ -219,8 +176,8 @@ class PlantNode(HpaNode):
         """Enable the rig; start the run (peers permitting) or resume it."""
         self.rig.enable()
         self.start_wall = time.monotonic()
-        if self.started and self.lockstep and self.current is not None and not self.done:
-            self._publish(self.current[1])  # resume: the sample still waiting for its answer
+        if self.started and self.lockstep and self.out.current is not None and not self.done:
+            self.out.publish(self.out.current[1])  # resume: the sample still waiting for its answer
         if self.started and not self.lockstep and self.timer is not None:
             self.timer.reset()
 
@@ -267,13 +224,9 @@ class PlantNode(HpaNode):
             ns = sample_stamp_ns(k, self.rate)
         else:
             ns = self.get_clock().now().nanoseconds
-        stamp = ns_to_time(ns)
-        msgs = measurement_to_msgs(meas, stamp, rig.actuator_force(meas))
-        self.current = (ns, msgs)
+        # the critical path first: the controller waits for these
+        stamp = self.out.emit(meas, rig.actuator_force(meas), ns, clock=self.lockstep)
         self.emitted = k
-        if self.lockstep:
-            self.pub_clock.publish(Clock(clock=stamp))
-        self._publish(msgs)  # the critical path first: the controller waits for these
         self._extras(k, stamp)
 
     def _extras(self, k: int, stamp) -> None:
@@ -283,23 +236,10 @@ class PlantNode(HpaNode):
         not depend on when discovery matched the recorder).
         """
         rig = self.rig
-        if self.pub_truth is not None and (self.lockstep
-                                           or self.pub_truth.get_subscription_count()):
-            self.pub_truth.publish(labelled(stamp, *rig.truth_row()))
+        if self.out.truth_wanted(self.lockstep):
+            self.out.truth(stamp, *rig.truth_row())
         if self.marker_every and k % self.marker_every == 0:
             self.pub_markers.publish(arm_markers(stamp, rig.tip(), rig.exact().F_handle))
-
-    def _publish(self, msgs: tuple[JointState, JointState, WrenchStamped]) -> None:
-        js, pr, wr = msgs
-        self.pub_js.publish(js)
-        self.pub_pr.publish(pr)
-        self.pub_wr.publish(wr)
-        now = time.monotonic()
-        self.sent_wall = now
-        if self.current is not None:
-            self.emit_wall[self.current[0]] = now
-            if len(self.emit_wall) > 200:
-                self.emit_wall.pop(next(iter(self.emit_wall)))
 
     def _advance(self, Q: tuple[float, float]) -> None:
         """Write the command, integrate [t_k, t_k+1] with it held, log the row; k += 1."""
@@ -313,7 +253,7 @@ class PlantNode(HpaNode):
         if self.csv is not None:
             self.csv.write(",".join(map(repr, (rig.k, rig.t, *rig.state, Q[0], Q[1]))) + "\n")
         rig.advance()
-        self.rate_meter.tick()
+        self.meter.advanced()
         if rig.done:
             self._end()
 
@@ -324,8 +264,7 @@ class PlantNode(HpaNode):
                            + ",,\n")
             self.csv.flush()
         if self.lockstep:
-            self.pub_clock.publish(Clock(clock=ns_to_time(sample_stamp_ns(self.rig.k,
-                                                                          self.rate))))
+            self.out.clock(sample_stamp_ns(self.rig.k, self.rate))
         bad = [y for y in self.rig.state if not math.isfinite(y)]
         self.get_logger().info(
             f"end of scenario after {self.rig.k} samples ({self.rig.t:g} s simulated, "
@@ -337,16 +276,9 @@ class PlantNode(HpaNode):
     # ------------------------------------------------------------------ start, lock-step
     def _peers_present(self) -> bool:
         opts = self.params["plant"]
-        need = opts.wait_subscribers
-        pubs = (self.pub_js, self.pub_pr, self.pub_wr)
-        truth_ok = (self.pub_truth is None
-                    or self.pub_truth.get_subscription_count() >= opts.wait_truth_subscribers)
-        if self.in_process:  # the controller is here: wait only for listeners (a recorder)
-            return need == 0 or (min(p.get_subscription_count() for p in pubs) >= need
-                                 and truth_ok)
-        return need == 0 or (min(p.get_subscription_count() for p in pubs) >= need
-                             and self.sub_cmd.get_publisher_count() >= 1 and truth_ok
-                             and self.commands.source_present(self))
+        # in-process: the controller is here, wait only for listeners (a recorder)
+        return self.out.peers_present(opts.wait_subscribers, opts.wait_truth_subscribers,
+                                      self.sub_cmd, self.commands, self)
 
     def _poll(self) -> None:
         """Start once the peers are matched; in lock-step, re-send a sample left unanswered."""
@@ -358,7 +290,7 @@ class PlantNode(HpaNode):
             if self._peers_present():
                 self.started = True
                 self.t_wall0 = now
-                self.rate_meter.rate()
+                self.meter.rate_meter.rate()
                 self.get_logger().info("peers present: starting the run")
                 if self.in_process:
                     self.handshake.cancel()
@@ -375,24 +307,24 @@ class PlantNode(HpaNode):
             elif now - self.start_wall > opts.start_timeout:
                 self.get_logger().error(
                     f"no controller within plant.start_timeout = {opts.start_timeout:g} s "
-                    f"({self.pub_js.get_subscription_count()} joint_states subscriptions, "
+                    f"({self.out.pub_js.get_subscription_count()} joint_states subscriptions, "
                     f"{self.sub_cmd.get_publisher_count() if self.sub_cmd else 0} flow_command "
                     "publishers)")
                 self.finish(1)
             return
-        if self.current is not None and now - self.sent_wall > self.params["plant"].resend_timeout:
-            self.resends += 1
-            self._publish(self.current[1])
+        if (self.out.current is not None
+                and now - self.out.sent_wall > self.params["plant"].resend_timeout):
+            self.out.resend()
 
     def _on_command(self, msg: JointState) -> None:
         if not self.active:  # no flow is applied before the node is active
             self.gate.count(FLOW_COMMAND, "inactive")
             return
         if self.lockstep:
-            if self.done or self.current is None:
+            if self.done or self.out.current is None:
                 self.gate.rejected[FLOW_COMMAND]["unexpected"] += 1
                 return
-            ns = self.current[0]
+            ns = self.out.current[0]
             Q = self.commands.offer(msg, expected_ns=ns)
             if Q is None:
                 return
@@ -407,11 +339,9 @@ class PlantNode(HpaNode):
             self._latency(self.cmd_time_ns)
 
     def _latency(self, ns: int) -> None:
-        sent = self.emit_wall.get(ns)
+        sent = self.out.sent_at(ns)
         if sent is not None:
-            d = time.monotonic() - sent
-            self.latency.add(d)
-            self.lat_window.append(d)
+            self.meter.add_latency(time.monotonic() - sent)
 
     # ------------------------------------------------------------------ real time -------
     def _tick(self) -> None:
@@ -425,22 +355,22 @@ class PlantNode(HpaNode):
             timeout_ns = self.params["plant"].command_timeout * 1e9
             # the command answers a sample stamped cmd_time_ns: its age is the loop latency
             age = None
-            if (not self.commands.watchdog_zero and self.current is not None
+            current = self.out.current
+            if (not self.commands.watchdog_zero and current is not None
                     and self.cmd_time_ns is not None):
-                age = max(0, round((self.current[0] - self.cmd_time_ns) * 1e-9 * self.rate))
+                age = max(0, round((current[0] - self.cmd_time_ns) * 1e-9 * self.rate))
             if (age is not None and age > 0 and self.params["plant"].slow_clock
-                    and now_ns - self.current[0] <= timeout_ns):
-                self.held += 1  # wait for the answer to this sample: simulated time slows
+                    and now_ns - current[0] <= timeout_ns):
+                self.meter.held += 1  # wait for the answer to this sample: simulated time slows
                 self.ticks.end(time.perf_counter() - t0)
                 return
-            self.cmd_age[3 if age is None else min(age, 2)] += 1
+            self.meter.age(age)
             self._advance(Q)
             if self.done:
                 return
         self._emit()
         if self.params["plant"].slow_clock:
-            self.pub_clock.publish(Clock(clock=ns_to_time(sample_stamp_ns(self.rig.k,
-                                                                          self.rate))))
+            self.out.clock(sample_stamp_ns(self.rig.k, self.rate))
         self.ticks.end(time.perf_counter() - t0)
 
     # ------------------------------------------------------------------ in-process ------
@@ -461,30 +391,22 @@ class PlantNode(HpaNode):
             else:
                 ns = self.get_clock().now().nanoseconds
             step = loop.tick()  # read, guidance + controller, write: the critical path
-            self.cmd_age[0] += 1
-            stamp = ns_to_time(ns)
+            self.meter.age(0)
             meas = loop.last[0]
-            msgs = measurement_to_msgs(meas, stamp, rig.actuator_force(meas))
-            self.current = (ns, msgs)
+            stamp = self.out.emit(meas, rig.actuator_force(meas), ns, clock=self.lockstep)
             self.emitted = k
-            if self.lockstep:
-                self.pub_clock.publish(Clock(clock=stamp))
-            self._publish(msgs)
             self.loop_topics.publish(stamp, step)
             self._extras(k, stamp)
             # state→command latency in-process: read to write, no messages in between
-            self.latency.add(loop.stats.last_compute)
-            self.lat_window.append(loop.stats.last_compute)
+            self.meter.add_latency(loop.stats.last_compute)
             self._integrate()
             if self.done or time.monotonic() >= budget:
                 return
 
     # ------------------------------------------------------------------ diagnostics -----
     def _report(self):
-        rate = self.rate_meter.rate()
-        mean, mx, cnt = self.latency.window()
-        if cnt:
-            self.last_latency = (mean, mx, cnt)
+        w = self.meter.window()
+        rate = w.rate
         finite = all(math.isfinite(v) for v in self.rig.state)
         level, message = OK, "running"
         if not finite:
@@ -509,17 +431,6 @@ class PlantNode(HpaNode):
                 self.get_logger().warning(message)
         elif self.gate.n_rejected:
             level, message = WARN, f"{self.gate.n_rejected} inputs rejected"
-        cmean, cmax, _ = (self.port_loop.stats if self.in_process else self.ticks).window()
-        lat = sorted(self.lat_window)
-        self.lat_window = []
-        p50 = lat[len(lat) // 2] if lat else 0.0
-        p99 = lat[min(len(lat) - 1, int(0.99 * len(lat)))] if lat else 0.0
-        cpu, n_adv = time.process_time(), self.rate_meter.total
-        d_adv = n_adv - self.cpu0[1]
-        cpu_tick = (cpu - self.cpu0[0]) / d_adv if d_adv else 0.0
-        self.cpu0 = (cpu, n_adv)
-        ages = self.cmd_age
-        n_age = sum(ages) or 1
         st = self.port_loop.stats if self.in_process else self.ticks
         kv = [
             ("mode", ("lockstep" if self.lockstep else "realtime")
@@ -527,31 +438,12 @@ class PlantNode(HpaNode):
             ("lifecycle", self.state_label),
             ("sample", f"{self.rig.k}/{self.n}"),
             ("sim time [s]", f"{self.rig.t:.4f}"),
-            ("rate achieved [Hz]", f"{rate:.1f}"),
-            ("rate target [Hz]", f"{self.rate:g}"),
-            ("real-time factor", f"{rate / self.rate:.3f}"),
-            ("latency mean [ms]", f"{self.last_latency[0] * 1e3:.3f}"),
-            ("latency max [ms]", f"{self.last_latency[1] * 1e3:.3f}"),
-            ("latency p50 [ms]", f"{p50 * 1e3:.3f}"),
-            ("latency p99 [ms]", f"{p99 * 1e3:.3f}"),
-            ("process CPU per sample [us]", f"{cpu_tick * 1e6:.1f}"),
-            ("watchdog", "zero flow" if (self.commands.watchdog_zero and not self.lockstep)
-             else "ok"),
-            ("watchdog trips", str(self.commands.watchdog_trips)),
+            *w.key_values(),
+            *watchdog_key_values(self.commands, not self.lockstep),
             *self.commands.key_values(),
             ("commands clamped by the rig", str(self.rig.clamped_writes)),
-            ("resends", str(self.resends)),
-            ("ticks", str(st.ticks)),
-            ("late ticks", str(st.late)),
-            ("missed ticks", str(st.missed)),
-            ("tick compute mean [ms]", f"{cmean * 1e3:.3f}"),
-            ("tick compute max [ms]", f"{cmax * 1e3:.3f}"),
-            ("command age 0 periods (answer to the previous sample)", str(ages[0])),
-            ("command age 1 period", str(ages[1])),
-            ("command age >= 2 periods", str(ages[2])),
-            ("command none (zero flow)", str(ages[3])),
-            ("command age 0 fraction", f"{ages[0] / n_age:.4f}"),
-            ("ticks held for the answer (slow_clock)", str(self.held)),
+            ("resends", str(self.out.resends)),
+            *self.meter.overrun_key_values(st),
             ("commands not applied (disabled)", str(self.rig.ignored_writes)),
             ("state finite", str(finite).lower()),
             *self.gate.key_values(),

@@ -197,19 +197,21 @@ def _user_args(argv: Sequence[str]) -> list[str]:
     return out
 
 
-def _usage(name: str, summary: str, sections: Sequence[Section]) -> str:
+def _usage(name: str, summary: str, sections: Sequence[Section], package: str,
+           node: str) -> str:
     return (
         f"usage: hpa-{name} [--help] [--ros-args [--params-file FILE]... [-p NAME:=VALUE]... "
         f"[-r FROM:=TO]...]\n\n{summary}\n\n"
-        f"Full ROS 2 install: ros2 run hpa_{name}_node hpa-{name} --ros-args ...\n\n"
+        f"Full ROS 2 install: ros2 run {package} hpa-{name} --ros-args ...\n\n"
         f"Lifecycle: configure, activate, deactivate, cleanup, shutdown through the standard "
-        f"services (hpa-lifecycle {name} get|configure|...).\n"
+        f"services (hpa-lifecycle {node} get|configure|...).\n"
         f"{help_text([Section('node', NodeBaseParams)])}\n\n"
         f"Parameters (dotted ROS names; units, range, default):\n{help_text(sections)}\n")
 
 
 def run_node(name: str, factory: Callable[[], HpaNode], sections: Sequence[Section] = (),
-             summary: str = "", argv: Sequence[str] | None = None) -> int:
+             summary: str = "", argv: Sequence[str] | None = None,
+             package: str | None = None, node: str | None = None) -> int:
     """Run one node until it finishes or a signal arrives; return the exit code.
 
     Parameters
@@ -224,12 +226,17 @@ def run_node(name: str, factory: Callable[[], HpaNode], sections: Sequence[Secti
         One paragraph for ``--help``.
     argv : sequence of str, optional
         Defaults to ``sys.argv``.
+    package : str, optional
+        The ament package of the executable, for ``--help`` (default ``hpa_<name>_node``).
+    node : str, optional
+        The node's name, for ``--help`` (default ``name``).
 
     """
     argv = list(sys.argv if argv is None else argv)
     extra = _user_args(argv)
     if "-h" in extra or "--help" in extra:
-        sys.stdout.write(_usage(name, summary, sections))
+        sys.stdout.write(_usage(name, summary, sections, package or f"hpa_{name}_node",
+                                node or name))
         return 0
     if extra:
         sys.stderr.write(f"hpa-{name}: unexpected arguments {extra} (parameters go after "

@@ -1,0 +1,1 @@
+"""The hardware driver template: ``hpa-driver`` and the adapter a lab writes (docs/driver.md)."""

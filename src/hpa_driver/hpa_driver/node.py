@@ -1,0 +1,629 @@
+"""``hpa-driver``: the hardware driver template, a lifecycle node that drops in for hpa-plant.
+
+From the outside the driver is the plant: node ``/hpa/plant`` (remap with
+``-r __node:=NAME``), the same topics, stamps, QoS, lifecycle, start handshake, ``plant.*`` /
+``timing.*`` / ``safety.*`` / rig / scenario parameters, ``/diagnostics`` keys and exit codes
+as ``hpa-plant`` (:mod:`hpa_plant_node.node`). Inside, it reaches the machine only through
+one adapter (:mod:`hpa_driver.adapter`; ``driver.adapter``: ``sim``, ``udp`` or a lab's
+``package.module:Class``), wrapped in the template's checks (:class:`hpa_driver.guard.
+GuardedPort`: every sample checked against the rig's physical ranges, every write clamped).
+
+Lifecycle: configure loads and validates the parameters, builds and ``open()`` s the adapter
+(a rig that does not answer fails the transition: one line, exit 2 at start-up); activate
+``enable()`` s it and starts (or resumes) the loop; deactivate ``disable()`` s it (zero flow
+held, commands counted ``inactive``); cleanup, shutdown and SIGINT/SIGTERM ``disable()`` and
+``close()`` it. No flow is applied before the node is active.
+
+Commands pass the command gate (:class:`hpa_ros.command_gate.CommandGate`, the plant's):
+content and stamp checks on the driver's clock, one publisher only (``plant.command_source``),
+rejection beyond ``plant.command_reject_factor`` × the device limits, clamp to the limits, and
+the receive-time watchdog (``plant.command_timeout``).
+
+Timing (``timing.mode``):
+
+* ``lockstep``: the driver is the ``/clock``. For sample k it reads the adapter, publishes
+  ``/clock`` = t_k and the sample stamped t_k (:func:`hpa_ros.convert.sample_stamp_ns`);
+  on the ``flow_command`` stamped t_k it writes it (the rig advances: the simulated adapter in
+  ``write()``, a UDP rig on receipt), waits (``wait()``) for sample k + 1 and publishes it.
+  A sample unanswered for ``plant.resend_timeout`` is re-published.
+* ``realtime``: a timer at ``scenario.sim.control_rate`` on the node clock. Each tick writes
+  ``gate.current()`` (the answer to the sample published by the previous tick; zero after the
+  watchdog or in the safe state), then reads the newest sample (adapters with ``wait()``:
+  only a new one) and publishes it stamped with the node clock. Writing first is what the
+  plant's tick does (integrate, then sample); reading first would apply every command one
+  period later (command age 1).
+
+Faults, and what the template does (``docs/driver.md``):
+
+* command gate safe state (another ``flow_command`` publisher) and, in real time, the
+  watchdog (no valid command for ``plant.command_timeout`` after one was received): zero flow
+  and ``disable()``; ``enable()`` again once the gate releases / a fresh command is accepted;
+* a sample outside the physical ranges or not finite (``hpa_core.hardware.InputLimits``): it
+  is not published, it is counted (``adapter rejected out_of_range`` / ``non_finite``), zero
+  flow and ``disable()``, ERROR on ``/diagnostics``, **latched**: real time holds until the
+  node is deactivated and activated again; lock-step ends the run with exit code 1 (a
+  simulation producing an impossible sample is broken);
+* real time, no new sample for ``driver.sample_timeout`` (a silent rig), or an adapter
+  exception: the same latched fault.
+
+``plant.in_process``: the controller (and guidance) run in this process on the guarded port
+through :class:`hpa_core.port_loop.PortLoop` (read, step, write), their topics published for
+monitoring (:class:`hpa_ros.inprocess.LoopTopics`), exactly as the plant's in-process path.
+
+Ground truth: ``/hpa/sim/ground_truth`` from the adapter's ``truth_row()`` when it has one
+(the simulated and UDP rigs; real hardware has none), with ``plant.ground_truth``. The run
+ends after ``scenario.sim.duration`` (``plant.exit_at_end``: exit 0). Not used by the driver:
+``plant.marker_rate`` (no ``/hpa/markers``: RViz draws the arm from ``joint_states`` with the
+URDF) and ``plant.slow_clock`` (a rig's time cannot be slowed; true is an error).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from hpa_core.config import RigConfig, ScenarioConfig
+from hpa_core.control_loop import ControlLoop
+from hpa_core.hardware import ActuatorForce, DeviceLimits, InputLimits
+from hpa_core.params import ConfigError
+from hpa_core.port_loop import PortLoop, TickStats
+from hpa_core.setup_run import RunConfig, build_guidance, make_controller
+from hpa_ros.command_gate import CommandGate
+from hpa_ros.convert import ns_to_time, sample_stamp_ns, time_to_ns
+from hpa_ros.diagnostics import ERROR, OK, WARN, Diagnostics, InputWatch, steady_clock
+from hpa_ros.inprocess import LoopTopics
+from hpa_ros.inputs import InputGate
+from hpa_ros.loop_report import LoopMeter, watchdog_key_values
+from hpa_ros.main import HpaNode, run_node
+from hpa_ros.parameters import NodeParameters, Section
+from hpa_ros.samples import SampleOutput
+from hpa_ros.topics import FLOW_COMMAND, NAMESPACE, input_qos
+from sensor_msgs.msg import JointState
+
+from hpa_ros import sections
+
+from .adapter import AdapterContext, AdapterError
+from .factory import make_adapter
+from .guard import GuardedPort, InputFaultError
+from .schema import driver_sections
+from .trajectory import TruthTrajectory
+
+__all__ = ["DriverNode", "main", "SECTIONS"]
+
+
+def _driver_section() -> Section:
+    s = driver_sections()[0]
+    return Section(s.key, s.cls, s.prefix, s.title, s.node, read_only=True)
+
+
+SECTIONS = [
+    # the rig's numbers and the scenario are the driver's set-up: read-only (limits, rate)
+    sections.rig(read_only=True),
+    sections.scenario(read_only=True),
+    sections.plant(),
+    sections.timing(),
+    sections.safety(),
+    _driver_section(),
+]
+#: declared only with plant.in_process (the controller and guidance of this process)
+IN_PROCESS_SECTIONS = [sections.controller(read_only=True), sections.guidance(read_only=True)]
+
+SUMMARY = ("Hardware driver template: a lifecycle node that drops in for hpa-plant (node "
+           "/hpa/plant, same topics and parameters) and reaches the rig only through one "
+           "adapter class (driver.adapter: sim, udp or package.module:Class; docs/driver.md).")
+#: where "adapter" counts its rejected samples on /diagnostics (InputGate counters)
+SAMPLES = "adapter"
+#: lock-step: how long a write waits inline for the next sample before polling [s]
+INLINE_WAIT = 0.005
+AWAIT_PERIOD = 0.001
+
+
+class DriverNode(HpaNode):
+    """The driver template node (see the module docstring)."""
+
+    def __init__(self) -> None:
+        super().__init__("plant", namespace=NAMESPACE)
+        self.port: GuardedPort | None = None
+        self.port_open = False
+        self.csv: TruthTrajectory | None = None
+
+    # ------------------------------------------------------------------ lifecycle ------
+    def configure(self) -> None:
+        """Validate the parameters, build the adapter and the entities, open the adapter."""
+        self.params = NodeParameters(self, SECTIONS, on_change=self._reconfigure)
+        rig: RigConfig = self.params["rig"]
+        sc: ScenarioConfig = self.params["scenario"]
+        opts, timing, drv = self.params["plant"], self.params["timing"], self.params["driver"]
+        if opts.slow_clock:
+            raise ConfigError("plant.slow_clock", "true is for hpa-plant only: a driver cannot "
+                              "slow its rig's time")
+        self.rate = sc.sim.control_rate
+        self.dt = 1.0 / self.rate
+        self.n = sc.sim.samples
+        self.lockstep = timing.mode == "lockstep"
+        self.in_process = opts.in_process
+        self.settings = drv
+        ctx = AdapterContext(rig, sc, drv, DeviceLimits.from_rig(rig), self.get_logger())
+        self.port = GuardedPort(make_adapter(drv.adapter, ctx), InputLimits.from_rig(rig))
+        if opts.trajectory_csv and not self.port.has_truth:
+            raise ConfigError("plant.trajectory_csv", f"the {drv.adapter} adapter has no ground "
+                              "truth (truth_row) to write it from")
+        self.F_a = ActuatorForce(rig)  # joint effort from the measured pressures, as the plant
+        self.k = 0                      # samples answered (written); sample k is the next one
+        self.emitted = -1               # index of the last sample published
+        self.cmd_time_ns: int | None = None  # stamp of the sample the latest command answers
+        self.started = self.done = False
+        self.awaiting = False           # lock-step: written, waiting for the next sample
+        self.await_since = self.await_warned = 0.0
+        self.fault: str | None = None   # latched: input fault, silent rig, adapter error
+        self.faults = self.disables = self.no_new = 0
+        self.last_t = float("nan")      # rig time of the last published sample [s]
+        self.t_wall0 = self.last_new = time.monotonic()
+        self.meter = LoopMeter(self.rate)
+        self.ticks = TickStats(self.dt)
+        self.rtf_warned = 0.0
+        self.gate = InputGate(self.get_logger(),
+                              0 if self.lockstep else int(timing.max_input_age * 1e9),
+                              future_ns=int(timing.future_tolerance * 1e9))
+        self.commands = CommandGate(self.gate, self.port.limits, opts.command_source,
+                                    opts.command_timeout, self.get_logger(),
+                                    reject_factor=opts.command_reject_factor)
+        self.inproc_params: NodeParameters | None = None
+        self.port_loop: PortLoop | None = None
+        self.sub_cmd = None
+        if self.in_process:
+            self.inproc_params = NodeParameters(
+                self, IN_PROCESS_SECTIONS[:2 if sc.sim.guidance else 1])
+            run = RunConfig(rig, sc, self.inproc_params["controller"])
+            guidance = (build_guidance(self.inproc_params["guidance"], run) if sc.sim.guidance
+                        else None)
+            self.port_loop = PortLoop(self.port, ControlLoop(make_controller(run), guidance),
+                                      self.dt)
+        # the sample path (and /clock, ground truth) is the plant's: hpa_ros.samples
+        self.out = SampleOutput(self, truth=opts.ground_truth and self.port.has_truth,
+                                clock=self.lockstep)
+        if self.in_process:
+            self.loop_topics = LoopTopics(self, self.port_loop.loop.guidance is not None,
+                                          always=self.lockstep)
+        else:
+            self.sub_cmd = self.create_subscription(JointState, FLOW_COMMAND, self._on_command,
+                                                    input_qos(self.lockstep))
+        self.diag = Diagnostics(self, f"hpa_{self.get_name()}", timing.diagnostics_period,
+                                self._report, stamp=self._stamp_now,
+                                inputs=InputWatch(self.gate,
+                                                  lambda: () if self.in_process else (FLOW_COMMAND,),
+                                                  lambda: self.active and self.started
+                                                  and not self.done and self.fault is None))
+        if self.lockstep and self.get_parameter("use_sim_time").value:
+            self.get_logger().warning("use_sim_time is ignored in lock-step: the driver is "
+                                      "the /clock source")
+        self.timer = None
+        self.start_wall = time.monotonic()
+        self.handshake = self.create_timer(0.02, self._poll, clock=steady_clock())
+        if not self.in_process:  # in-process nothing subscribes to flow_command
+            self.source_timer = self.create_timer(opts.source_check_period,
+                                                  lambda: self.commands.poll_graph(self),
+                                                  clock=steady_clock())
+        self.await_timer = None
+        if self.lockstep and self.port.has_wait and not self.in_process:
+            self.await_timer = self.create_timer(AWAIT_PERIOD, self._await_sample,
+                                                 clock=steady_clock())
+            self.await_timer.cancel()
+        if opts.trajectory_csv:
+            self.csv = TruthTrajectory(opts.trajectory_csv, self.dt)
+        try:
+            self.port.open()
+        except Exception as exc:  # noqa: BLE001 - the adapter's failure, as one line
+            self._close_files()
+            try:
+                self.port.close()  # safe after a failed open (the adapter contract)
+            except Exception:  # noqa: BLE001, S110 - the open failure is what to report
+                pass
+            raise ConfigError("driver.adapter", f"{drv.adapter}: open() failed: "
+                              f"{_one_line(exc)}") from None
+        self.port_open = True
+        self.get_logger().info(
+            f"{timing.mode}{' in-process' if self.in_process else ''}: adapter {drv.adapter!r} "
+            f"({type(self.port.adapter).__module__}.{type(self.port.adapter).__name__}), "
+            f"scenario {sc.name!r}, {self.n} samples at {self.rate:g} Hz")
+
+    def activate(self) -> None:
+        """Enable the adapter; start the run (peers permitting) or resume it."""
+        self.fault = None  # deactivate + activate resets a latched fault
+        self.port.enable()
+        self.start_wall = self.last_new = time.monotonic()
+        if self.started and self.lockstep and not self.done and not self.in_process:
+            if self.out.current is not None and self.emitted == self.k:
+                self.out.publish(self.out.current[1])  # resume: the sample waiting for its answer
+            elif not self.awaiting:
+                self._next_sample()  # a fault left no sample out: read and publish one
+        if self.started and not self.lockstep and self.timer is not None:
+            self.timer.reset()
+
+    def deactivate(self) -> None:
+        """Zero flow and hold: the adapter is disabled and the loop stops."""
+        self.port.disable()
+        self.commands.reset()
+        if self.timer is not None:
+            self.timer.cancel()
+        if self.csv is not None:
+            self.csv.flush()
+
+    def cleanup(self) -> None:
+        """Stop validating parameter changes (the adapter was closed by :meth:`close`)."""
+        self.params.close()
+        if self.inproc_params is not None:
+            self.inproc_params.close()
+
+    def close(self) -> None:
+        """Zero flow and close the adapter; flush the CSV (cleanup, shutdown and signals)."""
+        if self.port is not None and self.port_open:
+            self.port_open = False
+            try:
+                self.port.disable()
+                self.port.close()
+            except Exception as exc:  # noqa: BLE001 - closing must not hide the exit code
+                self.get_logger().error(f"adapter close failed: {_one_line(exc)}")
+        self._close_files()
+
+    def _close_files(self) -> None:
+        if self.csv is not None:
+            self.csv.close()
+            self.csv = None
+
+    # ------------------------------------------------------------------ parameters -----
+    def _reconfigure(self, changed: dict[str, Any]) -> None:
+        if "plant" in changed:
+            self.commands.timeout = changed["plant"].command_timeout
+
+    # ------------------------------------------------------------------ samples --------
+    def _stamp_now(self):
+        if self.lockstep:
+            return ns_to_time(sample_stamp_ns(self.k, self.rate))
+        return self.get_clock().now().to_msg()
+
+    def _emit(self) -> bool:
+        """Read the adapter's sample (checked) and publish it as sample k; False on a fault."""
+        try:
+            meas = self.port.read()
+        except InputFaultError as exc:
+            reason = "non_finite" if str(exc).startswith("non-finite") else "out_of_range"
+            self.gate.count(SAMPLES, reason)
+            self._fault(f"input fault: sample {self.k} {exc}")
+            return False
+        except Exception as exc:  # noqa: BLE001 - the device is gone: a fault, not a crash
+            self._fault(f"adapter read() failed: {_one_line(exc)}")
+            return False
+        k = self.k
+        ns = (sample_stamp_ns(k, self.rate) if self.lockstep
+              else self.get_clock().now().nanoseconds)
+        # the critical path first: the controller waits for these
+        stamp = self.out.emit(meas, self.F_a(meas), ns, clock=self.lockstep)
+        self.emitted = k
+        self.last_t = meas.t
+        self.last_new = time.monotonic()
+        self._extras(k, stamp)
+        return True
+
+    def _extras(self, k: int, stamp) -> None:
+        """Ground truth after the sample (real time: only while subscribed) and the CSV."""
+        publish = self.out.truth_wanted(self.lockstep)
+        if not publish and self.csv is None:
+            return
+        row = self.port.truth_row()
+        if row is None:
+            return
+        if publish:
+            self.out.truth(stamp, *row)
+        if self.csv is not None:
+            self.csv.sample(k, *row)
+
+    def _write(self, Q: tuple[float, float]) -> None:
+        """Write the command answering sample k (through the guard); k += 1."""
+        try:
+            self.port.write(Q[0], Q[1])
+        except Exception as exc:  # noqa: BLE001 - the device is gone: a fault, not a crash
+            self._fault(f"adapter write() failed: {_one_line(exc)}")
+            return
+        self._advanced()
+
+    def _advanced(self) -> None:
+        self.k += 1
+        self.meter.advanced()
+        if self.k >= self.n:
+            self._end()
+
+    def _hold(self) -> None:
+        """Zero flow and disable while the gate is in the safe state or the watchdog tripped.
+
+        Enabled again once the fault clears; not before the first command (zero flow is
+        written then, the adapter stays enabled).
+        """
+        c = self.commands
+        hold = c.safe or (not self.lockstep and c.watchdog_zero and c.received is not None)
+        if hold and self.port.enabled:
+            self.port.disable()
+            self.disables += 1
+        elif not hold and not self.port.enabled and self.fault is None and self.active:
+            self.port.enable()
+
+    def _fault(self, reason: str) -> None:
+        """Latched fault: zero flow, adapter disabled, ERROR (lock-step: the run ends, exit 1)."""
+        if self.fault is not None:
+            return
+        self.fault = reason
+        self.faults += 1
+        try:
+            self.port.disable()
+        except Exception as exc:  # noqa: BLE001
+            self.get_logger().error(f"adapter disable() failed: {_one_line(exc)}")
+        if self.lockstep:
+            self.get_logger().error(f"{reason}: zero flow, adapter disabled; the lock-step run "
+                                    "ends (exit 1)")
+            self.diag.publish()
+            self.finish(1)
+        else:
+            self.get_logger().error(f"{reason}: zero flow, adapter disabled until the node is "
+                                    "deactivated and activated again")
+
+    def _end(self) -> None:
+        self.done = True
+        if self.csv is not None:  # the final state: the sample after the last write
+            row = None
+            if self.port.wait(self.settings.sample_timeout):
+                try:
+                    self.port.read()
+                except Exception:  # noqa: BLE001 - its truth is still the rig's final state
+                    pass
+                row = self.port.truth_row()
+            if row is not None:
+                self.csv.end(self.k, *row)
+            self.csv.flush()
+        if self.lockstep:
+            self.out.clock(sample_stamp_ns(self.k, self.rate))
+        self.get_logger().info(f"end of scenario after {self.k} samples "
+                               f"({time.monotonic() - self.t_wall0:.2f} s wall)")
+        self.diag.publish()
+        if self.params["plant"].exit_at_end:
+            self.finish(0)
+
+    # ------------------------------------------------------------------ start, lock-step
+    def _poll(self) -> None:
+        """Start once the peers are matched; lock-step: re-send a sample left unanswered."""
+        if self.done or not self.active:
+            return
+        now = time.monotonic()
+        opts = self.params["plant"]
+        if not self.started:
+            if self.out.peers_present(opts.wait_subscribers, opts.wait_truth_subscribers,
+                                      self.sub_cmd, self.commands, self):
+                self.started = True
+                self.t_wall0 = self.last_new = now
+                self.meter.rate_meter.rate()
+                self.get_logger().info("peers present: starting the run")
+                if self.in_process:
+                    self.handshake.cancel()
+                    # lock-step: as fast as it goes, in batches that let the executor breathe
+                    self.timer = self.create_timer(0.0 if self.lockstep else self.dt,
+                                                   self._tick_in_process,
+                                                   clock=steady_clock() if self.lockstep
+                                                   else None)
+                elif self.lockstep:
+                    self._emit()
+                else:
+                    self.handshake.cancel()
+                    self.timer = self.create_timer(self.dt, self._tick)
+            elif now - self.start_wall > opts.start_timeout:
+                self.get_logger().error(
+                    f"no controller within plant.start_timeout = {opts.start_timeout:g} s "
+                    f"({self.out.pub_js.get_subscription_count()} joint_states subscriptions, "
+                    f"{self.sub_cmd.get_publisher_count() if self.sub_cmd else 0} flow_command "
+                    "publishers)")
+                self.finish(1)
+            return
+        if (self.fault is None and not self.awaiting and self.out.current is not None
+                and self.emitted == self.k and now - self.out.sent_wall > opts.resend_timeout):
+            self.out.resend()
+
+    def _on_command(self, msg: JointState) -> None:
+        if not self.active:  # no flow is applied before the node is active
+            self.gate.count(FLOW_COMMAND, "inactive")
+            return
+        if self.lockstep:
+            if (self.done or self.fault is not None or self.out.current is None
+                    or self.emitted != self.k):
+                self.gate.rejected[FLOW_COMMAND]["unexpected"] += 1
+                return
+            ns = self.out.current[0]
+            Q = self.commands.offer(msg, expected_ns=ns)
+            if Q is None:
+                return
+            self._latency(ns)
+            self._hold()  # the safe state: zero flow (Q is zero) and disabled
+            self._write(Q)
+            if not self.done and self.fault is None:
+                self._next_sample()
+            return
+        now_ns = self.get_clock().now().nanoseconds
+        if self.commands.offer(msg, now_ns=now_ns) is not None:
+            self.cmd_time_ns = time_to_ns(msg.header.stamp)  # the sample it answers
+            self._latency(self.cmd_time_ns)
+
+    def _latency(self, ns: int) -> None:
+        sent = self.out.sent_at(ns)
+        if sent is not None:
+            self.meter.add_latency(time.monotonic() - sent)
+
+    def _next_sample(self) -> None:
+        """Lock-step: publish sample k as soon as the adapter has it (inline, then polled)."""
+        if self.port.wait(min(INLINE_WAIT, self.settings.sample_timeout)):
+            self._emit()
+            return
+        self.awaiting = True
+        self.await_since = self.await_warned = time.monotonic()
+        self.await_timer.reset()
+
+    def _await_sample(self) -> None:
+        if not self.awaiting or self.done or self.fault is not None:
+            self.awaiting = False
+            self.await_timer.cancel()
+            return
+        if not self.active:
+            return
+        if self.port.wait(0.0):
+            self.awaiting = False
+            self.await_timer.cancel()
+            self._emit()
+            return
+        now = time.monotonic()
+        if now - self.await_warned > self.settings.sample_timeout:
+            self.await_warned = now
+            self.get_logger().warning(f"no sample {self.k} from the adapter "
+                                      f"{now - self.await_since:.2f} s after the command "
+                                      "(lock-step: still waiting)")
+
+    # ------------------------------------------------------------------ real time -------
+    def _tick(self) -> None:
+        if self.done or not self.active or self.fault is not None:
+            return
+        self.ticks.begin(time.monotonic())
+        t0 = time.perf_counter()
+        if self.emitted == self.k:  # sample k is out: write the command answering it
+            Q = self.commands.current()  # zero: watchdog on the receive time, or safe state
+            current = self.out.current
+            age = None
+            if (not self.commands.watchdog_zero and current is not None
+                    and self.cmd_time_ns is not None):
+                age = max(0, round((current[0] - self.cmd_time_ns) * 1e-9 * self.rate))
+            self.meter.age(age)
+            self._hold()
+            self._write(Q)
+            if self.done or self.fault is not None:
+                return
+        if self.port.wait(0.0):
+            self._emit()
+        else:
+            self._no_new_sample()
+        self.ticks.end(time.perf_counter() - t0)
+
+    def _no_new_sample(self) -> None:
+        self.no_new += 1
+        silent = time.monotonic() - self.last_new
+        if silent > self.settings.sample_timeout:
+            self._fault(f"no new sample from the adapter for {silent:.3f} s "
+                        f"(driver.sample_timeout = {self.settings.sample_timeout:g} s)")
+
+    # ------------------------------------------------------------------ in-process ------
+    def _tick_in_process(self) -> None:
+        """Controller in this process: read, step, write through the guarded port; publish.
+
+        Real time: one sample per timer tick (only a new one). Lock-step: samples back to
+        back for up to 5 ms of wall time per callback.
+        """
+        if self.done or not self.active or self.fault is not None:
+            return
+        budget = time.monotonic() + (0.005 if self.lockstep else 0.0)
+        loop = self.port_loop
+        while True:
+            if not self.port.wait(INLINE_WAIT if self.lockstep else 0.0):
+                if not self.lockstep:
+                    self._no_new_sample()
+                return
+            k = self.k
+            ns = (sample_stamp_ns(k, self.rate) if self.lockstep
+                  else self.get_clock().now().nanoseconds)
+            try:
+                step = loop.tick()  # read (checked), guidance + controller, write (clamped)
+            except InputFaultError as exc:
+                reason = "non_finite" if str(exc).startswith("non-finite") else "out_of_range"
+                self.gate.count(SAMPLES, reason)
+                self._fault(f"input fault: sample {k} {exc}")
+                return
+            except Exception as exc:  # noqa: BLE001 - the device is gone: a fault
+                self._fault(f"adapter failed in the in-process loop: {_one_line(exc)}")
+                return
+            self.meter.age(0)
+            meas = loop.last[0]
+            stamp = self.out.emit(meas, self.F_a(meas), ns, clock=self.lockstep)
+            self.emitted = k
+            self.last_t = meas.t
+            self.last_new = time.monotonic()
+            self.loop_topics.publish(stamp, step)
+            self._extras(k, stamp)
+            # state→command latency in-process: read to write, no messages in between
+            self.meter.add_latency(loop.stats.last_compute)
+            self._advanced()
+            if self.done or time.monotonic() >= budget:
+                return
+
+    # ------------------------------------------------------------------ diagnostics -----
+    def _report(self):
+        w = self.meter.window()
+        realtime = not self.lockstep and not self.in_process
+        level, message = OK, "running"
+        if self.fault is not None:
+            level, message = ERROR, (f"{self.fault}: zero flow, adapter disabled"
+                                     + ("" if self.lockstep else
+                                        " (deactivate and activate to reset)"))
+        elif self.done:
+            message = "scenario finished"
+        elif not self.active:
+            message = "inactive (lifecycle): zero flow, adapter disabled"
+        elif not self.started:
+            level, message = WARN, "waiting for the controller (plant.wait_subscribers)"
+        elif self.commands.status(realtime) is not None:
+            level, message = self.commands.status(realtime)
+        elif not self.lockstep and w.rate < 0.95 * self.rate:
+            level = WARN
+            message = (f"real-time factor {w.rate / self.rate:.2f}: the driver cannot keep "
+                       "wall-clock time (commands applied late)")
+            now = time.monotonic()
+            if now - self.rtf_warned > 10.0:
+                self.rtf_warned = now
+                self.get_logger().warning(message)
+        elif self.gate.n_rejected:
+            level, message = WARN, f"{self.gate.n_rejected} inputs rejected"
+        st = self.port_loop.stats if self.in_process else self.ticks
+        port = self.port
+        kv = [
+            ("mode", ("lockstep" if self.lockstep else "realtime")
+             + (" in-process" if self.in_process else "")),
+            ("lifecycle", self.state_label),
+            ("adapter", self.settings.adapter),
+            ("adapter enabled", str(port.enabled).lower()),
+            ("sample", f"{self.k}/{self.n}"),
+            ("rig time [s]", f"{self.last_t:.4f}"),
+            *w.key_values(),
+            *watchdog_key_values(self.commands, realtime),
+            *self.commands.key_values(),
+            ("writes clamped by the template", str(port.writes_clamped)),
+            ("resends", str(self.out.resends)),
+            *self.meter.overrun_key_values(st),
+            ("samples read", str(port.samples_read)),
+            ("samples rejected", str(port.samples_rejected)),
+            ("last rejected sample", port.last_problem or "none"),
+            ("faults", str(self.faults)),
+            ("adapter disables (safe state, watchdog)", str(self.disables)),
+            ("ticks without a new sample", str(self.no_new)),
+            *((f"adapter {name}", str(v)) for name, v in port.counters.items()),
+            *self.gate.key_values(),
+        ]
+        return level, message, kv
+
+
+def _one_line(exc: BaseException) -> str:
+    """An exception as one line: an AdapterError's sentence, else ``Type: message``."""
+    text = " ".join(str(exc).split())
+    if isinstance(exc, AdapterError) and text:
+        return text
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def main() -> int:
+    """Console script ``hpa-driver``."""
+    return run_node("driver", DriverNode, [*SECTIONS, *IN_PROCESS_SECTIONS], SUMMARY,
+                    package="hpa_driver", node="plant")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,58 @@
+"""The driver's own settings (``driver.*``), declared and registered like the nodes' settings.
+
+:class:`DriverParams` is declared with :func:`hpa_core.params.param` (units, range,
+description) and registered with the core's loader through the entry-point group
+``hpa.parameters`` (``setup.py``), as :mod:`hpa_ros.schema` registers ``plant.*``: every tool
+and node knows the names, so a parameter file holding them serves the simulator too and a
+typo is an error everywhere. ``docs/parameters.md`` lists them under "Node settings".
+
+The driver also mounts ``plant.*``, ``timing.*``, ``safety.*``, the rig and the scenario,
+exactly as ``hpa-plant`` does (``hpa_driver.node``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from hpa_core.loader import Section
+from hpa_core.params import param
+
+__all__ = ["DriverParams", "driver_sections", "BUILTIN_ADAPTERS"]
+
+#: the adapters the template knows by a short name: name -> "package.module:Class"
+BUILTIN_ADAPTERS = {
+    "sim": "hpa_driver.sim_adapter:SimAdapter",
+    "udp": "hpa_udp.adapter:UdpAdapter",
+}
+
+
+@dataclass(frozen=True)
+class DriverParams:
+    """Driver template settings (``driver.*``)."""
+
+    adapter: str = param(
+        "-", "the hardware adapter: sim (the simulated rig in this process, "
+        "hpa_driver.sim_adapter), udp (hpa_udp.adapter:UdpAdapter: a rig behind UDP, e.g. "
+        "hpa-udp-rig), or package.module:Class (a lab's adapter, docs/driver.md)",
+        default="sim")
+    udp_host: str = param(
+        "-", "udp: host of the rig (IPv4 address or name)", default="127.0.0.1")
+    udp_port: int = param("-", "udp: UDP port of the rig", 1, 65535, default=47860)
+    udp_local_port: int = param(
+        "-", "udp: local UDP port to bind (0: any free port)", 0, 65535, default=0)
+    open_timeout: float = param(
+        "s", "configure: how long the adapter's open() may wait for the rig's first sample "
+        "(a rig that does not answer fails the configure transition)", 0, 600, lo_open=True,
+        default=2.0)
+    sample_timeout: float = param(
+        "s", "real time: no new sample from the adapter for this long is a rig fault (zero "
+        "flow, adapter disabled, ERROR until deactivate and activate); lock-step: a warning "
+        "each time the next sample is this late", 0, 60, lo_open=True, default=0.25)
+    device: str = param(
+        "-", "a lab adapter's device address (serial port, CAN interface, host:port ...), "
+        "handed to it in AdapterContext.settings; empty: the adapter's default", default="")
+
+
+def driver_sections() -> list[Section]:
+    """The driver's parameter section (registered with :mod:`hpa_core.loader`)."""
+    return [Section("driver", DriverParams, "driver.", "`driver.*` (hpa-driver)", node=True)]

@@ -1,0 +1,103 @@
+"""``driver.adapter: sim``: the simulated rig behind the adapter interface, in this process.
+
+:class:`SimAdapter` wraps :class:`hpa_core.sim_rig.SimulatedRig`, the same sampled plant
+object ``simulate()`` and ``hpa-plant`` drive, so a lock-step run of the driver template with
+it is bit-identical to ``simulate()`` (``tests/driver/test_lockstep.py``). It is also the
+worked example of an adapter: the whole class is the contract of
+:class:`hpa_driver.adapter.Adapter`.
+
+The simulated rig is its own clock: :meth:`SimAdapter.write` writes the command and then
+integrates one control period with it (``SimulatedRig.advance``); time moves only there, as a
+real rig's time moves on its own while the command is held. :meth:`SimAdapter.wait` returns
+True at once (the next sample is always there) and :meth:`SimAdapter.truth_row` is the rig's
+ground-truth row of the sample last read (captured before the rig advances).
+"""
+
+from __future__ import annotations
+
+from hpa_core.hardware import DeviceLimits
+from hpa_core.sensors import Measurement
+from hpa_core.sim_rig import SimulatedRig
+
+from .adapter import Adapter, AdapterContext
+
+__all__ = ["SimAdapter"]
+
+
+class SimAdapter(Adapter):
+    """The simulated rig as an adapter (see the module docstring).
+
+    Parameters
+    ----------
+    context : AdapterContext
+        Its rig and scenario are the true physics, operator and environment.
+
+    Attributes
+    ----------
+    rig : SimulatedRig
+        The sampled plant.
+
+    """
+
+    def __init__(self, context: AdapterContext) -> None:
+        super().__init__(context)
+        self.rig = SimulatedRig(context.rig, context.scenario)
+        self._read_k = -1
+        self._row: tuple[tuple[str, ...], tuple[float, ...]] | None = None
+
+    @property
+    def limits(self) -> DeviceLimits:
+        """The simulated devices' limits (``DeviceLimits.from_rig``)."""
+        return self.rig.limits
+
+    @property
+    def enabled(self) -> bool:
+        """Whether written commands are applied."""
+        return self.rig.enabled
+
+    def open(self) -> None:
+        """Nothing to connect to; flow zero."""
+        self.rig.open()
+
+    def close(self) -> None:
+        """Zero flow."""
+        self.rig.close()
+
+    def enable(self) -> None:
+        """Apply the commands written from now on."""
+        self.rig.enable()
+
+    def disable(self) -> None:
+        """Zero flow now and hold (the rig's applied command is zeroed)."""
+        self.rig.disable()
+
+    def read(self) -> Measurement:
+        """The (delayed, noisy) sample of the rig's current period, stamped t_k."""
+        m = self.rig.read()
+        if self.rig.k != self._read_k:
+            self._read_k, self._row = self.rig.k, None
+        return m
+
+    def write(self, Q_theta: float, Q_x: float) -> None:
+        """Write the flows and integrate one period with them held (the rig's time moves)."""
+        rig = self.rig
+        if self._row is None and rig.k == self._read_k:
+            self._row = rig.truth_row()  # the sample last read: before the rig moves on
+        rig.write(Q_theta, Q_x)
+        rig.advance()
+
+    def wait(self, timeout: float) -> bool:
+        """The next sample is always there."""
+        return True
+
+    def truth_row(self) -> tuple[tuple[str, ...], tuple[float, ...]] | None:
+        """Ground truth of the sample last read (true state, forces, commands)."""
+        if self._row is None and self.rig.k == self._read_k:
+            self._row = self.rig.truth_row()
+        return self._row
+
+    @property
+    def counters(self) -> dict[str, int]:
+        """Writes the rig clamped again, writes while disabled (not applied)."""
+        return {"writes clamped by the rig": self.rig.clamped_writes,
+                "writes while disabled": self.rig.ignored_writes}
