@@ -3,7 +3,8 @@
 # sets scenario.sim.guidance) (+ the hpa-record bag recorder with --record).
 #
 #   scripts/run_suite.sh SCENARIO [--mode lockstep|realtime] [--record DIR] [--domain N]
-#                        [--logs DIR] [--no-plant] [--in-process] [-- EXTRA ROS ARGS...]
+#                        [--logs DIR] [--no-plant] [--in-process] [--driver sim|udp]
+#                        [-- EXTRA ROS ARGS...]
 #
 # SCENARIO is a name under config/scenarios/ (hold, amplify_sine, ...) or a YAML path.
 # Every node gets the same parameter files, in this order (later files win):
@@ -23,6 +24,10 @@
 #   runs until Ctrl-C.
 # --in-process: no controller or guidance node; the plant runs them in its own process through
 #   the hardware port (plant.in_process, docs/interfaces.md "In-process"), topics still published.
+# --driver sim|udp: the driver template hpa-driver (docs/driver.md) in place of hpa-plant, same
+#   node /hpa/plant, with -p driver.adapter:=sim (the simulated rig inside the driver) or udp
+#   (the simulated rig in its own process behind UDP: hpa-udp-rig is started first on a free
+#   port with the same parameter files and mode, and stopped after the driver).
 #
 # Every node starts with -p autostart:=false and is brought up through its lifecycle services
 #   (configure, activate; ready = lifecycle state active), then stopped in reverse order.
@@ -38,7 +43,7 @@
 # install/<pkg>/lib/<pkg>/).
 set -uo pipefail
 
-usage() { sed -n '2,36p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,43p' "$0" | sed 's/^# \{0,1\}//'; }
 for a in "$@"; do
   case "$a" in
     -h|--help) usage; exit 0 ;;

@@ -25,6 +25,8 @@ from typing import Any
 from hpa_core.hardware import DeviceLimits, InputLimits
 from hpa_core.sensors import Measurement
 
+from .adapter import Adapter
+
 __all__ = ["GuardedPort", "InputFaultError"]
 
 
@@ -59,7 +61,10 @@ class GuardedPort:
         self.writes_clamped = 0
         self.last_problem = ""
         self._wait = getattr(adapter, "wait", None)
-        self._truth = getattr(adapter, "truth_row", None)
+        # the template's default truth_row (None: real hardware) is no ground truth
+        truth = getattr(type(adapter), "truth_row", None)
+        self._truth = (getattr(adapter, "truth_row", None)
+                       if truth is not None and truth is not Adapter.truth_row else None)
 
     # ------------------------------------------------------------------ the port -------
     @property
@@ -141,7 +146,7 @@ class GuardedPort:
 
     @property
     def has_truth(self) -> bool:
-        """Whether the adapter has a ``truth_row`` at all."""
+        """Whether the adapter has a ``truth_row`` of its own (not the template's None)."""
         return self._truth is not None
 
     @property

@@ -3,7 +3,7 @@
 ::
 
     hpa-suite SCENARIO [--mode lockstep|realtime] [--record DIR] [--domain N] [--logs DIR]
-              [--no-plant] [-- EXTRA ROS ARGS...]
+              [--no-plant] [--in-process] [--driver sim|udp] [-- EXTRA ROS ARGS...]
 
 It starts the recorder (``--record``), the controller, the guidance (when the scenario sets
 ``scenario.sim.guidance``) and the plant with :class:`hpa_ros.supervisor.Supervisor`. Every
@@ -13,6 +13,14 @@ first sample finds the controller active. The plant ends the run (lock-step: aft
 ``scenario.sim.duration`` simulated seconds; real time: after the duration or Ctrl-C); then
 every child is stopped in the reverse order of its start. See ``scripts/run_suite.sh`` for
 the options, the DDS domain and the log folder.
+
+``--driver sim|udp`` starts the driver template ``hpa-driver`` (package ``hpa_driver``) in
+place of ``hpa-plant``, with ``-p driver.adapter:=sim|udp``; it is node ``/hpa/plant`` too, so
+everything else is unchanged. With ``udp`` the simulated rig runs in its own process behind
+UDP: ``hpa-udp-rig`` (package ``hpa_udp``) is started first with the same parameter files,
+the ``-p`` / ``--params-file`` of the EXTRA ROS ARGS, ``--mode`` and a free local ``--port``
+(handed to the driver as ``driver.udp_port``); the suite waits for its ``listening on`` line,
+and stops it (SIGTERM) after the driver.
 """
 
 from __future__ import annotations
@@ -21,6 +29,7 @@ import argparse
 import os
 import shutil
 import signal
+import socket
 import sys
 import tempfile
 import threading
@@ -53,6 +62,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--no-plant", action="store_true")
     p.add_argument("--in-process", action="store_true",
                    help="controller and guidance inside the plant process (plant.in_process)")
+    p.add_argument("--driver", choices=("sim", "udp"), default="",
+                   help="the driver template hpa-driver in place of hpa-plant, with "
+                        "driver.adapter:=sim (the simulated rig in its process) or udp (behind "
+                        "UDP: hpa-udp-rig is started first)")
     return p
 
 
@@ -73,6 +86,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         i = argv.index("--")
         argv, extra = argv[:i], argv[i + 1:]
     args = _parser().parse_args(argv)
+    if args.driver and args.no_plant:
+        _say("--driver and --no-plant exclude each other (--driver starts the driver)", err=True)
+        return 2
     mode = "realtime" if args.no_plant else args.mode
     env = dict(os.environ)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -89,6 +105,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         ros_args += ["--params-file", str(f)]
     ros_args += ["-p", f"timing.mode:={mode}", *extra]
     managed = ["-p", "autostart:=false"]
+    rig_args = [*(a for f in files for a in ("--params-file", str(f))), *_param_args(extra),
+                "--mode", mode]
 
     tmp_logs = not args.logs
     log_dir = Path(args.logs) if args.logs else Path(tempfile.mkdtemp(prefix="hpa-suite."))
@@ -116,7 +134,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     code = 0
     try:
         try:
-            code = _run(sup, args, mode, guidance, ros_args, managed, log_dir)
+            code = _run(sup, args, mode, guidance, ros_args, managed, log_dir, rig_args)
         except SupervisorError as exc:
             if stop.is_set():
                 _say("interrupted, stopping the nodes")
@@ -131,8 +149,39 @@ def main(argv: Sequence[str] | None = None) -> int:
     return finish(code)
 
 
+def _param_args(extra: Sequence[str]) -> list[str]:
+    """The ``-p NAME:=VALUE`` and ``--params-file FILE`` pairs of the EXTRA ROS ARGS."""
+    out: list[str] = []
+    it = iter(extra)
+    for a in it:
+        if a in ("-p", "--param", "--params-file"):
+            value = next(it, None)
+            if value is not None:
+                out += ["-p" if a == "--param" else a, value]
+    return out
+
+
+def _free_udp_port() -> int:
+    """A UDP port free on the loopback now (the rig binds it a moment later)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _start_udp_rig(sup: Supervisor, rig_args: list[str], kw: dict) -> int:
+    """Start ``hpa-udp-rig`` on a free port; wait for its ``listening on`` line; the port."""
+    exe = find_exe("hpa-udp-rig", "hpa_udp", roots=[ROOT])
+    port = _free_udp_port()
+    rig = sup.start("udp_rig", [*exe, *rig_args, "--host", "127.0.0.1", "--port", str(port)],
+                    **kw)
+    line = sup.wait_line(rig, "hpa-udp-rig: listening on", timeout=60)
+    _say(line)
+    return port
+
+
 def _run(sup: Supervisor, args: argparse.Namespace, mode: str, guidance: bool,
-         ros_args: list[str], managed: list[str], log_dir: Path) -> int:
+         ros_args: list[str], managed: list[str], log_dir: Path,
+         rig_args: Sequence[str] = ()) -> int:
     recording = False
     inproc = args.in_process and not args.no_plant
     subs = 0 if inproc else 1  # joint_states subscriptions the plant waits for: the controller...
@@ -186,12 +235,21 @@ def _run(sup: Supervisor, args: argparse.Namespace, mode: str, guidance: bool,
         rc = sup.wait_exit(ctrl)
         _say(f"done (controller exit code {rc})")
         return rc
-    exe = find_exe("hpa-plant", "hpa_plant_node", roots=[ROOT])
+    if args.driver:  # the driver template in place of the plant (same node, /hpa/plant)
+        label = "driver"
+        exe = find_exe("hpa-driver", "hpa_driver", roots=[ROOT])
+        ros_args = [*ros_args, "-p", f"driver.adapter:={args.driver}"]
+        if args.driver == "udp":
+            port = _start_udp_rig(sup, list(rig_args), kw)
+            ros_args += ["-p", "driver.udp_host:=127.0.0.1", "-p", f"driver.udp_port:={port}"]
+    else:
+        label = "plant"
+        exe = find_exe("hpa-plant", "hpa_plant_node", roots=[ROOT])
     if inproc:
         ros_args = [*ros_args, "-p", "plant.in_process:=true"]
-    plant = sup.start("plant", [*exe, *ros_args, "-p", f"plant.wait_subscribers:={subs}",
-                                "-p", f"plant.wait_truth_subscribers:={int(recording)}",
-                                *managed], **kw)
+    plant = sup.start(label, [*exe, *ros_args, "-p", f"plant.wait_subscribers:={subs}",
+                              "-p", f"plant.wait_truth_subscribers:={int(recording)}",
+                              *managed], **kw)
     before = None
     if recording:
         rec_proc = sup.started[0]
@@ -207,22 +265,23 @@ def _run(sup: Supervisor, args: argparse.Namespace, mode: str, guidance: bool,
                     return
                 time.sleep(0.05)
 
-    _bring_up(sup, plant, "plant", before)
+    _bring_up(sup, plant, label, before, node="plant")
     # The plant exits by itself after scenario.sim.duration (both modes); Ctrl-C stops earlier.
     rc = sup.wait_exit(plant)
     if rc != 0:
-        _say(f"the plant exited with code {rc}:", err=True)
+        _say(f"the {label} exited with code {rc}:", err=True)
         sys.stderr.write("\n".join(plant.stderr().splitlines()[-20:]) + "\n")
     if recording:
         time.sleep(0.5)  # let the recorder take the last samples
-    _say(f"done (plant exit code {rc})")
+    _say(f"done ({label} exit code {rc})")
     return rc
 
 
 def _bring_up(sup: Supervisor, proc, name: str,
-              before_activate: Callable[[], None] | None = None) -> None:
+              before_activate: Callable[[], None] | None = None, node: str | None = None) -> None:
+    """Configure and activate lifecycle node ``node`` (default ``name``) of process ``proc``."""
     try:
-        sup.bring_up(proc, name, before_activate=before_activate)
+        sup.bring_up(proc, node or name, before_activate=before_activate)
     except SupervisorError as exc:
         if sup.interrupted():
             raise

@@ -1,0 +1,38 @@
+"""Adapters a lab could write, for the tests: loaded by name (``driver.adapter:=...``).
+
+* :class:`GlitchAdapter`: the simulated rig, but the first read of one sample returns a NaN
+  reach position (a broken encoder): the template must not publish it and must go to the
+  safe state;
+* :class:`NotAnAdapter`: lacks the port's methods.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+from hpa_driver.sim_adapter import SimAdapter
+
+#: the sample GlitchAdapter corrupts (once)
+GLITCH_SAMPLE = 20
+
+
+class GlitchAdapter(SimAdapter):
+    """SimAdapter whose first read of sample GLITCH_SAMPLE has x = NaN."""
+
+    def __init__(self, context):
+        super().__init__(context)
+        self.glitched = False
+
+    def read(self):
+        m = super().read()
+        if self.rig.k == GLITCH_SAMPLE and not self.glitched:
+            self.glitched = True
+            return dc.replace(m, q=(m.q[0], float("nan")))
+        return m
+
+
+class NotAnAdapter:
+    """Has no read/write: the factory must refuse it."""
+
+    def __init__(self, context):
+        self.context = context
