@@ -7,9 +7,10 @@ ROS_DOMAIN_ID, localhost discovery, a snapshot of config/); a test's lab adapter
 
 from __future__ import annotations
 
+from ..nodes.conftest import BIN as BIN_DIR
 from ..nodes.conftest import ROOT, exe, probe, procs, ros_args, ros_env  # noqa: F401 - fixtures
 
-__all__ = ["ROOT", "exe", "ros_args", "lab_env"]
+__all__ = ["ROOT", "BIN_DIR", "exe", "ros_args", "lab_env"]
 
 
 def lab_env(launcher) -> None:
