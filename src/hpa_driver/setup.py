@@ -24,6 +24,7 @@ setup(
     entry_points={
         "console_scripts": ["hpa-driver = hpa_driver.node:main"],
         # driver.*: known to hpa_core.loader (and so to every tool), like hpa_ros's settings
-        "hpa.parameters": ["driver = hpa_driver.schema:driver_sections"],
+        # (the loader orders entry points by name: after "nodes" in docs/parameters.md)
+        "hpa.parameters": ["nodes_driver = hpa_driver.schema:driver_sections"],
     },
 )

@@ -1,7 +1,8 @@
 """Generate docs/parameters.md from the schema: ``python -m hpa_core.paramdoc > docs/parameters.md``.
 
 The sections are those of :func:`hpa_core.loader.sections`: the core's physics schema, then
-the settings of the ROS nodes registered by ``hpa_ros.schema``, under their own heading.
+the settings of the ROS nodes registered by ``hpa_ros.schema`` and ``hpa_driver.schema``,
+under their own heading.
 """
 
 from __future__ import annotations
@@ -23,7 +24,8 @@ def render() -> str:
     """The whole parameter reference as markdown."""
     lines = ["# Parameter reference", "",
              "Generated from the schema (`src/hpa_core/hpa_core/` for the physics, "
-             "`src/hpa_ros/hpa_ros/schema.py` for the nodes' own settings) by "
+             "`src/hpa_ros/hpa_ros/schema.py` and `src/hpa_driver/hpa_driver/schema.py` for "
+             "the nodes' own settings) by "
              "`python -m hpa_core.paramdoc`; a test keeps it current. Every parameter is a ROS 2 "
              "parameter with the dotted name shown; SI units, gauge pressures. Every tool and "
              "node rejects an unknown name or a value of the wrong type, naming it and the file "
@@ -36,8 +38,9 @@ def render() -> str:
     if nodes:
         lines += ["## Node settings", "",
                   "Settings of the ROS nodes only (watchdogs, timing, lock-step handshake, "
-                  "markers). They may stand in the same parameter files; the offline simulator "
-                  "(`hpa-sim`, `hpa-sweep`) checks and ignores them.", ""]
+                  "markers, the driver's adapter). They may stand in the same parameter "
+                  "files; the offline simulator (`hpa-sim`, `hpa-sweep`) checks and ignores "
+                  "them.", ""]
         for sec in nodes:
             lines += _table(sec, "###")
     return "\n".join(lines)
