@@ -22,13 +22,13 @@ pytestmark = [pytest.mark.colcon, pytest.mark.integration]
 
 PACKAGES = ("hpa_core", "hpa_ros", "hpa_plant_node", "hpa_controller_node", "hpa_guidance_node",
             "hpa_description", "hpa_bag", "hpa_bag_tools", "hpa_analysis", "hpa_bringup",
-            "hpa_sweep")
+            "hpa_sweep", "hpa_driver")
 EXECUTABLES = (("hpa_core", "hpa-sim"), ("hpa_plant_node", "hpa-plant"),
                ("hpa_controller_node", "hpa-controller"), ("hpa_guidance_node", "hpa-guidance"),
                ("hpa_bag_tools", "hpa-record"), ("hpa_bag_tools", "hpa-play"),
                ("hpa_bag_tools", "hpa-recover"), ("hpa_analysis", "hpa-report"),
                ("hpa_analysis", "hpa-replay-check"), ("hpa_sweep", "hpa-sweep"),
-               ("hpa_sweep", "hpa-sweep-report"))
+               ("hpa_sweep", "hpa-sweep-report"), ("hpa_driver", "hpa-driver"))
 LAUNCH = ROOT / "src" / "hpa_bringup" / "launch" / "suite.launch.py"
 
 
