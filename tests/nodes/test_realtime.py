@@ -1,4 +1,5 @@
-"""Real-time mode: ~2 s of amplify_sine with plant + controller stays stable.
+"""Real-time mode: ~2 s of amplify_sine with plant + controller stays stable; an in-process
+plant does not take its own flow_command publisher for a second command source.
 
 Timing is only printed (the machine stalls 30-60 ms now and then): achieved rate, real-time
 factor and command latency come from the plant's /diagnostics.
@@ -55,3 +56,19 @@ def test_realtime_amplify_sine_is_stable(procs, probe, capsys):
               f" ms, max {d['latency max [ms]']} ms, watchdog trips {d['watchdog trips']}, "
               f"rejected {d['inputs rejected']}; controller compute mean "
               f"{cdiag and cdiag['compute mean [ms]']} ms; probe got {len(js)} samples")
+
+
+def test_in_process_plant_reports_no_second_command_publisher(procs, probe):
+    """plant.in_process publishes flow_command itself (monitoring): not a foreign source."""
+    probe.subscribe("/diagnostics", DiagnosticArray)
+    plant = procs.start("plant", [exe("hpa-plant"), *ros_args(
+        "hold", "timing.mode:=realtime", "plant.in_process:=true", "plant.wait_subscribers:=0",
+        "scenario.sim.duration:=1000.0", "timing.diagnostics_period:=0.1")])
+    plant.wait_line("hpa-plant: ready")
+    probe.spin(1.5)  # source_check_period 20 ms: the graph has long shown the publisher
+    levels = [st.level for arr in probe.msgs["/diagnostics"] for st in arr.status
+              if st.name == "hpa_plant: loop"]
+    assert len(levels) > 3
+    assert all(lv != b"\x02" for lv in levels), probe.diagnostics("hpa_plant: loop")
+    assert plant.stop() == 0
+    assert "second flow_command publisher" not in plant.stderr()

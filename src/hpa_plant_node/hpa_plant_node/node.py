@@ -164,9 +164,10 @@ class PlantNode(HpaNode):
         self.timer = None
         self.start_wall = time.monotonic()
         self.handshake = self.create_timer(0.02, self._poll, clock=steady_clock())
-        self.source_timer = self.create_timer(opts.source_check_period,
-                                              lambda: self.commands.poll_graph(self),
-                                              clock=steady_clock())
+        if not self.in_process:  # in-process its own flow_command publisher is the source
+            self.source_timer = self.create_timer(opts.source_check_period,
+                                                  lambda: self.commands.poll_graph(self),
+                                                  clock=steady_clock())
         self.get_logger().info(
             f"{timing.mode}{' in-process' if self.in_process else ''}: scenario {sc.name!r}, "
             f"{self.n} samples at {self.rate:g} Hz, "
