@@ -3,7 +3,9 @@
 * :class:`GlitchAdapter`: the simulated rig, but the first read of one sample returns a NaN
   reach position (a broken encoder): the template must not publish it and must go to the
   safe state;
-* :class:`NotAnAdapter`: lacks the port's methods.
+* :class:`NotAnAdapter`: lacks the port's methods;
+* :class:`StopsAdapter` / :class:`EndsAdapter`: a rig that falls silent, without / with
+  saying that its run ended (``done``).
 """
 
 from __future__ import annotations
@@ -36,3 +38,26 @@ class NotAnAdapter:
 
     def __init__(self, context):
         self.context = context
+
+
+#: the sample after which StopsAdapter / EndsAdapter send nothing new
+STOP_SAMPLE = 30
+
+
+class StopsAdapter(SimAdapter):
+    """A rig that falls silent after STOP_SAMPLE samples (wait() is False from then on)."""
+
+    ends = False
+
+    def wait(self, timeout):
+        return self.rig.k < STOP_SAMPLE
+
+    @property
+    def done(self):
+        return self.ends and self.rig.k >= STOP_SAMPLE
+
+
+class EndsAdapter(StopsAdapter):
+    """The same, but it says its run ended (a simulated rig with its own clock)."""
+
+    ends = True

@@ -8,6 +8,8 @@
   has a NaN position: in lock-step the sample is never published and the run ends with exit 1
   and one error line naming the value; in real time the fault is latched (ERROR, adapter
   disabled, no sample published) until deactivate + activate, after which the run goes on;
+* real time, a rig that falls silent: a latched fault after ``driver.sample_timeout``; one
+  that says it ended its run (``done``): the driver ends too, exit 0;
 * ``--help`` lists the ``driver.*`` parameters, exit 0.
 """
 
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 import importlib.util
 import subprocess
+import time
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
@@ -114,3 +117,22 @@ def test_impossible_sample_latches_the_safe_state_in_real_time(procs, probe):
     assert not loop()["_message"].startswith("input fault"), loop()["_message"]
     assert drv.stop() == 0
     assert "Traceback" not in drv.stderr()
+
+
+def test_a_silent_rig_is_a_fault_unless_it_ended(procs):
+    lab_env(procs)
+    base = ("timing.mode:=realtime", "plant.in_process:=true", "plant.wait_subscribers:=0",
+            "scenario.sim.duration:=1000.0", "driver.sample_timeout:=0.1")
+    rc, _, err = _run(procs, *base, "driver.adapter:=tests.driver.lab_adapters:EndsAdapter")
+    assert rc == 0 and "the rig ended its run first (after 30 of 1000000 samples here)" in err, err
+    silent = procs.start("silent", [exe("hpa-driver"), *ros_args(
+        "hold", *base, "driver.adapter:=tests.driver.lab_adapters:StopsAdapter")])
+    silent.wait_line("hpa-driver: ready")
+    deadline = time.monotonic() + 30
+    while "no new sample from the adapter" not in silent.stderr() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    err = silent.stderr()
+    assert "(driver.sample_timeout = 0.1 s): zero flow, adapter disabled until the node is " \
+           "deactivated and activated again" in err, err
+    assert silent.alive()  # latched, not ended
+    assert silent.stop() == 0

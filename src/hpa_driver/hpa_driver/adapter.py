@@ -13,6 +13,7 @@ hardware port (:class:`hpa_core.hardware.HardwarePort`) plus three optional memb
     wait(timeout) -> bool             optional: a sample newer than the last read() is there
     truth_row() -> (names, values)    optional: ground truth of the sample last read (sims)
     counters -> {name: int}           optional: transport/device counters for /diagnostics
+    done -> bool                      optional: the rig ended its run (simulated rigs)
 
 :class:`Adapter` is the documented template: subclass it, implement :meth:`Adapter.open`,
 :meth:`Adapter.read`, :meth:`Adapter.write` (and whatever your device needs in
@@ -215,3 +216,12 @@ class Adapter:
     def counters(self) -> dict[str, int]:
         """Transport and device counters for ``/diagnostics`` (lost, corrupt, retries ...)."""
         return {}
+
+    @property
+    def done(self) -> bool:
+        """Whether the rig ended its run (a simulated rig after its scenario; hardware: never).
+
+        The template then ends the run as at the end of ``scenario.sim.duration`` instead of
+        taking the rig's silence for a fault (a rig with its own clock may finish first).
+        """
+        return False

@@ -153,3 +153,8 @@ class GuardedPort:
     def counters(self) -> dict[str, int]:
         """The adapter's own counters (empty without)."""
         return dict(getattr(self.adapter, "counters", None) or {})
+
+    @property
+    def done(self) -> bool:
+        """Whether the adapter says its rig ended its run (False without ``done``)."""
+        return bool(getattr(self.adapter, "done", False))

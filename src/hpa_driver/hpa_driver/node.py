@@ -44,7 +44,9 @@ Faults, and what the template does (``docs/driver.md``):
   node is deactivated and activated again; lock-step ends the run with exit code 1 (a
   simulation producing an impossible sample is broken);
 * real time, no new sample for ``driver.sample_timeout`` (a silent rig), or an adapter
-  exception: the same latched fault.
+  exception: the same latched fault; unless the adapter says its rig ended its run (the
+  optional ``done``: a simulated rig with its own clock may finish first), which ends the
+  run as ``scenario.sim.duration`` does.
 
 ``plant.in_process``: the controller (and guidance) run in this process on the guarded port
 through :class:`hpa_core.port_loop.PortLoop` (read, step, write), their topics published for
@@ -476,7 +478,13 @@ class DriverNode(HpaNode):
             self._emit()
             return
         now = time.monotonic()
-        if now - self.await_warned > self.settings.sample_timeout:
+        if now - self.await_since > self.settings.sample_timeout and self.port.done:
+            self.awaiting = False
+            self.await_timer.cancel()
+            self.get_logger().info(f"the rig ended its run first (after {self.k} of {self.n} "
+                                   "samples here)")
+            self._end()
+        elif now - self.await_warned > self.settings.sample_timeout:
             self.await_warned = now
             self.get_logger().warning(f"no sample {self.k} from the adapter "
                                       f"{now - self.await_since:.2f} s after the command "
@@ -509,7 +517,11 @@ class DriverNode(HpaNode):
     def _no_new_sample(self) -> None:
         self.no_new += 1
         silent = time.monotonic() - self.last_new
-        if silent > self.settings.sample_timeout:
+        if silent > self.settings.sample_timeout and self.port.done:
+            self.get_logger().info(f"the rig ended its run first (after {self.k} of {self.n} "
+                                   "samples here)")
+            self._end()
+        elif silent > self.settings.sample_timeout:
             self._fault(f"no new sample from the adapter for {silent:.3f} s "
                         f"(driver.sample_timeout = {self.settings.sample_timeout:g} s)")
 
