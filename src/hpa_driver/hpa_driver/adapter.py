@@ -3,7 +3,7 @@
 The driver template (``hpa-driver``, :mod:`hpa_driver.node`) speaks the suite's contract on
 ROS (topics, stamps, QoS, lifecycle, diagnostics, the command gate, the watchdog, the input
 checks); it reaches the machine only through an adapter, an object implementing the core's
-hardware port (:class:`hpa_core.hardware.HardwarePort`) plus three optional members::
+hardware port (:class:`hpa_core.hardware.HardwarePort`) plus four optional members::
 
     limits, enabled                   device limits; whether writes are applied
     open() / close()                  connect (sensors readable, flow zero) / zero flow, release
