@@ -56,6 +56,7 @@ TEST_OWNERS = {
     "tests/nodes": "hpa_bringup",  # the suite: nodes, glue, colcon, launch file
     "tests/readme": "hpa_bringup",
     "tests/driver_check": "hpa_driver_check",
+    "tests/driver": "hpa_driver",  # the driver template: real processes and the adapters
 }
 
 

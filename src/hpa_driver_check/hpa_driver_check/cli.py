@@ -48,7 +48,8 @@ def build_parser() -> argparse.ArgumentParser:
     """The ``hpa-driver-check`` argument parser."""
     p = _Parser(prog=PROG, description=(
         "Check a driver (or hpa-plant in real time) against the suite's driver contract "
-        "(docs/driver_check.md): message types, names, rate and jitter, stamps and clock, "
+        "(docs/driver.md, 'Checking a driver'): message types, names, rate and jitter, stamps and "
+        "clock, "
         "units, zero flow, flow direction, watchdog, single command source and lifecycle. "
         "Joins as /hpa/controller: stop the controller first. Exit 0: nothing failed; 1: a "
         "check failed; 2: usage or configuration error, or no driver found."))

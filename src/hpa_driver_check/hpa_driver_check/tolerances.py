@@ -3,7 +3,7 @@
 Every field is a command-line option of ``hpa-driver-check`` (``--rate-tolerance 0.05``),
 so a lab can widen a limit for its rig and say so. The defaults were chosen from
 measurements against ``hpa-plant`` in real time on a loaded 2-core VM that stalls 30-60 ms
-a few times a minute (docs/driver_check.md, "Tolerances"): timing limits apply to medians and
+a few times a minute (docs/driver.md, "Checking a driver", tolerances): timing limits apply to medians and
 percentiles, never to a maximum, and sit several times above what the simulated plant shows.
 """
 
