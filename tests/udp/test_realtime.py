@@ -48,6 +48,34 @@ class Probe:
         return (s.truth[APPLIED[0]], s.truth[APPLIED[1]])
 
 
+def test_rig_holds_sample_0_until_the_host_answers_it(short_run):
+    """The clock starts at the first answer, not at the hello (a driver configures early).
+
+    Regression: the rig used to integrate from the hello, so a driver that opened the
+    session at configure found the scenario 0.3-0.4 s in (operator pushing, zero flow) when
+    its run started; a 0.5 s suite run then had 70 samples left.
+    """
+    run = short_run("hold", 5.0)
+    with serving(run, "realtime", command_timeout=TIMEOUT, resend_timeout=0.05) as server:
+        probe = Probe(server)
+        probe.send(proto.Hello)
+        s0 = probe.receive()
+        assert s0.seq == 0 and s0.t == 0.0
+        probe.send(proto.Command, None, True, 0.0, 0.0)  # enable only: answers no sample
+        held = []
+        end = time.monotonic() + 0.4
+        while time.monotonic() < end:  # 0.4 s: 400 periods would have gone by
+            msg = proto.decode(probe.sock.recvfrom(2048)[0])
+            held.append(msg)
+        assert len(held) >= 3 and all(m.seq == 0 and m.resent and m.t == 0.0 for m in held)
+        assert held[-1].enabled  # the enable flag was taken, the clock did not start
+        probe.send(proto.Command, 0, True, 0.0, 0.0)
+        after = [probe.receive() for _ in range(20)]
+        server.stop_thread()
+    assert [m.seq for m in after] == list(range(1, 21))
+    assert all(m.t == m.seq * server.rig.dt for m in after)
+
+
 def test_rig_watchdog_zeroes_flow_within_the_command_timeout(short_run):
     run = short_run("hold", 5.0)
     lim = DeviceLimits.from_rig(run.rig)
@@ -55,7 +83,8 @@ def test_rig_watchdog_zeroes_flow_within_the_command_timeout(short_run):
         dt = server.rig.dt
         probe = Probe(server)
         probe.send(proto.Hello)
-        probe.receive()
+        s = probe.receive()
+        probe.send(proto.Command, s.seq, True, 0.0, 0.0)  # the first answer starts the clock
         last = None
         for j in range(120):  # answer every sample with a distinct small flow
             s = probe.receive()
@@ -88,7 +117,8 @@ def test_disabled_host_gets_zero_flow_and_rig_clamps(short_run):
     with serving(run, "realtime", command_timeout=TIMEOUT) as server:
         probe = Probe(server)
         probe.send(proto.Hello)
-        probe.receive()
+        s = probe.receive()
+        probe.send(proto.Command, s.seq, False, 0.5 * lim.Q_theta_max, 0.5 * lim.Q_x_max)
         for _ in range(60):  # commands without the enable flag: never applied
             s = probe.receive()
             probe.send(proto.Command, s.seq, False, 0.5 * lim.Q_theta_max, 0.5 * lim.Q_x_max)
@@ -154,6 +184,8 @@ def test_real_time_loss_accounting_is_exact(short_run):
     with serving(run, "realtime", wrap=wrap) as server:
         adapter = adapter_for(server, run)
         adapter.open()
+        adapter.read()
+        adapter.write(0.0, 0.0)  # answers sample 0: the rig's clock starts
         deadline = time.monotonic() + 20.0
         while adapter.latest.seq < 400 and time.monotonic() < deadline:
             adapter.wait(0.5)

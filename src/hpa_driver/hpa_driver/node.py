@@ -158,7 +158,7 @@ class DriverNode(HpaNode):
         self.awaiting = False           # lock-step: written, waiting for the next sample
         self.await_since = self.await_warned = 0.0
         self.fault: str | None = None   # latched: input fault, silent rig, adapter error
-        self.faults = self.disables = self.no_new = 0
+        self.faults = self.disables = self.no_new = self.refreshes = 0
         self.last_t = float("nan")      # rig time of the last published sample [s]
         self.t_wall0 = self.last_new = time.monotonic()
         self.meter = LoopMeter(self.rate)
@@ -328,6 +328,15 @@ class DriverNode(HpaNode):
             self._fault(f"adapter write() failed: {_one_line(exc)}")
             return
         self._advanced()
+
+    def _refresh(self, Q: tuple[float, float]) -> None:
+        """Real time: write the newest command again, still answering sample k - 1."""
+        try:
+            self.port.write(Q[0], Q[1])
+        except Exception as exc:  # noqa: BLE001 - the device is gone: a fault, not a crash
+            self._fault(f"adapter write() failed: {_one_line(exc)}")
+            return
+        self.refreshes += 1
 
     def _advanced(self) -> None:
         self.k += 1
@@ -508,6 +517,14 @@ class DriverNode(HpaNode):
             self._write(Q)
             if self.done or self.fault is not None:
                 return
+        elif self.emitted >= 0:
+            # No new sample came last tick (a rig with its own clock, in another phase): the
+            # rig applies whatever it holds, so give it the newest command now instead of
+            # skipping this tick's write (that held every command one more period).
+            self._hold()
+            self._refresh(self.commands.current())
+            if self.fault is not None:
+                return
         if self.port.wait(0.0):
             self._emit()
         else:
@@ -517,7 +534,7 @@ class DriverNode(HpaNode):
     def _no_new_sample(self) -> None:
         self.no_new += 1
         silent = time.monotonic() - self.last_new
-        if silent > self.settings.sample_timeout and self.port.done:
+        if self.port.done:  # the newest sample says so: nothing more will come
             self.get_logger().info(f"the rig ended its run first (after {self.k} of {self.n} "
                                    "samples here)")
             self._end()
@@ -617,6 +634,7 @@ class DriverNode(HpaNode):
             ("faults", str(self.faults)),
             ("adapter disables (safe state, watchdog)", str(self.disables)),
             ("ticks without a new sample", str(self.no_new)),
+            ("writes repeated (no new sample)", str(self.refreshes)),
             *((f"adapter {name}", str(v)) for name, v in port.counters.items()),
             *self.gate.key_values(),
         ]

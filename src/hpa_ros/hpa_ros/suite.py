@@ -17,10 +17,14 @@ the options, the DDS domain and the log folder.
 ``--driver sim|udp`` starts the driver template ``hpa-driver`` (package ``hpa_driver``) in
 place of ``hpa-plant``, with ``-p driver.adapter:=sim|udp``; it is node ``/hpa/plant`` too, so
 everything else is unchanged. With ``udp`` the simulated rig runs in its own process behind
-UDP: ``hpa-udp-rig`` (package ``hpa_udp``) is started first with the same parameter files,
-the ``-p`` / ``--params-file`` of the EXTRA ROS ARGS, ``--mode`` and a free local ``--port``
-(handed to the driver as ``driver.udp_port``); the suite waits for its ``listening on`` line,
-and stops it (SIGTERM) after the driver.
+UDP: ``hpa-udp-rig`` (package ``hpa_udp``) is started first, before the recorder (the
+machine is powered before anything talks to it), with the same parameter files, the ``-p`` /
+``--params-file`` of the EXTRA ROS ARGS, ``--mode`` and a free local ``--port`` (handed to
+the driver as ``driver.udp_port``); the suite waits for its ``listening on`` line. It is
+stopped (SIGTERM) last, after the driver has disabled it and closed its session.
+
+The stop order and the exit codes are printed as one line, ``stopped: NAME (CODE), ...``
+(the driver first, the rig last).
 """
 
 from __future__ import annotations
@@ -145,7 +149,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        sup.stop_all()
+        codes = sup.stop_all()  # the reverse order of the start
+        if codes:
+            _say("stopped: " + ", ".join(f"{name} ({rc})" for name, rc in codes.items()))
     return finish(code)
 
 
@@ -186,6 +192,9 @@ def _run(sup: Supervisor, args: argparse.Namespace, mode: str, guidance: bool,
     inproc = args.in_process and not args.no_plant
     subs = 0 if inproc else 1  # joint_states subscriptions the plant waits for: the controller...
     kw = {"tee": True, "new_session": True}
+    rig_port = None
+    if args.driver == "udp":  # the rig first: stopped last (Supervisor.stop_all)
+        rig_port = _start_udp_rig(sup, list(rig_args), kw)
     if args.record:
         try:
             rec = find_exe("hpa-record", "hpa_bag_tools", roots=[ROOT])
@@ -217,7 +226,7 @@ def _run(sup: Supervisor, args: argparse.Namespace, mode: str, guidance: bool,
         want = ["/hpa/flow_command", "/hpa/controller_state"]
         if guidance:
             want += ["/hpa/guidance_force", "/hpa/guidance_state"]
-        rec_proc = sup.started[0]
+        rec_proc = next(p for p in sup.started if p.name == "record")
         for topic in want:
             deadline = time.monotonic() + 30.0
             while not rec_proc.has_line(f"hpa-record: subscribed {topic} "):
@@ -239,9 +248,8 @@ def _run(sup: Supervisor, args: argparse.Namespace, mode: str, guidance: bool,
         label = "driver"
         exe = find_exe("hpa-driver", "hpa_driver", roots=[ROOT])
         ros_args = [*ros_args, "-p", f"driver.adapter:={args.driver}"]
-        if args.driver == "udp":
-            port = _start_udp_rig(sup, list(rig_args), kw)
-            ros_args += ["-p", "driver.udp_host:=127.0.0.1", "-p", f"driver.udp_port:={port}"]
+        if rig_port is not None:
+            ros_args += ["-p", "driver.udp_host:=127.0.0.1", "-p", f"driver.udp_port:={rig_port}"]
     else:
         label = "plant"
         exe = find_exe("hpa-plant", "hpa_plant_node", roots=[ROOT])
@@ -252,7 +260,7 @@ def _run(sup: Supervisor, args: argparse.Namespace, mode: str, guidance: bool,
                               *managed], **kw)
     before = None
     if recording:
-        rec_proc = sup.started[0]
+        rec_proc = next(p for p in sup.started if p.name == "record")
 
         def before() -> None:
             # a short lock-step run can end before the recorder asked for the plant's

@@ -11,7 +11,10 @@ current sample and from then on replies to the address it last heard from in tha
   within ``resend_timeout`` it sends sample k again (flagged re-sent). Nothing is lost, so a
   lock-step run equals :func:`~hpa_core.simulator.simulate` bit for bit, whatever the network
   drops, repeats or reorders.
-* ``realtime``: from the first hello, one period per wall-clock period (at most one per
+* ``realtime``: from the host's first command that answers a sample (its control loop has
+  started; until then the rig holds its state and re-sends the current sample every
+  ``resend_timeout``, so a host that opens the session long before its run starts finds the
+  scenario at t = 0), one period per wall-clock period (at most one per
   slot: a slot that went by is skipped, never made up in a burst), with the newest command
   received: its flows when it has the enable flag and was received within
   ``command_timeout`` (wall clock), else zero flow (disabled, or the rig's own watchdog:
@@ -21,7 +24,7 @@ The rig clamps every command to its device limits (:meth:`SimulatedRig.write`) a
 its ground truth (:meth:`SimulatedRig.truth_row`) in each sample. After
 ``scenario.sim.duration`` it stops integrating and sends the last sample, flagged done,
 every ``resend_timeout``. A host's bye disables the rig (zero flow) and, in real time,
-pauses it until the next hello.
+pauses it until a host answers a sample again.
 """
 
 from __future__ import annotations
@@ -108,6 +111,7 @@ class RigServer:
     counters : dict of str to int
         ``received`` (valid datagrams of the session), ``corrupt``, ``foreign`` (no or
         another session, unexpected type), ``resent`` (samples sent again), ``sessions``,
+        ``byes`` (sessions the host closed),
         ``unanswered`` (a command answering another sample than the current one),
         ``after_done`` (commands answering the done sample), ``ticks``, ``late_ticks``,
         ``missed_ticks`` (real time, :class:`hpa_core.port_loop.TickStats`), ``watchdog_ticks``
@@ -137,11 +141,12 @@ class RigServer:
         self.tracker = SeqTracker()
         self._latest: tuple[Command, float] | None = None  # real time: newest command, rx time
         self._sent_wall = 0.0
-        self._running = False  # real time: integrating (a host is there)
+        self._running = False  # real time: integrating (a host's loop answers the samples)
         self._next_slot = self._t0 = 0.0
         self.ticks = TickStats(rig.dt)
         self._c = dict.fromkeys(("received", "corrupt", "foreign", "resent", "sessions",
-                                 "unanswered", "after_done", "watchdog_ticks", "send_errors"), 0)
+                                 "unanswered", "after_done", "watchdog_ticks", "send_errors",
+                                 "byes"), 0)
 
     # ------------------------------------------------------------------ running --------
     @property
@@ -275,6 +280,7 @@ class RigServer:
             self._c["resent"] += 1
             self._send_sample(resent=True)
         elif isinstance(msg, Bye):
+            self._c["byes"] += 1
             self._end_session()
         else:
             self._on_command(msg)
@@ -287,13 +293,15 @@ class RigServer:
         self.host_enabled = False
         self.rig.disable()
         self._latest = None
-        if not self.lockstep and not self._running:
-            self._running = True
-            now = self.clock()
-            self.ticks.start(now)
-            self._t0 = now
-            self._next_slot = now + self.rig.dt
         self._send_sample()
+
+    def _start_clock(self) -> None:
+        """Real time: integrate from now on, one period per wall-clock period."""
+        self._running = True
+        now = self.clock()
+        self.ticks.start(now)
+        self._t0 = now
+        self._next_slot = now + self.rig.dt
 
     def _end_session(self) -> None:
         self.host_enabled = False
@@ -306,6 +314,8 @@ class RigServer:
         self.host_enabled = cmd.enable
         if not self.lockstep:
             self._latest = (cmd, self.clock())
+            if not self._running and cmd.answers is not None:
+                self._start_clock()  # the host's loop runs: period 0 gets this command
             return
         rig = self.rig
         if cmd.enable:
@@ -420,9 +430,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         c = server.counters
         server.close()
-    sys.stderr.write(f"{PROG}: stopped at sample {rig.k} of {rig.n}; {c['sessions']} sessions, "
-                     f"{c['resent']} samples re-sent, commands lost {c['lost']}, late "
-                     f"{c['late']}, duplicate {c['duplicate']}, corrupt {c['corrupt']}\n")
+    sys.stderr.write(f"{PROG}: stopped at sample {rig.k} of {rig.n}; {c['sessions']} sessions "
+                     f"({c['byes']} closed by the host), {c['resent']} samples re-sent, "
+                     f"commands lost {c['lost']}, late {c['late']}, duplicate {c['duplicate']}, "
+                     f"corrupt {c['corrupt']}; {c['watchdog_ticks']} periods of zero flow by "
+                     "the watchdog\n")
     return code
 
 
