@@ -5,7 +5,9 @@
   safe state;
 * :class:`NotAnAdapter`: lacks the port's methods;
 * :class:`StopsAdapter` / :class:`EndsAdapter`: a rig that falls silent, without / with
-  saying that its run ended (``done``).
+  saying that its run ended (``done``);
+* :class:`EveryOtherAdapter`: a rig with its own clock that has a new sample at every other
+  ``wait()`` (a rig ticking in another phase than the driver), counting the writes.
 """
 
 from __future__ import annotations
@@ -61,3 +63,30 @@ class EndsAdapter(StopsAdapter):
     """The same, but it says its run ended (a simulated rig with its own clock)."""
 
     ends = True
+
+
+class EveryOtherAdapter(SimAdapter):
+    """Its own clock: a write only sets the command; every other wait() is a new period.
+
+    The rig integrates one period (with the command written last) when wait() says a new
+    sample is there, i.e. at every second call; :attr:`counters` counts the writes.
+    """
+
+    def __init__(self, context):
+        super().__init__(context)
+        self.calls = self.writes = 0
+
+    def write(self, Q_theta, Q_x):
+        self.writes += 1
+        self.rig.write(Q_theta, Q_x)  # held until the rig's next period
+
+    def wait(self, timeout):
+        self.calls += 1
+        if self.calls % 2:
+            return False
+        self.rig.advance()
+        return True
+
+    @property
+    def counters(self):
+        return {**super().counters, "writes": self.writes}

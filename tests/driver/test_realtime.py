@@ -11,6 +11,10 @@ close to zero (≈ 0.1 mJ of c² left); on this loaded machine a real-time loop 
 are ≥ 2 periods old (hpa-plant shows the same) can dip the margin by about 1 mJ there, which
 is the loop's timing, not the driver (measured: docs/driver.md). In-process the command
 always answers the sample just read: 1 s, the full period.
+
+A rig with its own clock (``tests.driver.lab_adapters:EveryOtherAdapter``: a new sample at
+every other tick) still gets a write every tick: a tick that read no new sample gives the
+rig the newest command instead of skipping its write.
 """
 
 from __future__ import annotations
@@ -20,8 +24,9 @@ import subprocess
 import sys
 
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray
 
-from .conftest import BIN_DIR
+from .conftest import BIN_DIR, exe, lab_env, ros_args
 
 pytestmark = pytest.mark.integration
 
@@ -58,3 +63,26 @@ def test_realtime_suite_with_the_driver_is_passive(procs, tmp_path, capsys, dura
               f"{res['rendered_gain_0']:.2f} / {res['rendered_gain_1']:.2f}")
     assert res["samples"] > 100
     assert res["passivity_holds"] is True and res["passivity_margin_min_J"] >= 0.0
+
+
+def test_a_tick_without_a_new_sample_still_writes_the_newest_command(procs, probe):
+    """Regression: the write used to wait for a new sample, so a rig in another phase than
+    the driver's ticks got a write every other tick (each command held one period more)."""
+    lab_env(procs)
+    probe.subscribe("/diagnostics", DiagnosticArray)
+    drv = procs.start("driver", [exe("hpa-driver"), *ros_args(
+        "hold", "timing.mode:=realtime", "scenario.sim.duration:=1000.0",
+        "plant.wait_subscribers:=0", "timing.diagnostics_period:=0.2",
+        "driver.adapter:=tests.driver.lab_adapters:EveryOtherAdapter")])
+    drv.wait_line("hpa-driver: ready")
+    assert probe.spin_until(lambda: int((probe.diagnostics("hpa_plant: loop") or {}).get(
+        "ticks", "0")) > 300, timeout=60)
+    d = probe.diagnostics("hpa_plant: loop")
+    assert drv.stop() == 0 and "Traceback" not in drv.stderr()
+    ticks, writes = int(d["ticks"]), int(d["adapter writes"])
+    repeated, new = int(d["writes repeated (no new sample)"]), int(d["samples read"])
+    # every tick after the first sample writes once: the answer to a new sample or, on the
+    # ticks without one (half of them), the newest command again (the old template: 1165
+    # writes in 2331 ticks)
+    assert ticks - 3 <= writes <= ticks, d
+    assert abs(repeated - writes / 2) <= 3 and abs(new - ticks / 2) <= 3, d
