@@ -31,7 +31,9 @@ Timing (``timing.mode``):
   watchdog or in the safe state), then reads the newest sample (adapters with ``wait()``:
   only a new one) and publishes it stamped with the node clock. Writing first is what the
   plant's tick does (integrate, then sample); reading first would apply every command one
-  period later (command age 1).
+  period later (command age 1). A tick after one that found no new sample (a rig with its own
+  clock in another phase) writes ``gate.current()`` again instead of skipping: the rig gets
+  the newest command every period (``writes repeated (no new sample)``).
 
 Faults, and what the template does (``docs/driver.md``):
 
@@ -46,7 +48,7 @@ Faults, and what the template does (``docs/driver.md``):
 * real time, no new sample for ``driver.sample_timeout`` (a silent rig), or an adapter
   exception: the same latched fault; unless the adapter says its rig ended its run (the
   optional ``done``: a simulated rig with its own clock may finish first), which ends the
-  run as ``scenario.sim.duration`` does.
+  run as ``scenario.sim.duration`` does, at the first tick without a new sample.
 
 ``plant.in_process``: the controller (and guidance) run in this process on the guarded port
 through :class:`hpa_core.port_loop.PortLoop` (read, step, write), their topics published for
