@@ -14,6 +14,9 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <test_depend>geometry_msgs</test_depend>
+  <test_depend>hpa_analysis</test_depend>
+  <test_depend>hpa_bag</test_depend>
+  <test_depend>python3-numpy</test_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>
