@@ -200,10 +200,10 @@ def test_realtime_suite_over_udp_within_the_limits(procs, tmp_path, capsys, scen
     """Real time over UDP; (57) asserted where the loop is the paper's (in-process).
 
     With the controller as a separate node the command answering a sample reaches the rig
-    0.5-15 ms later on this loaded machine (≥ 2 periods for most samples), the pressure loop
-    then limit-cycles at the flow limits and (57) failed in 1 of 10 such 0.5 s runs at load
-    2 (hpa-plant shows the same: docs/driver.md, "Measured"). That is the machine's timing,
-    not a property of the driver: the figures are printed, the structure is asserted.
+    0.5-15 ms later on this loaded machine (≥ 2 periods for most samples), the closed loop
+    then swings between the flow limits and (57) failed in 1 of 12 such 0.5 s runs at load
+    2 (hpa-plant chatters too: docs/driver.md, "The suite over UDP"). That is the machine's
+    timing, not a property of the driver: the figures are printed, the structure asserted.
     """
     from hpa_analysis.columns import bag_columns
 
