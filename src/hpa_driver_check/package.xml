@@ -16,6 +16,8 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>hpa_plant_node</test_depend>
+  <test_depend>hpa_driver</test_depend>
+  <test_depend>hpa_udp</test_depend>
   <test_depend>python3-numpy</test_depend>
   <export>
     <build_type>ament_python</build_type>

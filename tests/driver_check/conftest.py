@@ -2,4 +2,4 @@
 
 from __future__ import annotations
 
-from ..nodes.conftest import exe, procs, ros_args, ros_env  # noqa: F401 - fixtures and helpers
+from ..nodes.conftest import ROOT, exe, procs, ros_args, ros_env  # noqa: F401 - fixtures and helpers

@@ -1,16 +1,15 @@
-"""hpa-driver-check against real processes: the simulated plant passes, broken ones fail.
+"""hpa-driver-check against real processes: the simulated plant passes; the exit-2 cases.
 
 Each test starts hpa-plant (real time, the hold scenario made long) on its own DDS domain and
 runs the checker as a user would, then reads its JSON. Timing figures are printed, not
-asserted beyond the checker's own (generous) limits.
+asserted beyond the checker's own (generous) limits. The driver template and the broken
+drivers (one per check): ``test_drivers.py``.
 """
 
 from __future__ import annotations
 
 import json
 import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
@@ -18,7 +17,6 @@ from .conftest import exe, ros_args
 
 pytestmark = pytest.mark.integration
 
-HERE = Path(__file__).resolve().parent
 PLANT_ARGS = ("timing.mode:=realtime", "scenario.sim.duration:=600.0")
 
 
@@ -51,21 +49,6 @@ def test_the_simulated_plant_passes_every_check(procs, ros_env, tmp_path, capsys
               + "; ".join(f"{k}: {checks[k]['measured']}" for k in
                           ("rate", "jitter", "continuity", "clock", "direction", "watchdog",
                            "single_source")))
-
-
-BROKEN = [("flow_sign", "direction"), ("names", "names"), ("no_watchdog", "watchdog"),
-          ("bar", "gravity")]
-
-
-@pytest.mark.parametrize(("variant", "check_id"), BROKEN, ids=[v for v, _ in BROKEN])
-def test_a_broken_plant_fails_exactly_its_check(procs, ros_env, tmp_path, variant, check_id):
-    plant = procs.start("plant", [sys.executable, str(HERE / "broken_plant.py"), variant,
-                                  *ros_args("hold", *PLANT_ARGS)])
-    plant.wait_line("hpa-plant: ready")
-    r, doc = check(ros_env, tmp_path)
-    assert r.returncode == 1, r.stdout + r.stderr
-    failed = sorted(k for k, v in doc["results"].items() if v == "FAIL")
-    assert failed == [check_id], r.stdout
 
 
 def test_a_driver_that_dies_during_the_run_fails_continuity(procs, ros_env, tmp_path):
