@@ -97,9 +97,11 @@ def setup(procs, adapter: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
              rate), ("-p", rate))
 
 
-def _figures(doc, ids) -> str:
+def _figures(doc, ids, detail=False) -> str:
     checks = {c["id"]: c for c in doc["checks"]}
-    return "; ".join(f"{k}: {checks[k]['measured']}" for k in ids)
+    return "; ".join(f"{k}: {checks[k]['measured']}"
+                     + (f" ({checks[k]['detail']})" if detail and checks[k]["detail"] else "")
+                     for k in ids)
 
 
 @pytest.mark.parametrize("adapter", ["sim", "udp"])
@@ -165,7 +167,7 @@ def test_a_broken_driver_fails_exactly_its_check(procs, ros_env, tmp_path, capsy
     drv.wait_line("hpa-driver: ready")
     r, doc, res = check_retrying(ros_env, tmp_path, capsys, fails, *check_args)
     with capsys.disabled():
-        print(f"\n[driver-check] broken {variant}: " + _figures(doc, sorted(fails)))
+        print(f"\n[driver-check] broken {variant}: " + _figures(doc, sorted(fails), True))
     assert r.returncode == 1, r.stdout + r.stderr
     assert {k for k, v in res.items() if v == "FAIL"} == fails, r.stdout
     assert {k for k, v in res.items() if v == "SKIP"} == skips, r.stdout
