@@ -19,8 +19,8 @@ variant             fault                                                  fails
 ``base_link``       frame_id ``base_link`` instead of ``hpa_base``         frame
 ``half_rate``       the loop runs at 500 Hz (each command held for two     rate
                     rig periods) where ``control_rate`` is 1000 Hz
-``stalls``          the loop blocks 8 ms every 12 periods (UDP rig: the    jitter
-                    rig keeps its own time)
+``stalls``          the loop blocks 8 ms every 12 periods (the rig is      jitter
+                    :class:`WallClockSim`: it keeps its own time)
 ``hangs``           after every re-activation no sample for 1.6 s          continuity
 ``republishes``     every 200th sample published twice (same stamp)        monotonic
 ``wrench_stamp``    handle_wrench stamped when published, not with the     same_stamp
@@ -111,6 +111,34 @@ class NoReopen(SimAdapter):
             raise AdapterError("/dev/hpa0 is busy (still held by this process)")
         NoReopen.held = True
         super().open()
+
+
+#: how many periods one write of :class:`WallClockSim` integrates at most
+CATCH_UP = 50
+
+
+class WallClockSim(SimAdapter):
+    """The simulated rig on the wall clock, as a rig with its own clock runs.
+
+    A write integrates every period that passed since the rig's previous one (the command
+    held over them; at most CATCH_UP), so a driver that stalls does not slow the arm down.
+    Not a fault: the rig of the ``stalls`` variant.
+    """
+
+    _t0: float | None = None  # wall time of the rig's t = 0 [s]
+
+    def write(self, Q_theta, Q_x):
+        rig = self.rig
+        now = time.monotonic()
+        if self._t0 is None:
+            self._t0 = now - rig.k * rig.dt
+        super().write(Q_theta, Q_x)
+        for _ in range(CATCH_UP - 1):
+            if self._t0 + (rig.k + 1) * rig.dt > now:
+                break
+            rig.advance()  # the command written is held
+        else:
+            self._t0 = now - rig.k * rig.dt  # fell behind: the rig's time restarts from now
 
 
 # ---------------------------------------------------------------------- node faults -----
@@ -309,7 +337,7 @@ VARIANTS: dict[str, tuple[type[DriverNode], str | None]] = {
     "nan_velocity": (NanVelocity, None),
     "base_link": (BaseLink, None),
     "half_rate": (HalfRate, None),
-    "stalls": (Stalls, None),
+    "stalls": (Stalls, "WallClockSim"),
     "hangs": (Hangs, None),
     "republishes": (Republishes, None),
     "wrench_stamp": (WrenchStamp, None),

@@ -72,8 +72,8 @@ def check_retrying(ros_env, tmp_path, capsys, expected_fails, *extra):
 
 #: the UDP runs' control rate [Hz]: at the shipped 1 kHz the rig, the driver and the checker
 #: (three Python processes at 1 kHz) starve each other on this 2-core machine: the driver's
-#: loop then publishes 61-87 % of the rig's samples at a median period of 1.02-1.5 ms, and
-#: the rate check FAILs in about half the runs (docs/driver.md, "Checking a driver")
+#: timer-paced loop then publishes as few as 61 % of the rig's samples, and the rate check
+#: FAILed in 3 of 12 runs (docs/driver.md, "Checking a driver", "UDP at 1 kHz")
 UDP_RATE = 500.0
 
 
@@ -87,14 +87,23 @@ def start_udp_rig(procs, rate: float) -> int:
     return int(re.search(r"127\.0\.0\.1:(\d+) ", line).group(1))
 
 
-def setup(procs, adapter: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
-    """(driver parameters, checker arguments) of ``adapter``: sim, or udp (a rig started)."""
-    if adapter == "sim":
-        return ("driver.adapter:=sim",), ()
-    port = start_udp_rig(procs, UDP_RATE)
-    rate = f"scenario.sim.control_rate:={UDP_RATE:g}"
-    return (("driver.adapter:=udp", "driver.udp_host:=127.0.0.1", f"driver.udp_port:={port}",
-             rate), ("-p", rate))
+def setup(procs, adapter: str, rate: float | None = None
+          ) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(driver parameters, checker arguments) of ``adapter`` (sim; udp: a rig is started).
+
+    ``rate``: ``scenario.sim.control_rate`` of every process (default: the files', and
+    UDP_RATE for udp).
+    """
+    if adapter == "udp":
+        rate = rate or UDP_RATE
+        port = start_udp_rig(procs, rate)
+        args = ("driver.adapter:=udp", "driver.udp_host:=127.0.0.1", f"driver.udp_port:={port}")
+    else:
+        args = (f"driver.adapter:={adapter}",)
+    if rate is None:
+        return args, ()
+    p = f"scenario.sim.control_rate:={rate:g}"
+    return (*args, p), ("-p", p)
 
 
 def _figures(doc, ids, detail=False) -> str:
@@ -150,9 +159,10 @@ BROKEN = [
     ("no_reopen", {"lifecycle"}, set()),
     ("moves_inactive", {"inactive_hold"}, set()),
 ]
-#: variants run against the UDP rig (at UDP_RATE: a rig with its own clock, so the driver's
-#: stalls do not slow the arm down)
-UDP_VARIANTS = {"stalls"}
+#: variant -> scenario.sim.control_rate [Hz] (default: the shipped 1 kHz). ``stalls`` at
+#: 500 Hz: a stall long enough to show in the jitter (8 ms) then costs 4 periods, not 8, so
+#: the samples delivered stay far above the rate check's 50 % on this loaded machine
+RATES = {"stalls": 500.0}
 
 
 @pytest.mark.parametrize(("variant", "fails", "skips"), BROKEN, ids=[v for v, _, _ in BROKEN])
@@ -161,7 +171,7 @@ def test_a_broken_driver_fails_exactly_its_check(procs, ros_env, tmp_path, capsy
     from hpa_driver_check.checks import CHECKS
 
     procs.env["PYTHONPATH"] = str(ROOT)  # the lab adapters: tests.driver_check.broken_driver
-    args, check_args = setup(procs, "udp" if variant in UDP_VARIANTS else "sim")
+    args, check_args = setup(procs, "sim", RATES.get(variant))
     drv = procs.start("driver", [sys.executable, str(HERE / "broken_driver.py"), variant,
                                  *ros_args("hold", *DRIVER_ARGS, *args)])
     drv.wait_line("hpa-driver: ready")
