@@ -369,10 +369,11 @@ def test_rig_watchdog_zeroes_flow_when_the_driver_dies(procs, capsys):
     applied = [(s.truth[iq[0]], s.truth[iq[1]]) for _, s in after]
     assert Q_last != (0.0, 0.0) and Q_last in applied, (Q_last, applied[:5])
     # the last command is applied until the rig's watchdog: at most timeout/dt + 1 periods
-    # (a sample or two of the periods before it may still have been on the way)
+    # (samples of the periods before it may still have been on the way: 0-2 here when the
+    # machine is quiet, 4 once in a full test run; 10 is well below the watchdog's 50)
     dt = 1e-3
     start = applied.index(Q_last)
-    assert start <= 2 and all(q != (0.0, 0.0) for q in applied[:start]), applied[:start + 1]
+    assert start <= 10 and all(q != (0.0, 0.0) for q in applied[:start]), applied[:start + 1]
     held = [i for i, q in enumerate(applied) if q == Q_last]
     first_zero = next(i for i, q in enumerate(applied) if q == (0.0, 0.0))
     assert held == list(range(start, first_zero)), (held, first_zero)
