@@ -12,8 +12,8 @@
 from __future__ import annotations
 
 import dataclasses as dc
-import importlib.util
 import math
+import sys
 
 import pytest
 from hpa_core.control_loop import ControlLoop
@@ -92,9 +92,9 @@ def test_bad_adapter_names_fail_with_driver_adapter(spec, words):
     assert "\n" not in str(e.value)
 
 
-@pytest.mark.skipif(importlib.util.find_spec("hpa_udp") is not None,
-                    reason="hpa_udp is installed (stream A merged)")
-def test_udp_adapter_missing_is_one_clear_line():
+def test_udp_adapter_missing_is_one_clear_line(monkeypatch):
+    # a workspace without hpa_udp: importing its adapter fails (None in sys.modules)
+    monkeypatch.setitem(sys.modules, "hpa_udp.adapter", None)
     with pytest.raises(ConfigError) as e:
         make_adapter("udp", context())
     assert "could not import the udp adapter (hpa_udp.adapter)" in str(e.value)

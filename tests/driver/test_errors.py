@@ -15,7 +15,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import subprocess
 import time
 
@@ -29,7 +28,6 @@ from .conftest import exe, lab_env, ros_args
 pytestmark = pytest.mark.integration
 
 GLITCH = "tests.driver.lab_adapters:GlitchAdapter"
-NO_UDP = importlib.util.find_spec("hpa_udp") is None
 
 
 def _run(procs, *params, timeout=120):
@@ -42,8 +40,6 @@ def _run(procs, *params, timeout=120):
     ("no_such_package.module:Thing", "could not import no_such_package.module"),
     ("just_a_word", "is not an adapter: use sim, udp or package.module:Class"),
     ("tests.driver.lab_adapters:NotAnAdapter", "is not a hardware port"),
-    pytest.param("udp", "could not import the udp adapter (hpa_udp.adapter)",
-                 marks=pytest.mark.skipif(not NO_UDP, reason="hpa_udp is installed")),
 ])
 def test_bad_adapter_is_one_clear_line(procs, value, words):
     lab_env(procs)
