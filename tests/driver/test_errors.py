@@ -1,8 +1,8 @@
 """The driver's failures: one clear line and a non-zero exit, never a traceback or a flow.
 
-* a bad ``driver.adapter`` (malformed, not importable, not a port) and, until package
-  ``hpa_udp`` is installed, ``udp``: ``hpa-driver: invalid parameter driver.adapter: ...``,
-  exit 2;
+* a bad ``driver.adapter`` (malformed, not importable, not a port):
+  ``hpa-driver: invalid parameter driver.adapter: ...``, exit 2 (``udp`` without package
+  ``hpa_udp``: ``tests/driver/test_adapter.py``);
 * ``plant.slow_clock:=true`` (a rig's time cannot be slowed): exit 2 naming it;
 * a lab adapter (``tests.driver.lab_adapters:GlitchAdapter``, loaded by name) whose sample 20
   has a NaN position: in lock-step the sample is never published and the run ends with exit 1
