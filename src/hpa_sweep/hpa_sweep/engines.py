@@ -31,6 +31,10 @@ def serial(payloads: Sequence[dict[str, Any]]) -> Iterator[dict[str, Any]]:
 def _worker_init() -> None:
     # Ctrl-C reaches the whole process group: the parent handles it and stops the workers
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # a forked worker inherits hpa-sweep's SIGTERM handler (it raises, for the parent's
+    # clean stop); the parent terminates the workers with SIGTERM, so there it would print a
+    # traceback: a worker just ends
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def pool(payloads: Sequence[dict[str, Any]], jobs: int | None = None) -> Iterator[dict[str, Any]]:
