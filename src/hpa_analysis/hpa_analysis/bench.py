@@ -143,22 +143,14 @@ def suite(mode: str, duration: float, domain: int, in_process: bool = False) -> 
 def recorder_throughput(seconds: float = 2.0) -> dict:
     """Messages per second through the bag writer on the suite's own messages."""
     from hpa_bag.writer import BagWriter
-    from hpa_core.setup_run import load_run, make_controller
-    from hpa_core.sim_rig import SimulatedRig
-    from hpa_ros.convert import controller_state, flow_command, measurement_to_msgs, ns_to_time
     from rclpy.serialization import serialize_message
 
     from hpa_bag import cdr
 
-    run = load_run("amplify_sine")
-    rig = SimulatedRig(run.rig, run.scenario)
-    m = rig.read()
-    st = ns_to_time(1)
-    js, pr, wr = measurement_to_msgs(m, st, rig.actuator_force(m))
-    out = make_controller(run).step(m, (0.0, 0.0))
-    msgs = [("/hpa/joint_states", js), ("/hpa/pressures", pr), ("/hpa/handle_wrench", wr),
-            ("/hpa/controller_state", controller_state(st, out.flat())),
-            ("/hpa/flow_command", flow_command(st, 1e-5, 2e-5))]
+    from .bench_messages import suite_messages
+    from .bench_recorder import TOPICS
+
+    msgs = suite_messages(TOPICS)
     raw = [(t, serialize_message(x)) for t, x in msgs]
     res = {}
     tmp = Path(tempfile.mkdtemp(prefix="hpa-bench-rec."))

@@ -27,8 +27,13 @@ import statistics
 import subprocess
 import sys
 import time
+from collections.abc import Callable, Sequence
+from typing import Any
 
-__all__ = ["MESSAGES", "build_messages", "main"]
+__all__ = ["MESSAGES", "suite_messages", "build_messages", "main"]
+
+#: the three sensor messages of a sample, built in one call (``measurement_to_msgs``)
+TRIO = ("/hpa/joint_states", "/hpa/pressures", "/hpa/handle_wrench")
 
 #: (topic, who sends it per sample, when)
 MESSAGES = (
@@ -45,8 +50,11 @@ MESSAGES = (
 )
 
 
-def build_messages() -> dict[str, tuple[object, float]]:
-    """Every message of :data:`MESSAGES` from one sample, with its build time [s]."""
+def _builders(stamp_ns: int) -> dict[str, Callable[[], Any]]:
+    """Builders of every per-sample message from one sample of ``amplify_sine``.
+
+    Keyed by topic; ``"trio"`` builds the three sensor messages in one call, as the nodes do.
+    """
     from hpa_core.setup_run import load_run, make_controller
     from hpa_core.sim_rig import SimulatedRig
     from hpa_ros.convert import (
@@ -66,10 +74,10 @@ def build_messages() -> dict[str, tuple[object, float]]:
     m = rig.read()
     out = make_controller(run).step(m, (0.0, 0.0))
     flat = out.flat()
-    stamp = ns_to_time(1_000_000)
+    stamp = ns_to_time(stamp_ns)
     F_a = rig.actuator_force(m)
     names, values = rig.truth_row()
-    builders = {
+    return {
         "trio": lambda: measurement_to_msgs(m, stamp, F_a),
         "/clock": lambda: Clock(clock=stamp),
         "/hpa/sim/ground_truth": lambda: labelled(stamp, names, values),
@@ -78,16 +86,27 @@ def build_messages() -> dict[str, tuple[object, float]]:
         "/hpa/guidance_force": lambda: guidance_force(stamp, (1.0, 2.0)),
         "/hpa/markers": lambda: arm_markers(stamp, rig.tip(), m.F_handle),
     }
+
+
+def suite_messages(topics: Sequence[str], stamp_ns: int = 1) -> list[tuple[str, Any]]:
+    """``(topic, message)`` for each of ``topics``, built as the nodes build them."""
+    b = _builders(stamp_ns)
+    msgs = dict(zip(TRIO, b.pop("trio")(), strict=True))
+    msgs.update((t, f()) for t, f in b.items())
+    return [(t, msgs[t]) for t in topics]
+
+
+def build_messages() -> dict[str, tuple[object, float]]:
+    """Every message of :data:`MESSAGES` from one sample, with its build time [s]."""
     res: dict[str, tuple[object, float]] = {}
-    for key, fn in builders.items():
+    for key, fn in _builders(1_000_000).items():
         fn()
         t0 = time.thread_time()
         for _ in range(500):
             msg = fn()
         dt = (time.thread_time() - t0) / 500
         if key == "trio":
-            for topic, x in zip(("/hpa/joint_states", "/hpa/pressures", "/hpa/handle_wrench"),
-                                msg, strict=True):
+            for topic, x in zip(TRIO, msg, strict=True):
                 res[topic] = (x, dt / 3)  # the trio is built in one call: a third each
         else:
             res[key] = (msg, dt)

@@ -39,19 +39,11 @@ TOPICS = ("/hpa/joint_states", "/hpa/pressures", "/hpa/handle_wrench",
 
 def _messages() -> list[tuple[str, object, bytes]]:
     """The suite's per-sample messages, built by the nodes' own converters, and their CDR."""
-    from hpa_core.setup_run import load_run, make_controller
-    from hpa_core.sim_rig import SimulatedRig
-    from hpa_ros.convert import controller_state, flow_command, measurement_to_msgs, ns_to_time
     from rclpy.serialization import serialize_message
 
-    run = load_run("amplify_sine")
-    rig = SimulatedRig(run.rig, run.scenario)
-    m = rig.read()
-    st = ns_to_time(1)
-    js, pr, wr = measurement_to_msgs(m, st, rig.actuator_force(m))
-    out = make_controller(run).step(m, (0.0, 0.0))
-    msgs = (js, pr, wr, controller_state(st, out.flat()), flow_command(st, 1e-5, 2e-5))
-    return [(t, x, serialize_message(x)) for t, x in zip(TOPICS, msgs, strict=True)]
+    from .bench_messages import suite_messages
+
+    return [(t, x, serialize_message(x)) for t, x in suite_messages(TOPICS)]
 
 
 def publish(rate: float, seconds: float, serialize: bool = False) -> dict:
