@@ -33,6 +33,7 @@ import numpy as np
 from numba import njit, types
 
 from .fluid import _GL8_W, _GL8_X
+from .fluid_kernel import beta_air
 
 _VEC = types.float64[::1]  # explicit signatures of the entry points
 _F64 = types.float64
@@ -215,13 +216,7 @@ def beta(F, p):
     """
     if F[_F_CONSTANT] != 0.0:
         return F[_F_BETA_CONST]
-    pabs = F[_F_P_ATM] + p
-    pv = F[_F_P_VAPOR_ABS]
-    if not pabs > pv:
-        pabs = pv
-    n, alpha, E_l = F[_F_N], F[_F_ALPHA], F[_F_E_L]
-    z = (F[_F_P_ATM] / pabs) ** (1.0 / n)
-    return E_l * (1.0 + alpha * z) / (1.0 + alpha * z * E_l / (n * pabs))
+    return beta_air(p, F[_F_P_ATM], F[_F_P_VAPOR_ABS], F[_F_N], F[_F_ALPHA], F[_F_E_L])
 
 
 @njit(cache=True, error_model="numpy")

@@ -25,6 +25,7 @@ import numpy as np
 from numba import njit
 
 from .config import OPERATOR_INTENTS, PROFILE_KINDS
+from .fluid_kernel import beta_air
 
 __all__ = ["KernelParams", "pack", "advance", "warm_up", "N_PAR"]
 
@@ -342,13 +343,7 @@ def _beta(P, p):
     """hpa_core.fluid.beta_scalar."""
     if P[_FLUID_CONSTANT] != 0.0:
         return P[_BETA_CONST]
-    pabs = P[_P_ATM] + p
-    pv = P[_P_VAPOR_ABS]
-    if not pabs > pv:
-        pabs = pv
-    n, alpha, E_l = P[_N_POLY], P[_ALPHA], P[_E_L]
-    z = (P[_P_ATM] / pabs) ** (1.0 / n)
-    return E_l * (1.0 + alpha * z) / (1.0 + alpha * z * E_l / (n * pabs))
+    return beta_air(p, P[_P_ATM], P[_P_VAPOR_ABS], P[_N_POLY], P[_ALPHA], P[_E_L])
 
 
 @njit(cache=True, error_model="numpy")
