@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$HPA_ROOT"
 ruff check src tests scripts
 # Each test run gets its own DDS domain and localhost-only discovery.
-export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 100) + 100 ))}"
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 100) + 100 ))}"  # HPA_TEST_DOMAINS=LO-HI: every test in that range (tests/domains.py)
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 set +e
 python -m pytest "$@"

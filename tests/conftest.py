@@ -11,11 +11,13 @@ from hpa_core.config import ScenarioConfig, config_dir
 from hpa_core.loader import read
 from hpa_core.setup_run import load_run
 
+from .domains import pick
+
 
 @pytest.fixture(autouse=True)
 def _own_ros_domain(monkeypatch):
     """Every test gets its own DDS domain and localhost-only discovery."""
-    monkeypatch.setenv("ROS_DOMAIN_ID", str(random.Random(os.getpid()).randint(100, 200)))
+    monkeypatch.setenv("ROS_DOMAIN_ID", str(pick(random.Random(os.getpid()).randrange(1 << 30), (100, 200))))
     monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from ..domains import pick
 from ..processes import Launcher, Proc
 
 HELPERS = Path(__file__).parent / "helpers"
@@ -31,7 +32,7 @@ HPA_RECOVER = tool("hpa-recover", "hpa_bag_tools.recover")
 
 def _domain_id() -> int:
     rng = random.Random(os.getpid() * 1_000_003 + time.monotonic_ns())
-    return rng.randint(100, 200)
+    return pick(rng.randrange(1 << 30), (100, 200))
 
 
 @pytest.fixture

@@ -18,6 +18,7 @@ from typing import Any
 import pytest
 from hpa_core.setup_run import default_files
 
+from ..domains import pick
 from ..processes import Launcher
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -47,7 +48,7 @@ def ros_args(scenario: str, *extra: str) -> list[str]:
 
 
 def domain_id() -> int:
-    return 1 + (os.getpid() * 31 + next(_counter) * 7) % 99
+    return pick(os.getpid() * 31 + next(_counter) * 7, (1, 99))
 
 
 @pytest.fixture
