@@ -27,6 +27,7 @@ from mcap.records import Channel, Chunk, DataEnd, Footer, Message, Metadata, Sch
 from mcap.stream_reader import StreamReader, breakup_chunk
 
 from .errors import CorruptBagError, MetadataError
+from .mcap_file import DEFAULT_CHUNK_SIZE, McapFileWriter
 from .metadata import (
     FileRecord,
     TopicRecord,
@@ -39,7 +40,6 @@ from .metadata import (
 )
 from .qos import qos_list_from_yaml
 from .reader import MAGIC, has_magic, is_complete
-from .writer import DEFAULT_CHUNK_SIZE, McapFileWriter
 
 _MAX_OPCODE = 0x0F
 
