@@ -272,6 +272,24 @@ class McapFileWriter:
             return True
         return False
 
+    def flush_due_in(self, now: float | None = None) -> float | None:
+        """Seconds until the open chunk is due (``flush_interval`` after its oldest message).
+
+        Returns
+        -------
+        float or None
+            ``<= 0`` when due now; None when nothing is pending or there is no time bound.
+
+        """
+        if self.closed or self._pending_since is None or self.flush_interval <= 0:
+            return None
+        now = time.monotonic() if now is None else now
+        return self._pending_since + self.flush_interval - now
+
+    def fileno(self) -> int:
+        """The file descriptor of the open file."""
+        return self._stream.fileno()
+
     def flush(self) -> None:
         """Finish the open chunk (if any) and hand it to the OS (no fsync).
 

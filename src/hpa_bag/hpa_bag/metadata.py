@@ -13,6 +13,7 @@ import yaml
 
 from .errors import MetadataError
 from .qos import dump_yaml, qos_list_from_yaml
+from .yaml_safe import safe_load
 
 METADATA_FILENAME = "metadata.yaml"
 METADATA_VERSION = 9
@@ -211,14 +212,14 @@ def read_metadata_yaml(bag_dir: str | os.PathLike) -> dict[str, Any] | None:
     if not path.is_file():
         return None
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = safe_load(path.read_text(encoding="utf-8"))
     except UnicodeDecodeError as exc:
         raise MetadataError(f"{path}: not a text file ({exc.reason} at byte {exc.start}); "
                             f"rebuild it with: hpa-recover {bag_dir}") from None
     except yaml.YAMLError as exc:
         where = getattr(exc, "problem_mark", None)
         at = f" at line {where.line + 1}, column {where.column + 1}" if where else ""
-        problem = getattr(exc, "problem", None) or type(exc).__name__
+        problem = getattr(exc, "problem", None) or " ".join(str(exc).split()) or type(exc).__name__
         raise MetadataError(f"{path}: not valid YAML{at} ({problem}); rebuild it with: "
                             f"hpa-recover {bag_dir}") from None
     data = data or {}

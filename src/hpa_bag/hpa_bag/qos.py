@@ -9,9 +9,12 @@ channel metadata (key ``offered_qos_profiles``, a YAML string) and in ``metadata
 
 from __future__ import annotations
 
+import io
 from typing import Any
 
 import yaml
+
+from .yaml_safe import safe_load
 
 INFINITE_NS = 2**63 - 1
 
@@ -124,12 +127,63 @@ def qos_to_dict(profile: Any) -> dict[str, Any]:
     }
 
 
+#: strings at least this long have their double-quoted text memoized (all: their analysis)
+_MEMO_MIN_LEN = 256
+_MEMO_MAX_ENTRIES = 4096
+_ANALYSIS_MEMO: dict[tuple[str, bool], Any] = {}
+_QUOTED_MEMO: dict[tuple[Any, ...], tuple[str, bool, bool, int, int, bool]] = {}
+
+
+def _remember(memo: dict[Any, Any], key: Any, value: Any) -> None:
+    if len(memo) >= _MEMO_MAX_ENTRIES:
+        memo.clear()
+    memo[key] = value
+
+
 class _CppStyleDumper(yaml.SafeDumper):
-    """Safe dumper indenting sequences under their key, as yaml-cpp does."""
+    """Safe dumper indenting sequences under their key, as yaml-cpp does.
+
+    The long strings of a bag's metadata (``custom_data``, the QoS profiles of each topic)
+    are the same at every checkpoint and split, and PyYAML's emitter spends ~20 ms on a
+    12 kB string, character by character, holding the GIL the recorder's receive thread
+    needs. Their analysis and their double-quoted text are memoized (by the string and the
+    emitter state they depend on), so a metadata dump costs about what its short values
+    cost; the output is byte for byte the same.
+    """
 
     def increase_indent(self, flow: bool = False, indentless: bool = False) -> None:
         """Never emit indentless sequences."""
         super().increase_indent(flow, False)
+
+    def analyze_scalar(self, scalar: str) -> Any:  # noqa: D102 - PyYAML hook
+        key = (scalar, self.allow_unicode)
+        analysis = _ANALYSIS_MEMO.get(key)
+        if analysis is None:
+            analysis = super().analyze_scalar(scalar)
+            _remember(_ANALYSIS_MEMO, key, analysis)
+        return analysis
+
+    def write_double_quoted(self, text: str, split: bool = True) -> None:  # noqa: D102
+        if len(text) < _MEMO_MIN_LEN or self.encoding:
+            super().write_double_quoted(text, split)
+            return
+        key = (text, split, self.whitespace, self.indention, self.column, self.indent,
+               self.best_width, self.allow_unicode, self.best_line_break)
+        done = _QUOTED_MEMO.get(key)
+        if done is None:
+            stream, line0 = self.stream, self.line
+            self.stream = io.StringIO()
+            try:
+                super().write_double_quoted(text, split)
+                done = (self.stream.getvalue(), self.whitespace, self.indention, self.column,
+                        self.line - line0, self.open_ended)
+            finally:
+                self.stream = stream
+            _remember(_QUOTED_MEMO, key, done)
+        else:
+            (_, self.whitespace, self.indention, self.column, lines, self.open_ended) = done
+            self.line += lines
+        self.stream.write(done[0])
 
 
 def _represent_none(dumper: yaml.SafeDumper, _data: None) -> yaml.Node:
@@ -200,7 +254,7 @@ def qos_list_from_yaml(text: str | list | None) -> list[dict[str, Any]]:
     """
     if not text:
         return []
-    items = yaml.safe_load(text) if isinstance(text, str) else text
+    items = safe_load(text) if isinstance(text, str) else text
     if not isinstance(items, list):
         return []
     ints = {

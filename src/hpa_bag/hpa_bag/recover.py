@@ -40,6 +40,7 @@ from .metadata import (
 )
 from .qos import qos_list_from_yaml
 from .reader import MAGIC, has_magic, is_complete
+from .yaml_safe import safe_load
 
 _MAX_OPCODE = 0x0F
 
@@ -301,7 +302,7 @@ def _custom_data_of(serialized: str) -> dict[str, str]:
     if not serialized:
         return {}
     try:
-        doc = yaml.safe_load(serialized) or {}
+        doc = safe_load(serialized) or {}
     except yaml.YAMLError:
         return {}
     info = doc.get("rosbag2_bagfile_information", doc) if isinstance(doc, dict) else {}

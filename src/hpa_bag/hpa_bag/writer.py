@@ -63,6 +63,10 @@ from .metadata import (
 from .qos import default_qos_dict, qos_list_to_yaml, qos_to_dict
 
 
+class BagVanishedError(BagWriterError):
+    """The bag folder (or a file of it) was deleted or replaced under the writer."""
+
+
 @dataclass
 class _Topic:
     record: TopicRecord
@@ -135,6 +139,12 @@ class BagWriter:
         self._jobs: list[Future] = []
         self._record_lock = threading.Lock()
         self._pending_record: tuple[int, str] | None = None  # (file index, serialized)
+        self._yaml_generation = 0  # the newest background job that writes metadata.yaml
+        st = self.path.stat()
+        self._dir_id = (st.st_dev, st.st_ino)
+        self._file_ids: list[tuple[int, int]] = []  # (st_dev, st_ino) of each file
+        self._file_stats: list[FileStats] = []  # messages per topic of each file
+        self.vanished: list[str] = []  # files no longer on disk (see check_on_disk)
         self._open_next_file()
 
     def _prepare_dir(self, overwrite: bool) -> None:
@@ -162,6 +172,9 @@ class BagWriter:
             compression=self.compression,
         )
         self._files.append(FileRecord(path=rel))
+        st = os.fstat(self._file.fileno())
+        self._file_ids.append((st.st_dev, st.st_ino))
+        self._file_stats.append(self._file.stats)
         for topic in self._topics.values():
             self._register(topic)
         self.checkpoint()  # the first rosbag2 record of the file
@@ -199,6 +212,10 @@ class BagWriter:
         assert self._file is not None
         self._sync_current_file_record()
         old, info = self._file, self.metadata()
+        # The open chunk of the old file goes to the OS now (one chunk: ~1 ms), so at most
+        # the open chunk of the current file is ever unwritten, however far the background
+        # thread is behind; the background only adds the final record, indexes and summary.
+        old.flush()
         self._file = None
         self._submit(self._finish_file, old, info)
         self._open_next_file()
@@ -211,7 +228,9 @@ class BagWriter:
         """
         if self.closed or self._file is None:
             return
-        self._submit(self._serialize_checkpoint, len(self._files) - 1, self.metadata())
+        self._yaml_generation += 1
+        self._submit(self._serialize_checkpoint, len(self._files) - 1, self.metadata(),
+                     self._yaml_generation)
 
     # -- background work (one thread, in submission order) ---------------------------------
     def _submit(self, fn: Any, *args: Any) -> None:
@@ -220,13 +239,88 @@ class BagWriter:
 
     def _finish_file(self, file: McapFileWriter, info: dict[str, Any]) -> None:
         file.close(serialize_metadata(info))
-        write_metadata_yaml(self.path, info)
+        # metadata.yaml: the checkpoint of the next file (submitted right after) writes it
 
-    def _serialize_checkpoint(self, index: int, info: dict[str, Any]) -> None:
-        text = serialize_metadata(info)
+    def _serialize_checkpoint(self, index: int, info: dict[str, Any], generation: int) -> None:
         with self._record_lock:
-            self._pending_record = (index, text)
-        write_metadata_yaml(self.path, info)
+            newest_record = self._pending_record is None or self._pending_record[0] <= index
+        if index == len(self._files) - 1 and newest_record:
+            text = serialize_metadata(info)
+            with self._record_lock:
+                self._pending_record = (index, text)
+        # a newer checkpoint is queued: it writes metadata.yaml (one dump instead of many
+        # when the thread is behind)
+        if generation == self._yaml_generation:
+            self._write_metadata_yaml(info)
+
+    def _write_metadata_yaml(self, info: dict[str, Any]) -> None:
+        """``metadata.yaml``, unless the folder is no longer the bag's (deleted, replaced)."""
+        if self._dir_is_ours():
+            write_metadata_yaml(self.path, info)
+
+    # -- the files on disk ------------------------------------------------------------------
+    def _dir_is_ours(self) -> bool:
+        try:
+            st = self.path.stat()
+        except OSError:
+            return False
+        return (st.st_dev, st.st_ino) == self._dir_id
+
+    def check_on_disk(self) -> None:
+        """Raise unless every file of the bag is still at its path (cheap: one stat per file).
+
+        A bag folder deleted or replaced under the writer (or one of its files) is otherwise
+        not noticed: writing to an unlinked file succeeds. The writer is then
+        :attr:`failed`, :attr:`vanished` lists the files gone, and :meth:`lost_counts` says
+        how many written messages went with them.
+
+        Raises
+        ------
+        BagVanishedError
+            Naming the folder and how many written messages are lost.
+
+        """
+        if not self.vanished:
+            gone = []
+            for rec, ident in zip(self._files, self._file_ids, strict=True):
+                try:
+                    st = os.stat(self.path / rec.path)
+                except OSError:
+                    gone.append(rec.path)
+                    continue
+                if (st.st_dev, st.st_ino) != ident:
+                    gone.append(rec.path)
+            if not gone:
+                return
+            self.vanished = gone
+        lost = sum(self.lost_counts().values())
+        folder = "replaced" if self.path.exists() else "deleted"
+        exc = BagVanishedError(
+            f"bag folder {self.path} was {folder} while recording: {len(self.vanished)} of "
+            f"its {len(self._files)} file(s) are gone with {lost} written message(s)")
+        if self.failed is None:
+            self.failed = exc
+        raise exc
+
+    def lost_counts(self) -> dict[str, int]:
+        """Written messages per topic that are no longer on disk (see :meth:`check_on_disk`)."""
+        gone = set(self.vanished)
+        out: dict[str, int] = {}
+        for rec, stats in zip(self._files, self._file_stats, strict=True):
+            if rec.path in gone:
+                for topic, n in stats.channel_counts.items():
+                    out[topic] = out.get(topic, 0) + n
+        return out
+
+    def flush_due_in(self, now: float | None = None) -> float | None:
+        """Seconds until the open chunk is due to be written (None: nothing pending).
+
+        A caller that waits for messages waits at most this long, so data is never older
+        than ``flush_interval`` when it reaches the OS, also when messages stop.
+        """
+        if self.closed or self._file is None or self.failed is not None:
+            return None
+        return self._file.flush_due_in(now)
 
     def _append_pending_record(self) -> None:
         if self._pending_record is None:
@@ -479,7 +573,7 @@ class BagWriter:
             self._pending_record = None  # the final record below supersedes it
             self._close_current_file()
             info = self.metadata()
-            write_metadata_yaml(self.path, info)
+            self._write_metadata_yaml(info)
         except OSError as exc:
             self.failed = exc
             return self.abandon()
@@ -513,7 +607,7 @@ class BagWriter:
         self._file = None
         self.closed = True
         try:
-            write_metadata_yaml(self.path, info)
+            self._write_metadata_yaml(info)
         except OSError:
             pass
         return info
@@ -558,6 +652,7 @@ def write_bag(
 
 
 __all__ = [
+    "BagVanishedError",
     "BagWriter",
     "FileStats",
     "BagWriterError",

@@ -35,7 +35,13 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from hpa_bag.writer import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_INTERVAL, BagWriter, BagWriterError
+from hpa_bag.writer import (
+    DEFAULT_CHUNK_SIZE,
+    DEFAULT_FLUSH_INTERVAL,
+    BagVanishedError,
+    BagWriter,
+    BagWriterError,
+)
 
 from .cli import default_discovery_range, install_stop_handlers, one_line, split_ros_args
 from .node_params import DEFAULT_NODE_PATTERN, ParameterCapture
@@ -48,6 +54,9 @@ READY_PREFIX = "hpa-record: ready"
 EXECUTOR_PERIOD = 0.005
 #: how often new /hpa nodes are looked for to store their parameters [s]
 PARAMETER_POLL_PERIOD = 0.1
+#: how often the bag's files are checked to be still on disk [s] (a vanished folder is
+#: reported within this period plus one loop)
+DISK_CHECK_PERIOD = 0.25
 
 
 def default_bag_name() -> str:
@@ -79,7 +88,9 @@ def format_summary(summary: dict[str, Any]) -> str:
         )
     lines.append(
         f"hpa-record: total received {summary['received']}, written {summary['written']}, "
-        f"dropped {summary['dropped']}, lost in DDS {summary.get('lost_dds', 0)}, sequence "
+        f"dropped {summary['dropped']}, "
+        + (f"lost with the bag folder {summary['lost']}, " if summary.get("lost") else "")
+        + f"lost in DDS {summary.get('lost_dds', 0)}, sequence "
         f"gaps {summary.get('sequence_gaps', 0)}"
     )
     return "\n".join(lines)
@@ -113,6 +124,11 @@ def nothing_recorded_warning(recorder: Recorder, now: float) -> str:
         f"ROS_AUTOMATIC_DISCOVERY_RANGE={scope}; the publishers must use the same domain "
         "(scripts/run_suite.sh prints its ROS_DOMAIN_ID; set it with --domain N)"
     )
+
+
+def vanished_line(exc: BaseException) -> str:
+    """The one line of a bag folder deleted or replaced under the recorder."""
+    return f"hpa-record: {one_line(exc)}; recording stopped, nothing of it is left to repair"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -279,6 +295,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     human_out = sys.stderr if args.json else sys.stdout
     capture = None if args.no_node_params else ParameterCapture(node, args.node_params)
     bar = progress_bar(enabled=False if args.json else None)
+    said_vanished = False
     try:
         recorder.discover()
         if capture is not None and capture.poll():
@@ -294,13 +311,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         next_discovery = time.monotonic() + args.discovery_interval
         next_warning = time.monotonic() + args.warn_after if args.warn_after > 0 else None
         next_spin = next_capture = time.monotonic()
-        # Wake often enough to honour the flush interval when messages stop arriving.
         spin_timeout = min(0.05, max(args.flush_interval / 4, 0.005))
+        next_disk_check = time.monotonic() + DISK_CHECK_PERIOD
         while not flag.stop and recorder.failed is None:
-            recorder.take_ready(spin_timeout)
+            # Wake when the open chunk is due, so no received message waits longer than the
+            # flush interval to reach the OS, also when messages stop arriving.
+            due = writer.flush_due_in()
+            recorder.take_ready(spin_timeout if due is None else min(spin_timeout,
+                                                                     max(due, 0.0005)))
             if recorder.failed is not None:
                 break
             now = time.monotonic()
+            if now >= next_disk_check:  # a bag folder deleted or replaced under us
+                next_disk_check = now + DISK_CHECK_PERIOD
+                try:
+                    writer.check_on_disk()
+                except BagVanishedError as exc:
+                    recorder.failed = exc
+                    print(vanished_line(exc), file=sys.stderr, flush=True)  # at once
+                    said_vanished = True
+                    break
             if now >= next_spin:  # the node's own events (parameter answers) at their rate
                 executor.spin_once(timeout_sec=0.0)
                 next_spin = now + EXECUTOR_PERIOD
@@ -358,6 +388,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(format_summary(summary), file=human_out, flush=True)
     if args.json:
         print(json.dumps(summary), flush=True)
+    if isinstance(recorder.failed, BagVanishedError):
+        if not said_vanished:
+            print(vanished_line(recorder.failed), file=sys.stderr, flush=True)
+        return 1
     if recorder.failed is not None:
         print(f"hpa-record: writing {output} failed: {one_line(recorder.failed)}; recording "
               f"stopped, the bag is left as written: repair it with: hpa-recover {output}",

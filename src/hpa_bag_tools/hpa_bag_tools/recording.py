@@ -16,7 +16,7 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from hpa_bag.writer import BagWriter, BagWriterError
+from hpa_bag.writer import BagVanishedError, BagWriter, BagWriterError
 
 from .topics import CLOCK_TOPIC, TopicCounter, TopicSelection
 
@@ -268,19 +268,26 @@ class Recorder:
     def summary(self) -> dict[str, Any]:
         """Return the per-topic and total counts.
 
+        ``written`` counts what is on disk: messages written to files that were deleted
+        under the recorder (a vanished bag folder, :meth:`BagWriter.check_on_disk`) are
+        ``lost`` instead; ``received = written + dropped + lost``.
+
         Returns
         -------
         dict
-            ``{"bag", "files", "topics": {name: {type, received, written, dropped}},
-            "received", "written", "dropped", "write_errors", "wall_duration_s"}``.
+            ``{"bag", "files", "topics": {name: {type, received, written, dropped, lost,
+            lost_dds, sequence_gaps}}, "received", "written", "dropped", "lost", "lost_dds",
+            "sequence_gaps", "write_errors", "failed", "wall_duration_s"}``.
 
         """
+        gone = self.writer.lost_counts()
         topics = {
             name: {
                 "type": c.type_name,
                 "received": c.received,
-                "written": c.written,
+                "written": c.written - gone.get(name, 0),
                 "dropped": c.dropped,
+                "lost": gone.get(name, 0),
                 "lost_dds": c.lost_dds,
                 "sequence_gaps": c.sequence_gaps,
             }
@@ -290,11 +297,12 @@ class Recorder:
             "bag": str(self.writer.path),
             "files": self.writer.relative_file_paths,
             "topics": topics,
-            "received": sum(c.received for c in self.counters.values()),
-            "written": sum(c.written for c in self.counters.values()),
-            "dropped": sum(c.dropped for c in self.counters.values()),
-            "lost_dds": sum(c.lost_dds for c in self.counters.values()),
-            "sequence_gaps": sum(c.sequence_gaps for c in self.counters.values()),
+            "received": sum(t["received"] for t in topics.values()),
+            "written": sum(t["written"] for t in topics.values()),
+            "dropped": sum(t["dropped"] for t in topics.values()),
+            "lost": sum(t["lost"] for t in topics.values()),
+            "lost_dds": sum(t["lost_dds"] for t in topics.values()),
+            "sequence_gaps": sum(t["sequence_gaps"] for t in topics.values()),
             "write_errors": self.write_errors,
             "failed": None if self.failed is None else str(self.failed),
             "wall_duration_s": round(time.monotonic() - self.started_monotonic, 3),
@@ -313,6 +321,11 @@ class Recorder:
                 pass
         self._subscriptions.clear()
         self._events.clear()
+        if self.failed is None:
+            try:  # a bag folder deleted since the last check: say so, never "written"
+                self.writer.check_on_disk()
+            except BagVanishedError as exc:
+                self.failed = exc
         if self.failed is not None:
             self.writer.abandon()
         else:

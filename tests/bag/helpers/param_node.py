@@ -1,8 +1,10 @@
 """Test helper process: a node /hpa/probe holding parameters of every type, until SIGTERM.
 
-Prints "ready" once its parameter services are up.
+Prints "ready" once its parameter services are up. ``--many N`` declares N more float
+parameters (``extra.p<i>``), about the size of the suite's node parameters for N = 400.
 """
 
+import argparse
 import signal
 
 import rclpy
@@ -28,10 +30,15 @@ def main():
 
     signal.signal(signal.SIGINT, handler)
     signal.signal(signal.SIGTERM, handler)
+    p = argparse.ArgumentParser()
+    p.add_argument("--many", type=int, default=0)
+    args = p.parse_args()
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("probe", namespace="/hpa")
     for name, value in PARAMETERS.items():
         node.declare_parameter(name, value)
+    for i in range(args.many):
+        node.declare_parameter(f"extra.p{i}", 0.1 * i + 1e-7)
     print("ready", flush=True)
     while not stop["flag"]:
         rclpy.spin_once(node, timeout_sec=0.05)
