@@ -11,8 +11,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import yaml
 from hpa_bag.reader import BagReader
+from hpa_bag.yaml_safe import safe_load
 from hpa_bag_tools.node_params import CUSTOM_DATA_KEY
 
 __all__ = ["bag_parameters"]
@@ -54,6 +54,6 @@ def _mcap_metadata(path: Path) -> dict[str, Any] | None:
         for record in make_reader(stream).iter_metadata():
             if record.name == "rosbag2":
                 text = record.metadata.get("serialized_metadata", "")
-                doc = yaml.safe_load(text) or {}
+                doc = safe_load(text) or {}
                 last = doc.get("rosbag2_bagfile_information", doc)
     return last

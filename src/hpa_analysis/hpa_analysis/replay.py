@@ -42,7 +42,7 @@ from typing import Any
 
 from hpa_bag.errors import BagError
 from hpa_bag.reader import BagReader
-from hpa_bag_tools.cli import install_stop_handlers, one_line
+from hpa_bag_tools.cli import bad_numbers, install_stop_handlers, one_line
 
 from .replay_compare import Comparison, Mismatch, _json_num, compare
 from .replay_inputs import (
@@ -169,6 +169,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         from hpa_core.params import ConfigError
 
+        bad = bad_numbers(args, [("--tolerance", "tolerance", 0, False), ("--rate", "rate", 0, True),
+                                 ("--timeout", "timeout", 0, True),
+                                 ("--max-print", "max_print", 0, False)])
+        if bad:
+            raise ReplayError(bad)
         try:
             reader = BagReader(args.bag)
             rc = resolve(reader, scenario=args.scenario, params_files=args.params_file,

@@ -91,3 +91,36 @@ def split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
         else:
             own.append(arg)
     return own, ros
+
+
+def bad_numbers(args: object, rules: Iterable[tuple[str, str, float, bool]]) -> str | None:
+    """The first option whose value is out of range, as one line; None when all are fine.
+
+    The rule of every hpa tool for durations, rates and sizes on its command line: a NaN,
+    an infinity or a value below the bound is refused with one line and exit 2 (never a
+    traceback, never a silently absurd run).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed arguments (an option left at None is not checked).
+    rules : iterable of (option, attribute, lowest, open)
+        ``--flush-interval``, its attribute name, the lowest value, and whether the lowest
+        value itself is refused (``open``: ``> lowest``, else ``>= lowest``).
+
+    Returns
+    -------
+    str or None
+        ``"--delay -1: expected a value >= 0"`` style message.
+
+    """
+    import math
+
+    for option, attr, lowest, is_open in rules:
+        value = getattr(args, attr, None)
+        if value is None:
+            continue
+        ok = math.isfinite(value) and (value > lowest if is_open else value >= lowest)
+        if not ok:
+            return f"{option} {value:g}: expected a value {'>' if is_open else '>='} {lowest:g}"
+    return None

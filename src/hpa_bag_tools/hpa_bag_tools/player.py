@@ -26,7 +26,13 @@ from hpa_bag.qos import qos_profile_for_replay
 from hpa_bag.reader import BagReader, IncompleteBagError
 from hpa_bag.schema import get_message_class
 
-from .cli import default_discovery_range, install_stop_handlers, one_line, split_ros_args
+from .cli import (
+    bad_numbers,
+    default_discovery_range,
+    install_stop_handlers,
+    one_line,
+    split_ros_args,
+)
 
 READY_PREFIX = "hpa-play: ready"
 DONE_PREFIX = "hpa-play: done"
@@ -350,8 +356,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, OSError, BagError, IncompleteBagError) as exc:
         print(f"hpa-play: {one_line(exc)}", file=sys.stderr)
         return 2
-    if args.rate <= 0:
-        print("hpa-play: --rate must be > 0", file=sys.stderr)
+    bad = bad_numbers(args, [("--rate", "rate", 0, True), ("--start-offset", "start_offset", 0, False),
+                             ("--delay", "delay", 0, False), ("--wait-timeout", "wait_timeout", 0, False),
+                             ("--clock", "clock", 0, False), ("--qos-depth", "qos_depth", 1, False),
+                             ("--wait-for-subscribers", "wait_for_subscribers", 0, False)])
+    if bad:
+        print(f"hpa-play: {bad}", file=sys.stderr)
         return 2
 
     default_discovery_range()  # localhost only unless the user chose (docs/security.md)

@@ -43,7 +43,13 @@ from hpa_bag.writer import (
     BagWriterError,
 )
 
-from .cli import default_discovery_range, install_stop_handlers, one_line, split_ros_args
+from .cli import (
+    bad_numbers,
+    default_discovery_range,
+    install_stop_handlers,
+    one_line,
+    split_ros_args,
+)
 from .node_params import DEFAULT_NODE_PATTERN, ParameterCapture
 from .recording import Recorder
 from .topics import CLOCK_TOPIC, DEFAULT_PREFIX, DEFAULT_TOPICS, TopicCounter, TopicSelection
@@ -266,6 +272,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         re.compile(args.node_params)
     except re.error as exc:
         print(f"hpa-record: invalid regular expression: {exc}", file=sys.stderr)
+        return 2
+    bad = bad_numbers(args, [
+        ("--max-bag-size", "max_bag_size", 0, False), ("--max-bag-duration", "max_bag_duration", 0, False),
+        ("--chunk-size", "chunk_size", 1, False), ("--flush-interval", "flush_interval", 0, False),
+        ("--qos-depth", "qos_depth", 1, False), ("--discovery-interval", "discovery_interval", 0, True),
+        ("--warn-after", "warn_after", 0, False)])
+    if bad:
+        print(f"hpa-record: {bad}", file=sys.stderr)
         return 2
     output = Path(args.output or default_bag_name())
     try:

@@ -45,8 +45,12 @@ def sim_main(argv: list[str] | None = None) -> int:
         # --controller is the override controller.kind:=KIND (it wins over -p)
         if a.controller:
             overrides["controller.kind"] = a.controller
+        if a.duration is not None:  # checked by the schema as the parameter: (0, 1e5] s
+            overrides["scenario.sim.duration"] = a.duration
+        given = [o for o, on in (("-p", a.param), ("--controller", a.controller),
+                                 ("--duration", a.duration is not None)) if on]
         run = load([*default_files(a.scenario), *a.params_file], overrides,
-                   override_source="--controller" if a.controller and not a.param else "-p")
+                   override_source=" or ".join(given) or "-p")
         ctrl = make_controller(run)
         guide = make_guidance(run)
     except (ConfigError, FileNotFoundError) as exc:

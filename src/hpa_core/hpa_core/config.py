@@ -17,9 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from .params import ConfigError, param, safety_section
+from .ros_yaml import parse_yaml  # noqa: F401 - the one YAML parser, importable from here too
 
 INF = math.inf
 
@@ -343,6 +342,12 @@ class SimParams:
         """Control samples in ``duration``: round(duration / dt), dt = 1/``control_rate``."""
         return int(round(self.duration / (1.0 / self.control_rate)))
 
+    def validate(self, prefix: str) -> None:
+        """Cross-field check: the run holds at least one control sample."""
+        if self.samples < 1:
+            raise ConfigError(prefix + "duration", f"{self.duration:g} s is shorter than one "
+                              f"control period (1/{self.control_rate:g} s): no sample to run")
+
 
 @dataclass(frozen=True)
 class ScenarioConfig:
@@ -357,29 +362,6 @@ class ScenarioConfig:
 
 
 # --------------------------------------------------------------------------- loading -------
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that reads ``1e-4`` and ``3.0e5`` as floats, as rcl's YAML parser does."""
-
-
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    __import__("re").compile(
-        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
-        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
-        |\.[0-9_]+(?:[eE][-+][0-9]+)?
-        |[-+]?\.(?:inf|Inf|INF)
-        |\.(?:nan|NaN|NAN))$""",
-        __import__("re").X,
-    ),
-    list("-+0123456789."),
-)
-
-
-def parse_yaml(text: str) -> Any:
-    """Parse YAML text with ROS-compatible number resolution."""
-    return yaml.load(text, Loader=_Loader)  # noqa: S506 - SafeLoader subclass
-
-
 def deep_merge(dst: dict[str, Any], src: Mapping[str, Any]) -> dict[str, Any]:
     """Merge ``src`` into ``dst`` recursively (in place) and return ``dst``."""
     for k, v in src.items():

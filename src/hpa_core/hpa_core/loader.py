@@ -36,9 +36,10 @@ from typing import Any
 
 import yaml
 
-from .config import ControllerParams, RigConfig, ScenarioConfig, deep_merge, parse_yaml
+from .config import ControllerParams, RigConfig, ScenarioConfig, deep_merge
 from .guidance_config import GuidanceParams
 from .params import ConfigError, ParamSpec, build, flatten, iter_specs, unflatten
+from .ros_yaml import parse_yaml
 
 __all__ = ["Section", "CORE_SECTIONS", "ENTRY_POINT_GROUP", "sections", "known_specs",
            "Parameters", "RunConfig", "read", "load", "parse_override", "read_ros_params",

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import signal
 import struct
@@ -220,6 +221,10 @@ def _stop_rig(proc: subprocess.Popen) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``hpa-udp-host``."""
     a = _parser().parse_args(argv)
+    if not (math.isfinite(a.open_timeout) and 0 < a.open_timeout <= 3600):  # as hpa-udp-rig
+        print(f"{PROG}: --open-timeout {a.open_timeout:g}: expected a time in (0, 3600] s",
+              file=sys.stderr)
+        return 2
     try:
         files = ([] if a.scenario is None and a.params_file
                  else [str(f) for f in default_files(a.scenario or "amplify_sine")])
