@@ -2,9 +2,13 @@
 
 Writes N serialized 200-byte messages on 8 topics with the custom_data of a real bag
 (node parameters), splitting every --max-bag-size bytes, and prints the median and longest
-write() call that split and the 99.9th percentile of the others [ms]. Usage:
+write() call that split, the 99.9th percentile of the others [ms], and how long close()
+waits for the background thread (finishing files, metadata.yaml). Usage:
 
-    python scripts/split_stall.py [--messages 60000] [--max-bag-size 2000000] [--json]
+    python scripts/split_stall.py [--messages 150000] [--max-bag-size 250000] [--json]
+
+The real-process figures (a recorder killed while splitting, the receive gaps at splits)
+are printed by tests/bag/tools/test_recorder_faults.py.
 """
 
 from __future__ import annotations
@@ -61,15 +65,15 @@ def measure(messages: int, max_bag_size: int) -> dict[str, float]:
 def main(argv: list[str] | None = None) -> int:
     """Console entry point."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--messages", type=int, default=60000)
-    p.add_argument("--max-bag-size", type=int, default=2_000_000)
+    p.add_argument("--messages", type=int, default=150000)
+    p.add_argument("--max-bag-size", type=int, default=250_000)
     p.add_argument("--json", action="store_true")
     a = p.parse_args(argv)
     r = measure(a.messages, a.max_bag_size)
     print(json.dumps(r) if a.json else
           f"{r['splits']} splits: a write that splits takes {r['split_write_median_ms']:.2f} ms "
           f"(median; max {r['split_write_max_ms']:.1f} ms); other writes 99.9 % below "
-          f"{r['other_write_p999_ms']:.3f} ms")
+          f"{r['other_write_p999_ms']:.3f} ms; close waits {r['close_ms']:.0f} ms")
     return 0
 
 

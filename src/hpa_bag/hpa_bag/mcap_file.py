@@ -24,6 +24,10 @@ from .errors import BagError
 
 DEFAULT_CHUNK_SIZE = 64 * 1024
 DEFAULT_FLUSH_INTERVAL = 0.1
+#: a chunk is finished when its oldest message is this fraction of ``flush_interval`` old,
+#: so that data is on disk within ``flush_interval`` even when the writer's process wakes
+#: up to 20 % late (a loaded machine; measured in docs/bags.md)
+FLUSH_AIM = 0.8
 PROFILE = "ros2"
 SCHEMA_ENCODING = "ros2msg"
 MESSAGE_ENCODING = "cdr"
@@ -267,13 +271,13 @@ class McapFileWriter:
         if self.closed or self._pending_since is None or self.flush_interval <= 0:
             return False
         now = time.monotonic() if now is None else now
-        if now - self._pending_since >= self.flush_interval:
+        if now - self._pending_since >= FLUSH_AIM * self.flush_interval:
             self.flush()
             return True
         return False
 
     def flush_due_in(self, now: float | None = None) -> float | None:
-        """Seconds until the open chunk is due (``flush_interval`` after its oldest message).
+        """Seconds until the open chunk is due (its oldest message FLUSH_AIM × the interval old).
 
         Returns
         -------
@@ -284,7 +288,7 @@ class McapFileWriter:
         if self.closed or self._pending_since is None or self.flush_interval <= 0:
             return None
         now = time.monotonic() if now is None else now
-        return self._pending_since + self.flush_interval - now
+        return self._pending_since + FLUSH_AIM * self.flush_interval - now
 
     def fileno(self) -> int:
         """The file descriptor of the open file."""

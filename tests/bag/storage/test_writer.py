@@ -252,3 +252,46 @@ def test_property_round_trip_through_rosbags(tmp_path_factory, names, pos, vel, 
     assert got["/hpa/j"][1].position.tolist() == pos
     assert got["/hpa/j"][1].velocity.tolist() == vel
     assert got["/hpa/a"][1].data.tolist() == data
+
+
+def test_vanished_folder_is_detected_and_nothing_written_into_a_replacement(tmp_path):
+    import shutil
+
+    from hpa_bag.writer import BagVanishedError
+
+    bag = BagWriter(tmp_path / "v", max_bag_size=2000, chunk_size=500, flush_interval=0)
+    for i in range(200):
+        bag.write_message("/hpa/s", String(data=f"m{i}"), i + 1)
+    assert len(bag.relative_file_paths) > 2
+    bag.check_on_disk()  # all there: no error
+    bag.flush()
+    shutil.rmtree(tmp_path / "v")
+    (tmp_path / "v").mkdir()  # replaced by another folder
+    with pytest.raises(BagVanishedError, match="replaced while recording"):
+        bag.check_on_disk()
+    assert bag.failed is not None
+    assert bag.lost_counts() == {"/hpa/s": 200}
+    bag.abandon()
+    assert list((tmp_path / "v").iterdir()) == []  # no metadata.yaml in the new folder
+
+
+def test_split_hands_the_old_files_chunk_to_the_os_at_once(tmp_path):
+    """A split leaves only the current file's open chunk unwritten (SIGKILL bound)."""
+    import threading
+
+    bag = BagWriter(tmp_path / "s", max_bag_size=3000, chunk_size=1 << 20, flush_interval=0,
+                    compression="none")
+    gate = threading.Event()
+    bag._submit(gate.wait, 30)  # hold the background thread: nothing finishes the old file
+    first = bag.current_file
+    n = 0
+    while len(bag.relative_file_paths) == 1:
+        bag.write_message("/hpa/s", String(data="x" * 50), n + 1)
+        n += 1
+    try:
+        # no size or time bound would have written the old file's chunk: the split did,
+        # on the caller's thread
+        assert first.stat().st_size > 50 * (n - 1)
+    finally:
+        gate.set()
+    bag.close()
