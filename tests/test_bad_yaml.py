@@ -1,6 +1,6 @@
 """Every offline tool reads YAML as the nodes do, and refuses bad numbers on its command line.
 
-An alias bomb (nine aliases of nine aliases ..., 10^9 strings from ~600 bytes) given to each
+An alias bomb (nine aliases of nine aliases ..., 10^9 strings from 402 bytes) given to each
 tool, as a parameter file, a scenario, a sweep spec or a bag's metadata.yaml, ends in one
 line naming the alias and exit 2, long before a generous timeout and with a small peak
 memory (before: hpa-sim and hpa-udp-rig reached a 4 GB cap in 62 s). The parser itself

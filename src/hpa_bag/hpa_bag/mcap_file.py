@@ -25,9 +25,9 @@ from .errors import BagError
 DEFAULT_CHUNK_SIZE = 64 * 1024
 DEFAULT_FLUSH_INTERVAL = 0.1
 #: a chunk is finished when its oldest message is this fraction of ``flush_interval`` old,
-#: so that data is on disk within ``flush_interval`` even when the writer's process wakes
-#: up to 20 % late (a loaded machine; measured in docs/bags.md)
-FLUSH_AIM = 0.8
+#: so that data is on disk within ``flush_interval`` even when the writer's process is
+#: descheduled for half of it (this VM stalls 30-60 ms; measured in docs/bags.md)
+FLUSH_AIM = 0.5
 PROFILE = "ros2"
 SCHEMA_ENCODING = "ros2msg"
 MESSAGE_ENCODING = "cdr"

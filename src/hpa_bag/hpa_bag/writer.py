@@ -7,9 +7,11 @@ channel metadata ``offered_qos_profiles`` and ``topic_type_hash``, zstd-compress
 chunk/message indexes, a summary, and a ``rosbag2`` metadata record holding the serialized
 bag metadata, as ``rosbag2_storage_mcap`` does.
 
-Chunks are kept small and time-bounded (by default 64 KiB or 0.1 s of data, whichever comes
-first) and each finished chunk is handed to the OS at once, so a writer killed with SIGKILL
-loses at most the last ~0.1 s; :mod:`hpa_bag.recover` rebuilds the index of such a file.
+Chunks are kept small and time-bounded (by default 64 KiB, or the oldest message half of the
+0.1 s flush interval old, whichever comes first) and each finished chunk is handed to the OS
+at once, also the old file's open chunk at a split, so a writer killed with SIGKILL loses at
+most the last 0.1 s; :mod:`hpa_bag.recover` rebuilds the index of such a file. The files of
+the bag are checked to be still on disk with :meth:`BagWriter.check_on_disk`.
 
 Crash safety and the receive path (:class:`BagWriter`):
 
@@ -35,13 +37,12 @@ import os
 import shutil
 import threading
 from collections.abc import Iterable
-from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from . import cdr as _cdr
 from . import schema as _schema
+from .jobs import SerialJobs
 from .mcap_file import (
     DEFAULT_CHUNK_SIZE,
     DEFAULT_FLUSH_INTERVAL,
@@ -55,24 +56,16 @@ from .mcap_file import (
 from .metadata import (
     METADATA_FILENAME,
     FileRecord,
-    TopicRecord,
     build_metadata,
     serialize_metadata,
     write_metadata_yaml,
 )
-from .qos import default_qos_dict, qos_list_to_yaml, qos_to_dict
+from .ondisk import BagFiles
+from .topic_entry import TopicEntry, describe_topic
 
 
 class BagVanishedError(BagWriterError):
     """The bag folder (or a file of it) was deleted or replaced under the writer."""
-
-
-@dataclass
-class _Topic:
-    record: TopicRecord
-    schema_data: bytes
-    schema_encoding: str
-    channel_metadata: dict[str, str]
 
 
 class BagWriter:
@@ -130,20 +123,16 @@ class BagWriter:
         self.compression = compression
         self.custom_data = dict(custom_data or {})
         self._prepare_dir(overwrite)
-        self._topics: dict[str, _Topic] = {}
+        self._topics: dict[str, TopicEntry] = {}
         self._files: list[FileRecord] = []
         self._file: McapFileWriter | None = None
         self.closed = False
         self.failed: BaseException | None = None  # the write error that stopped the bag
-        self._background = ThreadPoolExecutor(max_workers=1, thread_name_prefix="hpa_bag")
-        self._jobs: list[Future] = []
+        self._background = SerialJobs("hpa_bag")
         self._record_lock = threading.Lock()
         self._pending_record: tuple[int, str] | None = None  # (file index, serialized)
         self._yaml_generation = 0  # the newest background job that writes metadata.yaml
-        st = self.path.stat()
-        self._dir_id = (st.st_dev, st.st_ino)
-        self._file_ids: list[tuple[int, int]] = []  # (st_dev, st_ino) of each file
-        self._file_stats: list[FileStats] = []  # messages per topic of each file
+        self._disk = BagFiles(self.path)
         self.vanished: list[str] = []  # files no longer on disk (see check_on_disk)
         self._open_next_file()
 
@@ -172,14 +161,12 @@ class BagWriter:
             compression=self.compression,
         )
         self._files.append(FileRecord(path=rel))
-        st = os.fstat(self._file.fileno())
-        self._file_ids.append((st.st_dev, st.st_ino))
-        self._file_stats.append(self._file.stats)
+        self._disk.add(rel, self._file.fileno(), self._file.stats)
         for topic in self._topics.values():
             self._register(topic)
         self.checkpoint()  # the first rosbag2 record of the file
 
-    def _register(self, topic: _Topic) -> None:
+    def _register(self, topic: TopicEntry) -> None:
         assert self._file is not None
         self._file.add_channel(
             topic.record.name,
@@ -212,9 +199,8 @@ class BagWriter:
         assert self._file is not None
         self._sync_current_file_record()
         old, info = self._file, self.metadata()
-        # The open chunk of the old file goes to the OS now (one chunk: ~1 ms), so at most
-        # the open chunk of the current file is ever unwritten, however far the background
-        # thread is behind; the background only adds the final record, indexes and summary.
+        # the old file's open chunk to the OS now (~1 ms): only the current file's open chunk
+        # is ever unwritten; the background adds the final record, indexes and summary
         old.flush()
         self._file = None
         self._submit(self._finish_file, old, info)
@@ -234,8 +220,7 @@ class BagWriter:
 
     # -- background work (one thread, in submission order) ---------------------------------
     def _submit(self, fn: Any, *args: Any) -> None:
-        self._jobs = [j for j in self._jobs if not j.done() or j.exception() is not None]
-        self._jobs.append(self._background.submit(fn, *args))
+        self._background.submit(fn, *args)
 
     def _finish_file(self, file: McapFileWriter, info: dict[str, Any]) -> None:
         file.close(serialize_metadata(info))
@@ -255,24 +240,16 @@ class BagWriter:
 
     def _write_metadata_yaml(self, info: dict[str, Any]) -> None:
         """``metadata.yaml``, unless the folder is no longer the bag's (deleted, replaced)."""
-        if self._dir_is_ours():
+        if self._disk.folder_is_ours():
             write_metadata_yaml(self.path, info)
 
-    # -- the files on disk ------------------------------------------------------------------
-    def _dir_is_ours(self) -> bool:
-        try:
-            st = self.path.stat()
-        except OSError:
-            return False
-        return (st.st_dev, st.st_ino) == self._dir_id
-
+    # -- the files on disk (hpa_bag.ondisk) -----------------------------------------------
     def check_on_disk(self) -> None:
         """Raise unless every file of the bag is still at its path (cheap: one stat per file).
 
-        A bag folder deleted or replaced under the writer (or one of its files) is otherwise
-        not noticed: writing to an unlinked file succeeds. The writer is then
-        :attr:`failed`, :attr:`vanished` lists the files gone, and :meth:`lost_counts` says
-        how many written messages went with them.
+        A bag folder deleted or replaced under the writer is otherwise not noticed (writing
+        to an unlinked file succeeds). The writer is then :attr:`failed`, :attr:`vanished`
+        lists the files gone, :meth:`lost_counts` the written messages that went with them.
 
         Raises
         ------
@@ -281,18 +258,9 @@ class BagWriter:
 
         """
         if not self.vanished:
-            gone = []
-            for rec, ident in zip(self._files, self._file_ids, strict=True):
-                try:
-                    st = os.stat(self.path / rec.path)
-                except OSError:
-                    gone.append(rec.path)
-                    continue
-                if (st.st_dev, st.st_ino) != ident:
-                    gone.append(rec.path)
-            if not gone:
+            self.vanished = self._disk.gone()
+            if not self.vanished:
                 return
-            self.vanished = gone
         lost = sum(self.lost_counts().values())
         folder = "replaced" if self.path.exists() else "deleted"
         exc = BagVanishedError(
@@ -304,13 +272,7 @@ class BagWriter:
 
     def lost_counts(self) -> dict[str, int]:
         """Written messages per topic that are no longer on disk (see :meth:`check_on_disk`)."""
-        gone = set(self.vanished)
-        out: dict[str, int] = {}
-        for rec, stats in zip(self._files, self._file_stats, strict=True):
-            if rec.path in gone:
-                for topic, n in stats.channel_counts.items():
-                    out[topic] = out.get(topic, 0) + n
-        return out
+        return self._disk.lost_counts(self.vanished)
 
     def flush_due_in(self, now: float | None = None) -> float | None:
         """Seconds until the open chunk is due to be written (None: nothing pending).
@@ -331,16 +293,10 @@ class BagWriter:
             self._file.add_metadata_record(pending[1])
 
     def _raise_background_error(self) -> None:
-        for job in self._jobs:
-            if job.done() and job.exception() is not None:
-                exc = job.exception()
-                self._jobs.remove(job)
-                raise BagWriterError(f"finishing a file of {self.path} failed: {exc}") from exc
+        self._background.raise_failed(BagWriterError, f"finishing a file of {self.path} failed")
 
     def _wait_background(self) -> None:
-        for job in list(self._jobs):
-            job.result()
-        self._jobs.clear()
+        self._background.wait()
 
     def _maybe_split(self, log_time: int) -> None:
         assert self._file is not None
@@ -393,25 +349,9 @@ class BagWriter:
         self._check_open()
         if topic in self._topics:
             return
-        type_name = _schema.normalize_type_name(type_name)
-        if schema_text is None:
-            schema_text = _schema.full_schema_text(type_name)
-        data = schema_text.encode("utf-8") if isinstance(schema_text, str) else bytes(schema_text)
-        if type_hash is None:
-            type_hash = _schema.type_hash(type_name)
-        profiles = [qos_to_dict(p) for p in (qos_profiles or [])] or [default_qos_dict()]
-        record = TopicRecord(
-            name=topic,
-            type=type_name,
-            serialization_format=serialization_format,
-            offered_qos_profiles=profiles,
-            type_description_hash=type_hash or "",
-        )
-        channel_metadata = {
-            "offered_qos_profiles": qos_list_to_yaml(profiles),
-            "topic_type_hash": type_hash or "",
-        }
-        entry = _Topic(record, data, schema_encoding, channel_metadata)
+        entry = describe_topic(topic, type_name, qos_profiles=qos_profiles, type_hash=type_hash,
+                               schema_text=schema_text, schema_encoding=schema_encoding,
+                               serialization_format=serialization_format)
         self._topics[topic] = entry
         self._register(entry)
 
@@ -578,7 +518,7 @@ class BagWriter:
             self.failed = exc
             return self.abandon()
         finally:
-            self._background.shutdown(wait=True)
+            self._background.shutdown()
         self.closed = True
         return info
 
@@ -594,12 +534,8 @@ class BagWriter:
             The bag metadata as far as known.
 
         """
-        for job in list(self._jobs):
-            try:
-                job.result()
-            except Exception:  # noqa: BLE001,S110 - the bag is abandoned anyway
-                pass
-        self._background.shutdown(wait=True)
+        self._background.wait_quietly()
+        self._background.shutdown()
         if self._file is not None:
             self._sync_current_file_record()
             self._file.abandon()
@@ -651,15 +587,6 @@ def write_bag(
     return bag.metadata()
 
 
-__all__ = [
-    "BagVanishedError",
-    "BagWriter",
-    "FileStats",
-    "BagWriterError",
-    "DEFAULT_CHUNK_SIZE",
-    "DEFAULT_FLUSH_INTERVAL",
-    "LIBRARY",
-    "METADATA_FILENAME",
-    "McapFileWriter",
-    "write_bag",
-]
+__all__ = ["BagVanishedError", "BagWriter", "BagWriterError", "DEFAULT_CHUNK_SIZE",
+           "DEFAULT_FLUSH_INTERVAL", "FileStats", "LIBRARY", "METADATA_FILENAME",
+           "McapFileWriter", "write_bag"]
