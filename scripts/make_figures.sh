@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Regenerates every figure the README shows (docs/figures/<scenario>_<figure>.png) from the
-# offline simulator, with the shipped configuration. Usage: scripts/make_figures.sh
+# Regenerates every figure the manual (docs/usage.md) shows
+# (docs/figures/<scenario>_<figure>.png) from the offline simulator, with the shipped configuration. Usage: scripts/make_figures.sh
 set -euo pipefail
 . "$(dirname "$0")/env.sh"
 cd "$HPA_ROOT"

@@ -1,13 +1,20 @@
-"""The README walked as a newcomer would: every command in its shell blocks runs and exits 0.
+"""The README and the manual walked as a newcomer would: every command in their shell blocks runs.
 
 A fresh ``git clone`` of the committed tree is made, then every command of every ```bash
-block of the README runs there in order, each in ``bash`` with ``scripts/env.sh`` sourced (the
-workspace's venv; the clone reuses it through ``HPA_VENV``). A command whose trailing comment
-says ``(long ...)`` or ``(full ROS 2 install ...)`` (ros2 launch/run: no ros2cli here) is
-skipped, and so is the README's test command (it is the suite that runs this walk); one that
-says ``(until Ctrl-C)`` runs for a few seconds, gets
-SIGINT, and must exit 0 then. Afterwards every file, folder or figure the README names (links,
-images and back-quoted repository paths) must exist in the clone.
+block of the README and then of each other walked document (:data:`WALKED`: docs/usage.md,
+the manual that holds what moved out of the README) runs there in order, each in ``bash``
+with ``scripts/env.sh`` sourced (the workspace's venv; the clone reuses it through
+``HPA_VENV``). A command shown twice (the README's commands reappear in the manual) runs
+once, at its first place. A command whose trailing comment says ``(long ...)`` or ``(full
+ROS 2 install ...)`` (ros2 launch/run: no ros2cli here) is skipped, and so is the README's
+test command (it is the suite that runs this walk); one that says ``(until Ctrl-C)`` runs
+for a few seconds, gets SIGINT, and must exit 0 then. Afterwards every file, folder or
+figure a walked document names (links and images relative to the document, back-quoted
+repository paths relative to the root) must exist in the clone.
+
+The other documents of docs/ with shell blocks are references whose blocks show synopses
+(a lab's ``my_rig.yaml``, commands that exit 1 on purpose): :data:`NOT_WALKED` names each
+with the reason, and a test fails when a new document with commands is in neither list.
 """
 
 from __future__ import annotations
@@ -24,6 +31,18 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 README = ROOT / "README.md"
+#: the documents walked, in order (repository-relative)
+WALKED = ("README.md", "docs/usage.md")
+#: documents with shell blocks that are not walked, and why
+NOT_WALKED = {
+    "docs/bags.md": "option reference: hpa-record runs without (until Ctrl-C), hpa-play and "
+                    "hpa-recover of a bag the block does not make",
+    "docs/driver.md": "a lab's my_rig.yaml and a driver started in another terminal",
+    "docs/report.md": "a changed gain that exits 1 on purpose; make_golden rewrites tests/golden",
+    "docs/robustness.md": "the same sweep as docs/usage.md (long: 2 min)",
+    "docs/security.md": "exports for a shell across machines",
+}
+README_MAX_CHARS = 8000
 BLOCK = re.compile(r"^```(\w*)[^\n]*\n(.*?)^```", re.S | re.M)
 REPO_PATH = re.compile(r"`((?:config|docs|scripts|src|tests)/[\w./-]+)`")
 LINK = re.compile(r"\]\(([^)#:\s]+)\)")
@@ -90,9 +109,49 @@ def test_the_readme_starts_with_the_main_job_and_the_test_command():
     assert TEST_COMMAND in (ROOT / ".ci" / "run").read_text()
 
 
-def _named_paths(text: str) -> set[str]:
-    names = set(REPO_PATH.findall(text)) | set(LINK.findall(text))
+def _named_paths(text: str, doc: str = "README.md") -> set[str]:
+    """Repository paths a document names: back-quoted from the root, links from its folder."""
+    base = Path(doc).parent
+    links = {os.path.normpath(base / n) for n in LINK.findall(text)}
+    names = set(REPO_PATH.findall(text)) | links
     return {n.rstrip(".,") for n in names if not re.search(r"[<>*{}]|\.\.\.", n)}
+
+
+def walked_commands(root: Path) -> list[tuple[str, Command]]:
+    """(document, command) of every walked document in order, each command text once."""
+    seen: set[str] = set()
+    out = []
+    for doc in WALKED:
+        for c in readme_commands((root / doc).read_text()):
+            if c.text not in seen:
+                seen.add(c.text)
+                out.append((doc, c))
+    return out
+
+
+def test_the_readme_is_a_front_door():
+    """Short, with the picture of the nodes and topics, pointing only into the repository."""
+    text = README.read_text()
+    assert len(text) <= README_MAX_CHARS, f"README.md: {len(text)} characters"
+    assert "```mermaid" in text and "/hpa/flow_command" in text
+    for doc in [README, *sorted((ROOT / "docs").glob("*.md"))]:
+        assert "../shared" not in doc.read_text() and "/work/" not in doc.read_text(), doc
+
+
+def test_every_document_with_commands_is_walked_or_says_why_not():
+    with_commands = {str(p.relative_to(ROOT)) for p in (ROOT / "docs").glob("*.md")
+                     if any(c.how == "run" for c in readme_commands(p.read_text()))}
+    assert with_commands - set(WALKED) == set(NOT_WALKED), \
+        "add the document to WALKED (its commands then run) or to NOT_WALKED with the reason"
+
+
+def test_links_of_the_walked_documents_exist():
+    """The quick half of the walk's last check, in the working tree (no commands run)."""
+    for doc in WALKED:
+        text = (ROOT / doc).read_text()
+        missing = sorted(n for n in _named_paths(text, doc) if not (ROOT / n).exists()
+                         and not n.startswith("runs/"))
+        assert not missing, f"{doc} names files that do not exist: {missing}"
 
 
 @pytest.mark.integration
@@ -109,11 +168,11 @@ def test_every_readme_command_runs_from_a_fresh_clone(tmp_path):
     check = subprocess.run(["bash", "-c", ". scripts/env.sh >/dev/null && echo ok"], cwd=clone,
                            env=env, capture_output=True, text=True, timeout=600)
     assert "setting up" not in check.stderr, "commit the set-up files before walking the README"
-    text = (clone / "README.md").read_text()
-    commands = readme_commands(text)
+    commands = walked_commands(clone)
     assert len(commands) >= 20
     failures = []
-    for c in commands:
+    t_walk = time.monotonic()
+    for doc, c in commands:
         if c.how == "skip" or c.text == TEST_COMMAND:
             continue
         t0 = time.monotonic()
@@ -136,13 +195,16 @@ def test_every_readme_command_runs_from_a_fresh_clone(tmp_path):
             except subprocess.TimeoutExpired:
                 os.killpg(p.pid, signal.SIGKILL)
                 p.wait()
-                failures.append(f"{c.text}: timed out")
+                failures.append(f"{doc}: {c.text}: timed out")
                 continue
         err = open(f"{log}.err").read()
         if p.returncode != 0 or "Traceback" in err:
             out = open(f"{log}.out").read()
-            failures.append(f"{c.text}: exit {p.returncode} after {time.monotonic() - t0:.0f} s\n"
+            failures.append(f"{doc}: {c.text}: exit {p.returncode} after {time.monotonic() - t0:.0f} s\n"
                             f"stderr: {err[-1500:]}\nstdout: {out[-800:]}")
+    print(f"walked {len(commands)} commands of {', '.join(WALKED)} in "
+          f"{time.monotonic() - t_walk:.0f} s")
     assert not failures, "\n\n".join(failures)
-    missing = sorted(n for n in _named_paths(text) if not (clone / n).exists())
-    assert not missing, f"the README names files that do not exist: {missing}"
+    missing = sorted(f"{doc}: {n}" for doc in WALKED
+                     for n in _named_paths((clone / doc).read_text(), doc) if not (clone / n).exists())
+    assert not missing, f"the walked documents name files that do not exist: {missing}"

@@ -27,62 +27,16 @@ from hpa_bag.reader import BagReader
 from hpa_bag_tools.cli import one_line
 from hpa_core.analysis import json_safe
 
+from hpa_core import metrics as metric_table
+
 from .columns import BagColumns, bag_columns
 from .runconfig import ResolvedRun, add_config_arguments, detect_mode, resolve
 
 __all__ = ["compute_metrics", "make_figures", "write_markdown", "main", "UNITS"]
 
-#: unit and meaning of each metric (report.md table, docs/report.md)
-UNITS: dict[str, tuple[str, str]] = {
-    "duration_s": ("s", "time span of the samples used"),
-    "samples": ("-", "samples used for the metrics"),
-    "coordination_error_0": ("rad/s", "RMS of V_E = q̇ − q̇_v, pitch"),
-    "coordination_error_1": ("m/s", "RMS of V_E, reach"),
-    "force_error_0": ("N·m", "RMS of F_a − F_a,d (pressure-loop tracking), pitch"),
-    "force_error_1": ("N", "RMS of F_a − F_a,d, reach"),
-    "amplification_error_0": ("N·m", "RMS of F_a − (ρ F_human + G_comp): torque tracking"),
-    "amplification_error_1": ("N", "RMS of F_a − (ρ F_human + G_comp): force tracking"),
-    "rho_F_human_rms_0": ("N·m", "RMS of ρ F_human, pitch (scale of the tracking error)"),
-    "rho_F_human_rms_1": ("N", "RMS of ρ F_human, reach"),
-    "amplification_target": ("-", "ρ: by (11) F_a − G_comp + M_v q̈_v should be ρ F_human"),
-    "rendered_gain_0": ("-", "least-squares gain of F_a − G_comp + M_v q̈_v on F_human (true "
-                        "with ground truth), pitch: ρ when (11) is rendered (passive only)"),
-    "rendered_gain_1": ("-", "least-squares gain of F_a − G_comp + M_v q̈_v on F_human, reach"),
-    "raw_force_ratio_0": ("-", "least-squares gain of F_a − G_comp on F_human, pitch: below ρ "
-                          "by the virtual inertia's share M_v q̈_v"),
-    "raw_force_ratio_1": ("-", "least-squares gain of F_a − G_comp on F_human, reach"),
-    "supply_min_J": ("J", "min over time of S(t) of (57) without allowance (c² = 0)"),
-    "F_E1_at_bound_fraction": ("-", "fraction of samples with F̂_E1 on its projection bound "
-                               "(payload beyond the rating)"),
-    "human_force_rms_0": ("N·m", "RMS of F_human (J_tipᵀ F_handle), pitch"),
-    "human_force_rms_1": ("N", "RMS of F_human, reach"),
-    "apparent_inertia_0": ("kg·m²", "inertia felt at the handle (least-squares fit), pitch"),
-    "apparent_inertia_1": ("kg", "inertia felt at the handle, reach"),
-    "expected_apparent_inertia_0": ("kg·m²", "(M_p,11 + M_v,11)/(ρ + 1) at the mean pose"),
-    "expected_apparent_inertia_1": ("kg", "(M_p,22 + M_v,22)/(ρ + 1)"),
-    "passivity_margin_min_J": ("J", "min over time of S(t) + c² of (57), with the allowance "
-                               "c² (≥ 0: passive)"),
-    "passivity_margin_final_J": ("J", "S(T) + c² at the last sample"),
-    "passivity_margin_min_t_s": ("s", "time of the minimum margin"),
-    "passivity_holds": ("-", "passivity_margin_min_J ≥ 0"),
-    "c2_J": ("J", "c² = W_total(0), the initial storage (56)"),
-    "dissipation_min_J": ("J", "min of S − ΔW_total (≥ 0 up to discretisation)"),
-    "human_energy_J": ("J", "∫ F_humanᵀ q̇ dt"),
-    "max_abs_V_E_end_0": ("rad/s", "max |V_E| over the last 10 % of the run, pitch"),
-    "max_abs_V_E_end_1": ("m/s", "max |V_E| over the last 10 %, reach"),
-    "pressure_max_Pa": ("Pa", "largest of P_θ, P_m1, P_m2"),
-    "pressure_min_Pa": ("Pa", "smallest of P_θ, P_m1, P_m2"),
-    "pvfc_velocity_error_0": ("rad/s", "RMS of V_L − β V̄ (PVFC velocity error), pitch"),
-    "pvfc_velocity_error_1": ("m/s", "RMS of V_L − β V̄, reach"),
-    "pvfc_velocity_error_F": ("rad/s", "RMS of q̇_F − β V̄_F (flywheel)"),
-    "pvfc_beta_mean": ("-", "mean of β = sign(γ)√(k/Ē): the speed scale along the field"),
-    "radial_error_rms": ("m", "RMS distance of the tip to the guidance path after the settle time"),
-    "radial_error_max": ("m", "max distance of the tip to the path after the settle time"),
-    "radial_error_settle_s": ("s", "settle time: radial errors count from here"),
-    "min_obstacle_clearance": ("m", "min over time and obstacles of |tip − c| − r_o"),
-    "min_obstacle_clearance_t_s": ("s", "time of the minimum clearance"),
-    "obstacle_penetrated": ("-", "the tip entered an obstacle (clearance < 0)"),
-}
+#: unit and meaning of each metric (report.md table): read from the one table,
+#: :mod:`hpa_core.metrics` (docs/metrics.md)
+UNITS: dict[str, tuple[str, str]] = metric_table.units("report")
 
 
 def _rms(v: np.ndarray) -> float:
@@ -166,13 +120,8 @@ def compute_metrics(bc: BagColumns, rc: ResolvedRun, settle: float | None = None
             m.update(analysis.coordination(d))
             m.update(analysis.force_tracking(d, cp, rig))
         ps = analysis.storage_and_supply(t, d, cp, rig)
-        margin = ps["margin"]
-        series["margin"] = margin
-        k = int(np.argmin(margin))
-        m["passivity_margin_min_J"] = float(margin[k])
-        m["passivity_margin_min_t_s"] = float(t[k])
-        m["passivity_margin_final_J"] = float(margin[-1])
-        m["passivity_holds"] = bool(margin[k] >= 0.0)
+        series["margin"] = ps["margin"]
+        m.update(analysis.passivity_figures(t, ps))  # the same figures as hpa-sim's
     elif have_ctrl:
         m.update(analysis.summary(t, d, cp, rig, rc.kind))
         notes.append(f"controller {rc.kind!r}: no storage function, (57) only without allowance "
@@ -216,6 +165,7 @@ def compute_metrics(bc: BagColumns, rc: ResolvedRun, settle: float | None = None
         m["obstacle_penetrated"] = bool(m["min_obstacle_clearance"] < 0.0)
     elif "min_obstacle_clearance" in m and not math.isfinite(m["min_obstacle_clearance"]):
         m.pop("min_obstacle_clearance")  # no obstacles configured
+    m.update(metric_table.evaluate(t, d, cp, rig, rc.kind, "report"))  # entries with compute
     return m, {"series": series, "notes": notes}
 
 

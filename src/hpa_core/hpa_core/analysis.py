@@ -221,6 +221,24 @@ def storage_and_supply(t: np.ndarray, d: Mapping[str, np.ndarray], cp: Controlle
     }
 
 
+def passivity_figures(t: np.ndarray, ps: Mapping[str, np.ndarray]) -> dict[str, float | bool]:
+    """The scalar figures of (57) with the allowance c², from :func:`storage_and_supply`.
+
+    ``passivity_margin_min_J`` (min of S(t) + c² [J]), its time ``passivity_margin_min_t_s``
+    [s], ``passivity_margin_final_J`` (S(T) + c² [J]), ``passivity_holds`` (the minimum is
+    ≥ 0), ``c2_J`` (c² = W_total(0) [J]) and ``dissipation_min_J`` (min of S − ΔW_total [J]).
+    The one place these are computed: ``hpa-sim`` and ``hpa-report`` both call it.
+    """
+    margin = ps["margin"]
+    k = int(np.argmin(margin))
+    return {"passivity_margin_min_J": float(margin[k]),
+            "passivity_margin_min_t_s": float(t[k]),
+            "passivity_margin_final_J": float(margin[-1]),
+            "passivity_holds": bool(margin[k] >= 0.0),
+            "c2_J": float(ps["c2"][0]),
+            "dissipation_min_J": float(np.min(ps["dissipation"]))}
+
+
 def guidance_metrics(t: np.ndarray, d: Mapping[str, np.ndarray],
                      circle: tuple[float, float, float] | None = None,
                      settle: float | None = None) -> dict[str, float]:
@@ -280,10 +298,7 @@ def summary(t: np.ndarray, d: Mapping[str, np.ndarray], cp: ControllerParams, mo
     S = supply_without_allowance(d, cp, dt)
     out["supply_min_J"] = float(np.min(S)) if np.all(np.isfinite(S)) else math.nan
     if passive:
-        ps = storage_and_supply(t, d, cp, model)
-        out["passivity_margin_min_J"] = float(np.min(ps["margin"]))
-        out["c2_J"] = float(ps["c2"][0])
-        out["dissipation_min_J"] = float(np.min(ps["dissipation"]))
+        out.update(passivity_figures(t, storage_and_supply(t, d, cp, model)))
         out["max_abs_V_E_end_0"] = float(np.max(np.abs(d["ctrl_V_E_0"][-len(t) // 10:])))
         out["max_abs_V_E_end_1"] = float(np.max(np.abs(d["ctrl_V_E_1"][-len(t) // 10:])))
         if "ctrl_F_E1_at_bound_0" in d:

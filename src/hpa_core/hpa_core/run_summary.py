@@ -1,7 +1,8 @@
 """The scalar summary of one closed-loop run: what ``hpa-sim --json`` prints.
 
 One function builds it, so every tool that reports a run (``hpa-sim``, the ``hpa-sweep``
-table) carries the same metrics, and a metric added here appears in all of them.
+table) carries the same metrics. Every key is declared in :mod:`hpa_core.metrics` (units,
+meaning, inputs); an entry there with a ``compute`` function appears here by itself.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from .analysis import guidance_metrics, summary
+from .metrics import evaluate
 from .plant import STATE_NAMES
 from .robustness import port_metrics
 from .setup_run import RunConfig, controller_model
@@ -51,8 +53,9 @@ def run_summary(run: RunConfig, res: SimResult, kind: str) -> dict[str, object]:
         ``scenario``, ``controller``, ``samples``, ``finite``; for a closed loop the figures
         of :func:`hpa_core.analysis.summary` (computed with the controller's model of the rig)
         and the stability and port-passivity figures of :func:`hpa_core.robustness.port_metrics`;
-        the guidance figures when guidance ran. Figures that need a finite run are left out
-        of a run that diverged.
+        the guidance figures when guidance ran; the table entries of :mod:`hpa_core.metrics`
+        that carry their own ``compute``. Figures that need a finite run are left out of a
+        run that diverged.
 
     """
     out: dict[str, Any] = {"scenario": run.scenario.name, "controller": kind, "samples": len(res.t)}
@@ -65,5 +68,6 @@ def run_summary(run: RunConfig, res: SimResult, kind: str) -> dict[str, object]:
     if finite and len(res.t) > 1:
         circle, _ = guidance_geometry(run)
         out.update(guidance_metrics(res.t, res.data, circle))
+        out.update(evaluate(res.t, res.data, run.controller, model, kind, "sim"))
     out["finite"] = bool(finite)
     return out

@@ -25,15 +25,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from hpa_core.metrics import plot_label
 
 from .store import read_table
 
 DEFAULT_METRICS = ("port_supply_min_J", "speed_max", "pressure_peak_Pa")
 """Metrics every closed-loop row has (:func:`hpa_core.robustness.port_metrics`)."""
 
-_LABELS = {"port_supply_min_J": "min supply ∫q̇ᵀ[(ρ+1)F_h+F_env] [J]",
-           "speed_max": "max |q̇| [rad/s or m/s]",
-           "pressure_peak_Pa": "peak pressure [MPa]"}
 
 
 def _val(r: dict[str, Any], m: str) -> Any:
@@ -203,7 +201,7 @@ def lines_figure(rows: list[dict[str, Any]], axes: Sequence[str], metrics: Seque
             if i == len(metrics) - 1:
                 ax.set_xlabel(_label(a))
             if j == 0:
-                ax.set_ylabel(_LABELS.get(m, m), fontsize=8)
+                ax.set_ylabel(plot_label(m), fontsize=8)
             ax.grid(alpha=0.3)
             ax.tick_params(labelsize=7)
     axs[0][0].legend(fontsize=7)
