@@ -109,6 +109,40 @@ def test_ros_free_packages_import_no_ros(package):
     assert core_violations(imports) == []
 
 
+#: what the core may not depend on: it is a library of math (package.xml: numpy, PyYAML)
+CORE_BANNED_TOPS = {"matplotlib", "tqdm"}
+#: the core modules that still reach matplotlib or tqdm (directly or through another core
+#: module): the tools that issue 20 moves out of the core (the CLI is edited in parallel,
+#: so it moves later). Shrink this set as each moves; none may join it.
+CORE_TOOL_MODULES = {"hpa_core.cli", "hpa_core.plots", "hpa_core.progress"}
+
+
+def core_modules_reaching(banned: set[str]) -> set[str]:
+    """The hpa_core modules whose imports, followed through the core, reach ``banned``."""
+    pkg = PACKAGES["hpa_core"]
+    edges: dict[str, set[str]] = {}
+    for f in package_modules(pkg):
+        rel = f.relative_to(pkg).with_suffix("")
+        if rel.parts[0] != "hpa_core":
+            continue
+        mod = ".".join(p for p in rel.parts if p != "__init__")
+        edges[mod] = {i.module if i.name is None or i.module != "hpa_core" else f"hpa_core.{i.name}"
+                      for i in imports_of_source(f.read_text(), f, ".".join(rel.parts[:-1]))}
+    reach = {m for m, deps in edges.items() if any(d.split(".")[0] in banned for d in deps)}
+    while True:
+        more = {m for m, deps in edges.items() if m not in reach and deps & reach}
+        if not more:
+            return reach
+        reach |= more
+
+
+def test_the_core_math_imports_neither_matplotlib_nor_tqdm():
+    reach = core_modules_reaching(CORE_BANNED_TOPS)
+    assert "hpa_core.plots" in reach  # the scan sees the imports
+    assert reach <= CORE_TOOL_MODULES, \
+        f"{sorted(reach - CORE_TOOL_MODULES)} reach matplotlib/tqdm: keep them in the tools"
+
+
 def storage_literals(path: Path) -> list[str]:
     """String constants (not docstrings) of a storage module that name something of the HPA."""
     tree = ast.parse(path.read_text())
