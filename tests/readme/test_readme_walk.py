@@ -46,6 +46,7 @@ README_MAX_CHARS = 8000
 BLOCK = re.compile(r"^```(\w*)[^\n]*\n(.*?)^```", re.S | re.M)
 REPO_PATH = re.compile(r"`((?:config|docs|scripts|src|tests)/[\w./-]+)`")
 LINK = re.compile(r"\]\(([^)#:\s]+)\)")
+ANCHOR_LINK = re.compile(r"\]\(([^)#:\s]+\.md)#([^)\s]+)\)")
 INTERRUPT_AFTER_S = 8.0
 TEST_COMMAND = "./scripts/test.sh"
 
@@ -152,6 +153,15 @@ def test_links_of_the_walked_documents_exist():
         missing = sorted(n for n in _named_paths(text, doc) if not (ROOT / n).exists()
                          and not n.startswith("runs/"))
         assert not missing, f"{doc} names files that do not exist: {missing}"
+        for target, anchor in ANCHOR_LINK.findall(text):
+            heads = (ROOT / Path(doc).parent / target).read_text()
+            slugs = {github_slug(h) for h in re.findall(r"^#+ (.+)$", heads, re.M)}
+            assert anchor in slugs, f"{doc}: {target}#{anchor}: no such heading"
+
+
+def github_slug(heading: str) -> str:
+    """The anchor the forge gives a markdown heading (lower case, punctuation dropped)."""
+    return re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
 
 
 @pytest.mark.integration
