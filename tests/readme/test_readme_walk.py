@@ -203,8 +203,14 @@ def test_every_readme_command_runs_from_a_fresh_clone(tmp_path):
                 else:
                     p.wait(timeout=600)
             except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
-                p.wait()
+                # SIGTERM first: run_suite.sh then stops the nodes it started in sessions of
+                # their own (a SIGKILL of the group left them running)
+                os.killpg(p.pid, signal.SIGTERM)
+                try:
+                    p.wait(timeout=30)
+                except subprocess.TimeoutExpired:
+                    os.killpg(p.pid, signal.SIGKILL)
+                    p.wait()
                 failures.append(f"{doc}: {c.text}: timed out")
                 continue
         err = open(f"{log}.err").read()
