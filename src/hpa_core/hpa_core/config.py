@@ -470,6 +470,26 @@ class ModelErrorParams:
         return all(getattr(self, f.name) == 1.0 for f in dataclasses.fields(self))
 
 
+@dataclass(frozen=True)
+class PassivityLayerParams:
+    """Discrete-time passivity layer at the human port of (57) (docs/theory.md §6.1).
+
+    Observer: E = E_0 + Σ dt (ρ+1) F_humanᵀ q̇ from the controller's measured signals.
+    Controller: below ``threshold`` the activity κ = (threshold − E)/threshold ∈ [0, 1] scales the
+    amplification to (1 − κ) ρ and damps the virtual inertia with κ ``damping_rate`` M_v q̇_v.
+    """
+
+    enabled: bool = param("-", "passivity layer on (off: the controller is bit-identical to one "
+                          "without it)", default=True)
+    initial_energy: float = param("J", "initial observed energy E_0 of the human port", 0, 10,
+                                  default=0.1)
+    threshold: float = param("J", "observed energy below which the layer acts; fully active at "
+                             "0 J", 0, 10, lo_open=True, default=0.05)
+    damping_rate: float = param("1/s", "damping of the virtual inertia at full activity: "
+                                "-damping_rate M_v qd_v (damping_rate x dt must be <= 1)",
+                                0, 1e4, default=300.0)
+
+
 @safety_section
 @dataclass(frozen=True)
 class ControllerParams:
@@ -517,6 +537,7 @@ class ControllerParams:
         "-", "add the model's friction at the virtual velocity to F_E1_hat (phi^T F_fric(qd_v)); "
         "not in the paper", default=False)
     model_error: ModelErrorParams = ModelErrorParams()
+    passivity_layer: PassivityLayerParams = PassivityLayerParams()
 
     def validate(self, prefix: str) -> None:
         """M_v and the shape gain must be SPD."""

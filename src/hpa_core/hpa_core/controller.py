@@ -48,6 +48,7 @@ from .friction import coulomb_level, friction_force
 from .hardware import DeviceLimits
 from .kernels import choose as choose_kernel
 from .lagcomp import DeviceLagCompensator
+from .passivity_layer import PassivityLayer, check_rate
 from .records import fast_init, flat_fields
 from .sensors import Measurement
 
@@ -67,7 +68,9 @@ class ControllerOutput:
     before that saturation; ``Q_des`` the flows (25)-(26) the devices should deliver.
     ``F_E1_ff`` is the friction feed-forward part of the estimate used in (24) (zero when
     off); ``F_E1_at_bound`` is 1 on an axis whose adaptive estimate sits on its projection
-    bound this sample, else 0.
+    bound this sample, else 0. ``layer_energy`` [J], ``layer_activity`` κ ∈ [0, 1] and
+    ``layer_dissipated`` [J, cumulative] are the passivity layer's observed human-port energy,
+    activity and work (:mod:`hpa_core.passivity_layer`; NaN, 0, 0 when the layer is off).
     """
 
     t: float
@@ -91,6 +94,9 @@ class ControllerOutput:
     F_E1_ff: Vec2 = (0.0, 0.0)
     F_E1_at_bound: Vec2 = (0.0, 0.0)
     Q_unsat: Vec2 = (0.0, 0.0)
+    layer_energy: float = math.nan
+    layer_activity: float = 0.0
+    layer_dissipated: float = 0.0
 
     def flat(self) -> dict[str, float]:
         """Flat mapping ``name -> value`` with ``_0``/``_1`` suffixes for pairs."""
@@ -259,6 +265,9 @@ class VirtualCoordinationController(_Common):
         self._S: np.ndarray | None = None  # packed state (compiled kernel)
         #: projection bound of F̂_E1 [N·m, N], from the rated payload (:func:`F_E1_bound`)
         self.F_E1_bound = F_E1_bound(params, model)
+        self._layer: PassivityLayer | None = None  # reference layer (kernel="python")
+        self._LP: np.ndarray | None = None  # compiled layer: constants and state
+        self._LS: np.ndarray | None = None
         super().__init__(params, model, dt, compute_storage)
         if self.kernel == "compiled":
             from . import controller_kernel as ck
@@ -270,6 +279,37 @@ class VirtualCoordinationController(_Common):
                                  "F_E1_hat": ck._S_F_E1_HAT_0,
                                  "saturated_samples": ck._S_SATURATED_SAMPLES}
             self._kstep = ck.passive_step
+        self._build_layer()
+
+    def _build_layer(self) -> None:
+        """The passivity layer of ``params.passivity_layer`` (none when disabled), fresh."""
+        lp = self._params.passivity_layer
+        self._layer = self._LP = self._LS = None
+        if not lp.enabled:
+            return
+        check_rate(lp, self.dt)
+        if self.kernel == "compiled":
+            from . import passivity_layer_kernel as lk
+
+            lk.warm_up()
+            self._LP = lk.pack(lp, self._params.rho, self._params.M_v, self.dt)
+            self._LS = lk.new_state(self._LP)
+            self._lstep = lk.layer_step
+        else:
+            self._layer = PassivityLayer(lp, self._params.rho, self._params.M_v, self.dt)
+
+    @property
+    def layer_state(self) -> dict[str, float] | None:
+        """The layer's observed energy E [J], activity κ, work [J], active and all samples."""
+        if self._LS is not None:
+            L = self._LS
+            return {"energy": float(L[0]), "kappa": float(L[1]), "dissipated": float(L[2]),
+                    "active": int(L[3]), "samples": int(L[4])}
+        if self._layer is not None:
+            y = self._layer
+            return {"energy": y.energy, "kappa": y.kappa, "dissipated": y.dissipated,
+                    "active": y.active, "samples": y.samples}
+        return None
 
     @property
     def params(self) -> ControllerParams:
@@ -278,11 +318,26 @@ class VirtualCoordinationController(_Common):
 
     @params.setter
     def params(self, p: ControllerParams) -> None:
+        old = getattr(self, "_params", None)
         self._params = p
         if self._C is not None:
             from .controller_kernel import pack_gains
 
             pack_gains(self._C, p)
+        if old is not None and (old.passivity_layer, old.rho, old.M_v) != (
+                p.passivity_layer, p.rho, p.M_v):
+            self._rebuild_layer_keeping_energy()
+
+    def _rebuild_layer_keeping_energy(self) -> None:
+        """New gains: the layer's constants follow; its observed energy carries over."""
+        st = self.layer_state
+        self._build_layer()
+        if st is None:
+            return
+        if self._LS is not None:
+            self._LS[0] = st["energy"]
+        elif self._layer is not None:
+            self._layer.energy = st["energy"]
 
     # the state: attributes of the reference, the packed array of the compiled kernel
     def _get_pair(self, name: str) -> Vec2:
@@ -322,6 +377,12 @@ class VirtualCoordinationController(_Common):
         self.t = 0.0
         if self._S is not None:
             self._S[:] = 0.0
+        if self._LS is not None:
+            from .passivity_layer_kernel import new_state
+
+            self._LS[:] = new_state(self._LP)
+        if getattr(self, "_layer", None) is not None:
+            self._layer.reset()
 
     def step(self, m: Measurement, F_guide: Vec2 = (0.0, 0.0)) -> ControllerOutput:
         """Process one sample and return the flow commands with the internal state.
@@ -331,9 +392,18 @@ class VirtualCoordinationController(_Common):
         if self._S is None:
             return self.step_reference(m, F_guide)
         q, qd, P, F = m.q, m.qd, m.pressures, m.F_handle
+        if self._LS is None:
+            return ControllerOutput(m.t, *self._kstep(
+                self._C, self._S, q[0], q[1], qd[0], qd[1], P[0], P[2], P[3], F[0], F[1],
+                F_guide[0], F_guide[1], bool(self.compute_storage)))
+        # passivity layer: F_pc joins F_guide (passivity_layer.py)
+        S, L = self._S, self._LS
+        Fp = self._lstep(self._LP, L, q[0], q[1], qd[0], qd[1], F[0], F[1],
+                         S[self._state_index["qd_v"]], S[self._state_index["qd_v"] + 1])
         return ControllerOutput(m.t, *self._kstep(
-            self._C, self._S, q[0], q[1], qd[0], qd[1], P[0], P[2], P[3], F[0], F[1],
-            F_guide[0], F_guide[1], bool(self.compute_storage)))
+            self._C, S, q[0], q[1], qd[0], qd[1], P[0], P[2], P[3], F[0], F[1],
+            F_guide[0] + Fp[0], F_guide[1] + Fp[1], bool(self.compute_storage)),
+            float(L[0]), float(L[1]), float(L[2]))
 
     def step_reference(self, m: Measurement, F_guide: Vec2 = (0.0, 0.0)) -> ControllerOutput:
         """:meth:`step` in readable Python (the reference the compiled kernel is tested on)."""
@@ -343,6 +413,10 @@ class VirtualCoordinationController(_Common):
         p = self.params
         th, x = m.q
         qd = m.qd
+        lay = self._layer
+        if lay is not None:  # passivity layer: F_pc joins F_guide (passivity_layer.py)
+            Fp = lay.step(m.q, qd, m.F_handle, self.qd_v)
+            F_guide = (F_guide[0] + Fp[0], F_guide[1] + Fp[1])
         if not self._init:
             self.q_v, self.qd_v, self._init = (th, x), (qd[0], qd[1]), True
         arm = self.arm
@@ -385,6 +459,8 @@ class VirtualCoordinationController(_Common):
             F_human=F_h, F_a=F_a, F_a_d=F_ad, F_E1_hat=FE1, P_d=Pd, P_tilde=Pt,
             Pd_dot=Pdd, W=W_shape + W_fluid, W_shape=W_shape, W_fluid=W_fluid,
             Q_des=(Q_th_d, Q_x_d), F_E1_ff=ff, F_E1_at_bound=at, Q_unsat=Q_unsat,
+            **({} if lay is None else {"layer_energy": lay.energy, "layer_activity": lay.kappa,
+                                       "layer_dissipated": lay.dissipated}),
         )
         self.F_E1_hat = (min(max(fe[0], -b[0]), b[0]), min(max(fe[1], -b[1]), b[1]))
         # virtual inertia (11)

@@ -1,0 +1,129 @@
+"""Discrete-time passivity layer at the human port of (57) (docs/theory.md §6.1).
+
+The paper's (57) is continuous-time with no delay. With a loop delay the amplified force
+ρ F_human reaches the virtual inertia late; against the grip's stiffness that lag is negative
+damping, and the machine returns energy to the person holding it (docs/robustness.md). This
+layer watches the energy the person has put in and, when it runs out, withdraws the
+controller's active actions until it is positive again.
+
+Observer (a passivity observer, Hannaford & Ryu 2002, on the human port of (57) once
+coordinated, V_L = q̇). From the controller's own measured signals only, the handle force
+F_human = J_tipᵀ F_handle and the measured velocity q̇, both of the same sample:
+
+    E_k = E_0 + Σ_{j ≤ k} dt (ρ+1) F_human,jᵀ q̇_j          (E_0 = ``initial_energy``)
+
+Controller (an energy tank's rule, Ferraguti et al. 2013: the active action is scaled down as
+the tank empties). With the activity κ = clip((E_thr − E)/E_thr, 0, 1), E_thr = ``threshold``,
+the layer adds to F_guide, i.e. to the virtual inertia (11) and to F_E2 (22),
+
+    F_pc = −κ ρ F_human − κ c M_v q̇_v                       (c = ``damping_rate``)
+
+The first term scales the amplification F_d = ρ F_human down to (1 − κ) ρ F_human: at κ = 1 the
+controller adds no energy of its own. The second damps the virtual inertia, whose kinetic
+energy ½ q̇_vᵀ M_v q̇_v it removes at the rate 2 κ c per second: with the amplification off, what
+is left of the coordination loop under delay is a virtual mass chasing a delayed force, and the
+damping makes it dissipative. κ is computed before the sample's step from E after the previous
+sample, so it needs no quantity the step produces.
+
+``enabled = false``: the controller never calls the layer and is bit-identical to one without
+it (tested). The compiled twin is :mod:`hpa_core.passivity_layer_kernel`; the two agree to
+round-off (tested).
+"""
+
+from __future__ import annotations
+
+import math
+
+from .arm import Vec2
+from .config import PassivityLayerParams
+
+__all__ = ["PassivityLayer", "check_rate"]
+
+
+def check_rate(params: PassivityLayerParams, dt: float) -> None:
+    """Raise ValueError naming the parameter when damping_rate × dt > 1.
+
+    The explicit damping of the virtual inertia would overshoot: (1 − c dt) q̇_v must stay ≥ 0.
+    """
+    if params.enabled and params.damping_rate * dt > 1.0:
+        raise ValueError(f"controller.passivity_layer.damping_rate: {params.damping_rate} 1/s "
+                         f"times the sample period {dt} s is above 1; use at most {1.0 / dt:g}")
+
+
+class PassivityLayer:
+    """Reference implementation of the observer and controller (module docstring).
+
+    Parameters
+    ----------
+    params : PassivityLayerParams
+        E_0, E_thr, c.
+    rho : float
+        Amplification ρ.
+    M_v : tuple of 4 floats
+        Virtual inertia, row-major [kg·m², kg].
+    dt : float
+        Sample period [s].
+
+    Attributes
+    ----------
+    energy : float
+        Observed energy E [J] after the latest sample.
+    kappa : float
+        Activity κ ∈ [0, 1] of the latest sample.
+    dissipated : float
+        Work the layer's force took out of the virtual inertia, Σ −dt F_pcᵀ q̇_v [J].
+    active, samples : int
+        Samples with κ > 0, and all samples.
+
+    """
+
+    def __init__(self, params: PassivityLayerParams, rho: float, M_v: tuple, dt: float) -> None:
+        check_rate(params, dt)
+        self.params, self.rho, self.M_v, self.dt = params, float(rho), M_v, float(dt)
+        self.reset()
+
+    def reset(self) -> None:
+        """Start afresh: E = E_0, κ = 0, counters zero."""
+        self.energy = float(self.params.initial_energy)
+        self.kappa = 0.0
+        self.dissipated = 0.0
+        self.active = 0
+        self.samples = 0
+
+    def force(self, q: Vec2, F_handle: Vec2, qd_v: Vec2) -> Vec2:
+        """F_pc of this sample [N·m, N], from E of the previous one.
+
+        Inputs: the measured q and handle force, the controller's q̇_v before its step.
+        """
+        thr = self.params.threshold
+        k = (thr - self.energy) / thr
+        k = 0.0 if not k > 0.0 else (1.0 if k > 1.0 else k)
+        self.kappa = k
+        self.samples += 1
+        if k == 0.0:
+            return (0.0, 0.0)
+        self.active += 1
+        c, s = math.cos(q[0]), math.sin(q[0])
+        x = q[1]
+        F0 = -x * s * F_handle[0] + x * c * F_handle[1]  # J_tipᵀ F_handle
+        F1 = c * F_handle[0] + s * F_handle[1]
+        Mv = self.M_v
+        kr, kc = k * self.rho, k * self.params.damping_rate
+        Fp0 = -kr * F0 - kc * (Mv[0] * qd_v[0] + Mv[1] * qd_v[1])
+        Fp1 = -kr * F1 - kc * (Mv[2] * qd_v[0] + Mv[3] * qd_v[1])
+        self.dissipated -= self.dt * (Fp0 * qd_v[0] + Fp1 * qd_v[1])
+        return (Fp0, Fp1)
+
+    def step(self, q: Vec2, qd: Vec2, F_handle: Vec2, qd_v: Vec2) -> Vec2:
+        """:meth:`force` then :meth:`observe`: F_pc of this sample, E updated with it."""
+        F = self.force(q, F_handle, qd_v)
+        self.observe(q, qd, F_handle)
+        return F
+
+    def observe(self, q: Vec2, qd: Vec2, F_handle: Vec2) -> None:
+        """Add the sample's port energy dt (ρ+1) F_humanᵀ q̇ (measured) to E."""
+        c, s = math.cos(q[0]), math.sin(q[0])
+        x = q[1]
+        F0 = -x * s * F_handle[0] + x * c * F_handle[1]
+        F1 = c * F_handle[0] + s * F_handle[1]
+        self.energy += self.dt * (self.rho + 1.0) * (F0 * qd[0] + F1 * qd[1])
