@@ -30,7 +30,7 @@ from hpa_core.analysis import json_safe
 from .columns import BagColumns, bag_columns
 from .runconfig import ResolvedRun, add_config_arguments, detect_mode, resolve
 
-__all__ = ["compute_metrics", "make_figures", "write_markdown", "main", "UNITS"]
+__all__ = ["compute_metrics", "make_figures", "write_markdown", "main", "UNITS", "verdict"]
 
 #: unit and meaning of each metric (report.md table, docs/report.md)
 UNITS: dict[str, tuple[str, str]] = {
@@ -82,7 +82,37 @@ UNITS: dict[str, tuple[str, str]] = {
     "min_obstacle_clearance": ("m", "min over time and obstacles of |tip − c| − r_o"),
     "min_obstacle_clearance_t_s": ("s", "time of the minimum clearance"),
     "obstacle_penetrated": ("-", "the tip entered an obstacle (clearance < 0)"),
+    "layer_dissipated_J": ("J", "work the passivity layer took out of the virtual inertia "
+                           "(controller.passivity_layer)"),
+    "layer_active_fraction": ("-", "fraction of samples on which the passivity layer acted"),
+    "layer_activity_mean": ("-", "mean activity κ of the passivity layer (1: amplification off)"),
+    "layer_energy_min_J": ("J", "min of the layer's observed human-port energy E (≥ 0 wanted)"),
 }
+
+
+def verdict(m: Mapping[str, Any]) -> dict[str, Any]:
+    """The report's opening verdict: passive or not, the worst margin and when, the layer.
+
+    ``passive``: (57) holds with its allowance c² (``passivity_holds``); without a storage
+    function (baseline) the supply without allowance must stay ≥ 0. None when neither is known.
+    """
+    holds = m.get("passivity_holds")
+    if holds is None and isinstance(m.get("supply_min_J"), float) and math.isfinite(m["supply_min_J"]):
+        holds = bool(m["supply_min_J"] >= 0.0)
+    parts = []
+    if "passivity_margin_min_J" in m:
+        parts.append(f"worst margin S + c² {_fmt(m['passivity_margin_min_J'])} J at "
+                     f"t = {_fmt(m.get('passivity_margin_min_t_s'))} s")
+    if "supply_min_J" in m:
+        parts.append(f"min S without allowance {_fmt(m['supply_min_J'])} J")
+    if "layer_active_fraction" in m:
+        parts.append(f"passivity layer active on {100.0 * m['layer_active_fraction']:.1f} % of "
+                     f"samples, {_fmt(m.get('layer_dissipated_J'))} J taken out")
+    else:
+        parts.append("passivity layer off or not recorded")
+    head = ("PASSIVE: (57) holds" if holds else "NOT PASSIVE: (57) fails" if holds is not None
+            else "passivity unknown (no controller_state)")
+    return {"passive": holds, "verdict": head + "; " + "; ".join(parts)}
 
 
 def _rms(v: np.ndarray) -> float:
@@ -329,6 +359,8 @@ def write_markdown(path: Path, info: Mapping[str, Any], metrics: Mapping[str, An
     """Write ``report.md``: run facts, notes, metrics table and linked figures."""
     facts, rows, figs = _report_content(info, metrics, figures)
     lines = [f"# HPA run report: `{info['bag']}`", ""]
+    if "verdict" in info:
+        lines += [f"**{info['verdict']}**", ""]
     lines += [f"- **{label}**: {value}" for label, value in facts]
     lines.append("")
     if notes:
@@ -359,7 +391,11 @@ def write_html(path: Path, info: Mapping[str, Any], metrics: Mapping[str, Any],
            "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}"
            "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 8px;"
            "text-align:left}code{background:#f4f4f4}img{max-width:100%}</style></head><body>",
-           f"<h1>{escape(title)}</h1>", "<ul>"]
+           f"<h1>{escape(title)}</h1>"]
+    if "verdict" in info:
+        color = "#060" if info.get("passive") else "#a00"
+        out.append(f'<p style="font-size:1.2em;color:{color}"><b>{escape(info["verdict"])}</b></p>')
+    out.append("<ul>")
     out += [f"<li><b>{escape(label)}</b>: {escape(value)}</li>" for label, value in facts]
     out.append("</ul>")
     if notes:
@@ -393,6 +429,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-figures", action="store_true", help="metrics and report.md only")
     p.add_argument("--html", action="store_true",
                    help="also write OUTDIR/report.html: one self-contained file, figures embedded")
+    p.add_argument("--check", action="store_true",
+                   help="exit 1 when (57) fails (the verdict is NOT PASSIVE), so a bag-replay "
+                        "test in CI can gate on it")
     p.add_argument("--settle", type=float, metavar="SECONDS",
                    help="radial path errors count from this time (default: 5 s as hpa-sim, or "
                         "half the run when it is shorter)")
@@ -446,6 +485,7 @@ def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str |
         "ground_truth": list(bc.ground_truth), "guidance": "guide_V_0" in bc or "guide_F_guide_0" in bc,
         "missing": dict(bc.missing), "topics": dict(bc.counts),
     }
+    info.update(verdict(metrics))
     figs = make_figures(used, rc, extra, out) if figures else []
     info["figures"] = [f.name for f in figs]
     info["report"] = str(out / "report.md")
@@ -462,7 +502,11 @@ def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str |
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``hpa-report``. Exit 0 on success, 2 on a bag or configuration error, 130 on a signal."""
+    """Run ``hpa-report``.
+
+    Exit 0 on success, 2 on a bag or configuration error, 130 on a signal; with ``--check``
+    1 when (57) fails.
+    """
     import signal
 
     from hpa_core.params import ConfigError
@@ -493,6 +537,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.json:
         print(json.dumps(result, sort_keys=True))
     else:
+        print(f"hpa-report: {result['verdict']}")
         print(f"hpa-report: {result['samples']} samples of {args.bag} "
               f"({result['scenario']}, {result['controller_kind']})")
         for key in UNITS:
@@ -503,6 +548,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         also = f", {result['report_html']}" if "report_html" in result else ""
         print(f"hpa-report: wrote {result['report']}{also} and {len(result['figures'])} "
               "figure(s)")
+    if args.check and result.get("passive") is not True:
+        print(f"hpa-report: check failed: {result['verdict']}", file=sys.stderr)
+        return 1
     return 0
 
 
