@@ -104,6 +104,7 @@ class ControllerNode(HpaNode):
         self.cached: tuple[JointState | None, JointState] | None = None
         self.F_E1_at_bound = 0  # samples with F_E1_hat on its projection bound
         self.F_E1_at_bound_reported = 0
+        self.layer_active_reported = 0  # passivity-layer samples already reported
         self.tripped = False
         self.restart = False
         self.trips = 0
@@ -275,6 +276,11 @@ class ControllerNode(HpaNode):
         elif self.F_E1_at_bound > self.F_E1_at_bound_reported:
             level, message = WARN, "F_E1_hat at its bound: payload beyond arm.rated_payload"
         self.F_E1_at_bound_reported = self.F_E1_at_bound
+        layer = getattr(self.loop.controller, "layer_state", None)  # hpa_core.passivity_layer
+        if layer is not None and layer["active"] > self.layer_active_reported and level == OK:
+            level, message = WARN, ("passivity layer acting: the loop returned energy to the "
+                                    "person (loop delay beyond the tuning's margin?)")
+        self.layer_active_reported = 0 if layer is None else layer["active"]
         kv = [
             ("mode", "lockstep" if self.lockstep else "realtime"),
             ("lifecycle", self.state_label),
@@ -293,6 +299,12 @@ class ControllerNode(HpaNode):
              else ("lost" if self.samples.guidance_lost else "ok")),
             ("guidance losses", str(self.samples.guidance_losses)),
             ("F_E1_hat at bound samples", str(self.F_E1_at_bound)),
+            ("passivity layer", "off" if layer is None else "on"),
+            *(() if layer is None else (
+                ("passivity layer observed energy [J]", f"{layer['energy']:.4g}"),
+                ("passivity layer activity", f"{layer['kappa']:.3f}"),
+                ("passivity layer active samples", str(layer["active"])),
+                ("passivity layer work [J]", f"{layer['dissipated']:.4g}"))),
             *self.gate.key_values(),
         ]
         return level, message, kv
