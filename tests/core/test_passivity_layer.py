@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from hpa_core.analysis import supply_without_allowance
 from hpa_core.config import PassivityLayerParams
-from hpa_core.passivity_layer import PassivityLayer, check_rate
+from hpa_core.passivity_layer import PassivityLayer, effective_rate
 from hpa_core.run_summary import run_summary
 from hpa_core.setup_run import load_run, make_controller, make_guidance
 from hpa_core.simulator import simulate
@@ -36,6 +36,7 @@ def _sim(run, duration):
 def test_observer_is_the_measured_port_energy_and_the_controller_the_documented_force():
     """E grows by dt (ρ+1) F_humanᵀq̇; κ = (E_thr − E)/E_thr; F_pc = −κρF_h − κ c M_v q̇_v."""
     p = PassivityLayerParams(enabled=True, initial_energy=0.1, threshold=0.05, damping_rate=200.0)
+    assert effective_rate(p, 1e-3) == 200.0
     lay = PassivityLayer(p, 7.0, (3.0, 0.0, 0.0, 6.0), 1e-3)
     q, F = (0.3, 0.7), (2.0, -5.0)
     c, s = math.cos(0.3), math.sin(0.3)
@@ -61,14 +62,15 @@ def test_observer_is_the_measured_port_energy_and_the_controller_the_documented_
     assert lay.active >= 2 and lay.samples == n + 2
 
 
-def test_damping_rate_beyond_the_sample_rate_is_rejected_with_its_name():
+def test_damping_rate_is_capped_at_the_control_rate():
+    """Explicit damping: c dt ≤ 1, so q̇_v is at most stopped in one sample, never reversed."""
     p = PassivityLayerParams(damping_rate=2000.0)
-    with pytest.raises(ValueError, match="controller.passivity_layer.damping_rate"):
-        check_rate(p, 1e-3)
-    check_rate(dc.replace(p, enabled=False), 1e-3)  # off: no constraint
-    run = _with_layer(load_run("amplify_sine"), damping_rate=2000.0)
-    with pytest.raises(ValueError, match="damping_rate"):
-        make_controller(run)
+    assert effective_rate(p, 1e-3) == 1000.0
+    assert effective_rate(p, 1e-4) == 2000.0
+    lay = PassivityLayer(p, 7.0, (3.0, 0.0, 0.0, 6.0), 1e-3)
+    lay.energy = -1.0
+    F = lay.force((0.0, 0.6), (0.0, 0.0), (0.2, -0.1))
+    assert F == pytest.approx((-1000.0 * 3.0 * 0.2, 1000.0 * 6.0 * 0.1))
 
 
 def test_a_delayed_case_returns_energy_without_the_layer_and_not_with_it():

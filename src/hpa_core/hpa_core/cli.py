@@ -39,6 +39,9 @@ def sim_main(argv: list[str] | None = None) -> int:
                     help="write the figures (PNG, named <scenario>_<figure>.png) to DIR "
                          f"(default {DEFAULT_PLOT_DIR})")
     ap.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    ap.add_argument("--command-ages", metavar="FILE",
+                    help="replay measured command ages [s], one a line, on top of "
+                         "scenario.sim.sensor_delay (hpa_core.loop_delay)")
     a = ap.parse_args(argv)
     try:
         overrides = dict(parse_override(text) for text in a.param)
@@ -54,12 +57,21 @@ def sim_main(argv: list[str] | None = None) -> int:
         return 2
     sim = run.scenario.sim
     n = int(round((sim.duration if a.duration is None else a.duration) * sim.control_rate))
+    ages = None
+    if a.command_ages:
+        from .loop_delay import ages_from_file
+
+        try:
+            ages = ages_from_file(a.command_ages, 1.0 / sim.control_rate, n)
+        except (OSError, ValueError) as exc:
+            print(f"hpa-sim: --command-ages: {exc}", file=sys.stderr)
+            return 2
     bar = progress_bar(n, f"hpa-sim {run.scenario.name}", unit="sample",
                        enabled=False if a.json else None)
     warm_up()  # the kernels' one-off load is not part of the real-time factor
     t0 = time.perf_counter()
     res = simulate(run.rig, run.scenario, ctrl, guide, duration=a.duration,
-                   progress=lambda k, _n: bar.update(k - bar.n))
+                   progress=lambda k, _n: bar.update(k - bar.n), command_ages=ages)
     wall = time.perf_counter() - t0
     bar.update(n - bar.n)
     bar.close()

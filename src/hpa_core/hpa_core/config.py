@@ -334,6 +334,20 @@ class SimParams:
     duration: float = param("s", "simulated time", 0, 1e5, lo_open=True, default=5.0)
     seed: int = param("-", "noise seed", 0, 2**31 - 1, default=0)
     sensor_delay: int = param("-", "sensor delay in control samples", 0, 100, default=0)
+    delay_jitter: float = param("-", "loop delay model: probability per sample that the sample "
+                                "arrives one sample late (hpa_core.loop_delay)", 0, 1, default=0.0)
+    delay_drop: float = param("-", "loop delay model: probability per sample that the sample is "
+                              "lost (the controller answers the previous one again)", 0, 1,
+                              default=0.0)
+    delay_burst: float = param("-", "loop delay model: probability per sample that a burst of "
+                               "delay_burst_length samples delay_burst_extra samples late starts",
+                               0, 1, default=0.0)
+    delay_burst_length: int = param("-", "loop delay model: samples in a burst", 1, 10000,
+                                    default=20)
+    delay_burst_extra: int = param("-", "loop delay model: extra age of a burst's samples "
+                                   "[samples]", 0, 100, default=2)
+    delay_seed: int = param("-", "loop delay model: seed of the age sequence", 0, 2**31 - 1,
+                            default=0)
     controller: str = param("-", "which controller closes the loop",
                             choices=("passive", "baseline", "none"), default="passive")
     guidance: bool = param("-", "add the guidance force (PVFC + obstacles)", default=False)
@@ -481,13 +495,14 @@ class PassivityLayerParams:
 
     enabled: bool = param("-", "passivity layer on (off: the controller is bit-identical to one "
                           "without it)", default=True)
-    initial_energy: float = param("J", "initial observed energy E_0 of the human port", 0, 10,
-                                  default=0.1)
+    initial_energy: float = param("J", "initial observed energy E_0 of the human port: what "
+                                  "the machine may return before the layer acts", 0, 10,
+                                  default=0.05)
     threshold: float = param("J", "observed energy below which the layer acts; fully active at "
                              "0 J", 0, 10, lo_open=True, default=0.05)
     damping_rate: float = param("1/s", "damping of the virtual inertia at full activity: "
-                                "-damping_rate M_v qd_v (damping_rate x dt must be <= 1)",
-                                0, 1e4, default=300.0)
+                                "-damping_rate M_v qd_v (capped at the control rate)",
+                                0, 1e4, default=450.0)
 
 
 @safety_section

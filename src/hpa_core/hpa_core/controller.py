@@ -48,7 +48,7 @@ from .friction import coulomb_level, friction_force
 from .hardware import DeviceLimits
 from .kernels import choose as choose_kernel
 from .lagcomp import DeviceLagCompensator
-from .passivity_layer import PassivityLayer, check_rate
+from .passivity_layer import PassivityLayer
 from .records import fast_init, flat_fields
 from .sensors import Measurement
 
@@ -287,7 +287,6 @@ class VirtualCoordinationController(_Common):
         self._layer = self._LP = self._LS = None
         if not lp.enabled:
             return
-        check_rate(lp, self.dt)
         if self.kernel == "compiled":
             from . import passivity_layer_kernel as lk
 

@@ -23,7 +23,7 @@ controller adds no energy of its own. The second damps the virtual inertia, whos
 energy ½ q̇_vᵀ M_v q̇_v it removes at the rate 2 κ c per second: with the amplification off, what
 is left of the coordination loop under delay is a virtual mass chasing a delayed force, and the
 damping makes it dissipative. κ is computed before the sample's step from E after the previous
-sample, so it needs no quantity the step produces.
+sample, so it needs no quantity the step produces. c is capped at 1/dt (explicit damping).
 
 ``enabled = false``: the controller never calls the layer and is bit-identical to one without
 it (tested). The compiled twin is :mod:`hpa_core.passivity_layer_kernel`; the two agree to
@@ -37,17 +37,16 @@ import math
 from .arm import Vec2
 from .config import PassivityLayerParams
 
-__all__ = ["PassivityLayer", "check_rate"]
+__all__ = ["PassivityLayer", "effective_rate"]
 
 
-def check_rate(params: PassivityLayerParams, dt: float) -> None:
-    """Raise ValueError naming the parameter when damping_rate × dt > 1.
+def effective_rate(params: PassivityLayerParams, dt: float) -> float:
+    """The damping rate c used at sample period ``dt``: ``damping_rate``, at most 1/dt [1/s].
 
-    The explicit damping of the virtual inertia would overshoot: (1 − c dt) q̇_v must stay ≥ 0.
+    The damping is explicit: (1 − κ c dt) q̇_v must not change sign, so at a slow rate the
+    damping at full activity stops the virtual inertia in one sample and goes no further.
     """
-    if params.enabled and params.damping_rate * dt > 1.0:
-        raise ValueError(f"controller.passivity_layer.damping_rate: {params.damping_rate} 1/s "
-                         f"times the sample period {dt} s is above 1; use at most {1.0 / dt:g}")
+    return min(float(params.damping_rate), 1.0 / dt)
 
 
 class PassivityLayer:
@@ -78,8 +77,8 @@ class PassivityLayer:
     """
 
     def __init__(self, params: PassivityLayerParams, rho: float, M_v: tuple, dt: float) -> None:
-        check_rate(params, dt)
         self.params, self.rho, self.M_v, self.dt = params, float(rho), M_v, float(dt)
+        self.rate = effective_rate(params, dt)
         self.reset()
 
     def reset(self) -> None:
@@ -108,7 +107,7 @@ class PassivityLayer:
         F0 = -x * s * F_handle[0] + x * c * F_handle[1]  # J_tipᵀ F_handle
         F1 = c * F_handle[0] + s * F_handle[1]
         Mv = self.M_v
-        kr, kc = k * self.rho, k * self.params.damping_rate
+        kr, kc = k * self.rho, k * self.rate
         Fp0 = -kr * F0 - kc * (Mv[0] * qd_v[0] + Mv[1] * qd_v[1])
         Fp1 = -kr * F1 - kc * (Mv[2] * qd_v[0] + Mv[3] * qd_v[1])
         self.dissipated -= self.dt * (Fp0 * qd_v[0] + Fp1 * qd_v[1])

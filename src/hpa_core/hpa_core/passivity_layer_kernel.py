@@ -27,8 +27,10 @@ N_LSTATE = 5
 
 def pack(params, rho: float, M_v, dt: float) -> np.ndarray:
     """The layer's constants: ρ, dt, E_0, E_thr, c, M_v."""
-    return np.array([rho, dt, params.initial_energy, params.threshold, params.damping_rate,
-                     *M_v], dtype=float)
+    from .passivity_layer import effective_rate
+
+    return np.array([rho, dt, params.initial_energy, params.threshold,
+                     effective_rate(params, dt), *M_v], dtype=float)
 
 
 def new_state(P: np.ndarray) -> np.ndarray:

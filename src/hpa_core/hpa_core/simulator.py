@@ -24,6 +24,7 @@ import numpy as np
 
 from .config import RigConfig, ScenarioConfig
 from .control_loop import ControllerLike, ControlLoop, GuidanceLike
+from .loop_delay import AgedReader, has_age_model, seeded_ages
 from .plant import STATE_NAMES
 from .records import RecordLog, RowLog
 from .sim_rig import SimulatedRig
@@ -67,6 +68,7 @@ def simulate(
     guidance: GuidanceLike | None = None,
     duration: float | None = None,
     progress: Callable[[int, int], None] | None = None,
+    command_ages: np.ndarray | None = None,
 ) -> SimResult:
     """Run one scenario in closed loop.
 
@@ -84,6 +86,10 @@ def simulate(
         Overrides ``scenario.sim.duration`` [s].
     progress : callable, optional
         Called as ``progress(k, n)`` every 1000 samples.
+    command_ages : ndarray of int, optional
+        Extra command age per sample [samples] on top of ``sensor_delay``
+        (:mod:`hpa_core.loop_delay`; default: the seeded sequence of ``scenario.sim.delay_*``
+        when any is set, else none).
 
     Returns
     -------
@@ -98,6 +104,11 @@ def simulate(
     loop = ControlLoop(controller, guidance)
     plant.open()
     plant.enable()
+    read = plant.read
+    if command_ages is None and has_age_model(sim):
+        command_ages = seeded_ages(n, sim)
+    if command_ages is not None:  # the loop delay as real time sees it
+        read = AgedReader(plant.read, command_ages).read
     extra_keys = (*TRUTH_KEYS, "meas_theta", "meas_x", "meas_theta_dot", "meas_x_dot", "meas_P_theta",
                   "meas_P_rod", "meas_P_m1", "meas_P_m2", "meas_F_X", "meas_F_Y",
                   "Q_theta_cmd", "Q_x_cmd", "F_guide_0", "F_guide_1")
@@ -106,7 +117,7 @@ def simulate(
     ctrl_log, guide_log = RecordLog(), RecordLog()
     ts = np.arange(n) * dt
     for k in range(n):
-        meas = plant.read()
+        meas = read()
         step = loop.step(meas)
         plant.write(*step.Q)
         if step.guidance is not None:
