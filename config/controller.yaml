@@ -43,4 +43,15 @@
       lag_comp_max_gain_theta: 8.0
       lag_comp_max_gain_x: 32.0
       friction_feedforward: false    # not in the paper; config/scenarios/amplify_sine_friction_ff.yaml
+      # effective loop delay (delay + half a sample) up to which (57) holds WITHOUT the
+      # passivity layer: measured with `python -m hpa_core.delay_margin` (contact case, grip
+      # 1000 N/m): 1.25 ms ok, 1.5 ms -35.5 J. One sample at 1 kHz (1.5 ms, every real-time
+      # suite of separate processes) exceeds it: the controller node warns at configure
+      delay_margin: 0.00125          # s
+      # passivity layer at the human port (docs/theory.md 6.1): on by default
+      passivity_layer:
+        enabled: true
+        initial_energy: 0.05         # J: what the machine may return before the layer acts
+        threshold: 0.05              # J: the layer acts below this observed energy
+        damping_rate: 450.0          # 1/s: virtual-inertia damping at full activity (<= rate)
       watchdog_timeout: 0.05         # s

@@ -36,6 +36,7 @@ import time
 
 from geometry_msgs.msg import WrenchStamped
 from hpa_core.control_loop import ControlLoop
+from hpa_core.loop_delay import AgeMeter, expected_delay, margin_warning
 from hpa_core.setup_run import RunConfig, make_controller
 from hpa_ros.assembler import RESEND, STATE_TOPICS, Sample, SampleAssembler
 from hpa_ros.convert import controller_state, flow_command, ns_to_time
@@ -131,6 +132,11 @@ class ControllerNode(HpaNode):
         self.diag = Diagnostics(self, "hpa_controller", timing.diagnostics_period, self._report,
                                 inputs=InputWatch(self.gate, lambda: watched,
                                                   lambda: self.active and self.rate_meter.total > 0))
+        self.ages = AgeMeter()  # command ages of the answered samples (real time)
+        warn = margin_warning(cp.delay_margin, expected_delay(timing.mode, sc.sim.control_rate),
+                              cp.passivity_layer.enabled)
+        if warn and self.kind == "passive":
+            self.get_logger().warning(warn)
         self.get_logger().info(
             f"{timing.mode}: controller {self.kind!r} at {sc.sim.control_rate:g} Hz"
             f"{', waits for guidance_force' if self.wait_guidance else ''}")
@@ -213,6 +219,8 @@ class ControllerNode(HpaNode):
         self.cached = (state_msg, flow)
         self._publish_cached()
         self.compute.add(time.perf_counter() - t0)
+        if not self.lockstep:
+            self.ages.add((self._now_ns() - sample.ns) * 1e-9)
         self.rate_meter.tick()
         if self.tripped:
             self.tripped = False
@@ -281,6 +289,12 @@ class ControllerNode(HpaNode):
             level, message = WARN, ("passivity layer acting: the loop returned energy to the "
                                     "person (loop delay beyond the tuning's margin?)")
         self.layer_active_reported = 0 if layer is None else layer["active"]
+        n_age, a50, a95, amax = self.ages.window()
+        cp, rate = self.params["controller"], self.params["scenario"].sim.control_rate
+        late = (margin_warning(cp.delay_margin, a50 + 0.5 / rate, layer is not None, "measured")
+                if n_age and self.kind == "passive" else None)
+        if late and level == OK:
+            level, message = WARN, late
         kv = [
             ("mode", "lockstep" if self.lockstep else "realtime"),
             ("lifecycle", self.state_label),
@@ -299,6 +313,11 @@ class ControllerNode(HpaNode):
              else ("lost" if self.samples.guidance_lost else "ok")),
             ("guidance losses", str(self.samples.guidance_losses)),
             ("F_E1_hat at bound samples", str(self.F_E1_at_bound)),
+            ("command age samples", str(n_age)),
+            ("command age median [ms]", f"{a50 * 1e3:.3f}"),
+            ("command age p95 [ms]", f"{a95 * 1e3:.3f}"),
+            ("command age max [ms]", f"{amax * 1e3:.3f}"),
+            ("delay margin of the tuning [ms]", f"{cp.delay_margin * 1e3:.3f}"),
             ("passivity layer", "off" if layer is None else "on"),
             *(() if layer is None else (
                 ("passivity layer observed energy [J]", f"{layer['energy']:.4g}"),

@@ -551,6 +551,11 @@ class ControllerParams:
     friction_feedforward: bool = param(
         "-", "add the model's friction at the virtual velocity to F_E1_hat (phi^T F_fric(qd_v)); "
         "not in the paper", default=False)
+    delay_margin: float = param(
+        "s", "effective loop delay (delay + half a sample) up to which (57) holds without the "
+        "passivity layer, measured for this tuning with python -m hpa_core.delay_margin; the "
+        "controller node warns when its mode's expected delay exceeds it (0: not measured)",
+        0, 1, default=0.0)
     model_error: ModelErrorParams = ModelErrorParams()
     passivity_layer: PassivityLayerParams = PassivityLayerParams()
 

@@ -22,7 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["seeded_ages", "ages_from_file", "delivered_index", "has_age_model", "AgedReader"]
+__all__ = ["seeded_ages", "ages_from_file", "delivered_index", "has_age_model", "AgedReader",
+           "expected_delay", "margin_warning", "AgeMeter"]
 
 
 def has_age_model(sim) -> bool:
@@ -113,3 +114,48 @@ class AgedReader:
         if src is m:
             return m
         return Measurement(m.t, src.q, src.qd, src.pressures, src.F_handle)
+
+
+def expected_delay(mode: str, rate: float) -> float:
+    """Expected effective loop delay [s] of a timing mode at control rate ``rate`` [Hz].
+
+    Lock-step: the plant waits for the answer, so only the hold's half sample (0.5/rate).
+    Real time with separate processes: at least one sample more (1.5/rate): the command of
+    sample k is applied from the next plant period (docs/robustness.md measures it).
+    """
+    return (0.5 if mode == "lockstep" else 1.5) / rate
+
+
+def margin_warning(margin: float, delay: float, layer_on: bool, what: str = "expected") -> str | None:
+    """One line when ``delay`` [s] exceeds the tuning's ``margin`` [s].
+
+    None when it does not, or when the margin is not measured (0).
+    """
+    if not margin > 0.0 or delay <= margin:
+        return None
+    then = ("the passivity layer will have to act (amplification reduced while it does)"
+            if layer_on else "(57) will fail: the machine can return energy to the person")
+    return (f"{what} effective loop delay {delay * 1e3:.2f} ms exceeds the tuning's delay margin "
+            f"{margin * 1e3:.2f} ms (controller.delay_margin, python -m hpa_core.delay_margin): "
+            f"{then}")
+
+
+class AgeMeter:
+    """Command ages [s] of the samples answered since the last :meth:`window`."""
+
+    def __init__(self) -> None:
+        self._a: list[float] = []
+        self.total = 0
+
+    def add(self, age: float) -> None:
+        """One sample's age: the controller's clock at the answer minus the sample's stamp."""
+        self._a.append(age)
+        self.total += 1
+
+    def window(self) -> tuple[int, float, float, float]:
+        """(count, median, 95th percentile, max) [s] of the window; then a new window."""
+        a, self._a = self._a, []
+        if not a:
+            return 0, float("nan"), float("nan"), float("nan")
+        v = np.asarray(a)
+        return len(a), float(np.median(v)), float(np.percentile(v, 95)), float(v.max())
