@@ -31,7 +31,7 @@ HPA_REPORT = tool("hpa-report", "hpa_analysis.report")
 
 INFO_KEYS = {"bag", "scenario", "controller_kind", "timing_mode", "config_source", "t0_ns",
              "samples_in_bag", "env_force_source", "ground_truth", "guidance", "missing",
-             "topics", "figures", "report", "outdir", "notes"}
+             "topics", "figures", "report", "outdir", "notes", "passive", "verdict"}
 PASSIVE_KEYS = {"samples", "duration_s", "coordination_error_0", "coordination_error_1",
                 "force_error_0", "force_error_1", "amplification_error_0",
                 "amplification_error_1", "amplification_target", "rendered_gain_0",
@@ -117,7 +117,8 @@ def test_report_on_golden_guidance_bag(tmp_path):
 
 
 def _bag_from_simulation(path: Path, ground_truth: bool, duration: float = 1.0,
-                         scenario: str = "amplify_sine", payload: float = 1.5):
+                         scenario: str = "amplify_sine", payload: float = 1.5,
+                         overrides: dict | None = None):
     """Write the messages the nodes would exchange in a lock-step run of ``simulate()``."""
     from hpa_core.params import flatten
     from hpa_core.sensors import Measurement
@@ -135,7 +136,7 @@ def _bag_from_simulation(path: Path, ground_truth: bool, duration: float = 1.0,
     extra = path.parent / "payload.yaml"
     extra.write_text("/**:\n  ros__parameters:\n    scenario:\n      environment:\n"
                      f"        payload_mass: {payload}\n")
-    run = load_run(scenario, [extra])
+    run = load_run(scenario, [extra], overrides)
     res = simulate(run.rig, run.scenario, make_controller(run), make_guidance(run),
                    duration=duration)
     d = res.data
@@ -171,6 +172,35 @@ def _bag_from_simulation(path: Path, ground_truth: bool, duration: float = 1.0,
                 bag.write_message("/hpa/sim/ground_truth", labelled(
                     stamp, gt_names, [float(d[n][k]) for n in gt_names]), ns)
     return run, res
+
+
+def test_verdict_opens_the_report_and_check_gates_on_it(tmp_path):
+    """A delayed run without the passivity layer returns energy: NOT PASSIVE, --check exits 1;
+    the same run with the layer is passive and --check exits 0.
+
+    The contact case of docs/robustness.md (the person moves the tip into a wall, one sample
+    of delay), which starts at rest (c² ≈ 0): the allowance hides nothing.
+    """
+    from hpa_core.delay_margin import CONTACT
+
+    base = {**CONTACT, "scenario.sim.sensor_delay": 1, "scenario.operator.stiffness": 1000.0}
+    for layer, code in ((False, 1), (True, 0)):
+        bag = tmp_path / f"layer_{layer}"
+        _bag_from_simulation(bag, ground_truth=True, duration=2.5,
+                             overrides={**base, "controller.passivity_layer.enabled": layer})
+        p = subprocess.run([*HPA_REPORT, str(bag), "--no-figures", "--check", "--html",
+                            "-o", str(tmp_path / f"rep_{layer}")],
+                           capture_output=True, text=True, timeout=180)
+        assert p.returncode == code, (p.stdout, p.stderr)
+        first = p.stdout.splitlines()[0]
+        md = (tmp_path / f"rep_{layer}" / "report.md").read_text().splitlines()
+        html = (tmp_path / f"rep_{layer}" / "report.html").read_text()
+        want = "PASSIVE: (57) holds" if layer else "NOT PASSIVE: (57) fails"
+        assert want in first and want in md[2] and want in html
+        assert "worst margin" in first
+        assert ("passivity layer active on" in first) == layer
+        if not layer:
+            assert "check failed" in p.stderr
 
 
 def test_report_equals_simulation_summary_with_ground_truth(tmp_path):
