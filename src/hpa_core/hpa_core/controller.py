@@ -396,13 +396,12 @@ class VirtualCoordinationController(_Common):
                 self._C, self._S, q[0], q[1], qd[0], qd[1], P[0], P[2], P[3], F[0], F[1],
                 F_guide[0], F_guide[1], bool(self.compute_storage)))
         # passivity layer: F_pc joins F_guide (passivity_layer.py)
-        S, L = self._S, self._LS
-        Fp = self._lstep(self._LP, L, q[0], q[1], qd[0], qd[1], F[0], F[1],
-                         S[self._state_index["qd_v"]], S[self._state_index["qd_v"] + 1])
+        S = self._S
+        Fp0, Fp1, E, kappa, work = self._lstep(self._LP, self._LS, S, q[0], q[1], qd[0], qd[1],
+                                               F[0], F[1])
         return ControllerOutput(m.t, *self._kstep(
             self._C, S, q[0], q[1], qd[0], qd[1], P[0], P[2], P[3], F[0], F[1],
-            F_guide[0] + Fp[0], F_guide[1] + Fp[1], bool(self.compute_storage)),
-            float(L[0]), float(L[1]), float(L[2]))
+            F_guide[0] + Fp0, F_guide[1] + Fp1, bool(self.compute_storage)), E, kappa, work)
 
     def step_reference(self, m: Measurement, F_guide: Vec2 = (0.0, 0.0)) -> ControllerOutput:
         """:meth:`step` in readable Python (the reference the compiled kernel is tested on)."""

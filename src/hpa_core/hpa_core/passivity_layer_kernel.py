@@ -12,6 +12,8 @@ import math
 import numpy as np
 from numba import njit, types
 
+from .controller_kernel import _S_QD_V_0  # where the controller's state keeps q̇_v
+
 _VEC = types.float64[::1]
 _F64 = types.float64
 
@@ -70,12 +72,16 @@ def layer_observe(P, L, th, x, thd, xd, FhX, FhY):
     L[_L_ENERGY] += P[_DT] * (P[_RHO] + 1.0) * (F0 * thd + F1 * xd)
 
 
-@njit((_VEC, _VEC, *(_F64,) * 8), cache=True, error_model="numpy")
-def layer_step(P, L, th, x, thd, xd, FhX, FhY, qdv0, qdv1):
-    """:func:`layer_force` then :func:`layer_observe` (PassivityLayer.step): F_pc."""
-    Fp0, Fp1 = layer_force(P, L, th, x, FhX, FhY, qdv0, qdv1)
+@njit((_VEC, _VEC, _VEC, *(_F64,) * 6), cache=True, error_model="numpy")
+def layer_step(P, L, S, th, x, thd, xd, FhX, FhY):
+    """:func:`layer_force` then :func:`layer_observe` (PassivityLayer.step).
+
+    ``S`` is the controller kernel's state (q̇_v read at ``_S_QD_V_0``). Returns F_pc and the
+    layer's E, κ and work after the sample (one call per sample from the controller).
+    """
+    Fp0, Fp1 = layer_force(P, L, th, x, FhX, FhY, S[_S_QD_V_0], S[_S_QD_V_0 + 1])
     layer_observe(P, L, th, x, thd, xd, FhX, FhY)
-    return Fp0, Fp1
+    return Fp0, Fp1, L[_L_ENERGY], L[_L_KAPPA], L[_L_DISSIPATED]
 
 
 _warm = False
@@ -90,5 +96,5 @@ def warm_up() -> None:
     L = np.zeros(N_LSTATE)
     layer_force(P, L, 0.1, 0.5, 1.0, 1.0, 0.1, 0.1)
     layer_observe(P, L, 0.1, 0.5, 0.1, 0.1, 1.0, 1.0)
-    layer_step(P, L, 0.1, 0.5, 0.1, 0.1, 1.0, 1.0, 0.1, 0.1)
+    layer_step(P, L, np.zeros(_S_QD_V_0 + 2), 0.1, 0.5, 0.1, 0.1, 1.0, 1.0)
     _warm = True
