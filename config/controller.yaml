@@ -52,6 +52,6 @@
       passivity_layer:
         enabled: true
         initial_energy: 0.05         # J: what the machine may return before the layer acts
-        threshold: 0.05              # J: the layer acts below this observed energy
+        threshold: 0.04              # J: the layer acts below this observed energy (< E_0: not on noise at rest)
         damping_rate: 450.0          # 1/s: virtual-inertia damping at full activity (<= rate)
       watchdog_timeout: 0.05         # s

@@ -499,7 +499,7 @@ class PassivityLayerParams:
                                   "the machine may return before the layer acts", 0, 10,
                                   default=0.05)
     threshold: float = param("J", "observed energy below which the layer acts; fully active at "
-                             "0 J", 0, 10, lo_open=True, default=0.05)
+                             "0 J", 0, 10, lo_open=True, default=0.04)
     damping_rate: float = param("1/s", "damping of the virtual inertia at full activity: "
                                 "-damping_rate M_v qd_v (capped at the control rate)",
                                 0, 1e4, default=450.0)
