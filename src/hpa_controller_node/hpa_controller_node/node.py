@@ -36,12 +36,12 @@ import time
 
 from geometry_msgs.msg import WrenchStamped
 from hpa_core.control_loop import ControlLoop
-from hpa_core.loop_delay import AgeMeter, expected_delay, margin_warning
 from hpa_core.setup_run import RunConfig, make_controller
 from hpa_ros.assembler import RESEND, STATE_TOPICS, Sample, SampleAssembler
 from hpa_ros.convert import controller_state, flow_command, ns_to_time
 from hpa_ros.diagnostics import OK, WARN, Diagnostics, InputWatch, LatencyMeter, RateMeter
 from hpa_ros.inputs import InputGate, input_limits
+from hpa_ros.loop_report import AgeMeter, expected_delay, margin_warning
 from hpa_ros.main import HpaNode, run_node
 from hpa_ros.parameters import NodeParameters
 from hpa_ros.topics import (

@@ -18,11 +18,14 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
+from hpa_core.loop_delay import AgeMeter, expected_delay, margin_warning
 from hpa_core.port_loop import TickStats
 
 from .diagnostics import LatencyMeter, RateMeter
 
-__all__ = ["LoopMeter", "Window", "AGE_NONE", "watchdog_key_values"]
+#: the controller's command-age meter and delay-margin warning (hpa_core.loop_delay)
+__all__ = ["LoopMeter", "Window", "AGE_NONE", "watchdog_key_values", "AgeMeter",
+           "expected_delay", "margin_warning"]
 
 #: index of :attr:`LoopMeter.cmd_age` for "no command: zero flow"
 AGE_NONE = 3
