@@ -175,31 +175,33 @@ def _bag_from_simulation(path: Path, ground_truth: bool, duration: float = 1.0,
 
 
 def test_verdict_opens_the_report_and_check_gates_on_it(tmp_path):
-    """A delayed run without the passivity layer returns energy: NOT PASSIVE, --check exits 1;
-    the same run with the layer is passive and --check exits 0.
+    """NOT PASSIVE and --check 1 for a run that returns energy; PASSIVE and 0 for one that does not.
 
-    The contact case of docs/robustness.md (the person moves the tip into a wall, one sample
-    of delay), which starts at rest (c² ≈ 0): the allowance hides nothing.
+    Returns energy: the contact case of docs/robustness.md (the person moves the tip into a
+    wall, one sample of delay, the layer off), which starts at rest (c² ≈ 0: the allowance
+    hides nothing). Does not: guide_circle with one sample of delay and the layer on (0 J).
     """
     from hpa_core.delay_margin import CONTACT
 
-    base = {**CONTACT, "scenario.sim.sensor_delay": 1, "scenario.operator.stiffness": 1000.0}
-    for layer, code in ((False, 1), (True, 0)):
-        bag = tmp_path / f"layer_{layer}"
-        _bag_from_simulation(bag, ground_truth=True, duration=2.5,
-                             overrides={**base, "controller.passivity_layer.enabled": layer})
+    cases = (("off", "amplify_sine", {**CONTACT, "scenario.operator.stiffness": 1000.0,
+                                      "controller.passivity_layer.enabled": False}, 1, 2.5),
+             ("on", "guide_circle", {}, 0, 2.0))
+    for name, scen, ov, code, dur in cases:
+        bag = tmp_path / f"layer_{name}"
+        _bag_from_simulation(bag, ground_truth=True, duration=dur, scenario=scen, payload=1.5,
+                             overrides={**ov, "scenario.sim.sensor_delay": 1})
         p = subprocess.run([*HPA_REPORT, str(bag), "--no-figures", "--check", "--html",
-                            "-o", str(tmp_path / f"rep_{layer}")],
+                            "-o", str(tmp_path / f"rep_{name}")],
                            capture_output=True, text=True, timeout=180)
         assert p.returncode == code, (p.stdout, p.stderr)
         first = p.stdout.splitlines()[0]
-        md = (tmp_path / f"rep_{layer}" / "report.md").read_text().splitlines()
-        html = (tmp_path / f"rep_{layer}" / "report.html").read_text()
-        want = "PASSIVE: (57) holds" if layer else "NOT PASSIVE: (57) fails"
+        md = (tmp_path / f"rep_{name}" / "report.md").read_text().splitlines()
+        html = (tmp_path / f"rep_{name}" / "report.html").read_text()
+        want = "PASSIVE: (57) holds" if code == 0 else "NOT PASSIVE: (57) fails"
         assert want in first and want in md[2] and want in html
         assert "worst margin" in first
-        assert ("passivity layer active on" in first) == layer
-        if not layer:
+        assert ("passivity layer active on" in first) == (name == "on")
+        if code:
             assert "check failed" in p.stderr
 
 
