@@ -333,6 +333,20 @@ class SimParams:
     duration: float = param("s", "simulated time", 0, 1e5, lo_open=True, default=5.0)
     seed: int = param("-", "noise seed", 0, 2**31 - 1, default=0)
     sensor_delay: int = param("-", "sensor delay in control samples", 0, 100, default=0)
+    delay_jitter: float = param("-", "loop delay model: probability per sample that the sample "
+                                "arrives one sample late (hpa_core.loop_delay)", 0, 1, default=0.0)
+    delay_drop: float = param("-", "loop delay model: probability per sample that the sample is "
+                              "lost (the controller answers the previous one again)", 0, 1,
+                              default=0.0)
+    delay_burst: float = param("-", "loop delay model: probability per sample that a burst of "
+                               "delay_burst_length samples delay_burst_extra samples late starts",
+                               0, 1, default=0.0)
+    delay_burst_length: int = param("-", "loop delay model: samples in a burst", 1, 10000,
+                                    default=20)
+    delay_burst_extra: int = param("-", "loop delay model: extra age of a burst's samples "
+                                   "[samples]", 0, 100, default=2)
+    delay_seed: int = param("-", "loop delay model: seed of the age sequence", 0, 2**31 - 1,
+                            default=0)
     controller: str = param("-", "which controller closes the loop",
                             choices=("passive", "baseline", "none"), default="passive")
     guidance: bool = param("-", "add the guidance force (PVFC + obstacles)", default=False)
@@ -452,6 +466,27 @@ class ModelErrorParams:
         return all(getattr(self, f.name) == 1.0 for f in dataclasses.fields(self))
 
 
+@dataclass(frozen=True)
+class PassivityLayerParams:
+    """Discrete-time passivity layer at the human port of (57) (docs/theory.md §6.1).
+
+    Observer: E = E_0 + Σ dt (ρ+1) F_humanᵀ q̇ from the controller's measured signals.
+    Controller: below ``threshold`` the activity κ = (threshold − E)/threshold ∈ [0, 1] scales the
+    amplification to (1 − κ) ρ and damps the virtual inertia with κ ``damping_rate`` M_v q̇_v.
+    """
+
+    enabled: bool = param("-", "passivity layer on (off: the controller is bit-identical to one "
+                          "without it)", default=True)
+    initial_energy: float = param("J", "initial observed energy E_0 of the human port: what "
+                                  "the machine may return before the layer acts", 0, 10,
+                                  default=0.05)
+    threshold: float = param("J", "observed energy below which the layer acts; fully active at "
+                             "0 J", 0, 10, lo_open=True, default=0.04)
+    damping_rate: float = param("1/s", "damping of the virtual inertia at full activity: "
+                                "-damping_rate M_v qd_v (capped at the control rate)",
+                                0, 1e4, default=450.0)
+
+
 @safety_section
 @dataclass(frozen=True)
 class ControllerParams:
@@ -498,7 +533,13 @@ class ControllerParams:
     friction_feedforward: bool = param(
         "-", "add the model's friction at the virtual velocity to F_E1_hat (phi^T F_fric(qd_v)); "
         "not in the paper", default=False)
+    delay_margin: float = param(
+        "s", "effective loop delay (delay + half a sample) up to which (57) holds without the "
+        "passivity layer, measured for this tuning with python -m hpa_core.delay_margin; the "
+        "controller node warns when its mode's expected delay exceeds it (0: not measured)",
+        0, 1, default=0.0)
     model_error: ModelErrorParams = ModelErrorParams()
+    passivity_layer: PassivityLayerParams = PassivityLayerParams()
 
     def validate(self, prefix: str) -> None:
         """M_v and the shape gain must be SPD."""

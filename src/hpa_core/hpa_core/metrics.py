@@ -191,6 +191,16 @@ METRICS: tuple[Metric, ...] = (
            columns=("ctrl_W",), controllers=PASSIVE, group=_PASSIVITY),
     Metric("human_energy_J", "J", "∫ F_humanᵀ q̇ dt", columns=("F_human_0", "F_human_1"),
            group=_SUMMARY),
+    Metric("layer_dissipated_J", "J", "work the passivity layer took out of the virtual inertia "
+           "(controller.passivity_layer)", columns=("ctrl_layer_dissipated",),
+           controllers=PASSIVE, group=_SUMMARY),
+    Metric("layer_active_fraction", "-", "fraction of samples on which the passivity layer acted",
+           columns=("ctrl_layer_activity",), controllers=PASSIVE, group=_SUMMARY,
+           label="layer active"),
+    Metric("layer_activity_mean", "-", "mean activity κ of the passivity layer (1: amplification "
+           "off)", columns=("ctrl_layer_activity",), controllers=PASSIVE, group=_SUMMARY),
+    Metric("layer_energy_min_J", "J", "min of the layer's observed human-port energy E (≥ 0 "
+           "wanted)", columns=("ctrl_layer_energy",), controllers=PASSIVE, group=_SUMMARY),
     *_dof("max_abs_V_E_end", ("rad/s", "m/s"),
           ("max |V_E| over the last 10 % of the run, pitch", "max |V_E| over the last 10 %, reach"),
           columns=("ctrl_V_E_{i}",), controllers=PASSIVE, group=_SUMMARY),
