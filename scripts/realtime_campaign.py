@@ -79,14 +79,14 @@ def main(argv: list[str] | None = None) -> int:
                     return 2
                 rows.append({"scenario": scen, "layer": layer, "run": i, **m})
                 rad = m.get("radial_error_rms")
-                print(f"| {scen} | {lay} | {i} | {'passive' if m.get('passive') else 'NOT passive'}"
+                print(f"| {scen} | {lay} | {i} | {'passive' if m.get('verdict_passive') else 'NOT passive'}"
                       f" | {_f(m.get('supply_min_J'))} | {_f(m.get('passivity_margin_min_J'))} | "
                       f"{_f(m.get('layer_active_fraction'), '{:.1%}')} | "
                       f"{_f(m.get('coordination_error_0'), '{:.4f}')}, "
                       f"{_f(m.get('coordination_error_1'), '{:.4f}')} | "
                       f"{_f(None if rad is None else 1e3 * rad, '{:.1f}')} |", flush=True)
     (out / "campaign.json").write_text(json.dumps(rows, indent=1, default=str))
-    bad = [r for r in rows if r["layer"] and r.get("passive") is not True]
+    bad = [r for r in rows if r["layer"] and r.get("verdict_passive") is not True]
     return 1 if bad else 0
 
 

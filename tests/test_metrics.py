@@ -123,7 +123,7 @@ def test_every_report_key_is_declared(bag, tmp_path):
     res = report(GOLDEN / bag, tmp_path / "r", figures=False)
     info = {"bag", "scenario", "controller_kind", "timing_mode", "config_source", "t0_ns",
             "samples_in_bag", "env_force_source", "ground_truth", "guidance", "missing", "topics",
-            "figures", "report", "outdir", "notes", "report_html"}
+            "figures", "report", "outdir", "notes", "report_html", "verdict"}
     assert _declared(set(res) - info, "report") == [], "declare it in hpa_core.metrics.METRICS"
     assert UNITS == metrics.units("report")
 

@@ -42,7 +42,7 @@ UNITS: dict[str, tuple[str, str]] = metric_table.units("report")
 def verdict(m: Mapping[str, Any]) -> dict[str, Any]:
     """The report's opening verdict: passive or not, the worst margin and when, the layer.
 
-    ``passive``: (57) holds with its allowance c² (``passivity_holds``); without a storage
+    ``verdict_passive``: (57) holds with its allowance c² (``passivity_holds``); without a storage
     function (baseline) the supply without allowance must stay ≥ 0. None when neither is known.
     """
     holds = m.get("passivity_holds")
@@ -61,7 +61,7 @@ def verdict(m: Mapping[str, Any]) -> dict[str, Any]:
         parts.append("passivity layer off or not recorded")
     head = ("PASSIVE: (57) holds" if holds else "NOT PASSIVE: (57) fails" if holds is not None
             else "passivity unknown (no controller_state)")
-    return {"passive": holds, "verdict": head + "; " + "; ".join(parts)}
+    return {"verdict_passive": holds, "verdict": head + "; " + "; ".join(parts)}
 
 
 def _rms(v: np.ndarray) -> float:
@@ -338,7 +338,7 @@ def write_html(path: Path, info: Mapping[str, Any], metrics: Mapping[str, Any],
            "text-align:left}code{background:#f4f4f4}img{max-width:100%}</style></head><body>",
            f"<h1>{escape(title)}</h1>"]
     if "verdict" in info:
-        color = "#060" if info.get("passive") else "#a00"
+        color = "#060" if info.get("verdict_passive") else "#a00"
         out.append(f'<p style="font-size:1.2em;color:{color}"><b>{escape(info["verdict"])}</b></p>')
     out.append("<ul>")
     out += [f"<li><b>{escape(label)}</b>: {escape(value)}</li>" for label, value in facts]
@@ -493,7 +493,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         also = f", {result['report_html']}" if "report_html" in result else ""
         print(f"hpa-report: wrote {result['report']}{also} and {len(result['figures'])} "
               "figure(s)")
-    if args.check and result.get("passive") is not True:
+    if args.check and result.get("verdict_passive") is not True:
         print(f"hpa-report: check failed: {result['verdict']}", file=sys.stderr)
         return 1
     return 0

@@ -149,6 +149,9 @@ METRICS: tuple[Metric, ...] = (
     *_dof("rho_F_human_rms", ("N·m", "N"),
           ("RMS of ρ F_human, pitch (scale of the tracking error)", "RMS of ρ F_human, reach"),
           columns=("ctrl_F_human_{i}",), group=_SUMMARY),
+    Metric("verdict_passive", "-", "the verdict hpa-report opens with (and --check gates on): "
+           "(57) holds with its allowance c² (passivity_holds), or, without a storage function "
+           "(baseline), S(t) ≥ 0 without allowance", tools=REPORT, group=_REPORT),
     Metric("amplification_target", "-", "ρ: by (11) F_a − G_comp + M_v q̈_v should be ρ F_human",
            tools=REPORT, group=_REPORT),
     *_dof("rendered_gain", ("-", "-"),

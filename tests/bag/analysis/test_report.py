@@ -31,7 +31,7 @@ HPA_REPORT = tool("hpa-report", "hpa_analysis.report")
 
 INFO_KEYS = {"bag", "scenario", "controller_kind", "timing_mode", "config_source", "t0_ns",
              "samples_in_bag", "env_force_source", "ground_truth", "guidance", "missing",
-             "topics", "figures", "report", "outdir", "notes", "passive", "verdict"}
+             "topics", "figures", "report", "outdir", "notes", "verdict"}
 PASSIVE_KEYS = {"samples", "duration_s", "coordination_error_0", "coordination_error_1",
                 "force_error_0", "force_error_1", "amplification_error_0",
                 "amplification_error_1", "amplification_target", "rendered_gain_0",
