@@ -123,10 +123,15 @@ def test_command_gate_clamps_rejects_and_goes_safe_on_a_second_publisher():
     assert any(kind == "error" and "/hpa/intruder" in text for kind, text in log.lines)
     c.update_sources([("/hpa/controller", "01")])
     assert not c.safe
-    # an endpoint not yet named in the graph (discovery) is not foreign within the grace
-    c.update_sources([("/hpa/controller", "01"), ("_NODE_NAMESPACE_UNKNOWN_/_NODE_NAME_UNKNOWN_",
-                                                  "03")])
+    # an endpoint not yet named in the graph (discovery): within the grace it may be the
+    # source while the source is absent; once the source is there it is foreign at once
+    unnamed = ("_NODE_NAMESPACE_UNKNOWN_/_NODE_NAME_UNKNOWN_", "03")
+    c.update_sources([unnamed])
     assert not c.safe and UNNAMED_GRACE > 0
+    c.update_sources([("/hpa/controller", "01"), unnamed])
+    assert c.safe and "gid 03" in c.foreign[0]
+    c.update_sources([("/hpa/controller", "01"), ("/hpa/controller", "03")])  # restarted
+    assert not c.safe
 
 
 def test_watchdog_runs_on_the_receive_time():

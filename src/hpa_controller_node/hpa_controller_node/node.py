@@ -20,8 +20,19 @@ last ``timing.guidance_loss_periods`` samples. In lock-step with ``scenario.sim.
 waits for the ``guidance_force`` stamped like the sample, which reproduces ``simulate()``
 (guidance, then controller, in the same sample).
 
-Watchdog (real-time mode): when no state sample came for ``controller.watchdog_timeout``
-(wall clock), it publishes zero flow at twice that rate and reports it on /diagnostics. In
+One source per input (:mod:`hpa_ros.sources`): ``joint_states``, ``pressures``,
+``handle_wrench`` (and ``/clock`` in lock-step) from ``controller.sensor_source``,
+``guidance_force`` from ``controller.guidance_source`` (empty: the first publisher in the
+graph). While another publisher of one of them is in the graph the controller is in its
+**safe state**: it publishes one zero ``flow_command`` (real time), then answers no sample
+(counted ``foreign_source``) and reports ERROR on /diagnostics naming the topic and the
+intruder (published at once); when the intruder leaves, it starts afresh from the next
+sample.
+
+Watchdog (real-time mode): when no state sample was *completed* for
+``controller.watchdog_timeout`` (wall clock; messages that no longer pair by stamp do not
+count, and the status names the stream that is off), it publishes zero flow at twice that
+rate and reports it on /diagnostics. In
 lock-step simulated time only advances when the controller answers, so nothing can be late
 and the watchdog is off.
 
@@ -39,11 +50,22 @@ from hpa_core.control_loop import ControlLoop
 from hpa_core.setup_run import RunConfig, make_controller
 from hpa_ros.assembler import RESEND, STATE_TOPICS, Sample, SampleAssembler
 from hpa_ros.convert import controller_state, flow_command, ns_to_time
-from hpa_ros.diagnostics import OK, WARN, Diagnostics, InputWatch, LatencyMeter, RateMeter
+from hpa_ros.diagnostics import (
+    ERROR,
+    OK,
+    WARN,
+    Diagnostics,
+    InputWatch,
+    LatencyMeter,
+    RateMeter,
+    steady_clock,
+)
 from hpa_ros.inputs import InputGate, input_limits
 from hpa_ros.main import HpaNode, run_node
 from hpa_ros.parameters import NodeParameters
+from hpa_ros.sources import SourceWatch
 from hpa_ros.topics import (
+    CLOCK,
     CONTROLLER_STATE,
     DATA_QOS,
     FLOW_COMMAND,
@@ -122,6 +144,19 @@ class ControllerNode(HpaNode):
                                      lambda m: self._on_state(HANDLE_WRENCH, m), self.in_qos),
             self.create_subscription(JointState, GUIDANCE_FORCE, self._on_guidance, self.in_qos),
         ]
+        opts = self.params["controller_node"]
+        expected = {t: opts.sensor_source for t in STATE_TOPICS}
+        if sc.sim.guidance:
+            expected[GUIDANCE_FORCE] = opts.guidance_source
+        if self.lockstep:
+            expected[CLOCK] = opts.sensor_source
+        resolved = {t: self.resolve_topic_name(t) for t in expected}
+        self.sources = SourceWatch(self, expected, self.get_logger(), "no command",
+                                   on_change=self._on_source_change,
+                                   counter=lambda t: self.count_publishers(resolved[t]))
+        self.source_timer = self.create_timer(opts.source_check_period, self.sources.poll,
+                                              clock=steady_clock())
+        self.pairing = None  # the last pairing problem logged
         self.watchdog = None
         if not self.lockstep:
             self.watchdog = self.create_timer(
@@ -159,9 +194,28 @@ class ControllerNode(HpaNode):
         return self.get_clock().now().nanoseconds
 
     # ------------------------------------------------------------------ inputs ----------
-    def _on_state(self, topic: str, msg: JointState | WrenchStamped) -> None:
+    def _admit(self, topic: str) -> bool:
+        """Active and the input's source alone in the graph (else counted, not used)."""
         if not self.active:
             self.gate.count(topic, "inactive")
+            return False
+        if not self.sources.admit(topic):
+            self.gate.count(topic, "foreign_source")
+            return False
+        return True
+
+    def _on_source_change(self) -> None:
+        """An input entered or left the safe state: zero flow now, start afresh, report."""
+        self.samples.reset()  # nothing of a mixed stream pairs later
+        self.cached = None
+        self.restart = True
+        if self.sources.safe and self.active and not self.lockstep:
+            self.pub_flow.publish(flow_command(ns_to_time(self._now_ns()), 0.0, 0.0))
+        if getattr(self, "diag", None) is not None:
+            self.diag.publish()
+
+    def _on_state(self, topic: str, msg: JointState | WrenchStamped) -> None:
+        if not self._admit(topic):
             return
         got = self.samples.state(topic, msg, now_ns=self._now_ns())
         if got is RESEND:
@@ -170,8 +224,7 @@ class ControllerNode(HpaNode):
             self._step(got)
 
     def _on_guidance(self, msg: JointState) -> None:
-        if not self.active:
-            self.gate.count(GUIDANCE_FORCE, "inactive")
+        if not self._admit(GUIDANCE_FORCE):
             return
         got = self.samples.guidance(msg, now_ns=self._now_ns())
         if got is not None:
@@ -235,8 +288,11 @@ class ControllerNode(HpaNode):
             self.pub_state.publish(state_msg)
 
     def _last_state_wall(self) -> float | None:
+        """Wall time of the last completed sample (else of the first accepted message)."""
+        if self.samples.completed_wall is not None:
+            return self.samples.completed_wall
         times = [self.gate.last_wall[t] for t in STATE_TOPICS if t in self.gate.last_wall]
-        return max(times) if times else None
+        return min(times) if times else None
 
     def _watchdog(self) -> None:
         if not self.active:
@@ -245,10 +301,14 @@ class ControllerNode(HpaNode):
         last = self._last_state_wall()
         if last is not None and time.monotonic() - last <= timeout:
             return
+        pairing = self.samples.pairing_problem(timeout)
+        if pairing is not None and pairing != self.pairing:
+            self.get_logger().error(f"{pairing}: commanding zero flow")
+        self.pairing = pairing
         if not self.tripped:
             self.tripped = True
             self.trips += 1
-            if last is not None:
+            if last is not None and pairing is None:
                 self.get_logger().warning(
                     f"no state sample for controller.watchdog_timeout = {timeout:g} s: "
                     "commanding zero flow")
@@ -264,8 +324,13 @@ class ControllerNode(HpaNode):
         cpu_sample = (cpu - self.cpu0[0]) / (n - self.cpu0[1]) if n > self.cpu0[1] else 0.0
         self.cpu0 = (cpu, n)
         level, message = OK, "running"
+        safe = self.sources.status("no command")
         if not self.active:
             message = "inactive (lifecycle): answering no samples"
+        elif safe is not None:
+            level, message = safe
+        elif self.tripped and self.pairing is not None:
+            level, message = ERROR, f"{self.pairing}: commanding zero flow"
         elif self.tripped:
             level, message = WARN, "watchdog: no state samples, commanding zero flow"
         elif self.samples.guidance_lost:
@@ -293,6 +358,7 @@ class ControllerNode(HpaNode):
              else ("lost" if self.samples.guidance_lost else "ok")),
             ("guidance losses", str(self.samples.guidance_losses)),
             ("F_E1_hat at bound samples", str(self.F_E1_at_bound)),
+            *self.sources.key_values(),
             *self.gate.key_values(),
         ]
         return level, message, kv

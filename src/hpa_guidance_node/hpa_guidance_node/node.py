@@ -18,6 +18,15 @@ Timing:
   latest V_L (the measured q̇ when the last controller_state is older than
   ``timing.max_input_age``).
 
+One source per input (:mod:`hpa_ros.sources`): ``joint_states``, ``pressures``,
+``handle_wrench`` (and ``/clock`` in lock-step) from ``guidance_node.sensor_source``,
+``controller_state`` from ``guidance_node.controller_source`` (empty: the first publisher in
+the graph). While another publisher of one of them is in the graph the guidance is in its
+**safe state**: it publishes no ``guidance_force`` (the controller then loses guidance and
+uses F_guide = 0), counts the messages ``foreign_source`` and reports ERROR on /diagnostics
+naming the topic and the intruder (published at once); the flywheel restarts when the
+intruder leaves.
+
 Lifecycle: configure loads and validates the parameters and builds the guidance; activate
 starts answering samples and publishing markers; deactivate stops answering (the controller
 then commands zero flow by its own deactivation or watchdog), and the flywheel restarts
@@ -46,7 +55,9 @@ from hpa_ros.inputs import InputGate, controller_state_problem, input_limits
 from hpa_ros.main import HpaNode, run_node
 from hpa_ros.markers import circle_markers, path_marker
 from hpa_ros.parameters import NodeParameters
+from hpa_ros.sources import SourceWatch
 from hpa_ros.topics import (
+    CLOCK,
     CONTROLLER_STATE,
     DATA_QOS,
     GUIDANCE_FORCE,
@@ -137,6 +148,16 @@ class GuidanceNode(HpaNode):
                                      self.in_qos),
         ]
         opts = self.params["guidance_node"]
+        expected = {t: opts.sensor_source for t in STATE_TOPICS}
+        expected[CONTROLLER_STATE] = opts.controller_source
+        if self.lockstep:
+            expected[CLOCK] = opts.sensor_source
+        resolved = {t: self.resolve_topic_name(t) for t in expected}
+        self.sources = SourceWatch(self, expected, self.get_logger(), "no guidance force",
+                                   on_change=self._on_source_change,
+                                   counter=lambda t: self.count_publishers(resolved[t]))
+        self.source_timer = self.create_timer(opts.source_check_period, self.sources.poll,
+                                              clock=steady_clock())
         self.timer = None
         if not self.lockstep and opts.rate > 0:
             self.timer = self.create_timer(1.0 / opts.rate, self._tick)
@@ -181,9 +202,31 @@ class GuidanceNode(HpaNode):
         return self.get_clock().now().nanoseconds
 
     # ------------------------------------------------------------------ inputs ----------
-    def _on_state(self, topic: str, msg: JointState | WrenchStamped) -> None:
+    def _admit(self, topic: str) -> bool:
+        """Active and the input's source alone in the graph (else counted, not used)."""
         if not self.active:
             self.gate.count(topic, "inactive")
+            return False
+        if not self.sources.admit(topic):
+            self.gate.count(topic, "foreign_source")
+            return False
+        return True
+
+    def _on_source_change(self) -> None:
+        """An input entered or left the safe state: forget the pending inputs, report."""
+        self.samples.reset()
+        self.latest_sample = None
+        self.latest_v_l = None
+        self.v_l.clear()
+        self.cached = None
+        self.last_ns = None
+        if not self.sources.safe:
+            self.loop.reset()  # the flywheel restarts from the next sample
+        if getattr(self, "diag", None) is not None:
+            self.diag.publish()
+
+    def _on_state(self, topic: str, msg: JointState | WrenchStamped) -> None:
+        if not self._admit(topic):
             return
         got = self.samples.state(topic, msg, now_ns=self._now_ns())
         if got is RESEND:
@@ -201,8 +244,7 @@ class GuidanceNode(HpaNode):
             self.latest_sample = got
 
     def _on_controller(self, msg: JointState) -> None:
-        if not self.active:
-            self.gate.count(CONTROLLER_STATE, "inactive")
+        if not self._admit(CONTROLLER_STATE):
             return
         if self.gate.check(CONTROLLER_STATE, msg,
                            lambda m: controller_state_problem(m, V_L_NAMES, self.limits),
@@ -244,7 +286,7 @@ class GuidanceNode(HpaNode):
         return v
 
     def _tick(self) -> None:
-        if self.latest_sample is None or not self.active:
+        if self.latest_sample is None or not self.active or self.sources.safe:
             return
         sample = self.latest_sample
         self.latest_sample = None
@@ -288,8 +330,11 @@ class GuidanceNode(HpaNode):
     def _report(self):
         rate = self.rate_meter.rate()
         level, message = OK, "running"
+        safe = self.sources.status("no guidance force")
         if not self.active:
             message = "inactive (lifecycle): answering no samples"
+        elif safe is not None:
+            level, message = safe
         elif self.gate.n_rejected:
             level, message = WARN, f"{self.gate.n_rejected} inputs rejected"
         g = self.loop.guidance
@@ -303,6 +348,7 @@ class GuidanceNode(HpaNode):
             ("V_L fallback to measured velocity", str(self.v_l_fallback)),
             ("incomplete samples dropped", str(self.samples.incomplete)),
             ("resent answers", str(self.samples.resent)),
+            *self.sources.key_values(),
             *self.gate.key_values(),
         ]
         return level, message, kv

@@ -25,6 +25,11 @@ Rules (``docs/interfaces.md``, input validation):
   periods, relative to the sample's stamp): ``F_guide`` is zero from then on until a newer
   guidance force arrives (:attr:`SampleAssembler.guidance_lost`, ``guidance_losses``,
   ``stale_guidance`` counts the samples).
+* **no silent starvation**: :meth:`SampleAssembler.pairing_problem` names the cause when
+  every sensor topic is accepted but their stamps no longer pair (e.g. one stream stamped
+  ahead of the others within ``timing.future_tolerance``): the consumer's watchdog runs on
+  the last *completed* sample (:attr:`SampleAssembler.completed_wall`), not on the last
+  accepted message, and reports that line;
 * every message is checked against the physical ranges of ``limits``
   (:class:`hpa_core.hardware.InputLimits`, ``out_of_range``); the stamp against the
   receiver's clock (``future``) by the gate.
@@ -32,6 +37,7 @@ Rules (``docs/interfaces.md``, input validation):
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from typing import Final
 
@@ -136,6 +142,8 @@ class SampleAssembler:
         self.incomplete = 0
         self.resent = 0
         self.stale_guidance = 0
+        self.latest_ns: dict[str, int] = {}  # the newest accepted stamp per sensor topic
+        self.completed_wall: float | None = None  # time.monotonic() of the last sample out
 
     def state(self, topic: str, msg: SensorMsg, now_ns: int | None = None
               ) -> Sample | _Resend | None:
@@ -158,8 +166,28 @@ class SampleAssembler:
         if self.last_ns is not None and ns <= self.last_ns:
             self.gate.count(topic, "out_of_order")
             return None
+        self.latest_ns[topic] = ns
         self.pending.setdefault(ns, {})[topic] = msg
         return self._try(ns)
+
+    def pairing_problem(self, timeout: float, now: float | None = None) -> str | None:
+        """Why no sample completed for ``timeout`` seconds while every topic is accepted.
+
+        Returns a line naming the topic whose stamps are off (relative to ``joint_states``)
+        and by how much, or None (samples complete, or some topic is simply missing).
+        """
+        now = time.monotonic() if now is None else now
+        if self.completed_wall is not None and now - self.completed_wall <= timeout:
+            return None
+        if any(t not in self.latest_ns for t in STATE_TOPICS):
+            return None
+        ref = self.latest_ns[JOINT_STATES]
+        off = [(t, self.latest_ns[t] - ref) for t in STATE_TOPICS if t != JOINT_STATES]
+        off = [(t, d) for t, d in off if d != 0]
+        if not off:
+            return None
+        return "state samples do not pair: " + ", ".join(
+            f"{t} stamped {d * 1e-6:+.3f} ms from joint_states" for t, d in off)
 
     def guidance(self, msg: JointState, now_ns: int | None = None) -> Sample | None:
         """Offer a ``guidance_force``; returns the sample it completes, if any."""
@@ -185,6 +213,7 @@ class SampleAssembler:
         self.pending.clear()
         self.last_ns = None
         self.latest_guidance = None
+        self.latest_ns.clear()
         self.gate.reset_order()
 
     # ------------------------------------------------------------------ internals -------
@@ -212,6 +241,7 @@ class SampleAssembler:
                 self.incomplete += 1
             del self.pending[old]
         self.last_ns = ns
+        self.completed_wall = time.monotonic()
         meas = msgs_to_measurement(entry[JOINT_STATES], entry[PRESSURES], entry[HANDLE_WRENCH])
         return Sample(ns, meas, self._guidance_force(ns, entry))
 

@@ -9,9 +9,11 @@ One reusable object for the plant node and any hardware driver (``docs/driver.md
   this rclpy, so a message cannot be attributed: while any other publisher exists the gate is
   in the **safe state**: nothing is applied (zero flow), ``foreign_source`` is counted, and
   the status is ERROR naming the intruder; it releases when the graph shows only the source
-  again. During discovery the graph may list an endpoint before its node's name
-  (``_NODE_NAME_UNKNOWN_``): such a publisher counts as foreign once it stays unnamed for
-  :data:`UNNAMED_GRACE` seconds;
+  again (the graph is read every ``plant.source_check_period`` and, before a command is
+  applied, whenever the topic's publisher count changed). The rule is the one of every
+  input (:class:`hpa_ros.sources.SourceGuard`, which this gate holds): during discovery
+  the graph may list an endpoint before its node's name (``_NODE_NAME_UNKNOWN_``): such a publisher counts as foreign once it stays unnamed for
+  :data:`UNNAMED_GRACE` seconds, at once while the source is in the graph;
 * its content is valid and its stamp passes :class:`hpa_ros.inputs.InputGate` on the
   receiver's clock (not from the future beyond ``timing.future_tolerance``, newer than the
   last one, not older than ``timing.max_input_age``; lock-step: exactly the expected stamp);
@@ -39,25 +41,17 @@ from sensor_msgs.msg import JointState
 from .convert import labelled_values
 from .diagnostics import ERROR, WARN
 from .inputs import InputGate, labelled_problem
+from .sources import UNNAMED_GRACE, SourceGuard, node_fqn, publishers_of
 from .topics import FLOW_COMMAND, FLOW_NAMES
 
 __all__ = ["CommandGate", "flow_problem", "node_fqn", "UNNAMED_GRACE"]
 
 Vec2 = tuple[float, float]
-#: how long a publisher may stay without a node name in the graph (discovery) [s]
-UNNAMED_GRACE = 1.0
-_UNKNOWN = "_NODE_NAME_UNKNOWN_"
 
 
 def flow_problem(msg: JointState) -> str | None:
     """Why a ``flow_command`` is invalid (labels, lengths, finite values)."""
     return labelled_problem(msg, FLOW_NAMES, "position", empty_ok=("velocity", "effort"))
-
-
-def node_fqn(namespace: str, name: str) -> str:
-    """Fully qualified node name (``/hpa`` + ``controller`` → ``/hpa/controller``)."""
-    ns = namespace.rstrip("/")
-    return f"{ns}/{name}"
 
 
 class CommandGate:
@@ -87,14 +81,12 @@ class CommandGate:
         self.gate = gate
         self.reject_factor = float(reject_factor)
         self.limits = limits
-        self.source = source
         self.timeout = float(timeout)
         self.logger = logger
         self.topic = topic
-        self.foreign: list[str] = []      # the other publishers now (safe state when any)
-        self._unnamed: dict[str, float] = {}  # gid -> first seen without a node name
-        self.safe_since: float | None = None
-        self.safe_entries = 0
+        self.guard = SourceGuard(topic, source, logger, "zero flow")  # before .source
+        self._node: Any = None  # the node whose graph poll_graph reads
+        self._resolved = topic
         self.clamped = 0
         self.commanded: Vec2 = (0.0, 0.0)  # last accepted command before the clamp
         self.applied: Vec2 = (0.0, 0.0)    # and after it
@@ -104,54 +96,57 @@ class CommandGate:
 
     # ------------------------------------------------------------------ single source ---
     @property
+    def source(self) -> str:
+        """Fully qualified name of the only accepted publisher node ('' : no check)."""
+        return self.guard.expected
+
+    @source.setter
+    def source(self, value: str) -> None:
+        self.guard.expected = value
+
+    @property
+    def foreign(self) -> list[str]:
+        """The other publishers now (the safe state while any)."""
+        return self.guard.foreign
+
+    @property
+    def safe_entries(self) -> int:
+        """How often the gate entered the safe state."""
+        return self.guard.safe_entries
+
+    @property
+    def safe_since(self) -> float | None:
+        """``time.monotonic()`` when the current safe state began (None: not safe)."""
+        return self.guard.safe_since
+
+    @property
     def safe(self) -> bool:
         """Whether the gate is in the safe state (another publisher in the graph)."""
-        return bool(self.foreign)
+        return self.guard.safe
 
     def update_sources(self, publishers: Iterable[tuple[str, str]]) -> None:
         """Set the current publishers of the command topic: ``[(node fqn, gid), ...]``."""
-        if not self.source:
-            return
-        now = time.monotonic()
-        foreign, unnamed = [], {}
-        for name, gid in publishers:
-            if _UNKNOWN in name:
-                unnamed[gid] = self._unnamed.get(gid, now)
-                if now - unnamed[gid] < UNNAMED_GRACE:
-                    continue
-            if name != self.source:
-                foreign.append(f"{name} (gid {gid})")
-        self._unnamed = unnamed
-        foreign.sort()
-        if foreign and not self.foreign:
-            self.safe_entries += 1
-            self.safe_since = now
-            if self.logger is not None:
-                self.logger.error(f"second {self.topic} publisher {', '.join(foreign)} besides "
-                                  f"{self.source}: safe state, zero flow")
-        elif self.foreign and not foreign:
-            if self.logger is not None:
-                self.logger.info(f"only {self.source} publishes {self.topic} again: commands "
-                                 "accepted")
-            self.safe_since = None
-        self.foreign = foreign
+        if self.source:
+            self.guard.update(publishers)
 
     def source_present(self, node: Any) -> bool:
         """Whether the configured source is among the named publishers (or no check)."""
         if not self.source:
             return True
-        infos = node.get_publishers_info_by_topic(node.resolve_topic_name(self.topic))
-        return any(node_fqn(i.node_namespace, i.node_name) == self.source for i in infos)
+        return any(name == self.source for name, _ in publishers_of(node, self.topic))
 
     def poll_graph(self, node: Any) -> None:
         """Read the command topic's publishers from the ROS graph of ``node``."""
-        if not self.source:
-            return
-        name = node.resolve_topic_name(self.topic)
-        infos = node.get_publishers_info_by_topic(name)
-        self.update_sources((node_fqn(i.node_namespace, i.node_name),
-                             ".".join(f"{b:02x}" for b in bytes(i.endpoint_gid)[:16]))
-                            for i in infos)
+        if self.source:
+            self._node = node
+            self._resolved = node.resolve_topic_name(self.topic)
+            self.guard.update(publishers_of(node, self.topic))
+
+    def _recheck(self) -> None:
+        """Re-read the graph now when the publisher count changed since the last poll."""
+        if self._node is not None and self.source:
+            if self._node.count_publishers(self._resolved) != self.guard.count:
+                self.poll_graph(self._node)
 
     # ------------------------------------------------------------------ commands --------
     def offer(self, msg: JointState, now_ns: int | None = None,
@@ -164,6 +159,7 @@ class CommandGate:
         if self.gate.check(self.topic, msg, self._problem, now_ns=now_ns,
                            expected_ns=expected_ns) is not None:
             return None
+        self._recheck()  # a publisher that appeared since the last poll is checked first
         if self.safe:
             self.gate.count(self.topic, "foreign_source")
             self.gate.accepted[self.topic] -= 1  # counted as rejected, not accepted

@@ -112,7 +112,9 @@ def labelled_problem(msg: JointState, names: Sequence[str], field: str = "positi
 
 
 def joint_state_problem(msg: JointState, limits: InputLimits | None = None) -> str | None:
-    """Why a ``joint_states`` sample is invalid (position and velocity required)."""
+    """Why a ``joint_states`` sample is invalid (frame, position and velocity required)."""
+    if msg.header.frame_id not in ("", FRAME):
+        return "frame"
     if not _names_ok(msg, JOINT_NAMES):
         return "names"
     if len(msg.position) != 2 or len(msg.velocity) != 2 or len(msg.effort) not in (0, 2):

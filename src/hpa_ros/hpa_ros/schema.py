@@ -10,8 +10,9 @@ one of them is an error everywhere.
 * ``autostart``, ``use_sim_time`` (every node): the lifecycle start, rclpy's sim time.
 * ``timing.*``  (every node): lock-step or real-time, input age limit, diagnostics period.
 * ``plant.*``   (plant node): watchdog, lock-step handshake, markers, debug trajectory dump.
-* ``controller.watchdog_timeout`` (controller node): its watchdog.
-* ``guidance_node.*`` (guidance node): its compute rate in real-time mode.
+* ``controller.watchdog_timeout``, ``controller.*_source`` (controller node): its watchdog,
+  the one source of each input (:mod:`hpa_ros.sources`).
+* ``guidance_node.*`` (guidance node): its compute rate in real-time mode, its sources.
 * ``safety.*`` (every node): how safety parameters may change while the node is active
   (:mod:`hpa_ros.param_guard`).
 
@@ -126,6 +127,18 @@ class ControllerNodeParams:
     watchdog_timeout: float = param(
         "s", "real-time mode watchdog: command zero flow when no state sample came for this "
         "long", 0, 10, lo_open=True, default=0.05, safety=True)
+    sensor_source: str = param(
+        "-", "fully qualified name of the only node whose joint_states, pressures and "
+        "handle_wrench (and, in lock-step, /clock) are used; another publisher of one of them "
+        "puts the controller in the safe state (no command, ERROR naming it) while it exists "
+        "(empty: the first publisher in the graph is the source)", default="", safety=True)
+    guidance_source: str = param(
+        "-", "fully qualified name of the only node whose guidance_force is used (empty: the "
+        "first publisher); another publisher: safe state as for sensor_source", default="",
+        safety=True)
+    source_check_period: float = param(
+        "s", "how often the publishers of the inputs are read from the graph (wall clock; "
+        "also whenever an input's publisher count changes)", 0.001, 10, default=0.02)
 
 
 @dataclass(frozen=True)
@@ -138,6 +151,19 @@ class GuidanceNodeParams:
     marker_period: float = param(
         "s", "period of the path and obstacle markers (wall clock; 0 disables)", 0, 3600,
         default=1.0)
+    sensor_source: str = param(
+        "-", "fully qualified name of the only node whose joint_states, pressures and "
+        "handle_wrench (and, in lock-step, /clock) are used; another publisher of one of them "
+        "puts the guidance in the safe state (no guidance_force, ERROR naming it) while it "
+        "exists (empty: the first publisher in the graph is the source)", default="",
+        safety=True)
+    controller_source: str = param(
+        "-", "fully qualified name of the only node whose controller_state is used (empty: "
+        "the first publisher); another publisher: safe state as for sensor_source",
+        default="", safety=True)
+    source_check_period: float = param(
+        "s", "how often the publishers of the inputs are read from the graph (wall clock; "
+        "also whenever an input's publisher count changes)", 0.001, 10, default=0.02)
 
 
 @safety_section
