@@ -12,8 +12,9 @@ One reusable object for the plant node and any hardware driver (``docs/driver.md
   again (the graph is read every ``plant.source_check_period`` and, before a command is
   applied, whenever the topic's publisher count changed). The rule is the one of every
   input (:class:`hpa_ros.sources.SourceGuard`, which this gate holds): during discovery
-  the graph may list an endpoint before its node's name (``_NODE_NAME_UNKNOWN_``): such a publisher counts as foreign once it stays unnamed for
-  :data:`UNNAMED_GRACE` seconds, at once while the source is in the graph;
+  the graph may list an endpoint before its node's name (``_NODE_NAME_UNKNOWN_``): such a
+  publisher counts as foreign once it stays unnamed for :data:`UNNAMED_GRACE` seconds, at
+  once while the source is in the graph;
 * its content is valid and its stamp passes :class:`hpa_ros.inputs.InputGate` on the
   receiver's clock (not from the future beyond ``timing.future_tolerance``, newer than the
   last one, not older than ``timing.max_input_age``; lock-step: exactly the expected stamp);
