@@ -57,4 +57,12 @@ if [ "${HPA_NO_VENV:-0}" != 1 ]; then
   # shellcheck disable=SC1091
   . "$HERE/env.sh" || exit 1
 fi
+# LOCALHOST mode (the default): DDS on loopback and shared memory only, through the shipped
+# Fast DDS profile, unless you set a profiles file or ROS_STATIC_PEERS yourself
+# (docs/security.md; hpa_ros.discovery applies the same in every node and tool)
+if [ -z "${FASTRTPS_DEFAULT_PROFILES_FILE:-}${FASTDDS_DEFAULT_PROFILES_FILE:-}${ROS_STATIC_PEERS:-}" ] \
+   && [ "${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}" = LOCALHOST ]; then
+  HPA_DDS_PROFILE="$(python3 -c 'from hpa_ros.discovery import localhost_profile as p; print(p())')"
+  export FASTRTPS_DEFAULT_PROFILES_FILE="$HPA_DDS_PROFILE" FASTDDS_DEFAULT_PROFILES_FILE="$HPA_DDS_PROFILE"
+fi
 exec python3 -m hpa_ros.suite "$@"

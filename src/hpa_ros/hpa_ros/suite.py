@@ -41,6 +41,7 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from .discovery import loopback_transports
 from .supervisor import Supervisor, SupervisorError, find_exe
 
 __all__ = ["main"]
@@ -96,6 +97,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     mode = "realtime" if args.no_plant else args.mode
     env = dict(os.environ)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    loopback_transports(env)  # loopback and shared memory only (hpa_ros.discovery)
     env["ROS_DOMAIN_ID"] = str(args.domain or os.environ.get("ROS_DOMAIN_ID")
                                or (os.getpid() % 230) + 1)
     env["PYTHONUNBUFFERED"] = "1"
