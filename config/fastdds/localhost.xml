@@ -1,23 +1,25 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
-  hpa: Fast DDS profile of LOCALHOST mode (the default; docs/security.md).
+  hpa: Fast DDS profile of LOCALHOST mode (the default; docs/security.md, docs/reliability.md).
 
-  Applied by every node and tool of the suite through FASTDDS_DEFAULT_PROFILES_FILE when
-  ROS_AUTOMATIC_DISCOVERY_RANGE is LOCALHOST and the user has not set a profiles file of
-  their own (hpa_ros.discovery). It restricts DDS to shared memory and UDP on the loopback
-  interface: no socket is bound to 0.0.0.0 or a host address, and discovery goes to the
-  localhost peers only (no multicast).
+  Applied by every node and tool of the suite through FASTRTPS_DEFAULT_PROFILES_FILE (and
+  FASTDDS_DEFAULT_PROFILES_FILE) when ROS_AUTOMATIC_DISCOVERY_RANGE is LOCALHOST and the user
+  has set neither a profiles file nor ROS_STATIC_PEERS (hpa_ros.discovery.loopback_transports).
 
-  Liveliness: a participant that dies without saying goodbye (SIGKILL) is removed after
-  leaseDuration; it is announced every leaseAnnouncement.
+  * Transport: UDP on the loopback interface only, with non-blocking sends. No socket is
+    bound to 0.0.0.0 or a host address; discovery goes by unicast to the localhost peers
+    (participants 0..31 of the domain), no multicast.
+  * No shared-memory transport: a reader killed with SIGKILL leaves its shared-memory port
+    holding up to 512 buffers of every writer's 512 KB segment; once a writer's segment is
+    exhausted each publish waits for a free buffer until the dead port is detected, which
+    stalled the plant for 3.3 s when the guidance was killed (docs/reliability.md). A
+    datagram to a dead process's UDP port is dropped by the kernel and never waits.
+  * Liveliness: a participant that dies without saying goodbye (SIGKILL) is removed after
+    leaseDuration (2 s; Fast DDS's default is 20 s), announced every 0.5 s.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <transport_descriptors>
-      <transport_descriptor>
-        <transport_id>hpa_shm</transport_id>
-        <type>SHM</type>
-      </transport_descriptor>
       <transport_descriptor>
         <transport_id>hpa_udp_loopback</transport_id>
         <type>UDPv4</type>
@@ -33,7 +35,6 @@
       <rtps>
         <useBuiltinTransports>false</useBuiltinTransports>
         <userTransports>
-          <transport_id>hpa_shm</transport_id>
           <transport_id>hpa_udp_loopback</transport_id>
         </userTransports>
         <builtin>

@@ -278,6 +278,7 @@ class ControllerNode(HpaNode):
                                       "F_guide zero")
         else:
             self.get_logger().info("guidance is back")
+        self.diag.publish()  # at once: a dead guidance is reported within the loss window
 
     def _publish_cached(self) -> None:
         if self.cached is None:
