@@ -105,6 +105,9 @@ def main(argv: list[str] | None = None) -> int:
 
     signal.signal(signal.SIGINT, lambda *_: stop.update(flag=True))
     signal.signal(signal.SIGTERM, lambda *_: stop.update(flag=True))
+    from hpa_ros.discovery import default_discovery_range
+
+    default_discovery_range()  # localhost only, loopback transports (docs/security.md)
     rclpy.init(args=["fault_relay", *ros], signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("fault_relay", namespace="hpa")
     qos = DATA_QOS if a.lockstep else REALTIME_INPUT_QOS

@@ -491,6 +491,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from std_msgs.msg import String
+from hpa_ros.discovery import default_discovery_range
+default_discovery_range()
 rclpy.init()
 n, m = rclpy.create_node('lost_pub'), rclpy.create_node('lost_sub')
 out = {}
@@ -713,7 +715,22 @@ def write_doc(path: Path, res: dict[str, Any]) -> None:
                              f"{r['split_write_max_ms']:.1f} | {r['other_write_p999_ms']:.2f} |")
         lines.append("")
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text("\n".join(lines))
+    path.write_text("\n".join([*lines, *kept_blocks(path)]))
+
+
+def kept_blocks(path: Path) -> list[str]:
+    """The ``<!-- name: begin -->`` … ``<!-- name: end -->`` blocks of ``path``, kept.
+
+    Other scripts (``scripts/kill_campaign.py``) and hand-written measurements own those
+    blocks; a new run of this script keeps them at the end of the file.
+    """
+    import re
+
+    if not path.exists():
+        return []
+    text = path.read_text()
+    return [m.group(0) + "\n" for m in
+            re.finditer(r"<!-- ([^:>]+): begin -->.*?<!-- \1: end -->", text, re.S)]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -136,13 +136,15 @@ def test_a_foreign_publisher_moves_nothing(procs, probe, scenario, topic, consum
     probe._keep.remove(pub)
     t_leave = time.monotonic_ns()
 
+    def answer_of_source(t, m):
+        return (t > t_leave and time_to_ns(m.header.stamp) not in sent
+                and any(v != 0.0 for v in (*m.position, *m.effort)))
+
     def resumed():
-        return any(t > t_leave and time_to_ns(m.header.stamp) not in sent
-                   and any(v != 0.0 for v in (*m.position, *m.effort))
-                   for t, m in probe.stamped[answer][-50:])
+        return any(answer_of_source(t, m) for t, m in probe.stamped[answer][-50:])
 
     assert probe.spin_until(resumed, 5.0), "no answer after the intruder left"
-    t_back = next(t for t, m in probe.stamped[answer] if t > t_leave)
+    t_back = next(t for t, m in probe.stamped[answer] if answer_of_source(t, m))
     resume_ms = (t_back - t_leave) * 1e-6
     print(f"\n{topic}->{consumer} skew {skew_ms} ms: ERROR after {detect_ms:.1f} ms, "
           f"answers again after {resume_ms:.1f} ms")

@@ -61,6 +61,9 @@ def _pct(v: list[float], q: float) -> float:
 
 def run(role: str, mode: str, duration: float) -> dict:
     """Run one toy node for ``duration`` seconds of activity; return its figures."""
+    from .discovery import default_discovery_range
+
+    default_discovery_range()  # the suite's transports (loopback in LOCALHOST mode)
     rclpy.init()
     node = rclpy.create_node(f"floor_{role}", namespace=NAMESPACE)
     ex = EventsExecutor()

@@ -69,6 +69,9 @@ class LifecycleClient:
     def __init__(self, domain: int | None = None):
         from rclpy.experimental import EventsExecutor
 
+        from .discovery import default_discovery_range
+
+        default_discovery_range()  # localhost only, loopback transports (docs/security.md)
         self.ctx = rclpy.Context()
         kw = {"domain_id": domain} if domain is not None else {}
         rclpy.init(args=[], context=self.ctx, signal_handler_options=SignalHandlerOptions.NO, **kw)

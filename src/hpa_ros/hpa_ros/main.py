@@ -16,8 +16,10 @@ activates itself at start-up; ``-p autostart:=false`` leaves it unconfigured for
 supervisor. :func:`run_node` is what each console script calls:
 
 * ``--help`` / ``-h`` before ``--ros-args`` prints the node's parameters and exits 0;
-* discovery is localhost-only unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` is set
-  (:mod:`hpa_ros.discovery`, ``docs/security.md``);
+* discovery is localhost-only unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` is set, and in that
+  LOCALHOST mode DDS binds to the loopback interface only (the Fast DDS profile
+  ``config/fastdds/localhost.xml``, unless the user set a profile; :mod:`hpa_ros.discovery`,
+  ``docs/security.md``);
 * ``rclpy.init(args=sys.argv)`` parses ``--ros-args`` (params files, ``-p``, remaps);
 * SIGINT and SIGTERM only set a flag (processes started with ``&`` by a non-interactive shell
   ignore SIGINT by default; installing the handler explicitly restores it), the spin loop
