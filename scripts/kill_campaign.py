@@ -10,7 +10,9 @@ times: the victim is SIGKILLed, left dead for ``--dead`` seconds, restarted, and
   the second after the kill, and their ratio (the issue's bound: within 5 %);
 * ``gap_max_ms``: the largest gap between consecutive plant stamps in the second after;
 * guidance: ``detect_ms``, from the kill to the controller's /diagnostics saying guidance is
-  lost (published at once when it is; the loss window is ``timing.guidance_loss_periods``).
+  lost (published at once when it is; the loss window is ``timing.guidance_loss_periods``);
+  a guidance is killed only once the controller reports it ``ok`` (after its restart the
+  new one must have been discovered), ``guidance_before`` says what it reported.
 
     python scripts/kill_campaign.py [--kills 20] [--victims guidance,recorder,controller]
                                     [--domain N] [--json FILE] [--doc docs/reliability.md]
@@ -107,6 +109,16 @@ class Probe:
                         return t
         return None
 
+    def guidance_before(self, t: int) -> str | None:
+        """The controller's ``guidance`` value in its last status before ``t``."""
+        with self.lock:
+            rows = [x for x in self.diags if x[0] < t]
+        for _, arr in reversed(rows):
+            for st in arr.status:
+                if st.name == "hpa_controller: loop":
+                    return {k.key: k.value for k in st.values}.get("guidance")
+        return None
+
     def close(self) -> None:
         """Stop spinning and shut the probe's context down."""
         self.running = False
@@ -137,6 +149,10 @@ def session(victim: str, kills: int, env: dict[str, str], work: Path, dead: floa
                 procs[n].wait_line(f"hpa-{n}: ready", 180)
         time.sleep(3.0)
         for i in range(kills):
+            if victim == "guidance":  # kill a guidance that works (after discovery)
+                end = time.monotonic() + 30
+                while probe.guidance_before(time.time_ns()) != "ok" and time.monotonic() < end:
+                    time.sleep(0.1)
             t_kill = time.time_ns()
             procs[victim].send(signal.SIGKILL)
             procs[victim].wait(10)
@@ -154,6 +170,7 @@ def session(victim: str, kills: int, env: dict[str, str], work: Path, dead: floa
                    "gap_max_ms": max(gaps) * 1e-6 if gaps else None}
             if victim == "guidance":
                 t = probe.guidance_lost_at(t_kill)
+                row["guidance_before"] = probe.guidance_before(t_kill)
                 row["detect_ms"] = None if t is None else (t - t_kill) * 1e-6
             rows.append(row)
             say(json.dumps(row))
@@ -215,6 +232,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--domain", type=int, default=None)
     p.add_argument("--dead", type=float, default=1.0)
     p.add_argument("--settle", type=float, default=3.0)
+    p.add_argument("--profile", default=None,
+                   help="a Fast DDS profiles file instead of the suite's (A/B runs)")
     p.add_argument("--json", type=Path, default=None)
     p.add_argument("--doc", type=Path, default=None)
     p.add_argument("--work", type=Path, default=None)
@@ -224,6 +243,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     from hpa_ros.discovery import default_discovery_range
 
+    if a.profile:
+        os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = os.environ[
+            "FASTDDS_DEFAULT_PROFILES_FILE"] = str(Path(a.profile).resolve())
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SYSTEM_DEFAULT"
     env = dict(os.environ)
     if a.domain is not None:
         env["ROS_DOMAIN_ID"] = str(a.domain)

@@ -124,6 +124,8 @@ class ControllerNode(HpaNode):
                                        guidance=sc.sim.guidance)
         self.guidance_lost_logged = False
         self.cached: tuple[JointState | None, JointState] | None = None
+        self.state_published = 0   # controller_state messages published (resends included)
+        self.state_unlistened = 0  # samples answered without one: nobody subscribed (real time)
         self.F_E1_at_bound = 0  # samples with F_E1_hat on its projection bound
         self.F_E1_at_bound_reported = 0
         self.tripped = False
@@ -262,6 +264,8 @@ class ControllerNode(HpaNode):
                         "arm.rated_payload, V_E cannot converge (the virtual coordinate drifts)")
             flow = flow_command(stamp, out.Q_theta, out.Q_x)
             state_msg = controller_state(stamp, out.flat()) if listened else None
+            if state_msg is None:
+                self.state_unlistened += 1
         self.cached = (state_msg, flow)
         self._publish_cached()
         self.compute.add(time.perf_counter() - t0)
@@ -287,6 +291,7 @@ class ControllerNode(HpaNode):
         self.pub_flow.publish(flow)  # the critical path first: the plant waits for it
         if state_msg is not None:
             self.pub_state.publish(state_msg)
+            self.state_published += 1
 
     def _last_state_wall(self) -> float | None:
         """Wall time of the last completed sample (else of the first accepted message)."""
@@ -347,6 +352,8 @@ class ControllerNode(HpaNode):
             ("controller", self.kind),
             ("rate achieved [Hz]", f"{rate:.1f}"),
             ("samples answered", str(self.rate_meter.total)),
+            ("controller_state published", str(self.state_published)),
+            ("controller_state not published (no subscriber)", str(self.state_unlistened)),
             ("compute mean [ms]", f"{self.last_compute[0] * 1e3:.3f}"),
             ("compute max [ms]", f"{self.last_compute[1] * 1e3:.3f}"),
             ("process CPU per sample [us]", f"{cpu_sample * 1e6:.1f}"),
