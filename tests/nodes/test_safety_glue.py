@@ -174,3 +174,70 @@ def test_safety_parameters_come_from_the_schema_flag_alone():
     assert {"controller.rho", "controller.model_error.inertia", "sensors.force_range",
             "transformer.Q_max", "arm.theta_max", "plant.command_source"} <= flagged
     assert not flagged & {"arm.I_0", "scenario.sim.duration", "plant.marker_rate"}
+
+
+def test_source_guard_pins_the_first_publisher_and_never_an_intruder():
+    from hpa_ros.sources import SourceGuard
+
+    log = Log()
+    g = SourceGuard("joint_states", "", log, "no command")
+    g.update([], now=0.0)
+    assert not g.safe and g.source == ""
+    g.update([("/hpa/plant", "01")], now=0.1)
+    assert g.source == "/hpa/plant" and not g.safe
+    g.update([("/hpa/plant", "01"), ("/hpa/intruder", "02")], now=0.2)
+    assert g.safe and "/hpa/intruder" in g.cause() and "joint_states" in g.cause()
+    assert any(k == "error" and "/hpa/intruder" in t for k, t in log.lines)
+    # the source leaves while the intruder stays: the intruder never becomes the source
+    g.update([("/hpa/intruder", "02")], now=0.3)
+    assert g.safe and g.source == "/hpa/plant"
+    g.update([], now=0.4)  # nobody: the next first publisher is the source
+    assert not g.safe
+    g.update([("/hpa/driver", "03")], now=0.5)
+    assert g.source == "/hpa/driver" and not g.safe and g.safe_entries == 1
+    # two different nodes at once with none pinned: no first one, safe until one is left
+    h = SourceGuard("pressures")
+    h.update([("/hpa/a", "01"), ("/hpa/b", "02")], now=0.0)
+    assert h.safe and h.source == ""
+    h.update([("/hpa/b", "02")], now=0.1)
+    assert not h.safe and h.source == "/hpa/b"
+    # a configured name pins the source; a restarted source (new gid, same name) is the source
+    c = SourceGuard("guidance_force", "/hpa/guidance")
+    c.update([("/hpa/guidance", "01"), ("/hpa/guidance", "04")], now=0.0)
+    assert not c.safe
+    c.update([("/hpa/other", "05")], now=0.1)
+    assert c.safe
+
+
+def test_a_skewed_stream_is_named_instead_of_starving_the_loop_silently():
+    g = InputGate(future_ns=20_000_000)
+    b = SampleAssembler(g)
+    base = 1_000_000_000
+    for k in range(3):  # normal samples complete
+        m = _msgs(base + k * 1_000_000)
+        for t in (JOINT_STATES, PRESSURES):
+            assert b.state(t, m[t], now_ns=base + k * 1_000_000) is None
+        assert isinstance(b.state(HANDLE_WRENCH, m[HANDLE_WRENCH], now_ns=base + k * 1_000_000),
+                          Sample)
+    assert b.pairing_problem(0.05) is None
+    # handle_wrench now stamped 15.5 ms ahead (inside the future tolerance, off the sample
+    # grid): nothing pairs any more
+    for k in range(3, 20):
+        ns = base + k * 1_000_000
+        m, w = _msgs(ns), _msgs(ns + 15_500_000)
+        for t in (JOINT_STATES, PRESSURES):
+            assert b.state(t, m[t], now_ns=ns) is None
+        assert b.state(HANDLE_WRENCH, w[HANDLE_WRENCH], now_ns=ns) is None
+    import time as _time
+
+    problem = b.pairing_problem(0.05, now=_time.monotonic() + 1.0)
+    assert problem is not None and "handle_wrench" in problem and "+15.500 ms" in problem
+
+
+def test_a_joint_states_frame_other_than_the_base_is_rejected_and_counted():
+    g = InputGate()
+    b = SampleAssembler(g)
+    m = _msgs(1_000_000_000)
+    m[JOINT_STATES].header.frame_id = "world"
+    assert b.state(JOINT_STATES, m[JOINT_STATES]) is None
+    assert g.rejected[JOINT_STATES]["frame"] == 1
