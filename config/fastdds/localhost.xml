@@ -10,10 +10,11 @@
     bound to 0.0.0.0 or a host address; discovery goes by unicast to the localhost peers
     (participants 0..31 of the domain), no multicast.
   * No shared-memory transport: a reader killed with SIGKILL leaves its shared-memory port
-    holding up to 512 buffers of every writer's 512 KB segment; once a writer's segment is
-    exhausted each publish waits for a free buffer until the dead port is detected, which
-    stalled the plant for 3.3 s when the guidance was killed (docs/reliability.md). A
-    datagram to a dead process's UDP port is dropped by the kernel and never waits.
+    holding buffers of the writers' segments until the port is found dead. With the rmw's
+    own LOCALHOST transports (shared memory + UDP on every interface, 20 s lease) a guidance
+    SIGKILL stalled the plant for 3 s; with this profile it did not (docs/reliability.md,
+    scripts/kill_campaign.py). A datagram to a dead process's UDP port is dropped by the
+    kernel, and non_blocking_send never lets a full socket buffer block a publisher.
   * Liveliness: a participant that dies without saying goodbye (SIGKILL) is removed after
     leaseDuration (2 s; Fast DDS's default is 20 s), announced every 0.5 s.
 -->

@@ -17,10 +17,10 @@ pytestmark = pytest.mark.integration
 
 
 def _sample(stamp, q=(0.0, 0.65), names=("pitch", "reach"), pnames=PRESSURE_NAMES,
-            frame="hpa_base"):
+            frame="hpa_base", js_frame="hpa_base"):
     js = JointState(name=list(names), position=list(q), velocity=[0.0, 0.0])
     js.header.stamp = stamp
-    js.header.frame_id = "hpa_base"
+    js.header.frame_id = js_frame
     pr = labelled(stamp, pnames, (1.0e6, 3.0e5, 3.5e6, 3.5e6))
     wr = WrenchStamped()
     wr.header.stamp = stamp
@@ -47,7 +47,7 @@ def test_controller_rejects_and_counts(procs, probe):
 
     bad = []
     good = []
-    for kind in ("nan", "names", "pnames", "frame", "good"):
+    for kind in ("nan", "names", "pnames", "frame", "js_frame", "good"):
         stamp = probe.now_stamp()
         if kind == "nan":
             send(_sample(stamp, q=(math.nan, 0.65)))
@@ -57,6 +57,8 @@ def test_controller_rejects_and_counts(procs, probe):
             send(_sample(stamp, pnames=("a", "b", "c", "d")))
         elif kind == "frame":
             send(_sample(stamp, frame="world"))
+        elif kind == "js_frame":
+            send(_sample(stamp, js_frame="world"))
         else:
             send(_sample(stamp))
         (good if kind == "good" else bad).append(time_to_ns(stamp))
@@ -74,8 +76,9 @@ def test_controller_rejects_and_counts(procs, probe):
     assert d["joint_states rejected names"] == "1"
     assert d["pressures rejected names"] == "1"
     assert d["handle_wrench rejected frame"] == "1"
+    assert d["joint_states rejected frame"] == "1"
     assert d["pressures rejected out_of_order"] == "1"
-    assert int(d["inputs rejected"]) == 4 + 3
+    assert int(d["inputs rejected"]) == 5 + 3
     assert d["samples answered"] == "1"
     answered = {time_to_ns(m.header.stamp) for m in probe.msgs["flow_command"]}
     assert set(good) <= answered
