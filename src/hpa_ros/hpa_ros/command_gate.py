@@ -87,6 +87,8 @@ class CommandGate:
         self.topic = topic
         self.guard = SourceGuard(topic, source, logger, "zero flow")  # before .source
         self._node: Any = None  # the node whose graph poll_graph reads
+        #: called when the safe state is entered or left (e.g. the node's diagnostics publish)
+        self.on_change: Any = None
         self._resolved = topic
         self.clamped = 0
         self.commanded: Vec2 = (0.0, 0.0)  # last accepted command before the clamp
@@ -141,7 +143,8 @@ class CommandGate:
         if self.source:
             self._node = node
             self._resolved = node.resolve_topic_name(self.topic)
-            self.guard.update(publishers_of(node, self.topic))
+            if self.guard.update(publishers_of(node, self.topic)) and self.on_change:
+                self.on_change()
 
     def _recheck(self) -> None:
         """Re-read the graph now when the publisher count changed since the last poll."""
