@@ -8,6 +8,13 @@ API returns numpy arrays.
     C_p = [[m_x x ẋ, m_x x θ̇], [−m_x x θ̇, 0]]
     G_p = [(m_0 g l_0 + m_x g x) cos θ,  m_x g sin θ]ᵀ,   V_G = (m_0 l_0 + m_x x) g sin θ
     tip: X = x cos θ,  Y = x sin θ
+
+A payload carried at the tip is a rigid body fixed to the reach carriage: a point mass m_p at
+the tip (distance x from the pivot) and an optional inertia I_p about its own centre, turning
+with the pitch. Its kinetic energy ½ m_p (x² θ̇² + ẋ²) + ½ I_p θ̇² adds m_p x² + I_p to M₁₁ and
+m_p to M₂₂, so every m_x above becomes m_x + m_p (C_p and G_p included) and I_0 becomes
+I_0 + I_p. The plant carries its scenario's payload this way; the controller's model has none
+(the payload is the unknown load that F̂_E1 adapts to).
 """
 
 from __future__ import annotations
@@ -34,14 +41,17 @@ class Arm:
     motor : MotorParams
         For the reflected motor inertia J_m / r_m².
     payload_mass : float
-        Mass carried at the tip that adds inertia [kg] (0 by default: the simulator's payload
-        is a pure weight in the environment, see :mod:`hpa_core.environment`).
+        Point mass m_p of a payload rigidly held at the tip [kg] (0: none, the controller's
+        model). Adds its weight, inertia, Coriolis and centrifugal terms.
+    payload_inertia : float
+        The payload's own moment of inertia I_p about its centre [kg·m²] (it turns with θ).
 
     """
 
     arm: ArmParams
     motor: MotorParams
     payload_mass: float = 0.0
+    payload_inertia: float = 0.0
 
     # --- float hot path -------------------------------------------------------------------
     @property
@@ -52,7 +62,7 @@ class Arm:
     def M_f(self, theta: float, x: float) -> Mat2:
         """M_p(q) as a row-major float tuple."""
         mx = self.arm.m_x + self.payload_mass
-        return (self.arm.I_0 + mx * x * x, 0.0, 0.0, self.m_reach)
+        return (self.arm.I_0 + mx * x * x + self.payload_inertia, 0.0, 0.0, self.m_reach)
 
     def C_f(self, theta: float, x: float, theta_d: float, x_d: float) -> Mat2:
         """C_p(q, q̇) as a row-major float tuple (Christoffel form, Ṁ − 2C skew)."""

@@ -290,8 +290,11 @@ class OperatorParams:
 class EnvironmentParams:
     """What the machine touches or carries; none of it is measured by the controller."""
 
-    payload_mass: float = param("kg", "payload carried at the tip (its weight)", 0, 1e3,
-                                default=0.0)
+    payload_mass: float = param("kg", "payload rigidly held at the tip: a point mass with its "
+                                "weight, inertia, Coriolis and centrifugal terms in the plant "
+                                "(unknown to the controller)", 0, 1e3, default=0.0)
+    payload_inertia: float = param("kg*m^2", "the payload's own moment of inertia about its "
+                                   "centre (turns with the pitch)", 0, 1e3, default=0.0)
     wall_enabled: bool = param("-", "a planar contact wall in tip coordinates", default=False)
     wall_point: tuple = param("m", "a point on the wall (tip X, Y)", -5, 5, length=2,
                               default=(0.8, 0.0))

@@ -1,6 +1,9 @@
 """Environment forces F_env on the arm (unmeasured by the controller), eq. (1).
 
-- payload: a mass m carried at the tip, acting as its weight [0, −m g] in tip coordinates;
+- payload: a rigid body held at the tip. It is not a force here: the plant carries it in its
+  M_p, C_p, G_p (:class:`hpa_core.arm.Arm` with ``payload_mass``, ``payload_inertia``), and
+  :meth:`hpa_core.plant.PlantModel.ground_truth` reports its reaction
+  −(M_pay q̈ + C_pay q̇ + G_pay) on the machine as part of F_env;
 - wall: a plane through ``wall_point`` with inward normal n (pointing into free space);
   penetration δ = −(X_tip − X_w)·n > 0 gives a unilateral spring-damper that only pushes:
   F = n · max(0, k δ − b Ẋ_tip·n);
@@ -43,7 +46,7 @@ class Environment:
                   ) -> tuple[float, float]:
         """Environment force in tip coordinates, excluding a joint-frame external profile [N]."""
         p = self.params
-        fx, fy = 0.0, -p.payload_mass * self.g
+        fx, fy = 0.0, 0.0
         if p.wall_enabled:
             d = self.wall_penetration(tip)
             if d > 0.0:
@@ -68,9 +71,12 @@ class Environment:
         return 0.0, 0.0
 
     def potential(self, tip: tuple[float, float]) -> float:
-        """Conservative energy of the environment: payload height and wall spring [J]."""
+        """Conservative energy of the environment: the wall spring [J].
+
+        The payload's height and motion are in the plant's arm energy (it is part of M_p, G_p).
+        """
         p = self.params
-        e = p.payload_mass * self.g * tip[1]
+        e = 0.0
         d = self.wall_penetration(tip)
         if d > 0.0:
             e += 0.5 * p.wall_stiffness * d * d

@@ -52,7 +52,8 @@ class PlantModel:
     @classmethod
     def build(cls, rig: RigConfig, scenario: ScenarioConfig) -> PlantModel:
         """Assemble from the validated rig and scenario."""
-        arm = Arm(rig.arm, rig.motor)
+        env = scenario.environment
+        arm = Arm(rig.arm, rig.motor, env.payload_mass, env.payload_inertia)
         ini = scenario.initial
         tip0 = arm.tip_f(ini.theta, ini.x)
         return cls(
@@ -136,7 +137,7 @@ class PlantModel:
         ff = self.friction_f(th, thd, xd, J_A)
         fs = self.stop_f(th, x, thd, xd)
         m11, _, _, m22 = arm.M_f(th, x)
-        mx = rig.arm.m_x
+        mx = rig.arm.m_x + arm.payload_mass  # the payload is part of the body (arm.py)
         G1, G2 = arm.G_f(th, x)
         Cq1 = 2.0 * mx * x * xd * thd
         Cq2 = -mx * x * thd * thd
@@ -170,9 +171,10 @@ class PlantModel:
     def energy_terms(self, y: np.ndarray) -> dict[str, float]:
         """Stored energy of the physical system [J], by term (for the balance tests).
 
-        kinetic ½q̇ᵀM_pq̇; gravity V_G; cap chamber V_1(x_θ) W_V(P_θ, 0); rod rail P_T A_2 x_θ
-        (a constant-pressure rail is a constant force); motor sides V_m ∫₀ᴾ s/β ds; hard-stop
-        and wall springs; payload height; hand kinetic energy and grip spring.
+        kinetic ½q̇ᵀM_pq̇ and gravity V_G (the payload included: it is part of M_p, G_p); cap
+        chamber V_1(x_θ) W_V(P_θ, 0); rod rail P_T A_2 x_θ (a constant-pressure rail is a
+        constant force); motor sides V_m ∫₀ᴾ s/β ds; hard-stop and wall springs; hand kinetic
+        energy and grip spring.
         """
         th, x, thd, xd, Pth, Pm1, Pm2 = (float(v) for v in y[:7])
         rig, arm = self.rig, self.arm
@@ -229,6 +231,9 @@ class PlantModel:
         ``F_handle_X/Y`` the person's force on the handle (tip frame), ``F_human_0/1`` =
         J_tipᵀ F_handle and ``F_env_0/1`` the generalized environment force (payload, wall,
         external profile; hard stops and friction are part of the machine, not included).
+        The payload's share is the reaction of the rigid body on the machine,
+        −(M_pay q̈ + C_pay q̇ + G_pay), with the plant's true q̈ at this state: the load the
+        controller does not model (its weight alone when the arm is still).
         """
         th, x = y[0], y[1]
         J = self.arm.J_tip_f(th, x)
@@ -237,12 +242,30 @@ class PlantModel:
         tip_d = (J[0] * y[2] + J[1] * y[3], J[2] * y[2] + J[3] * y[3])
         Fe = self.environment.tip_force(t, tip, tip_d)
         Fej2 = self.environment.joint_force(t)
+        Fp = self.payload_force(t, y)
         return {
             "F_handle_X": Fh[0], "F_handle_Y": Fh[1],
             "F_human_0": J[0] * Fh[0] + J[2] * Fh[1], "F_human_1": J[1] * Fh[0] + J[3] * Fh[1],
-            "F_env_0": J[0] * Fe[0] + J[2] * Fe[1] + Fej2[0],
-            "F_env_1": J[1] * Fe[0] + J[3] * Fe[1] + Fej2[1],
+            "F_env_0": J[0] * Fe[0] + J[2] * Fe[1] + Fej2[0] + Fp[0],
+            "F_env_1": J[1] * Fe[0] + J[3] * Fe[1] + Fej2[1] + Fp[1],
         }
+
+    def payload_force(self, t: float, y: list[float]) -> tuple[float, float]:
+        """Generalized force of the payload on the machine, −(M_pay q̈ + C_pay q̇ + G_pay) [N·m, N].
+
+        M_pay = [[m_p x² + I_p, 0], [0, m_p]], C_pay q̇ = [2 m_p x ẋ θ̇, −m_p x θ̇²],
+        G_pay = m_p g [x cos θ, sin θ]; q̈ is the plant's at state y. Zero without a payload.
+        """
+        arm = self.arm
+        m, Ip = arm.payload_mass, arm.payload_inertia
+        if m == 0.0 and Ip == 0.0:
+            return (0.0, 0.0)
+        th, x, thd, xd = y[0], y[1], y[2], y[3]
+        dy = self.deriv(t, y, 0.0, 0.0)  # q̈ does not depend on the flow commands
+        g = self.rig.arm.g
+        f1 = -((m * x * x + Ip) * dy[2] + 2.0 * m * x * xd * thd + m * g * x * math.cos(th))
+        f2 = -(m * dy[3] - m * x * thd * thd + m * g * math.sin(th))
+        return (f1, f2)
 
     def exact_measurement(self, t: float, y: list[float]) -> Measurement:
         """Noise-free sensor values of state y."""

@@ -58,6 +58,8 @@ _NAMES = (
     # environment
     "payload_mass", "wall_enabled", "wall_X", "wall_Y", "wall_nx", "wall_ny", "wall_stiffness",
     "wall_damping",
+    # payload rigid body (the point mass is payload_mass)
+    "payload_inertia",
 )
 # indices into the packed array (numba reads module constants as compile-time constants)
 _I_0 = 0
@@ -136,8 +138,9 @@ _WALL_NX = 72
 _WALL_NY = 73
 _WALL_STIFFNESS = 74
 _WALL_DAMPING = 75
+_PAYLOAD_INERTIA = 76
 N_PAR = len(_NAMES)
-assert N_PAR == _WALL_DAMPING + 1
+assert N_PAR == _PAYLOAD_INERTIA + 1
 
 # profile rows: one per profile (0 the operator's, 1 the environment's external)
 _PROF = ("kind", "frame_joint", "t_start", "t_end", "ramp", "a1", "a2", "o1", "o2", "ph1",
@@ -232,10 +235,11 @@ def pack(model) -> KernelParams:
         "op_stiffness": op.stiffness, "op_damping": op.damping,
         "grip_stiffness": op.grip_stiffness, "grip_damping": op.grip_damping,
         "hand_mass": op.mass,
-        "payload_mass": env.payload_mass, "wall_enabled": 1.0 if env.wall_enabled else 0.0,
+        "payload_mass": model.arm.payload_mass, "wall_enabled": 1.0 if env.wall_enabled else 0.0,
         "wall_X": env.wall_point[0], "wall_Y": env.wall_point[1],
         "wall_nx": env.wall_normal[0], "wall_ny": env.wall_normal[1],
         "wall_stiffness": env.wall_stiffness, "wall_damping": env.wall_damping,
+        "payload_inertia": model.arm.payload_inertia,
     }
     par = np.array([float(v[n]) for n in _NAMES])
     rows, fs, ps = zip(_pack_profile(model.operator.profile),
@@ -394,7 +398,7 @@ def deriv(P, pr, freqs, phases, t, y, Qc_th, Qc_x, out):
     else:
         Fh0, Fh1 = 0.0, 0.0
     # environment
-    fx, fy = 0.0, -P[_PAYLOAD_MASS] * P[_G]
+    fx, fy = 0.0, 0.0  # the payload is part of the body (M_p, C_p, G_p below)
     if P[_WALL_ENABLED] != 0.0:
         nx, ny = P[_WALL_NX], P[_WALL_NY]
         n = (nx * nx + ny * ny) ** 0.5
@@ -436,12 +440,12 @@ def deriv(P, pr, freqs, phases, t, y, Qc_th, Qc_x, out):
         fs1 = min(0.0, -P[_K_X] * (x - P[_X_MAX]) - P[_B_X] * xd)
     elif x < P[_X_MIN]:
         fs1 = max(0.0, -P[_K_X] * (x - P[_X_MIN]) - P[_B_X] * xd)
-    mx = P[_M_X]
-    m11 = P[_I_0] + (mx + 0.0) * x * x
+    mx = P[_M_X] + P[_PAYLOAD_MASS]
+    m11 = P[_I_0] + mx * x * x + P[_PAYLOAD_INERTIA]
     m22 = P[_M_REACH]
     g = P[_G]
-    G1 = (P[_M0_L0] + (mx + 0.0) * x) * g * math.cos(th)
-    G2 = (mx + 0.0) * g * math.sin(th)
+    G1 = (P[_M0_L0] + mx * x) * g * math.cos(th)
+    G2 = mx * g * math.sin(th)
     Cq1 = 2.0 * mx * x * xd * thd
     Cq2 = -mx * x * thd * thd
     out[2] = (Fj1 + Ta + ff0 + fs0 - Cq1 - G1) / m11
