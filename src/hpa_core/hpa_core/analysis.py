@@ -126,6 +126,26 @@ def gains(t: np.ndarray, d: Mapping[str, np.ndarray], cp: ControllerParams, mode
     return out
 
 
+def rating_metrics(d: Mapping[str, np.ndarray], cp: ControllerParams, model: RigConfig
+                   ) -> dict[str, float]:
+    """How far the adapted load F̂_E1 went beyond what the rated payload explains.
+
+    ``F_E1_beyond_rating_fraction``: fraction of samples on which |F̂_E1,i| (the adaptive
+    state, without the friction feed-forward) exceeds the rated payload's share, the
+    projection bound divided by ``F_E1_margin`` (:func:`hpa_core.controller.F_E1_bound`): a
+    payload heavier than ``arm.rated_payload`` that the margin still lets the estimate follow.
+    """
+    from .controller import F_E1_bound
+
+    b = F_E1_bound(cp, model)
+    r = (b[0] / cp.F_E1_margin, b[1] / cp.F_E1_margin)
+    beyond = np.zeros(len(d["ctrl_F_E1_hat_0"]), dtype=bool)
+    for i in range(2):
+        est = d[f"ctrl_F_E1_hat_{i}"] - d.get(f"ctrl_F_E1_ff_{i}", 0.0)
+        beyond |= np.abs(est) > r[i]
+    return {"F_E1_beyond_rating_fraction": float(np.mean(beyond))}
+
+
 def supply_without_allowance(d: Mapping[str, np.ndarray], cp: ControllerParams, dt: float
                              ) -> np.ndarray:
     """S(t) = ∫₀ᵗ V_Lᵀ[(ρ+1) F_human + F_env] dτ [J] (rectangle rule), no allowance c².
@@ -286,6 +306,14 @@ def summary(t: np.ndarray, d: Mapping[str, np.ndarray], cp: ControllerParams, mo
         out["dissipation_min_J"] = float(np.min(ps["dissipation"]))
         out["max_abs_V_E_end_0"] = float(np.max(np.abs(d["ctrl_V_E_0"][-len(t) // 10:])))
         out["max_abs_V_E_end_1"] = float(np.max(np.abs(d["ctrl_V_E_1"][-len(t) // 10:])))
+        # convergence of V_E over the last second: its mean (the noise of the measured q̇
+        # averages out) and RMS (at the velocity-sensor noise when converged)
+        last = t >= t[-1] - 1.0
+        for i in range(2):
+            ve = d[f"ctrl_V_E_{i}"][last]
+            out[f"V_E_mean_last_s_{i}"] = float(np.mean(ve))
+            out[f"V_E_rms_last_s_{i}"] = rms(ve)
+        out.update(rating_metrics(d, cp, model))
         if "ctrl_F_E1_at_bound_0" in d:
             at = np.maximum(d["ctrl_F_E1_at_bound_0"], d["ctrl_F_E1_at_bound_1"])
             out["F_E1_at_bound_fraction"] = float(np.mean(at > 0.5))

@@ -2,10 +2,16 @@
 
 :class:`ControlLoop` is the one place that decides what the guidance and the controller get:
 
-1. ``F_guide = guidance.step(m, V_L)`` with V_L the locked velocity (16) of the controller's
-   previous output, the measured q̇ before the first one (or when there is no controller);
+1. ``F_guide = guidance.step(m, V_L)`` with V_L the locked velocity (16) of THIS sample: the
+   controller's ``locked_velocity(m)`` (the measured q̇ and its current q̇_v, exactly what its
+   step computes next), or the measured q̇ for a controller without one (baseline) or none;
 2. ``out = controller.step(m, F_guide)``; its ``Q_theta``, ``Q_x`` are the flow commands
-   (zero without a controller) and its ``V_L`` is handed over to the next guidance step.
+   (zero without a controller). Its ``V_L`` equals the one guidance used, so the PVFC port
+   q̄̇ᵀ τ̄ = V_Lᵀ F_PVFC + q̇_F τ_F is zero to round-off on every sample (tested).
+
+Where guidance and controller run in separate processes (the guidance node), the controller's
+V_L arrives one sample late through ``controller_state``; :meth:`ControlLoop.guide` uses the
+handed-over value (:meth:`ControlLoop.hand_over`) there.
 
 Used by :func:`hpa_core.simulator.simulate` (:meth:`ControlLoop.step`), the controller node
 (:meth:`ControlLoop.control`, F_guide from the guidance node), the guidance node
@@ -114,9 +120,14 @@ class ControlLoop:
         self.V_L = out.V_L
         return out
 
+    def current_V_L(self, m: Measurement) -> Vec2:
+        """V_L (16) of sample ``m`` as the controller will compute it (q̇ without one)."""
+        lv = getattr(self.controller, "locked_velocity", None)
+        return m.qd if lv is None else lv(m)
+
     def step(self, m: Measurement) -> LoopStep:
-        """One whole sample: :meth:`guide`, then :meth:`control` with its F_guide."""
-        g = self.guide(m)
+        """One whole sample: guidance on this sample's V_L, then :meth:`control` with F_guide."""
+        g = None if self.guidance is None else self.guidance.step(m, self.current_V_L(m))
         F_guide: Vec2 = ZERO if g is None else (g.F_guide[0], g.F_guide[1])
         out = self.control(m, F_guide)
         Q: Vec2 = ZERO if out is None else (out.Q_theta, out.Q_x)

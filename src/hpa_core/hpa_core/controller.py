@@ -335,6 +335,21 @@ class VirtualCoordinationController(_Common):
             self._C, self._S, q[0], q[1], qd[0], qd[1], P[0], P[2], P[3], F[0], F[1],
             F_guide[0], F_guide[1], bool(self.compute_storage)))
 
+    def locked_velocity(self, m: Measurement) -> Vec2:
+        """The locked velocity V_L (16) that :meth:`step` computes for sample ``m``.
+
+        From the measured q̇ and the current virtual velocity q̇_v (q̇ itself before the first
+        sample), so guidance can run on the same sample as the controller
+        (:class:`hpa_core.control_loop.ControlLoop`). φ depends on M_p(q) only.
+        """
+        th, x = m.q
+        qd = m.qd
+        init = self._init if self._S is None else self._S[0] != 0.0  # controller_kernel._S_INIT
+        qd_v = self.qd_v if init else (qd[0], qd[1])
+        zero = (0.0, 0.0, 0.0, 0.0)
+        d = decompose_f(self.arm.M_f(th, x), zero, zero, self.params.M_v)
+        return locked_shape_f(d, qd, qd_v)[0]
+
     def step_reference(self, m: Measurement, F_guide: Vec2 = (0.0, 0.0)) -> ControllerOutput:
         """:meth:`step` in readable Python (the reference the compiled kernel is tested on)."""
         if self._S is not None:

@@ -66,4 +66,23 @@ def run_summary(run: RunConfig, res: SimResult, kind: str) -> dict[str, object]:
         circle, _ = guidance_geometry(run)
         out.update(guidance_metrics(res.t, res.data, circle))
     out["finite"] = bool(finite)
+    warnings = run_warnings(out, run)
+    if warnings:
+        out["warnings"] = warnings
     return out
+
+
+def run_warnings(out: dict[str, Any], run: RunConfig) -> list[str]:
+    """WARN lines of a run summary: a load beyond the rating (the controller node's
+    /diagnostics raises the same WARN when F̂_E1 reaches its bound)."""
+    w: list[str] = []
+    rated = run.rig.arm.rated_payload
+    f = out.get("F_E1_beyond_rating_fraction")
+    if isinstance(f, float) and f > 0.0:
+        w.append(f"WARN: F_E1_hat beyond the rated payload's share ({rated:g} kg, "
+                 f"arm.rated_payload) on {100.0 * f:.1f} % of samples: the load exceeds the rating")
+    f = out.get("F_E1_at_bound_fraction")
+    if isinstance(f, float) and f > 0.0:
+        w.append(f"WARN: F_E1_hat at its projection bound on {100.0 * f:.1f} % of samples: "
+                 "V_E cannot converge (the virtual coordinate drifts)")
+    return w
