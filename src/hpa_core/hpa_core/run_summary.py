@@ -73,8 +73,9 @@ def run_summary(run: RunConfig, res: SimResult, kind: str) -> dict[str, object]:
 
 
 def run_warnings(out: dict[str, Any], run: RunConfig) -> list[str]:
-    """WARN lines of a run summary: a load beyond the rating (the controller node's
-    /diagnostics raises the same WARN when F̂_E1 reaches its bound).
+    """WARN lines of a run summary: a load beyond the rating.
+
+    The controller node's /diagnostics raises the projection-bound WARN likewise.
     """
     w: list[str] = []
     rated = run.rig.arm.rated_payload
