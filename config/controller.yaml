@@ -28,11 +28,13 @@
       gravity_compensation: true
       pd_filter_tau: 0.003           # s: filtered numerical derivative of P_d (2 to 5 ms: no difference)
       limit_virtual_speed: true      # anti-windup at the flow-device limits
-      # clip q̇_v at 60 % of the device-limited speed (0.29 rad/s pitch, 0.2 m/s reach): at 100 %
-      # the saturated transformer cannot deliver the lead's extra flow, the loop falls back to
-      # the uncompensated one and obstacle_push limit-cycles in pitch after the reach stop
-      # (V_E RMS after 1 s: 0.5 rad/s at 100 %; with sigma = 2000 0.30 at 80 %, 0.08 at 60 %)
-      virtual_speed_fraction: 0.6
+      # the clip is derived every sample from the devices: the flow the transformer (Q_max) and
+      # the valve (Q_rated) can deliver minus what the pressure loop asks for, through A_1 J_A
+      # and D_m/r_m (controller.virtual_speed_limit). The former fixed 60 % of Q_max/(A_1 J_A)
+      # held the rendered gain at 0.915 x rho for rho = 15 (amplify_sine); the derived clip
+      # gives 0.998 x rho and keeps obstacle_push out of the limit cycle a fixed 100 % had
+      # (docs/theory.md, "The virtual-speed clip")
+      virtual_speed_fraction: 1.0
       # device-lag lead (lagcomp.py), inverting the model's 15 ms transformer lag and 100 Hz
       # valve spool. Transformer: HF gain 8 (lead pole 15 ms / 8 ≈ 1.9 ms); 4 gives pitch V_E
       # RMS 0.0063 rad/s instead of 0.0057 and oscillates with one sample of delay, 2 is

@@ -97,7 +97,10 @@ def gains(t: np.ndarray, d: Mapping[str, np.ndarray], cp: ControllerParams, mode
       (q̈_v by central differences of the virtual velocity): ρ when the controller renders
       (11); only with a virtual inertia (``virtual``);
     - ``raw_force_ratio_{i}``: least-squares gain of (F_a − G_comp)_i on F_human,i, the raw
-      actuator-to-human force ratio, below ρ by the virtual inertia's share.
+      actuator-to-human force ratio, below ρ by the virtual inertia's share;
+    - ``rendered_gain_unclipped_{i}``: ``rendered_gain_{i}`` over the samples on which the
+      virtual-speed clip was inactive on that axis (and on both neighbours of the central
+      difference), when the controller logs ``qd_v_clipped``.
 
     G_comp = G(q) with gravity compensation, else 0; F_human is the ``F_human_*`` column (the
     true force in simulation). NaN with a ``*_reason`` when there is no operator force.
@@ -123,6 +126,13 @@ def gains(t: np.ndarray, d: Mapping[str, np.ndarray], cp: ControllerParams, mode
         out[f"raw_force_ratio_{i}"] = float(np.sum(Fa * Fh) / den)
         if acc is not None:
             out[f"rendered_gain_{i}"] = float(np.sum((Fa + acc[:, i]) * Fh) / den)
+            if f"ctrl_qd_v_clipped_{i}" in d:
+                c = d[f"ctrl_qd_v_clipped_{i}"] > 0.5
+                free = ~(c | np.roll(c, 1) | np.roll(c, -1))
+                den_f = float(np.sum(Fh[free] ** 2))
+                out[f"rendered_gain_unclipped_{i}"] = (
+                    float(np.sum((Fa + acc[:, i])[free] * Fh[free]) / den_f) if den_f > 0.0
+                    else math.nan)
     return out
 
 
@@ -314,6 +324,9 @@ def summary(t: np.ndarray, d: Mapping[str, np.ndarray], cp: ControllerParams, mo
             out[f"V_E_mean_last_s_{i}"] = float(np.mean(ve))
             out[f"V_E_rms_last_s_{i}"] = rms(ve)
         out.update(rating_metrics(d, cp, model))
+        if "ctrl_qd_v_clipped_0" in d:
+            for i in range(2):
+                out[f"virtual_speed_clip_fraction_{i}"] = float(np.mean(d[f"ctrl_qd_v_clipped_{i}"] > 0.5))
         if "ctrl_F_E1_at_bound_0" in d:
             at = np.maximum(d["ctrl_F_E1_at_bound_0"], d["ctrl_F_E1_at_bound_1"])
             out["F_E1_at_bound_fraction"] = float(np.mean(at > 0.5))

@@ -500,12 +500,12 @@ class ControllerParams:
                       "paper's), baseline (direct force), none (zero flow)",
                       choices=("scenario", "passive", "baseline", "none"), default="scenario")
     limit_virtual_speed: bool = param(
-        "-", "anti-windup: clip the virtual velocity to what the flow devices can deliver "
-        "(Q_max / (A_1 J_A) and Q_rated r_m / D_m of the controller's model)", default=True)
+        "-", "anti-windup: clip the virtual velocity to what the flow devices can deliver: "
+        "(Q_max - |pressure-loop flow|) / (A_1 J_A) and (Q_rated - |pressure-loop flow|) "
+        "r_m / D_m of the controller's model, every sample", default=True)
     virtual_speed_fraction: float = param(
-        "-", "anti-windup limit as a fraction of the device-limited speed: the headroom is "
-        "the flow the lag compensation needs on top of the feed-forward", 0, 1, lo_open=True,
-        default=1.0)
+        "-", "share k of that device-derived limit the virtual velocity may use (1: all of "
+        "it)", 0, 1, lo_open=True, default=1.0)
     lag_compensation: bool = param(
         "-", "device-lag compensation: lead on the flow commands inverting the model's "
         "transformer lag (transformer.tau) and valve spool (valve.omega_n, valve.zeta)",

@@ -26,7 +26,11 @@ Per sample k (period dt), from the measurement (q, q̇, pressures, F_handle) and
 8. Virtual inertia (11), semi-implicit Euler: M_v q̈_v = F_d − F_a + w + F_guide; with
    ``limit_virtual_speed`` the virtual velocity is then clipped to what the flow devices can
    deliver (anti-windup: a saturated transformer or valve cannot follow a faster q̇_v, so V_E
-   would wind up). Clipping only removes kinetic energy from the virtual inertia, so the
+   would wind up). The limit is derived from the devices on every sample
+   (:func:`virtual_speed_limit`): the flow left to the feed-forward, the largest flow the
+   device delivers (transformer Q_max, valve Q_rated) minus what this sample's pressure loop
+   (25)-(26) asks for, through A_1 J_A(θ) and D_m/r_m. ``qd_v_limit`` and ``qd_v_clipped``
+   report it. Clipping only removes kinetic energy from the virtual inertia, so the
    interconnection stays passive.
 
 The controller integrates its state once per call; it never sees the plant's true state.
@@ -67,7 +71,9 @@ class ControllerOutput:
     before that saturation; ``Q_des`` the flows (25)-(26) the devices should deliver.
     ``F_E1_ff`` is the friction feed-forward part of the estimate used in (24) (zero when
     off); ``F_E1_at_bound`` is 1 on an axis whose adaptive estimate sits on its projection
-    bound this sample, else 0.
+    bound this sample, else 0. ``qd_v_limit`` is the virtual-speed clip of this sample
+    [rad/s, m/s] (:func:`virtual_speed_limit`; inf when off) and ``qd_v_clipped`` is 1 on an
+    axis whose virtual velocity it clipped.
     """
 
     t: float
@@ -91,6 +97,8 @@ class ControllerOutput:
     F_E1_ff: Vec2 = (0.0, 0.0)
     F_E1_at_bound: Vec2 = (0.0, 0.0)
     Q_unsat: Vec2 = (0.0, 0.0)
+    qd_v_limit: Vec2 = (math.inf, math.inf)
+    qd_v_clipped: Vec2 = (0.0, 0.0)
 
     def flat(self) -> dict[str, float]:
         """Flat mapping ``name -> value`` with ``_0``/``_1`` suffixes for pairs."""
@@ -189,6 +197,23 @@ class _Common:
 
     def _beta_x_arr(self, r: np.ndarray, P_mean: float) -> np.ndarray:
         return self.fluid.beta(P_mean + 0.5 * r) + self.fluid.beta(P_mean - 0.5 * r)
+
+
+def virtual_speed_limit(Q_max: float, Q_rated: float, A1_J_A: float, flow_per_speed: float,
+                        Q_des: Vec2, qd_v: Vec2, fraction: float = 1.0) -> Vec2:
+    """The virtual-speed clip [rad/s, m/s], derived from the flow devices' limits.
+
+    The transformer delivers at most Q_max, the valve Q_rated. Of that, this sample's pressure
+    loop (25)-(26) takes |Q_des − feed-forward| (the V/β Ṗ_d − λ_p P̃ part); the rest is what
+    the feed-forward A_1 J_A θ̇_v and (D_m/r_m) ẋ_v may use, so
+    v_max,θ = k (Q_max − |Q_θ,d − A_1 J_A θ̇_v|)⁺ / (A_1 J_A) and likewise for the reach, with
+    k = ``virtual_speed_fraction`` (1: the whole device). A faster q̇_v would ask a saturated
+    device for flow it cannot deliver.
+    """
+    q0 = abs(Q_des[0] - A1_J_A * qd_v[0])
+    q1 = abs(Q_des[1] - flow_per_speed * qd_v[1])
+    return (fraction * max(Q_max - q0, 0.0) / A1_J_A,
+            fraction * max(Q_rated - q1, 0.0) / flow_per_speed)
 
 
 def F_E1_bound(params: ControllerParams, model: RigConfig, n: int = 13) -> Vec2:
@@ -395,22 +420,26 @@ class VirtualCoordinationController(_Common):
         at = (1.0 if abs(fe[0]) >= b[0] else 0.0, 1.0 if abs(fe[1]) >= b[1] else 0.0)
         if at[0] or at[1]:
             self._saturated += 1
+        # virtual inertia (11), clipped at the device-derived speed limit
+        acc = mv2(inv2(p.M_v), (F_d[0] - F_a[0] + w[0] + F_guide[0],
+                                F_d[1] - F_a[1] + w[1] + F_guide[1]))
+        qd_v = (self.qd_v[0] + dt * acc[0], self.qd_v[1] + dt * acc[1])
+        lim, clipped = (math.inf, math.inf), (0.0, 0.0)
+        if p.limit_virtual_speed:
+            lim = virtual_speed_limit(self.model.transformer.Q_max, self.model.valve.Q_rated,
+                                      self.model.cylinder.A_1 * J_A, self.act.motor.flow_per_speed,
+                                      (Q_th_d, Q_x_d), self.qd_v, p.virtual_speed_fraction)
+            clipped = (1.0 if abs(qd_v[0]) > lim[0] else 0.0, 1.0 if abs(qd_v[1]) > lim[1] else 0.0)
+            qd_v = (min(max(qd_v[0], -lim[0]), lim[0]), min(max(qd_v[1], -lim[1]), lim[1]))
         out = ControllerOutput(
             t=m.t, Q_theta=Q_th, Q_x=Q_x, q_v=self.q_v, qd_v=self.qd_v, V_L=V_L, V_E=V_E,
             F_human=F_h, F_a=F_a, F_a_d=F_ad, F_E1_hat=FE1, P_d=Pd, P_tilde=Pt,
             Pd_dot=Pdd, W=W_shape + W_fluid, W_shape=W_shape, W_fluid=W_fluid,
             Q_des=(Q_th_d, Q_x_d), F_E1_ff=ff, F_E1_at_bound=at, Q_unsat=Q_unsat,
+            qd_v_limit=lim, qd_v_clipped=clipped,
         )
         self.F_E1_hat = (min(max(fe[0], -b[0]), b[0]), min(max(fe[1], -b[1]), b[1]))
-        # virtual inertia (11)
-        acc = mv2(inv2(p.M_v), (F_d[0] - F_a[0] + w[0] + F_guide[0],
-                                F_d[1] - F_a[1] + w[1] + F_guide[1]))
-        self.qd_v = (self.qd_v[0] + dt * acc[0], self.qd_v[1] + dt * acc[1])
-        if p.limit_virtual_speed:
-            k = p.virtual_speed_fraction
-            v0 = k * self.model.transformer.Q_max / (self.model.cylinder.A_1 * J_A)
-            v1 = k * self.model.valve.Q_rated / self.act.motor.flow_per_speed
-            self.qd_v = (min(max(self.qd_v[0], -v0), v0), min(max(self.qd_v[1], -v1), v1))
+        self.qd_v = qd_v
         self.q_v = (self.q_v[0] + dt * self.qd_v[0], self.q_v[1] + dt * self.qd_v[1])
         return out
 

@@ -438,10 +438,16 @@ def passive_step(C, S, th, x, thd, xd, P_th, P_m1, P_m2, Fh_X, Fh_Y, Fg0, Fg1, s
     r1 = Fd1 - Fa1 + w1 + Fg1
     acc0, acc1 = iv0 * r0 + iv1 * r1, iv2 * r0 + iv3 * r1
     nqd0, nqd1 = qdv0 + dt * acc0, qdv1 + dt * acc1
+    vm0, vm1, cl0, cl1 = np.inf, np.inf, 0.0, 0.0
     if C[_LIMIT_VIRTUAL_SPEED] != 0.0:
+        # controller.virtual_speed_limit: device flow left after this sample's pressure loop
         k = C[_VIRTUAL_SPEED_FRACTION]
-        vm0 = k * C[_Q_MAX] / (C[_A_1] * J_A)
-        vm1 = k * C[_Q_RATED] / C[_FLOW_PER_SPEED]
+        a1j = C[_A_1] * J_A
+        fps = C[_FLOW_PER_SPEED]
+        vm0 = k * _pymax(C[_Q_MAX] - abs(Q_th_d - a1j * qdv0), 0.0) / a1j
+        vm1 = k * _pymax(C[_Q_RATED] - abs(Q_x_d - fps * qdv1), 0.0) / fps
+        cl0 = 1.0 if abs(nqd0) > vm0 else 0.0
+        cl1 = 1.0 if abs(nqd1) > vm1 else 0.0
         nqd0 = _pymin(_pymax(nqd0, -vm0), vm0)
         nqd1 = _pymin(_pymax(nqd1, -vm1), vm1)
     S[_S_QD_V_0], S[_S_QD_V_1] = nqd0, nqd1
@@ -449,7 +455,7 @@ def passive_step(C, S, th, x, thd, xd, P_th, P_m1, P_m2, Fh_X, Fh_Y, Fg0, Fg1, s
     return (Q_th, Q_x, (qv0, qv1), (qdv0, qdv1), (VL0, VL1), (VE0, VE1), (Fh0, Fh1),
             (Fa0, Fa1), (Fad0, Fad1), (FE10, FE11), (Pd_th, Pd_x), (Pt0, Pt1), (Pdd0, Pdd1),
             W_shape + W_fluid, W_shape, W_fluid, (Q_th_d, Q_x_d), (ff0, ff1), (at0, at1),
-            (Qc0, Qc1))
+            (Qc0, Qc1), (vm0, vm1), (cl0, cl1))
 
 
 _warm = False
