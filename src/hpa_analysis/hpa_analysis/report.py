@@ -52,6 +52,17 @@ UNITS: dict[str, tuple[str, str]] = {
                           "by the virtual inertia's share M_v q̈_v"),
     "raw_force_ratio_1": ("-", "least-squares gain of F_a − G_comp on F_human, reach"),
     "supply_min_J": ("J", "min over time of S(t) of (57) without allowance (c² = 0)"),
+    "virtual_speed_clip_fraction_0": ("-", "fraction of samples on which the virtual-speed "
+                                      "clip (derived from the flow devices) acted, pitch"),
+    "virtual_speed_clip_fraction_1": ("-", "fraction of samples with the virtual speed clipped, reach"),
+    "rendered_gain_unclipped_0": ("-", "rendered_gain_0 over the samples without the clip"),
+    "rendered_gain_unclipped_1": ("-", "rendered_gain_1 over the samples without the clip"),
+    "F_E1_beyond_rating_fraction": ("-", "fraction of samples with |F̂_E1| beyond the rated "
+                                    "payload's share (a load heavier than arm.rated_payload)"),
+    "V_E_mean_last_s_0": ("rad/s", "mean of V_E over the last second, pitch (→ 0 when converged)"),
+    "V_E_mean_last_s_1": ("m/s", "mean of V_E over the last second, reach"),
+    "V_E_rms_last_s_0": ("rad/s", "RMS of V_E over the last second, pitch (sensor noise floor)"),
+    "V_E_rms_last_s_1": ("m/s", "RMS of V_E over the last second, reach"),
     "F_E1_at_bound_fraction": ("-", "fraction of samples with F̂_E1 on its projection bound "
                                "(payload beyond the rating)"),
     "human_force_rms_0": ("N·m", "RMS of F_human (J_tipᵀ F_handle), pitch"),

@@ -104,6 +104,8 @@ class ControllerNode(HpaNode):
         self.cached: tuple[JointState | None, JointState] | None = None
         self.F_E1_at_bound = 0  # samples with F_E1_hat on its projection bound
         self.F_E1_at_bound_reported = 0
+        self.clipped = [0, 0]  # samples with the virtual speed clipped, per DoF
+        self.clip_samples = 0
         self.tripped = False
         self.restart = False
         self.trips = 0
@@ -201,6 +203,9 @@ class ControllerNode(HpaNode):
             out = self.loop.control(sample.measurement, sample.F_guide)
             if self.samples.guidance_lost != self.guidance_lost_logged:
                 self._log_guidance_loss()
+            self.clip_samples += 1
+            for i in range(2):
+                self.clipped[i] += out.qd_v_clipped[i] > 0.5
             if any(out.F_E1_at_bound):
                 self.F_E1_at_bound += 1
                 if self.F_E1_at_bound == 1:
@@ -293,6 +298,9 @@ class ControllerNode(HpaNode):
              else ("lost" if self.samples.guidance_lost else "ok")),
             ("guidance losses", str(self.samples.guidance_losses)),
             ("F_E1_hat at bound samples", str(self.F_E1_at_bound)),
+            *((f"virtual speed clipped [%] {j}",
+               f"{100.0 * self.clipped[i] / max(self.clip_samples, 1):.2f}")
+              for i, j in enumerate(("pitch", "reach"))),
             *self.gate.key_values(),
         ]
         return level, message, kv
