@@ -33,4 +33,10 @@
       # with matched, beta_0 ~ 0.2 and the PVFC force (~ 2 gamma E_bar beta M_L (beta V - V_L))
       # is too weak against the reach motor's Coulomb friction (7.5 N at the tip) to steer.
       flywheel_init: charged
-      gamma_rate: 10.0   # 1/s = 4 gamma E_bar, top of the parameters.md range (2 to 10)
+      # 1/s = 4 gamma E_bar: twice the top of the parameters.md range (2 to 10). On the paper's
+      # rig (M_v = diag(3, 6)) the PVFC force scales with gamma; at 10 it loses against the
+      # reach motor's Coulomb friction: radial error 13.9 mm RMS (25.8 max) over 10 s; 15: 8.1
+      # (16.1); 20: 5.9 (11.5); 40: 2.8 (5.4), with the coordination error rising 0.0033 ->
+      # 0.0038 rad/s. Friction feed-forward (13.8 mm) and E_bar_factor 2 or 3 (13.9, 14.0 mm)
+      # do not help (docs/guidance.md, "Guiding on the paper's rig")
+      gamma_rate: 20.0

@@ -68,3 +68,24 @@ def test_loop_without_a_controller_guides_on_the_measured_velocity():
     m = Measurement(0.0, (0.17, 0.8), (0.05, 0.0), (2e6, 3e5, 4e6, 3e6), (0.0, 0.0))
     assert loop.current_V_L(m) == (0.05, 0.0)
     assert loop.step(m).guidance.V_L == (0.05, 0.0)
+
+
+def test_guide_circle_guides_on_the_papers_rig(circle_run):
+    """M_v = diag(3, 6): radial error ≤ 10 mm RMS over the 10 s run (measured 5.9 mm with
+    gamma_rate 20 1/s; 13.9 mm at 10 1/s)."""
+    from hpa_core.run_summary import run_summary
+
+    run, res = circle_run
+    assert tuple(run.controller.M_v) == (3.0, 0.0, 0.0, 6.0)
+    s = run_summary(run, res, run.kind)
+    assert s["radial_error_rms"] <= 0.010, s["radial_error_rms"]
+    assert s["passivity_margin_min_J"] >= 0.0
+
+
+def test_obstacle_push_keeps_its_clearance():
+    from hpa_core.run_summary import run_summary
+
+    run = load_run("obstacle_push")
+    res = simulate(run.rig, run.scenario, make_controller(run), make_guidance(run))
+    s = run_summary(run, res, run.kind)
+    assert s["min_obstacle_clearance"] >= 0.010, s["min_obstacle_clearance"]
