@@ -38,7 +38,11 @@
     supply:
       P_s: 7.0e6          # Pa
       P_relief: 1.0e7     # Pa
-      relief_gain: 2.0e-11  # m^3/(s*Pa): 1.2 L/min per 0.1 MPa above cracking
+      # m^3/(s*Pa): 0.6 L/min per 0.1 MPa above cracking, so the transformer's full 5 L/min
+      # into a stalled chamber settles 0.83 MPa above P_relief (the former 2e-11, 0.12 L/min
+      # per 0.1 MPa, let it reach 14.2 MPa). RK4 stays stable with it up to a 0.37 ms substep
+      # (motor side: h beta k / V_m < 2.78); no shipped scenario reaches the cracking pressure
+      relief_gain: 1.0e-10
     transformer:
       tau: 0.015          # s: the reference value; stable only with controller.lag_compensation (docs/design.md)
       Q_max: 8.333e-5     # m^3/s (5 L/min)

@@ -108,10 +108,12 @@ class SupplyParams:
     """Supply and relief."""
 
     P_s: float = param("Pa", "servo valve supply pressure (gauge)", 0, 1e8, lo_open=True)
-    P_relief: float = param("Pa", "relief valve cracking pressure of every chamber", 0, 1e8,
-                            lo_open=True)
-    relief_gain: float = param("m^3/(s*Pa)", "relief flow per Pa above cracking", 0, 1e-6,
-                               lo_open=True)
+    P_relief: float = param("Pa", "relief valve cracking pressure of every chamber (the "
+                            "simulated plant models the valve: Q = relief_gain max(0, P - "
+                            "P_relief) to tank)", 0, 1e8, lo_open=True)
+    relief_gain: float = param("m^3/(s*Pa)", "relief flow per Pa above cracking: a chamber fed "
+                               "the largest inflow Q settles at most Q / relief_gain above "
+                               "P_relief", 0, 1e-6, lo_open=True)
 
 
 @safety_section
