@@ -87,9 +87,18 @@ def test_control_loop_runs_guidance_then_controller_and_hands_V_L_over():
     loop = ControlLoop(c, g)
     s0 = loop.step(m)
     s1 = loop.step(m)
-    assert g.V_L == [tuple(m.qd), (7.0, 8.0)]  # q̇ first, then the controller's V_L
+    # a controller without locked_velocity (a baseline): guidance on the measured q̇, every sample
+    assert g.V_L == [tuple(m.qd), tuple(m.qd)]
     assert c.calls == [(0.5, -0.5), (0.5, -0.5)]
     assert s0.Q == s1.Q == (1.0, 2.0) and s0.F_guide == (0.5, -0.5)
+    # with locked_velocity: guidance gets this sample's V_L, before the controller's step
+    c.locked_velocity = lambda meas: (3.0, 4.0)
+    loop.step(m)
+    assert g.V_L[-1] == (3.0, 4.0)
+    # the separate-process path: guide() uses the V_L handed over from the last control()
+    loop.control(m)
+    loop.guide(m)
+    assert g.V_L[-1] == (7.0, 8.0)
     open_loop = ControlLoop(None, g)
     assert open_loop.step(m).Q == (0.0, 0.0)
     assert g.V_L[-1] == tuple(m.qd)  # no controller: always q̇
