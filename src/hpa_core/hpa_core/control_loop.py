@@ -10,8 +10,11 @@
    q̄̇ᵀ τ̄ = V_Lᵀ F_PVFC + q̇_F τ_F is zero to round-off on every sample (tested).
 
 Where guidance and controller run in separate processes (the guidance node), the controller's
-V_L arrives one sample late through ``controller_state``; :meth:`ControlLoop.guide` uses the
-handed-over value (:meth:`ControlLoop.hand_over`) there.
+output arrives one sample late through ``controller_state``; it carries ``qd_v_next``, the
+virtual velocity the controller starts the next sample from, and :meth:`ControlLoop.guide`
+forms this sample's V_L from it and the measured (q, q̇) with the guidance's arm model and M_v
+(:func:`hpa_core.controller.locked_velocity_f`): the same V_L as in-process, bit for bit when
+the controller's model of the arm is the rig's (no ``controller.model_error``).
 
 Used by :func:`hpa_core.simulator.simulate` (:meth:`ControlLoop.step`), the controller node
 (:meth:`ControlLoop.control`, F_guide from the guidance node), the guidance node
@@ -21,6 +24,7 @@ Used by :func:`hpa_core.simulator.simulate` (:meth:`ControlLoop.step`), the cont
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -101,23 +105,41 @@ class ControlLoop:
         self.controller = controller
         self.guidance = guidance
         self.V_L: Vec2 | None = None
+        self.qd_v_next: Vec2 | None = None
 
-    def hand_over(self, V_L: Vec2 | None) -> None:
-        """Set the V_L the next guidance step uses (None: the measured q̇)."""
+    def hand_over(self, V_L: Vec2 | None, qd_v_next: Vec2 | None = None) -> None:
+        """Set what the next guidance step uses (None: the measured q̇).
+
+        The controller's last V_L and, when known, the virtual velocity q̇_v it starts the
+        next sample from.
+        """
         self.V_L = V_L
+        self.qd_v_next = qd_v_next
 
     def guide(self, m: Measurement) -> GuidanceOutput | None:
-        """Guidance step with the handed-over V_L (q̇ when none); None without guidance."""
+        """Guidance step on the handed-over state; None without guidance.
+
+        V_L of this sample from ``qd_v_next`` when it was handed over (finite), else the
+        handed-over V_L, else the measured q̇.
+        """
         if self.guidance is None:
             return None
+        q = self.qd_v_next
+        if q is not None and math.isfinite(q[0]) and math.isfinite(q[1]) and hasattr(
+                self.guidance, "arm"):
+            from .controller import locked_velocity_f
+
+            g = self.guidance
+            return g.step(m, locked_velocity_f(g.arm, g.M_v, m, q))  # type: ignore[attr-defined]
         return self.guidance.step(m, self.V_L if self.V_L is not None else m.qd)
 
     def control(self, m: Measurement, F_guide: Vec2 = ZERO) -> ControllerOutput | None:
-        """Controller step; its V_L is handed over to the next guidance step."""
+        """Controller step; its V_L and next q̇_v are handed over to the next guidance step."""
         if self.controller is None:
             return None
         out = self.controller.step(m, F_guide)
         self.V_L = out.V_L
+        self.qd_v_next = out.qd_v_next
         return out
 
     def current_V_L(self, m: Measurement) -> Vec2:

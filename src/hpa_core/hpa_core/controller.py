@@ -44,7 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .actuators import Actuators
-from .arm import Arm, inv2, mtv2, mv2, quad2
+from .arm import Arm, Mat2, inv2, mtv2, mv2, quad2
 from .config import ControllerParams, RigConfig
 from .decomposition import F_E2_f, decompose_f, locked_shape_f
 from .fluid import Fluid, beta_scalar
@@ -73,7 +73,9 @@ class ControllerOutput:
     off); ``F_E1_at_bound`` is 1 on an axis whose adaptive estimate sits on its projection
     bound this sample, else 0. ``qd_v_limit`` is the virtual-speed clip of this sample
     [rad/s, m/s] (:func:`virtual_speed_limit`; inf when off) and ``qd_v_clipped`` is 1 on an
-    axis whose virtual velocity it clipped.
+    axis whose virtual velocity it clipped. ``qd_v_next`` is the virtual velocity after this
+    sample's update (11), the one the next sample starts from (NaN without a virtual inertia):
+    with it a guidance in another process forms the next sample's V_L (16) exactly.
     """
 
     t: float
@@ -99,6 +101,7 @@ class ControllerOutput:
     Q_unsat: Vec2 = (0.0, 0.0)
     qd_v_limit: Vec2 = (math.inf, math.inf)
     qd_v_clipped: Vec2 = (0.0, 0.0)
+    qd_v_next: Vec2 = (math.nan, math.nan)
 
     def flat(self) -> dict[str, float]:
         """Flat mapping ``name -> value`` with ``_0``/``_1`` suffixes for pairs."""
@@ -197,6 +200,14 @@ class _Common:
 
     def _beta_x_arr(self, r: np.ndarray, P_mean: float) -> np.ndarray:
         return self.fluid.beta(P_mean + 0.5 * r) + self.fluid.beta(P_mean - 0.5 * r)
+
+
+def locked_velocity_f(arm: Arm, M_v: Mat2, m: Measurement, qd_v: Vec2) -> Vec2:
+    """V_L (16) = (I − φ) q̇ + φ q̇_v at sample ``m`` (φ from M_p(q) of ``arm`` and M_v)."""
+    zero = (0.0, 0.0, 0.0, 0.0)
+    th, x = m.q
+    d = decompose_f(arm.M_f(th, x), zero, zero, M_v)
+    return locked_shape_f(d, m.qd, qd_v)[0]
 
 
 def virtual_speed_limit(Q_max: float, Q_rated: float, A1_J_A: float, flow_per_speed: float,
@@ -371,9 +382,7 @@ class VirtualCoordinationController(_Common):
         qd = m.qd
         init = self._init if self._S is None else self._S[0] != 0.0  # controller_kernel._S_INIT
         qd_v = self.qd_v if init else (qd[0], qd[1])
-        zero = (0.0, 0.0, 0.0, 0.0)
-        d = decompose_f(self.arm.M_f(th, x), zero, zero, self.params.M_v)
-        return locked_shape_f(d, qd, qd_v)[0]
+        return locked_velocity_f(self.arm, self.params.M_v, m, qd_v)
 
     def step_reference(self, m: Measurement, F_guide: Vec2 = (0.0, 0.0)) -> ControllerOutput:
         """:meth:`step` in readable Python (the reference the compiled kernel is tested on)."""
@@ -436,7 +445,7 @@ class VirtualCoordinationController(_Common):
             F_human=F_h, F_a=F_a, F_a_d=F_ad, F_E1_hat=FE1, P_d=Pd, P_tilde=Pt,
             Pd_dot=Pdd, W=W_shape + W_fluid, W_shape=W_shape, W_fluid=W_fluid,
             Q_des=(Q_th_d, Q_x_d), F_E1_ff=ff, F_E1_at_bound=at, Q_unsat=Q_unsat,
-            qd_v_limit=lim, qd_v_clipped=clipped,
+            qd_v_limit=lim, qd_v_clipped=clipped, qd_v_next=qd_v,
         )
         self.F_E1_hat = (min(max(fe[0], -b[0]), b[0]), min(max(fe[1], -b[1]), b[1]))
         self.qd_v = qd_v

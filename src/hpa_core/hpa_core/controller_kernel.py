@@ -455,7 +455,7 @@ def passive_step(C, S, th, x, thd, xd, P_th, P_m1, P_m2, Fh_X, Fh_Y, Fg0, Fg1, s
     return (Q_th, Q_x, (qv0, qv1), (qdv0, qdv1), (VL0, VL1), (VE0, VE1), (Fh0, Fh1),
             (Fa0, Fa1), (Fad0, Fad1), (FE10, FE11), (Pd_th, Pd_x), (Pt0, Pt1), (Pdd0, Pdd1),
             W_shape + W_fluid, W_shape, W_fluid, (Q_th_d, Q_x_d), (ff0, ff1), (at0, at1),
-            (Qc0, Qc1), (vm0, vm1), (cl0, cl1))
+            (Qc0, Qc1), (vm0, vm1), (cl0, cl1), (nqd0, nqd1))
 
 
 _warm = False

@@ -3,9 +3,10 @@
 It runs the guidance step of :class:`hpa_core.control_loop.ControlLoop` around
 :class:`hpa_core.guidance.Guidance`: from each state sample (joint_states, pressures and
 handle_wrench of one stamp, paired by :class:`hpa_ros.assembler.SampleAssembler` as in the
-controller) and the locked velocity V_L of the controller's previous output, handed over to
-the loop (:meth:`ControlLoop.hand_over`) (``controller_state`` keys ``V_L_0``,
-``V_L_1``; the measured q̇ before the first one, as in ``simulate()``) it computes F_guide
+controller) and the controller's previous output, handed over to the loop
+(:meth:`ControlLoop.hand_over`: ``controller_state`` keys ``V_L_0``, ``V_L_1`` and, in
+lock-step, ``qd_v_next_0/1``, from which the loop forms this sample's V_L exactly as
+``simulate()`` does; the measured q̇ before the first one) it computes F_guide
 and publishes ``guidance_force`` (stamped like the sample), ``guidance_state`` (the
 ``GuidanceOutput.flat()`` values) and, periodically, the path and obstacle markers.
 
@@ -117,6 +118,8 @@ class GuidanceNode(HpaNode):
         self.limits = input_limits(self.params["rig"])
         self.samples = SampleAssembler(self.gate, limits=self.limits, guidance=False)
         self.v_l: dict[int, tuple[float, float]] = {}   # controller_state stamp -> V_L
+        # controller_state stamp -> the controller's next q̇_v (lock-step: this sample's V_L)
+        self.qd_v_next: dict[int, tuple[float, float]] = {}
         self.latest_v_l: tuple[int, tuple[float, float]] | None = None
         self.last_ns: int | None = None   # the last sample answered
         self.latest_sample: Sample | None = None
@@ -211,11 +214,18 @@ class GuidanceNode(HpaNode):
         ns = time_to_ns(msg.header.stamp)
         v0, v1 = labelled_values(msg, V_L_NAMES)
         v = (v0, v1)
+        # the controller's next virtual velocity (if it reports one): this sample's V_L exactly
+        names = list(msg.name)
+        if self.lockstep and "qd_v_next_0" in names and "qd_v_next_1" in names:
+            self.qd_v_next[ns] = (float(msg.position[names.index("qd_v_next_0")]),
+                                  float(msg.position[names.index("qd_v_next_1")]))
         self.latest_v_l = (ns, v)
         if self.lockstep:
             self.v_l[ns] = v
             while len(self.v_l) > MAX_PENDING:
                 del self.v_l[min(self.v_l)]
+            while len(self.qd_v_next) > MAX_PENDING:
+                del self.qd_v_next[min(self.qd_v_next)]
             self._try_lockstep()
 
     # ------------------------------------------------------------------ compute ---------
@@ -223,16 +233,20 @@ class GuidanceNode(HpaNode):
         if self.latest_sample is None:
             return
         sample = self.latest_sample
+        qn = None
         if self.last_ns is None or not self.wait_v_l:
             v_l = None  # the first sample (or no controller): q̇, as simulate() does
         elif self.last_ns in self.v_l:
             v_l = self.v_l.pop(self.last_ns)
+            qn = self.qd_v_next.pop(self.last_ns, None)
         else:
             return  # wait for the controller's answer to the previous sample
         self.latest_sample = None
         for old in [k for k in self.v_l if k < (self.last_ns or 0)]:
             del self.v_l[old]
-        self._compute(sample, v_l)
+        for old in [k for k in self.qd_v_next if k < (self.last_ns or 0)]:
+            del self.qd_v_next[old]
+        self._compute(sample, v_l, qn)
 
     def _realtime_v_l(self, ns: int) -> tuple[float, float] | None:
         if self.latest_v_l is None:
@@ -250,8 +264,9 @@ class GuidanceNode(HpaNode):
         self.latest_sample = None
         self._compute(sample, self._realtime_v_l(sample.ns))
 
-    def _compute(self, sample: Sample, v_l: tuple[float, float] | None) -> None:
-        self.loop.hand_over(v_l)  # None: the measured q̇
+    def _compute(self, sample: Sample, v_l: tuple[float, float] | None,
+                 qd_v_next: tuple[float, float] | None = None) -> None:
+        self.loop.hand_over(v_l, qd_v_next)  # None: the measured q̇
         out = self.loop.guide(sample.measurement)
         assert out is not None  # the loop has a guidance
         stamp = ns_to_time(sample.ns)
