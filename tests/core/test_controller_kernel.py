@@ -294,7 +294,8 @@ def test_flat_columns_are_the_stacked_flat_records():
     assert list(cols) == ["ctrl_" + k for k in rows[0]]
     for k in rows[0]:
         want = np.asarray([r[k] for r in rows])
-        assert cols["ctrl_" + k].dtype == want.dtype and np.array_equal(cols["ctrl_" + k], want, equal_nan=True)
+        got = cols["ctrl_" + k]
+        assert got.dtype == want.dtype and np.array_equal(got, want, equal_nan=True)
     assert flat_columns([]) == {}
 
 
