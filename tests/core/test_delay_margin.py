@@ -15,23 +15,29 @@ def test_effective_delay_is_delay_plus_half_a_sample():
     assert 1.5 / t["scenario.sim.control_rate"] == pytest.approx(1.25e-3)
 
 
-def test_the_shipped_tuning_is_flagged_exceeded_at_one_sample_of_1_kHz(capsys):
-    """1.25 ms holds, 1.5 ms (one sample at 1 kHz) returns energy: margin 1.25 ms < 1.5 ms."""
-    m, seen = margin(candidates=(1.25e-3, 1.5e-3))
-    assert m == 1.25e-3
-    assert seen[1.25e-3] >= -0.05 and seen[1.5e-3] < -1.0
-    assert main(["--check", "1.5e-3", "--candidates", "1.25e-3,1.5e-3"]) == 1
-    assert "below the expected 1.50 ms" in capsys.readouterr().err
+def test_the_shipped_tuning_is_flagged_exceeded_beyond_its_margin(capsys):
+    """1.5 ms (one sample at 1 kHz) holds, 2 ms returns energy: margin 1.5 ms < 2 ms.
+
+    (Before the derived virtual-speed clip of issue 21 the margin was 1.25 ms and one sample
+    at 1 kHz failed with −35.5 J.)
+    """
+    m, seen = margin(candidates=(1.5e-3, 2.0e-3))
+    assert m == 1.5e-3
+    assert seen[1.5e-3] >= -0.05 and seen[2.0e-3] < -1.0
+    assert main(["--check", "2.0e-3", "--candidates", "1.5e-3,2.0e-3"]) == 1
+    assert "below the expected 2.00 ms" in capsys.readouterr().err
     # the shipped controller.delay_margin is that measurement
-    assert load_run("amplify_sine").controller.delay_margin == 1.25e-3
+    assert load_run("amplify_sine").controller.delay_margin == 1.5e-3
 
 
 def test_margin_warning_from_the_expected_delay_of_the_mode():
     cp = load_run("amplify_sine").controller
-    rt = expected_delay("realtime", 1000.0)
-    assert rt == pytest.approx(1.5e-3) and expected_delay("lockstep", 1000.0) == 0.5e-3
+    assert expected_delay("realtime", 1000.0) == pytest.approx(1.5e-3)
+    assert expected_delay("lockstep", 1000.0) == 0.5e-3
+    assert margin_warning(cp.delay_margin, expected_delay("realtime", 1000.0), True) is None
+    rt = expected_delay("realtime", 500.0)  # one sample at 500 Hz: 3 ms
     w = margin_warning(cp.delay_margin, rt, True)
-    assert w is not None and "1.50 ms exceeds" in w and "passivity layer" in w
+    assert w is not None and "3.00 ms exceeds" in w and "passivity layer" in w
     assert "(57) will fail" in margin_warning(cp.delay_margin, rt, False)
     assert margin_warning(cp.delay_margin, expected_delay("lockstep", 1000.0), True) is None
     assert margin_warning(0.0, rt, True) is None  # not measured: no claim

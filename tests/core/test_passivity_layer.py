@@ -74,12 +74,15 @@ def test_damping_rate_is_capped_at_the_control_rate():
 
 
 def test_a_delayed_case_returns_energy_without_the_layer_and_not_with_it():
-    """guide_circle with one sample of loop delay (1.5 ms effective): the 20 Hz limit cycle.
+    """guide_circle with two samples of loop delay (2.5 ms effective): the limit cycle.
+
+    (With one sample, 1.5 ms, the merged guidance tuning of issue 21 returns only −0.02 J
+    without the layer; two samples return over 100 J in 6 s.)
 
     Without the layer the machine hands the person energy within a second (S of (57) well
     below zero); with it, S stays ≥ −0.05 J (the bar of docs/robustness.md).
     """
-    run = load_run("guide_circle", overrides={"scenario.sim.sensor_delay": 1})
+    run = load_run("guide_circle", overrides={"scenario.sim.sensor_delay": 2})
     dt = 1.0 / run.scenario.sim.control_rate
     off = _sim(_with_layer(run, enabled=False), 1.5)
     on = _sim(run, 1.5)

@@ -97,7 +97,10 @@ def gains(t: np.ndarray, d: Mapping[str, np.ndarray], cp: ControllerParams, mode
       (q̈_v by central differences of the virtual velocity): ρ when the controller renders
       (11); only with a virtual inertia (``virtual``);
     - ``raw_force_ratio_{i}``: least-squares gain of (F_a − G_comp)_i on F_human,i, the raw
-      actuator-to-human force ratio, below ρ by the virtual inertia's share.
+      actuator-to-human force ratio, below ρ by the virtual inertia's share;
+    - ``rendered_gain_unclipped_{i}``: ``rendered_gain_{i}`` over the samples on which the
+      virtual-speed clip was inactive on that axis (and on both neighbours of the central
+      difference), when the controller logs ``qd_v_clipped``.
 
     G_comp = G(q) with gravity compensation, else 0; F_human is the ``F_human_*`` column (the
     true force in simulation). NaN with a ``*_reason`` when there is no operator force.
@@ -123,7 +126,34 @@ def gains(t: np.ndarray, d: Mapping[str, np.ndarray], cp: ControllerParams, mode
         out[f"raw_force_ratio_{i}"] = float(np.sum(Fa * Fh) / den)
         if acc is not None:
             out[f"rendered_gain_{i}"] = float(np.sum((Fa + acc[:, i]) * Fh) / den)
+            if f"ctrl_qd_v_clipped_{i}" in d:
+                c = d[f"ctrl_qd_v_clipped_{i}"] > 0.5
+                free = ~(c | np.roll(c, 1) | np.roll(c, -1))
+                den_f = float(np.sum(Fh[free] ** 2))
+                out[f"rendered_gain_unclipped_{i}"] = (
+                    float(np.sum((Fa + acc[:, i])[free] * Fh[free]) / den_f) if den_f > 0.0
+                    else math.nan)
     return out
+
+
+def rating_metrics(d: Mapping[str, np.ndarray], cp: ControllerParams, model: RigConfig
+                   ) -> dict[str, float]:
+    """How far the adapted load F̂_E1 went beyond what the rated payload explains.
+
+    ``F_E1_beyond_rating_fraction``: fraction of samples on which |F̂_E1,i| (the adaptive
+    state, without the friction feed-forward) exceeds the rated payload's share, the
+    projection bound divided by ``F_E1_margin`` (:func:`hpa_core.controller.F_E1_bound`): a
+    payload heavier than ``arm.rated_payload`` that the margin still lets the estimate follow.
+    """
+    from .controller import F_E1_bound
+
+    b = F_E1_bound(cp, model)
+    r = (b[0] / cp.F_E1_margin, b[1] / cp.F_E1_margin)
+    beyond = np.zeros(len(d["ctrl_F_E1_hat_0"]), dtype=bool)
+    for i in range(2):
+        est = d[f"ctrl_F_E1_hat_{i}"] - d.get(f"ctrl_F_E1_ff_{i}", 0.0)
+        beyond |= np.abs(est) > r[i]
+    return {"F_E1_beyond_rating_fraction": float(np.mean(beyond))}
 
 
 def supply_without_allowance(d: Mapping[str, np.ndarray], cp: ControllerParams, dt: float
@@ -301,6 +331,17 @@ def summary(t: np.ndarray, d: Mapping[str, np.ndarray], cp: ControllerParams, mo
         out.update(passivity_figures(t, storage_and_supply(t, d, cp, model)))
         out["max_abs_V_E_end_0"] = float(np.max(np.abs(d["ctrl_V_E_0"][-len(t) // 10:])))
         out["max_abs_V_E_end_1"] = float(np.max(np.abs(d["ctrl_V_E_1"][-len(t) // 10:])))
+        # convergence of V_E over the last second: its mean (the noise of the measured q̇
+        # averages out) and RMS (at the velocity-sensor noise when converged)
+        last = t >= t[-1] - 1.0
+        for i in range(2):
+            ve = d[f"ctrl_V_E_{i}"][last]
+            out[f"V_E_mean_last_s_{i}"] = float(np.mean(ve))
+            out[f"V_E_rms_last_s_{i}"] = rms(ve)
+        out.update(rating_metrics(d, cp, model))
+        if "ctrl_qd_v_clipped_0" in d:
+            for i in range(2):
+                out[f"virtual_speed_clip_fraction_{i}"] = float(np.mean(d[f"ctrl_qd_v_clipped_{i}"] > 0.5))
         if "ctrl_F_E1_at_bound_0" in d:
             at = np.maximum(d["ctrl_F_E1_at_bound_0"], d["ctrl_F_E1_at_bound_1"])
             out["F_E1_at_bound_fraction"] = float(np.mean(at > 0.5))

@@ -107,10 +107,12 @@ class SupplyParams:
     """Supply and relief."""
 
     P_s: float = param("Pa", "servo valve supply pressure (gauge)", 0, 1e8, lo_open=True)
-    P_relief: float = param("Pa", "relief valve cracking pressure of every chamber", 0, 1e8,
-                            lo_open=True)
-    relief_gain: float = param("m^3/(s*Pa)", "relief flow per Pa above cracking", 0, 1e-6,
-                               lo_open=True)
+    P_relief: float = param("Pa", "relief valve cracking pressure of every chamber (the "
+                            "simulated plant models the valve: Q = relief_gain max(0, P - "
+                            "P_relief) to tank)", 0, 1e8, lo_open=True)
+    relief_gain: float = param("m^3/(s*Pa)", "relief flow per Pa above cracking: a chamber fed "
+                               "the largest inflow Q settles at most Q / relief_gain above "
+                               "P_relief", 0, 1e-6, lo_open=True)
 
 
 @safety_section
@@ -289,8 +291,11 @@ class OperatorParams:
 class EnvironmentParams:
     """What the machine touches or carries; none of it is measured by the controller."""
 
-    payload_mass: float = param("kg", "payload carried at the tip (its weight)", 0, 1e3,
-                                default=0.0)
+    payload_mass: float = param("kg", "payload rigidly held at the tip: a point mass with its "
+                                "weight, inertia, Coriolis and centrifugal terms in the plant "
+                                "(unknown to the controller)", 0, 1e3, default=0.0)
+    payload_inertia: float = param("kg*m^2", "the payload's own moment of inertia about its "
+                                   "centre (turns with the pitch)", 0, 1e3, default=0.0)
     wall_enabled: bool = param("-", "a planar contact wall in tip coordinates", default=False)
     wall_point: tuple = param("m", "a point on the wall (tip X, Y)", -5, 5, length=2,
                               default=(0.8, 0.0))
@@ -514,12 +519,12 @@ class ControllerParams:
                       "paper's), baseline (direct force), none (zero flow)",
                       choices=("scenario", "passive", "baseline", "none"), default="scenario")
     limit_virtual_speed: bool = param(
-        "-", "anti-windup: clip the virtual velocity to what the flow devices can deliver "
-        "(Q_max / (A_1 J_A) and Q_rated r_m / D_m of the controller's model)", default=True)
+        "-", "anti-windup: clip the virtual velocity to what the flow devices can deliver: "
+        "(Q_max - |pressure-loop flow|) / (A_1 J_A) and (Q_rated - |pressure-loop flow|) "
+        "r_m / D_m of the controller's model, every sample", default=True)
     virtual_speed_fraction: float = param(
-        "-", "anti-windup limit as a fraction of the device-limited speed: the headroom is "
-        "the flow the lag compensation needs on top of the feed-forward", 0, 1, lo_open=True,
-        default=1.0)
+        "-", "share k of that device-derived limit the virtual velocity may use (1: all of "
+        "it)", 0, 1, lo_open=True, default=1.0)
     lag_compensation: bool = param(
         "-", "device-lag compensation: lead on the flow commands inverting the model's "
         "transformer lag (transformer.tau) and valve spool (valve.omega_n, valve.zeta)",
