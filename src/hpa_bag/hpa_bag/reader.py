@@ -265,7 +265,7 @@ class BagReader:
     def _iter_file_unchecked(self, file: Path, predicate: Callable[[str], bool], start_ns,
                              end_ns):
         with open(file, "rb") as stream:
-            reader = make_reader(stream)
+            reader = make_reader(stream, validate_crcs=True)  # a damaged chunk is an error
             for schema, channel, message in reader.iter_messages(
                 start_time=start_ns, end_time=end_ns, log_time_order=True
             ):
