@@ -52,9 +52,12 @@
       # sample at 1 kHz (1.5 ms) is at the margin; a real-time suite of separate processes
       # often applies commands 2 samples old: the controller node warns while it measures that
       delay_margin: 0.0015           # s
-      # passivity layer at the human port (docs/theory.md 6.1): on by default
+      # passivity layer at the human port (docs/theory.md 6.1): OFF by default. Measured with it
+      # on: the payload scenarios return 18-27 J (min S of (57); off: -0.0002 J), because its
+      # observer counts only the human port while the payload's port carries the energy
+      # (docs/robustness.md). Switch it on for a delayed loop without payload.
       passivity_layer:
-        enabled: true
+        enabled: false
         initial_energy: 0.05         # J: what the machine may return before the layer acts
         threshold: 0.04              # J: the layer acts below this observed energy (< E_0: not on noise at rest)
         damping_rate: 450.0          # 1/s: virtual-inertia damping at full activity (<= rate)

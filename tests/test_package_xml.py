@@ -32,6 +32,7 @@ MODULE_KEYS = {
     "distributed": "python3-distributed",
     "pytest": "python3-pytest",
     "hypothesis": "python3-hypothesis",
+    "scipy": "python3-scipy",
     "mcap_ros2": "python3-mcap-ros2-support-pip",
     "rosbags": "python3-rosbags-pip",
     "yourdfpy": "python3-yourdfpy-pip",
@@ -47,6 +48,8 @@ TEST_OWNERS = {
     "tests/core": "hpa_core",
     "tests/core/test_urdf.py": "hpa_description",
     "tests/processes.py": "hpa_ros",  # the supervisor's processes, for the integration tests
+    "tests/test_metrics.py": "hpa_analysis",  # the table's readers: hpa-sim, hpa-report, sweeps
+    "tests/test_bad_yaml.py": "hpa_analysis",  # every tool on a bad file
     "tests/sweep": "hpa_sweep",
     "tests/udp": "hpa_udp",
     "tests/bag": "hpa_bag",  # the shared fixtures and helper processes

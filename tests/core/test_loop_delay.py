@@ -59,7 +59,7 @@ def test_delay_with_jitter_drops_and_bursts_returns_energy_without_the_layer_and
     ov = {"scenario.sim.sensor_delay": 1, "scenario.sim.delay_jitter": 0.3, "scenario.sim.delay_drop": 0.02,
           "scenario.sim.delay_burst": 0.002, "scenario.sim.delay_burst_extra": 2,
           "scenario.sim.delay_seed": 2}
-    on = load_run("guide_circle", overrides=ov)
+    on = load_run("guide_circle", overrides={**ov, "controller.passivity_layer.enabled": True})
     off = load_run("guide_circle", overrides={**ov, "controller.passivity_layer.enabled": False})
     dt = 1e-3
     S_off = supply_without_allowance(_sim(off, 1.5).data, off.controller, dt)

@@ -22,6 +22,9 @@ from hpa_core.simulator import simulate
 
 from tests.core.test_controller_kernel import Twin, _pair
 
+#: the layer is off by default (config/controller.yaml): these tests switch it on
+ON = {"controller.passivity_layer.enabled": True}
+
 
 def _with_layer(run, **kw):
     lp = dc.replace(run.controller.passivity_layer, **kw)
@@ -82,7 +85,7 @@ def test_a_delayed_case_returns_energy_without_the_layer_and_not_with_it():
     Without the layer the machine hands the person energy within a second (S of (57) well
     below zero); with it, S stays ≥ −0.05 J (the bar of docs/robustness.md).
     """
-    run = load_run("guide_circle", overrides={"scenario.sim.sensor_delay": 2})
+    run = load_run("guide_circle", overrides={"scenario.sim.sensor_delay": 2, **ON})
     dt = 1.0 / run.scenario.sim.control_rate
     off = _sim(_with_layer(run, enabled=False), 1.5)
     on = _sim(run, 1.5)
@@ -95,7 +98,7 @@ def test_a_delayed_case_returns_energy_without_the_layer_and_not_with_it():
 
 
 def test_kernel_and_reference_agree_while_the_layer_acts():
-    run = load_run("guide_circle", overrides={"scenario.sim.sensor_delay": 2})
+    run = load_run("guide_circle", overrides={"scenario.sim.sensor_delay": 2, **ON})
     tw = Twin(*_pair(run))
     simulate(run.rig, run.scenario, tw, make_guidance(run), duration=0.6)
     assert tw.range["layer_activity"] > 0.5  # the layer acted, up to κ = 1
@@ -112,7 +115,7 @@ def test_kernel_and_reference_agree_while_the_layer_acts():
 
 def test_an_inactive_layer_changes_nothing():
     """A full tank never acts: the flows are bit for bit those of the controller without it."""
-    run = load_run("amplify_sine")
+    run = load_run("amplify_sine", overrides=ON)
     off = _sim(_with_layer(run, enabled=False), 0.5)
     idle = _sim(_with_layer(run, initial_energy=10.0), 0.5)
     assert np.all(idle.data["ctrl_layer_activity"] == 0.0)
@@ -121,7 +124,7 @@ def test_an_inactive_layer_changes_nothing():
 
 
 def test_delay_free_amplification_is_untouched_and_the_summary_reports_the_layer():
-    run = load_run("amplify_sine", overrides={"scenario.sim.duration": 2.0})
+    run = load_run("amplify_sine", overrides={"scenario.sim.duration": 2.0, **ON})
     res = _sim(run, 2.0)
     s = run_summary(run, res, "passive")
     # the bar of docs/robustness.md: the layer's work ≤ 1 % of the person's energy

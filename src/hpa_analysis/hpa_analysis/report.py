@@ -54,7 +54,8 @@ def verdict(m: Mapping[str, Any]) -> dict[str, Any]:
                      f"t = {_fmt(m.get('passivity_margin_min_t_s'))} s")
     if "supply_min_J" in m:
         parts.append(f"min S without allowance {_fmt(m['supply_min_J'])} J")
-    if "layer_active_fraction" in m:
+    e = m.get("layer_energy_min_J")
+    if "layer_active_fraction" in m and isinstance(e, float) and math.isfinite(e):
         parts.append(f"passivity layer active on {100.0 * m['layer_active_fraction']:.1f} % of "
                      f"samples, {_fmt(m.get('layer_dissipated_J'))} J taken out")
     else:

@@ -345,12 +345,14 @@ def summary(t: np.ndarray, d: Mapping[str, np.ndarray], cp: ControllerParams, mo
         if "ctrl_F_E1_at_bound_0" in d:
             at = np.maximum(d["ctrl_F_E1_at_bound_0"], d["ctrl_F_E1_at_bound_1"])
             out["F_E1_at_bound_fraction"] = float(np.mean(at > 0.5))
-    if passive and "ctrl_layer_activity" in d and np.any(np.isfinite(d["ctrl_layer_energy"])):
+    if passive and "ctrl_layer_activity" in d:
         # the passivity layer (hpa_core.passivity_layer): its work, activity and observed energy
+        # (off: 0 work, never active, no observed energy: NaN, null in the JSON)
         out["layer_dissipated_J"] = float(d["ctrl_layer_dissipated"][-1])
         out["layer_active_fraction"] = float(np.mean(d["ctrl_layer_activity"] > 0.0))
         out["layer_activity_mean"] = float(np.mean(d["ctrl_layer_activity"]))
-        out["layer_energy_min_J"] = float(np.min(d["ctrl_layer_energy"]))
+        on = np.isfinite(d["ctrl_layer_energy"])
+        out["layer_energy_min_J"] = float(np.min(d["ctrl_layer_energy"][on])) if on.any() else math.nan
     out["human_energy_J"] = float(np.sum(d["F_human_0"] * d["theta_dot"] + d["F_human_1"] * d["x_dot"])
                                   * dt)
     out["pressure_max_Pa"] = float(max(np.max(d["P_theta"]), np.max(d["P_m1"]), np.max(d["P_m2"])))

@@ -481,7 +481,8 @@ class PassivityLayerParams:
     """
 
     enabled: bool = param("-", "passivity layer on (off: the controller is bit-identical to one "
-                          "without it)", default=True)
+                          "without it; off by default: with a payload its human-port observer "
+                          "returns energy, docs/robustness.md)", default=False)
     initial_energy: float = param("J", "initial observed energy E_0 of the human port: what "
                                   "the machine may return before the layer acts", 0, 10,
                                   default=0.05)

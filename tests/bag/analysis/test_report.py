@@ -178,18 +178,20 @@ def test_verdict_opens_the_report_and_check_gates_on_it(tmp_path):
     """NOT PASSIVE and --check 1 for a run that returns energy; PASSIVE and 0 for one that does not.
 
     Returns energy: the contact case of docs/robustness.md (the person moves the tip into a
-    wall, one sample of delay, the layer off), which starts at rest (c² ≈ 0: the allowance
+    wall, two samples of delay, the layer off), which starts at rest (c² ≈ 0: the allowance
     hides nothing). Does not: guide_circle with one sample of delay and the layer on (0 J).
     """
     from hpa_core.delay_margin import CONTACT
 
     cases = (("off", "amplify_sine", {**CONTACT, "scenario.operator.stiffness": 1000.0,
-                                      "controller.passivity_layer.enabled": False}, 1, 2.5),
-             ("on", "guide_circle", {}, 0, 2.0))
+                                      "controller.passivity_layer.enabled": False,
+                                      "scenario.sim.sensor_delay": 2}, 1, 2.5),
+             ("on", "guide_circle", {"controller.passivity_layer.enabled": True,
+                                     "scenario.sim.sensor_delay": 1}, 0, 2.0))
     for name, scen, ov, code, dur in cases:
         bag = tmp_path / f"layer_{name}"
         _bag_from_simulation(bag, ground_truth=True, duration=dur, scenario=scen, payload=1.5,
-                             overrides={**ov, "scenario.sim.sensor_delay": 1})
+                             overrides=ov)
         p = subprocess.run([*HPA_REPORT, str(bag), "--no-figures", "--check", "--html",
                             "-o", str(tmp_path / f"rep_{name}")],
                            capture_output=True, text=True, timeout=180)
