@@ -73,13 +73,14 @@ from hpa_core.params import ConfigError
 from hpa_core.port_loop import PortLoop, TickStats
 from hpa_core.setup_run import RunConfig, build_guidance, make_controller
 from hpa_ros.command_gate import CommandGate
-from hpa_ros.convert import ns_to_time, sample_stamp_ns, time_to_ns
+from hpa_ros.convert import ns_to_time, sample_stamp_ns
 from hpa_ros.diagnostics import ERROR, OK, WARN, Diagnostics, InputWatch, steady_clock
 from hpa_ros.inprocess import LoopTopics
 from hpa_ros.inputs import InputGate
 from hpa_ros.loop_report import LoopMeter, watchdog_key_values
-from hpa_ros.main import HpaNode, run_node
+from hpa_ros.main import run_node
 from hpa_ros.parameters import NodeParameters, Section
+from hpa_ros.sample_source import SampleSourceNode
 from hpa_ros.samples import SampleOutput
 from hpa_ros.topics import FLOW_COMMAND, NAMESPACE, input_qos
 from sensor_msgs.msg import JointState
@@ -122,7 +123,7 @@ INLINE_WAIT = 0.005
 AWAIT_PERIOD = 0.001
 
 
-class DriverNode(HpaNode):
+class DriverNode(SampleSourceNode):
     """The driver template node (see the module docstring)."""
 
     def __init__(self) -> None:
@@ -406,36 +407,14 @@ class DriverNode(HpaNode):
         if self.done or not self.active:
             return
         now = time.monotonic()
-        opts = self.params["plant"]
         if not self.started:
-            if self.out.peers_present(opts.wait_subscribers, opts.wait_truth_subscribers,
-                                      self.sub_cmd, self.commands, self):
-                self.started = True
-                self.t_wall0 = self.last_new = now
-                self.meter.rate_meter.rate()
-                self.get_logger().info("peers present: starting the run")
-                if self.in_process:
-                    self.handshake.cancel()
-                    # lock-step: as fast as it goes, in batches that let the executor breathe
-                    self.timer = self.create_timer(0.0 if self.lockstep else self.dt,
-                                                   self._tick_in_process,
-                                                   clock=steady_clock() if self.lockstep
-                                                   else None)
-                elif self.lockstep:
-                    self._emit()
-                else:
-                    self.handshake.cancel()
-                    self.timer = self.create_timer(self.dt, self._tick)
-            elif now - self.start_wall > opts.start_timeout:
-                self.get_logger().error(
-                    f"no controller within plant.start_timeout = {opts.start_timeout:g} s "
-                    f"({self.out.pub_js.get_subscription_count()} joint_states subscriptions, "
-                    f"{self.sub_cmd.get_publisher_count() if self.sub_cmd else 0} flow_command "
-                    "publishers)")
-                self.finish(1)
+            self._start_when_ready(now)
+            if self.started:
+                self.last_new = now  # the silent-rig timeout counts from the start
             return
         if (self.fault is None and not self.awaiting and self.out.current is not None
-                and self.emitted == self.k and now - self.out.sent_wall > opts.resend_timeout):
+                and self.emitted == self.k
+                and now - self.out.sent_wall > self.params["plant"].resend_timeout):
             self.out.resend()
 
     def _on_command(self, msg: JointState) -> None:
@@ -457,15 +436,7 @@ class DriverNode(HpaNode):
             if not self.done and self.fault is None:
                 self._next_sample()
             return
-        now_ns = self.get_clock().now().nanoseconds
-        if self.commands.offer(msg, now_ns=now_ns) is not None:
-            self.cmd_time_ns = time_to_ns(msg.header.stamp)  # the sample it answers
-            self._latency(self.cmd_time_ns)
-
-    def _latency(self, ns: int) -> None:
-        sent = self.out.sent_at(ns)
-        if sent is not None:
-            self.meter.add_latency(time.monotonic() - sent)
+        self._take_realtime_command(msg)
 
     def _next_sample(self) -> None:
         """Lock-step: publish sample k as soon as the adapter has it (inline, then polled)."""
@@ -509,12 +480,7 @@ class DriverNode(HpaNode):
         t0 = time.perf_counter()
         if self.emitted == self.k:  # sample k is out: write the command answering it
             Q = self.commands.current()  # zero: watchdog on the receive time, or safe state
-            current = self.out.current
-            age = None
-            if (not self.commands.watchdog_zero and current is not None
-                    and self.cmd_time_ns is not None):
-                age = max(0, round((current[0] - self.cmd_time_ns) * 1e-9 * self.rate))
-            self.meter.age(age)
+            self.meter.age(self._command_age())
             self._hold()
             self._write(Q)
             if self.done or self.fault is not None:
@@ -602,16 +568,13 @@ class DriverNode(HpaNode):
             message = "inactive (lifecycle): zero flow, adapter disabled"
         elif not self.started:
             level, message = WARN, "waiting for the controller (plant.wait_subscribers)"
-        elif self.commands.status(realtime) is not None:
-            level, message = self.commands.status(realtime)
+        elif (status := self.commands.status(realtime)):
+            level, message = status
         elif not self.lockstep and w.rate < 0.95 * self.rate:
             level = WARN
             message = (f"real-time factor {w.rate / self.rate:.2f}: the driver cannot keep "
                        "wall-clock time (commands applied late)")
-            now = time.monotonic()
-            if now - self.rtf_warned > 10.0:
-                self.rtf_warned = now
-                self.get_logger().warning(message)
+            self._warn_rtf(message)
         elif self.gate.n_rejected:
             level, message = WARN, f"{self.gate.n_rejected} inputs rejected"
         st = self.port_loop.stats if self.in_process else self.ticks

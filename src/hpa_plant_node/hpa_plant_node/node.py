@@ -58,14 +58,15 @@ from hpa_core.port_loop import PortLoop, TickStats
 from hpa_core.setup_run import RunConfig, build_guidance, make_controller
 from hpa_core.sim_rig import SimulatedRig
 from hpa_ros.command_gate import CommandGate
-from hpa_ros.convert import ns_to_time, sample_stamp_ns, time_to_ns
+from hpa_ros.convert import ns_to_time, sample_stamp_ns
 from hpa_ros.diagnostics import ERROR, OK, WARN, Diagnostics, InputWatch, steady_clock
 from hpa_ros.inprocess import LoopTopics
 from hpa_ros.inputs import InputGate
 from hpa_ros.loop_report import LoopMeter, watchdog_key_values
-from hpa_ros.main import HpaNode, run_node
+from hpa_ros.main import run_node
 from hpa_ros.markers import arm_markers
 from hpa_ros.parameters import NodeParameters
+from hpa_ros.sample_source import SampleSourceNode
 from hpa_ros.samples import SampleOutput
 from hpa_ros.topics import FLOW_COMMAND, LATCHED_QOS, MARKERS, NAMESPACE, input_qos
 from sensor_msgs.msg import JointState
@@ -90,7 +91,7 @@ SUMMARY = ("Simulated HPA plant: integrates the arm, hydraulics, operator and en
            "timing.mode:=lockstep makes it the /clock source and deterministic.")
 
 
-class PlantNode(HpaNode):
+class PlantNode(SampleSourceNode):
     """The plant node (see the module docstring)."""
 
     def __init__(self) -> None:
@@ -275,43 +276,13 @@ class PlantNode(HpaNode):
             self.finish(0)
 
     # ------------------------------------------------------------------ start, lock-step
-    def _peers_present(self) -> bool:
-        opts = self.params["plant"]
-        # in-process: the controller is here, wait only for listeners (a recorder)
-        return self.out.peers_present(opts.wait_subscribers, opts.wait_truth_subscribers,
-                                      self.sub_cmd, self.commands, self)
-
     def _poll(self) -> None:
         """Start once the peers are matched; in lock-step, re-send a sample left unanswered."""
         if self.done or not self.active:
             return
         now = time.monotonic()
         if not self.started:
-            opts = self.params["plant"]
-            if self._peers_present():
-                self.started = True
-                self.t_wall0 = now
-                self.meter.rate_meter.rate()
-                self.get_logger().info("peers present: starting the run")
-                if self.in_process:
-                    self.handshake.cancel()
-                    # lock-step: as fast as it goes, in batches that let the executor breathe
-                    self.timer = self.create_timer(0.0 if self.lockstep else self.dt,
-                                                   self._tick_in_process,
-                                                   clock=None if not self.lockstep
-                                                   else steady_clock())
-                elif self.lockstep:
-                    self._emit()
-                else:
-                    self.handshake.cancel()
-                    self.timer = self.create_timer(self.dt, self._tick)
-            elif now - self.start_wall > opts.start_timeout:
-                self.get_logger().error(
-                    f"no controller within plant.start_timeout = {opts.start_timeout:g} s "
-                    f"({self.out.pub_js.get_subscription_count()} joint_states subscriptions, "
-                    f"{self.sub_cmd.get_publisher_count() if self.sub_cmd else 0} flow_command "
-                    "publishers)")
-                self.finish(1)
+            self._start_when_ready(now)
             return
         if (self.out.current is not None
                 and now - self.out.sent_wall > self.params["plant"].resend_timeout):
@@ -334,15 +305,7 @@ class PlantNode(HpaNode):
             if not self.done:
                 self._emit()
             return
-        now_ns = self.get_clock().now().nanoseconds
-        if self.commands.offer(msg, now_ns=now_ns) is not None:
-            self.cmd_time_ns = time_to_ns(msg.header.stamp)  # the sample it answers
-            self._latency(self.cmd_time_ns)
-
-    def _latency(self, ns: int) -> None:
-        sent = self.out.sent_at(ns)
-        if sent is not None:
-            self.meter.add_latency(time.monotonic() - sent)
+        self._take_realtime_command(msg)
 
     # ------------------------------------------------------------------ real time -------
     def _tick(self) -> None:
@@ -352,16 +315,12 @@ class PlantNode(HpaNode):
         t0 = time.perf_counter()
         if self.emitted == self.rig.k:  # the sample at t_k is out: integrate to t_k+1
             Q = self.commands.current()  # zero: watchdog on the receive time, or safe state
-            now_ns = self.get_clock().now().nanoseconds
-            timeout_ns = self.params["plant"].command_timeout * 1e9
             # the command answers a sample stamped cmd_time_ns: its age is the loop latency
-            age = None
-            current = self.out.current
-            if (not self.commands.watchdog_zero and current is not None
-                    and self.cmd_time_ns is not None):
-                age = max(0, round((current[0] - self.cmd_time_ns) * 1e-9 * self.rate))
-            if (age is not None and age > 0 and self.params["plant"].slow_clock
-                    and now_ns - current[0] <= timeout_ns):
+            age = self._command_age()
+            opts = self.params["plant"]
+            if (age is not None and age > 0 and opts.slow_clock
+                    and self.get_clock().now().nanoseconds - self.out.current[0]
+                    <= opts.command_timeout * 1e9):
                 self.meter.held += 1  # wait for the answer to this sample: simulated time slows
                 self.ticks.end(time.perf_counter() - t0)
                 return
@@ -418,18 +377,15 @@ class PlantNode(HpaNode):
             message = "inactive (lifecycle): zero flow, simulated time stands still"
         elif not self.started:
             level, message = WARN, "waiting for the controller (plant.wait_subscribers)"
-        elif self.commands.status(not self.lockstep and not self.in_process) is not None:
-            level, message = self.commands.status(not self.lockstep and not self.in_process)
+        elif (status := self.commands.status(not self.lockstep and not self.in_process)):
+            level, message = status
         elif not self.lockstep and self.started and rate < 0.95 * self.rate:
             level = WARN
             message = (f"real-time factor {rate / self.rate:.2f}: the plant cannot keep "
                        "wall-clock time" + (" (simulated time slowed: plant.slow_clock)"
                                             if self.params["plant"].slow_clock else
                                             " (commands integrated late)"))
-            now = time.monotonic()
-            if now - self.rtf_warned > 10.0:
-                self.rtf_warned = now
-                self.get_logger().warning(message)
+            self._warn_rtf(message)
         elif self.gate.n_rejected:
             level, message = WARN, f"{self.gate.n_rejected} inputs rejected"
         st = self.port_loop.stats if self.in_process else self.ticks
