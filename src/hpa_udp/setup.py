@@ -29,6 +29,7 @@ setup(
         "console_scripts": [
             "hpa-udp-rig = hpa_udp.rig:main",
             "hpa-udp-host = hpa_udp.host:main",
-        ]
+        ],
+        "hpa.parameters": ["nodes_udp = hpa_udp.settings:udp_sections"],
     },
 )

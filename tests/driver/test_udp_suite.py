@@ -161,14 +161,9 @@ def test_lockstep_suite_over_udp_records_simulate_bit_for_bit(procs, tmp_path, c
     assert res["passivity_holds"] is True and res["passivity_margin_min_J"] >= 0.0
     rc, rep = tool_json("hpa-replay-check", bag)
     assert rep["tolerance"] == 0.0 and rep["compared_flows"] == 500, rep
-    if not inproc:
-        assert rc == 0 and rep["passed"] and rep["mismatched_values"] == 0, rep
-    else:
-        # In-process the controller's t is the rig's k·dt (as in simulate()), the replay's
-        # the stamp's k·10⁶ ns · 10⁻⁹: an ulp apart at some k (hpa-plant --in-process
-        # shows the same); every other field, and every flow, is bit-exact.
-        assert rc == 1 and set(rep["fields_differing"]) == {"controller_state.t"}, rep
-        assert rep["fields_differing"]["controller_state.t"]["max_abs_diff"] <= 1e-16, rep
+    # in-process too: the in-process controller takes t from the stamp, as a separate one
+    # and the replay do (hpa_ros.convert.stamp_seconds), so every field is bit-exact
+    assert rc == 0 and rep["passed"] and rep["mismatched_values"] == 0, rep
     d, rig = driver_diagnostics(bag), rig_summary(procs)
     with capsys.disabled():
         print(f"\n[udp lockstep {'in-process' if inproc else 'separate'}] {compared} series "

@@ -135,3 +135,31 @@ def test_in_process_lockstep_reproduces_simulate(procs, tmp_path, scenario):
     assert plant.wait(timeout=240) == 0, plant.stderr()
     assert "Traceback" not in plant.stderr()
     assert_identical(read_csv(out), reference(scenario, 0.3))
+
+
+def test_in_process_bag_replays_bit_exact(procs, tmp_path):
+    """An in-process lock-step bag (``hpa-plant --in-process``) replays bit for bit.
+
+    The in-process controller takes the sample time from the stamp, exactly as a separate
+    controller node and ``hpa-replay-check`` do (``hpa_ros.convert.stamp_seconds``): before,
+    it took the rig's k·dt and ``controller_state.t`` differed from the replay by an ulp
+    (≤ 5.6e-17 s) at some samples.
+    """
+    import json
+    import subprocess
+    import sys
+
+    from .conftest import BIN
+
+    bag = tmp_path / "bag"
+    p = procs.start("suite", [sys.executable, "-m", "hpa_ros.suite", "guide_circle",
+                              "--in-process", "--record", str(bag),
+                              "--domain", procs.env["ROS_DOMAIN_ID"],
+                              "--logs", str(procs.log_dir / "suite"),
+                              "--", "-p", "scenario.sim.duration:=0.3"])
+    assert p.wait(timeout=240) == 0, "\n".join(p.lines) + p.stderr()
+    r = subprocess.run([str(BIN / "hpa-replay-check"), str(bag), "--json"],
+                       capture_output=True, text=True, timeout=240)
+    rep = json.loads(r.stdout.strip().splitlines()[-1])
+    assert rep["tolerance"] == 0.0 and rep["compared_flows"] == 300, rep
+    assert r.returncode == 0 and rep["passed"] and rep["mismatched_values"] == 0, rep

@@ -16,6 +16,13 @@ Life of a rig, as the nodes use it (``docs/interfaces.md``, lifecycle)::
 * ``limits`` are the device limits a rig must report (a driver saturates to them; the
   controller's own model of them lives in its configuration).
 
+:class:`Adapter` is the one adapter contract: the port plus the optional members a driver
+uses (``wait``, ``truth_row``, ``counters``, ``done``), the :class:`AdapterContext` it is
+constructed with (the rig, the scenario, the device limits, a logger and ``params``, the
+values of its own parameter section :attr:`Adapter.SETTINGS`), and :class:`AdapterError`.
+The driver template (``hpa_driver``) runs any adapter; a lab subclasses :class:`Adapter`
+(``docs/driver.md``), the simulated and the UDP rig are adapters too.
+
 :class:`InputLimits` are the physical ranges of every input of the control loop (joint travel,
 speeds, pressures up to relief, the force sensor's range, the actuators' largest force), derived
 from the rig and ``sensors.*``; :meth:`InputLimits.measurement_problem` names the first value
@@ -29,15 +36,19 @@ same number for the same sample.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
 
 from .actuators import Actuators
-from .config import RigConfig
+from .config import RigConfig, ScenarioConfig
 from .sensors import PRESSURE_NAMES, Measurement
 
 __all__ = ["DeviceLimits", "InputLimits", "HardwarePort", "ActuatorForce", "REPORTED_CHANNELS",
-           "saturate"]
+           "PressureWatch", "saturate", "Adapter", "AdapterContext", "AdapterError", "TruthRow"]
+
+#: ground truth of one sample: names (``hpa_core.sim_rig.truth_names()`` order) and values
+TruthRow = tuple[tuple[str, ...], tuple[float, ...]]
 
 #: What every rig must report in each sample (``Measurement`` fields, the pressures by name).
 REPORTED_CHANNELS: tuple[str, ...] = ("t", "q", "qd", *PRESSURE_NAMES, "F_handle")
@@ -218,6 +229,65 @@ class ActuatorForce:
         return self._act.force_f(m.q[0], P[0], P[2], P[3])
 
 
+class PressureWatch:
+    """Chamber pressures of the samples against the supply and the relief setting.
+
+    A chamber above the supply pressure ``supply.P_s`` is not something the valve can do:
+    it is the load (an operator or a wall pushing against a closed transformer, a hard stop)
+    compressing the oil; above the relief cracking pressure ``supply.P_relief`` the relief
+    valve is open or the rig is beyond its rating. The rig nodes count both per sample
+    (any of the four gauge pressures of ``hpa_core.sensors.PRESSURE_NAMES``) and report
+    them on ``/diagnostics``: WARN while samples above the supply came since the last
+    report, ERROR while samples above the relief setting did.
+
+    Parameters
+    ----------
+    P_supply : float
+        Supply pressure (gauge) [Pa].
+    P_relief : float
+        Relief cracking pressure (gauge) [Pa].
+
+    Attributes
+    ----------
+    above_supply, above_relief : int
+        Samples since the start with a chamber above the supply / the relief setting.
+    peak : float
+        Highest chamber pressure seen [Pa] (−inf before the first sample).
+    peak_channel : str
+        The channel of :attr:`peak` (a ``PRESSURE_NAMES`` entry).
+
+    """
+
+    def __init__(self, P_supply: float, P_relief: float):
+        self.P_supply = float(P_supply)
+        self.P_relief = float(P_relief)
+        self.above_supply = self.above_relief = 0
+        self.peak = -math.inf
+        self.peak_channel = ""
+        self._seen_supply = self._seen_relief = 0  # counts at the last window()
+
+    @classmethod
+    def from_rig(cls, rig: RigConfig) -> PressureWatch:
+        """Supply ``supply.P_s`` and relief ``supply.P_relief`` of a configured rig."""
+        return cls(rig.supply.P_s, rig.supply.P_relief)
+
+    def check(self, pressures: tuple[float, ...]) -> None:
+        """Count one sample's gauge pressures [Pa] (``PRESSURE_NAMES`` order)."""
+        top = max(pressures)
+        if top > self.peak:
+            self.peak, self.peak_channel = top, PRESSURE_NAMES[pressures.index(top)]
+        if top > self.P_supply:
+            self.above_supply += 1
+            if top > self.P_relief:
+                self.above_relief += 1
+
+    def window(self) -> tuple[int, int]:
+        """Samples above the supply and above the relief setting since the previous call."""
+        out = (self.above_supply - self._seen_supply, self.above_relief - self._seen_relief)
+        self._seen_supply, self._seen_relief = self.above_supply, self.above_relief
+        return out
+
+
 @runtime_checkable
 class HardwarePort(Protocol):
     """A rig the control loop can drive (see the module docstring)."""
@@ -250,3 +320,198 @@ class HardwarePort(Protocol):
 
     def write(self, Q_theta: float, Q_x: float) -> None:
         """Flow commands [m³/s], held until the next write."""
+
+
+class AdapterError(RuntimeError):
+    """The rig cannot be reached or stopped answering; the message is one clear sentence."""
+
+
+@dataclass(frozen=True)
+class AdapterContext:
+    """What the template hands an adapter's constructor.
+
+    Attributes
+    ----------
+    rig : RigConfig
+        The validated rig parameters (``config/rig.yaml`` and overrides): the machine's
+        numbers, the same the controller uses as its model.
+    scenario : ScenarioConfig
+        The validated scenario (``scenario.sim.control_rate`` is the loop rate [Hz]).
+    settings : object
+        The template's own settings (the driver's ``driver.*``: ``driver.device`` for a
+        lab's device address, ``driver.open_timeout``).
+    limits : DeviceLimits
+        :meth:`DeviceLimits.from_rig` of ``rig``: what the template clamps to unless the
+        adapter reports other :attr:`Adapter.limits`.
+    logger : object
+        An rclpy logger (``info``, ``warning``, ``error``); the adapter's only tie to ROS.
+    params : Mapping of str to value
+        The adapter's own parameter section (:attr:`Adapter.SETTINGS`), field name → value,
+        validated by the core's loader (units, range) like every other parameter; empty when
+        the adapter has none. This is how ros2_control hands ``hardware_parameters`` to a
+        plugin: ``driver.udp.port`` arrives as ``params["port"]``.
+
+    """
+
+    rig: RigConfig
+    scenario: ScenarioConfig
+    settings: Any
+    limits: DeviceLimits
+    logger: Any
+    params: Mapping[str, Any] = field(default_factory=dict)
+
+
+class Adapter:
+    """Template of a hardware adapter (see the module docstring): subclass and fill in.
+
+    Parameters
+    ----------
+    context : AdapterContext
+        The rig, scenario, ``driver.*`` settings, limits and logger.
+
+    Notes
+    -----
+    Order of calls by the template: ``open()`` at configure; ``enable()`` at activate; then
+    per control period ``write()`` (answering the sample last read) and ``read()`` (after
+    ``wait()`` where the adapter has it); ``disable()`` at deactivate and on every fault
+    (command gate safe state, watchdog, an impossible sample, a silent rig) and ``enable()``
+    again when the fault clears (not after an input fault: that needs deactivate/activate);
+    ``close()`` at cleanup, shutdown and on SIGINT/SIGTERM. Every method is called from one
+    thread (the node's executor), never concurrently.
+
+    """
+
+    #: key of the adapter's own parameter section (``hpa_core.loader.Section.key``, e.g.
+    #: ``"driver.udp"``), registered under the ``hpa.parameters`` entry point by the
+    #: adapter's package; the template mounts it and hands its values as
+    #: :attr:`AdapterContext.params`. None: no section of its own.
+    SETTINGS: str | None = None
+
+    def __init__(self, context: AdapterContext) -> None:
+        self.context = context
+        self._enabled = False
+
+    @classmethod
+    def from_context(cls, context: AdapterContext) -> Adapter:
+        """Construct the adapter for the template (default: ``cls(context)``).
+
+        An adapter whose constructor takes plain arguments (a transport that is also used
+        without the template) overrides this to pick them from ``context.params``.
+        """
+        return cls(context)
+
+    # ------------------------------------------------------------------ the port -------
+    @property
+    def limits(self) -> DeviceLimits:
+        """Device limits the template clamps every command to.
+
+        Must return the limits of the real devices (transformer and valve flows, hard stops,
+        relief pressure): the default is :meth:`DeviceLimits.from_rig` of the rig
+        parameters. Report tighter limits here when the hardware has them; never saturate
+        silently inside :meth:`write` instead.
+        """
+        return self.context.limits
+
+    @property
+    def enabled(self) -> bool:
+        """Whether written commands are applied (between :meth:`enable` and :meth:`disable`)."""
+        return self._enabled
+
+    def open(self) -> None:
+        """Connect to the rig: afterwards :meth:`read` returns a sample and the flow is zero.
+
+        Must: open the device (serial port, socket, fieldbus), check it is the expected rig,
+        command zero flow, wait (up to ``context.settings.open_timeout``) for the first
+        sample. Raise :class:`AdapterError` with one sentence when the rig does not answer:
+        the template fails the configure transition with it.
+
+        Must never: enable the valves or apply a flow (that is :meth:`enable` plus the
+        template's commands), start threads that write flows on their own.
+        """
+        raise NotImplementedError(f"{type(self).__name__}.open() is not implemented")
+
+    def close(self) -> None:
+        """Zero flow and release the device; safe to call twice and after a failed open.
+
+        Must: command zero flow (as :meth:`disable`) before releasing anything.
+        """
+        self.disable()
+
+    def enable(self) -> None:
+        """Apply the commands written from now on (power the valve amplifier, ...).
+
+        Must never apply a flow by itself: the flow is zero until the next :meth:`write`.
+        Subclasses call ``super().enable()``.
+        """
+        self._enabled = True
+
+    def disable(self) -> None:
+        """Command zero flow now and hold it; later writes are not applied until enable.
+
+        Must take effect at once (not at the next period) and hold whatever :meth:`write`
+        is called with afterwards (the template still writes in lock-step to keep a rig's
+        clock moving). Subclasses call ``super().disable()``.
+        """
+        self._enabled = False
+
+    def read(self) -> Measurement:
+        """The newest sensor sample, in SI units, as :class:`hpa_core.sensors.Measurement`.
+
+        Must: return the newest sample (``t`` = rig time [s]; q [rad, m], q̇ [rad/s, m/s],
+        gauge pressures [Pa] in ``hpa_core.sensors.PRESSURE_NAMES`` order, handle force
+        [N] in tip X/Y, signs as ``docs/interfaces.md``); return the same sample again when
+        no newer one came (never extrapolate); return quickly (no blocking: that is
+        :meth:`wait`).
+
+        Must never: filter, estimate, clip or replace a value (a broken sensor must look
+        broken: the template checks every sample against
+        :class:`hpa_core.hardware.InputLimits`), nor raise for a bad value. Raise
+        :class:`AdapterError` only when the device is gone.
+        """
+        raise NotImplementedError(f"{type(self).__name__}.read() is not implemented")
+
+    def write(self, Q_theta: float, Q_x: float) -> None:
+        """Flow commands [m³/s] answering the sample last read, held until the next write.
+
+        The values are already checked and clamped to :attr:`limits` by the template.
+        Must: convert them to the device's units (transformer displacement, valve spool
+        current) and send them; apply nothing while disabled. Must never: clamp, rate-limit
+        or filter on its own (report tighter :attr:`limits` instead), keep a software
+        watchdog of its own (the template's runs on the receive time; a hardware watchdog in
+        the device firmware is wanted, ``docs/security.md``).
+        """
+        raise NotImplementedError(f"{type(self).__name__}.write() is not implemented")
+
+    # ------------------------------------------------------------------ optional -------
+    def wait(self, timeout: float) -> bool:
+        """Whether a sample newer than the last :meth:`read` is available.
+
+        Blocks up to ``timeout`` [s] and returns True as soon as one is there, False
+        otherwise. The default (a rig that always has a fresh sample, like the simulator)
+        returns True at once. Lock-step: the template waits here for the sample that follows
+        its write; real time: it calls ``wait(0)`` each period and publishes only new samples.
+        """
+        return True
+
+    def truth_row(self) -> tuple[tuple[str, ...], tuple[float, ...]] | None:
+        """Ground truth of the sample last read, or None (real hardware has none).
+
+        Names in the order of :func:`hpa_core.sim_rig.truth_names` (true state, true
+        forces, commands written/applied over the period that ended at the sample); the
+        template publishes it on ``/hpa/sim/ground_truth`` for the bag report.
+        """
+        return None
+
+    @property
+    def counters(self) -> dict[str, int]:
+        """Transport and device counters for ``/diagnostics`` (lost, corrupt, retries ...)."""
+        return {}
+
+    @property
+    def done(self) -> bool:
+        """Whether the rig ended its run (a simulated rig after its scenario; hardware: never).
+
+        The template then ends the run as at the end of ``scenario.sim.duration`` instead of
+        taking the rig's silence for a fault (a rig with its own clock may finish first).
+        """
+        return False

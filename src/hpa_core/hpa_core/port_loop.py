@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from dataclasses import replace
 
 from .control_loop import ControlLoop, LoopStep
 from .hardware import HardwarePort
@@ -117,12 +118,24 @@ class PortLoop:
         self.stats = TickStats(period)
         self.last: tuple[Measurement, LoopStep] | None = None
 
-    def tick(self, now: float | None = None) -> LoopStep:
-        """Read, step, write; then ``on_step``. ``now``: the tick's wall time (monotonic)."""
+    def tick(self, now: float | None = None, t: float | None = None) -> LoopStep:
+        """Read, step, write; then ``on_step``.
+
+        Parameters
+        ----------
+        now : float, optional
+            The tick's wall time (monotonic) [s].
+        t : float, optional
+            The sample time the controller and guidance see [s] (default: the port's
+            ``m.t``). A node hosting the loop passes the time of the stamp it publishes the
+            sample with, so that the in-process loop computes from exactly the value a
+            separate controller node (and a bag replay) takes from that stamp.
+
+        """
         t0 = time.perf_counter()
         self.stats.begin(time.monotonic() if now is None else now)
         m = self.port.read()
-        step = self.loop.step(m)
+        step = self.loop.step(m if t is None else replace(m, t=t))
         self.port.write(step.Q[0], step.Q[1])
         self.stats.end(time.perf_counter() - t0)
         self.last = (m, step)

@@ -31,7 +31,9 @@ Timing (``timing.mode``):
   watchdog or in the safe state), then reads the newest sample (adapters with ``wait()``:
   only a new one) and publishes it stamped with the node clock. Writing first is what the
   plant's tick does (integrate, then sample); reading first would apply every command one
-  period later (command age 1). A tick after one that found no new sample (a rig with its own
+  period later (command age 1). A rig with its own clock (an adapter with ``wait()``) is
+  waited for up to ``driver.sample_wait`` × the period after the write, and its sample is
+  published as it arrives. A tick after one that found no new sample (a rig with its own
   clock in another phase) writes ``gate.current()`` again instead of skipping: the rig gets
   the newest command every period (``writes repeated (no new sample)``).
 
@@ -68,12 +70,12 @@ from typing import Any
 
 from hpa_core.config import RigConfig, ScenarioConfig
 from hpa_core.control_loop import ControlLoop
-from hpa_core.hardware import ActuatorForce, DeviceLimits, InputLimits
+from hpa_core.hardware import ActuatorForce, DeviceLimits, InputLimits, PressureWatch
 from hpa_core.params import ConfigError
 from hpa_core.port_loop import PortLoop, TickStats
 from hpa_core.setup_run import RunConfig, build_guidance, make_controller
 from hpa_ros.command_gate import CommandGate
-from hpa_ros.convert import ns_to_time, sample_stamp_ns
+from hpa_ros.convert import ns_to_time, sample_stamp_ns, stamp_seconds
 from hpa_ros.diagnostics import ERROR, OK, WARN, Diagnostics, InputWatch, steady_clock
 from hpa_ros.inprocess import LoopTopics
 from hpa_ros.inputs import InputGate
@@ -148,6 +150,7 @@ class DriverNode(SampleSourceNode):
         self.lockstep = timing.mode == "lockstep"
         self.in_process = opts.in_process
         self.settings = drv
+        self.sample_wait = drv.sample_wait * self.dt  # real time: the wait for a sample [s]
         ctx = AdapterContext(rig, sc, drv, DeviceLimits.from_rig(rig), self.get_logger())
         self.port = GuardedPort(make_adapter(drv.adapter, ctx), InputLimits.from_rig(rig))
         if opts.trajectory_csv and not self.port.has_truth:
@@ -165,6 +168,7 @@ class DriverNode(SampleSourceNode):
         self.last_t = float("nan")      # rig time of the last published sample [s]
         self.t_wall0 = self.last_new = time.monotonic()
         self.meter = LoopMeter(self.rate)
+        self.pressures = PressureWatch.from_rig(rig)  # chambers vs supply and relief
         self.ticks = TickStats(self.dt)
         self.rtf_warned = 0.0
         self.gate = InputGate(self.get_logger(),
@@ -305,6 +309,7 @@ class DriverNode(SampleSourceNode):
         # the critical path first: the controller waits for these
         stamp = self.out.emit(meas, self.F_a(meas), ns, clock=self.lockstep)
         self.emitted = k
+        self.pressures.check(meas.pressures)
         self.last_t = meas.t
         self.last_new = time.monotonic()
         self._extras(k, stamp)
@@ -493,7 +498,9 @@ class DriverNode(SampleSourceNode):
             self._refresh(self.commands.current())
             if self.fault is not None:
                 return
-        if self.port.wait(0.0):
+        # a rig with its own clock: wait a bounded fraction of a period for its next sample
+        # and publish it on arrival (wait(0) missed every sample that came just after a tick)
+        if self.port.wait(self.sample_wait):
             self._emit()
         else:
             self._no_new_sample()
@@ -522,7 +529,7 @@ class DriverNode(SampleSourceNode):
         budget = time.monotonic() + (0.005 if self.lockstep else 0.0)
         loop = self.port_loop
         while True:
-            if not self.port.wait(INLINE_WAIT if self.lockstep else 0.0):
+            if not self.port.wait(INLINE_WAIT if self.lockstep else self.sample_wait):
                 if not self.lockstep:
                     self._no_new_sample()
                 return
@@ -530,7 +537,8 @@ class DriverNode(SampleSourceNode):
             ns = (sample_stamp_ns(k, self.rate) if self.lockstep
                   else self.get_clock().now().nanoseconds)
             try:
-                step = loop.tick()  # read (checked), guidance + controller, write (clamped)
+                # t from the stamp, as a separate controller (and a replay) computes it
+                step = loop.tick(t=stamp_seconds(ns))  # read (checked), step, write (clamped)
             except InputFaultError as exc:
                 reason = "non_finite" if str(exc).startswith("non-finite") else "out_of_range"
                 self.gate.count(SAMPLES, reason)
@@ -543,6 +551,7 @@ class DriverNode(SampleSourceNode):
             meas = loop.last[0]
             stamp = self.out.emit(meas, self.F_a(meas), ns, clock=self.lockstep)
             self.emitted = k
+            self.pressures.check(meas.pressures)
             self.last_t = meas.t
             self.last_new = time.monotonic()
             self.loop_topics.publish(stamp, step)
@@ -577,6 +586,7 @@ class DriverNode(SampleSourceNode):
             self._warn_rtf(message)
         elif self.gate.n_rejected:
             level, message = WARN, f"{self.gate.n_rejected} inputs rejected"
+        level, message, pressure_kv = self._pressure_status(level, message)
         st = self.port_loop.stats if self.in_process else self.ticks
         port = self.port
         kv = [
@@ -601,6 +611,7 @@ class DriverNode(SampleSourceNode):
             ("ticks without a new sample", str(self.no_new)),
             ("writes repeated (no new sample)", str(self.refreshes)),
             *((f"adapter {name}", str(v)) for name, v in port.counters.items()),
+            *pressure_kv,
             *self.gate.key_values(),
         ]
         return level, message, kv

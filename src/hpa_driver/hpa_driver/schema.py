@@ -48,6 +48,11 @@ class DriverParams:
         "s", "real time: no new sample from the adapter for this long is a rig fault (zero "
         "flow, adapter disabled, ERROR until deactivate and activate); lock-step: a warning "
         "each time the next sample is this late", 0, 60, lo_open=True, default=0.25)
+    sample_wait: float = param(
+        "-", "real time, a rig with its own clock (an adapter with wait()): how long each tick "
+        "waits for the rig's next sample after its write, as a fraction of the control period "
+        "(the sample is published on its arrival; 0: take only what already came, which misses "
+        "the samples that arrive just after a tick)", 0, 0.9, default=0.5)
     device: str = param(
         "-", "a lab adapter's device address (serial port, CAN interface, host:port ...), "
         "handed to it in AdapterContext.settings; empty: the adapter's default", default="")

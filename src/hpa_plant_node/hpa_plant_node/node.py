@@ -53,12 +53,13 @@ import math
 import time
 
 from hpa_core.control_loop import ControlLoop
+from hpa_core.hardware import PressureWatch
 from hpa_core.plant import STATE_NAMES
 from hpa_core.port_loop import PortLoop, TickStats
 from hpa_core.setup_run import RunConfig, build_guidance, make_controller
 from hpa_core.sim_rig import SimulatedRig
 from hpa_ros.command_gate import CommandGate
-from hpa_ros.convert import ns_to_time, sample_stamp_ns
+from hpa_ros.convert import ns_to_time, sample_stamp_ns, stamp_seconds
 from hpa_ros.diagnostics import ERROR, OK, WARN, Diagnostics, InputWatch, steady_clock
 from hpa_ros.inprocess import LoopTopics
 from hpa_ros.inputs import InputGate
@@ -118,6 +119,7 @@ class PlantNode(SampleSourceNode):
         self.t_wall0 = time.monotonic()
         # rate, latency, CPU and the age of the command applied (hpa_ros.loop_report)
         self.meter = LoopMeter(self.rate)
+        self.pressures = PressureWatch.from_rig(rig)  # chambers vs supply and relief
         mr = opts.marker_rate
         self.marker_every = max(1, int(round(self.rate / mr))) if mr > 0 else 0
         self.gate = InputGate(self.get_logger(),
@@ -206,6 +208,7 @@ class PlantNode(SampleSourceNode):
             sc = changed.get("scenario", self.params["scenario"])
             self.rig.rebuild(rig, sc)
             self.commands.limits = self.rig.limits
+            self.pressures.P_supply, self.pressures.P_relief = rig.supply.P_s, rig.supply.P_relief
         if "plant" in changed:
             self.commands.timeout = changed["plant"].command_timeout
             mr = changed["plant"].marker_rate
@@ -229,6 +232,7 @@ class PlantNode(SampleSourceNode):
         # the critical path first: the controller waits for these
         stamp = self.out.emit(meas, rig.actuator_force(meas), ns, clock=self.lockstep)
         self.emitted = k
+        self.pressures.check(meas.pressures)
         self._extras(k, stamp)
 
     def _extras(self, k: int, stamp) -> None:
@@ -350,11 +354,13 @@ class PlantNode(SampleSourceNode):
                 ns = sample_stamp_ns(k, self.rate)
             else:
                 ns = self.get_clock().now().nanoseconds
-            step = loop.tick()  # read, guidance + controller, write: the critical path
+            # t from the stamp, as a separate controller (and a replay) computes it
+            step = loop.tick(t=stamp_seconds(ns))  # read, step, write: the critical path
             self.meter.age(0)
             meas = loop.last[0]
             stamp = self.out.emit(meas, rig.actuator_force(meas), ns, clock=self.lockstep)
             self.emitted = k
+            self.pressures.check(meas.pressures)
             self.loop_topics.publish(stamp, step)
             self._extras(k, stamp)
             # state→command latency in-process: read to write, no messages in between
@@ -388,6 +394,7 @@ class PlantNode(SampleSourceNode):
             self._warn_rtf(message)
         elif self.gate.n_rejected:
             level, message = WARN, f"{self.gate.n_rejected} inputs rejected"
+        level, message, pressure_kv = self._pressure_status(level, message)
         st = self.port_loop.stats if self.in_process else self.ticks
         kv = [
             ("mode", ("lockstep" if self.lockstep else "realtime")
@@ -403,6 +410,7 @@ class PlantNode(SampleSourceNode):
             *self.meter.overrun_key_values(st),
             ("commands not applied (disabled)", str(self.rig.ignored_writes)),
             ("state finite", str(finite).lower()),
+            *pressure_kv,
             *self.gate.key_values(),
         ]
         return level, message, kv

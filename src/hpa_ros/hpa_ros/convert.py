@@ -27,7 +27,8 @@ from sensor_msgs.msg import JointState
 from .topics import FLOW_NAMES, FRAME, JOINT_NAMES
 
 __all__ = [
-    "ns_to_time", "time_to_ns", "sample_stamp_ns", "measurement_to_msgs", "msgs_to_measurement",
+    "ns_to_time", "time_to_ns", "stamp_seconds", "sample_stamp_ns", "measurement_to_msgs",
+    "msgs_to_measurement",
     "labelled", "flow_command", "guidance_force", "controller_state", "labelled_values",
 ]
 
@@ -43,6 +44,17 @@ def ns_to_time(ns: int) -> Time:
 def time_to_ns(t: Time) -> int:
     """``builtin_interfaces/Time`` to integer nanoseconds."""
     return int(t.sec) * NS + int(t.nanosec)
+
+
+def stamp_seconds(ns: int) -> float:
+    """A stamp [ns] as the sample time t [s] every consumer computes with: ``ns / 1e9``.
+
+    Integer true division, correctly rounded (also for epoch stamps beyond 2^53 ns). The
+    one conversion: the controller and guidance nodes (through :func:`msgs_to_measurement`),
+    the in-process loop of the plant and the driver (``PortLoop.tick(t=...)``) and a bag
+    replay all take t from the stamp with it, so an in-process bag replays bit for bit.
+    """
+    return int(ns) / NS
 
 
 def sample_stamp_ns(k: int, control_rate: float) -> int:
@@ -74,7 +86,7 @@ def msgs_to_measurement(js: JointState, pr: JointState, wr: WrenchStamped) -> Me
     q = labelled_values(js, JOINT_NAMES, "position")
     qd = labelled_values(js, JOINT_NAMES, "velocity")
     P = labelled_values(pr, PRESSURE_NAMES, "position")
-    t = time_to_ns(js.header.stamp) / NS
+    t = stamp_seconds(time_to_ns(js.header.stamp))
     return Measurement(t, (q[0], q[1]), (qd[0], qd[1]), (P[0], P[1], P[2], P[3]),
                        (float(wr.wrench.force.x), float(wr.wrench.force.z)))
 

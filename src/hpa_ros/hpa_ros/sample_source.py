@@ -11,14 +11,18 @@ that is the same in both, once:
 * a real-time command: checked on the node's clock, remembered with the stamp of the sample
   it answers, its latency measured;
 * the age of the command applied, in control periods;
-* the rate-limited warning when the node cannot keep wall-clock time.
+* the rate-limited warning when the node cannot keep wall-clock time;
+* the chamber pressures of every published sample against the supply and the relief
+  setting (:class:`hpa_core.hardware.PressureWatch`): WARN with the count above the supply,
+  ERROR above the relief setting, on ``/diagnostics``.
 
 A subclass sets in its ``configure``: ``params`` (with the ``plant`` section), ``out``,
 ``meter``, ``commands``, ``sub_cmd``, ``in_process``, ``lockstep``, ``rate``, ``dt``,
 ``handshake`` (the start poll timer), ``start_wall``, ``started``, ``t_wall0``, ``timer``,
-``rtf_warned`` and ``cmd_time_ns`` (the stamp of the sample the latest command answers); and
-it implements ``_emit`` (publish the
-next sample), ``_tick`` (a real-time tick) and ``_tick_in_process``.
+``rtf_warned``, ``cmd_time_ns`` (the stamp of the sample the latest command answers) and
+``pressures`` (a :class:`~hpa_core.hardware.PressureWatch`, fed with every sample it
+publishes); and it implements ``_emit`` (publish the next sample), ``_tick`` (a real-time
+tick) and ``_tick_in_process``.
 """
 
 from __future__ import annotations
@@ -28,7 +32,7 @@ import time
 from sensor_msgs.msg import JointState
 
 from .convert import time_to_ns
-from .diagnostics import steady_clock
+from .diagnostics import ERROR, WARN, steady_clock
 from .main import HpaNode
 
 __all__ = ["SampleSourceNode", "RTF_WARN_PERIOD"]
@@ -98,3 +102,26 @@ class SampleSourceNode(HpaNode):
         if now - self.rtf_warned > RTF_WARN_PERIOD:
             self.rtf_warned = now
             self.get_logger().warning(message)
+
+    def _pressure_status(self, level: bytes, message: str
+                         ) -> tuple[bytes, str, list[tuple[str, str]]]:
+        """The loop status raised by the chamber pressures since the last report, and keys.
+
+        ERROR (samples above ``supply.P_relief``) and WARN (above ``supply.P_s``) take the
+        place of a milder ``level``; the counts since the start are keys either way.
+        """
+        w = self.pressures
+        n_supply, n_relief = w.window()
+        if n_relief and level < ERROR:
+            level, message = ERROR, (f"{n_relief} samples with a chamber above the relief "
+                                     f"setting supply.P_relief = {w.P_relief / 1e6:g} MPa "
+                                     f"(peak {w.peak / 1e6:.3f} MPa, {w.peak_channel})")
+        elif n_supply and level < WARN:
+            level, message = WARN, (f"{n_supply} samples with a chamber above the supply "
+                                    f"pressure supply.P_s = {w.P_supply / 1e6:g} MPa "
+                                    f"(peak {w.peak / 1e6:.3f} MPa, {w.peak_channel})")
+        kv = [("samples above supply pressure", str(w.above_supply)),
+              ("samples above relief setting", str(w.above_relief)),
+              ("peak chamber pressure [MPa]",
+               f"{w.peak / 1e6:.4f} ({w.peak_channel})" if w.peak_channel else "none")]
+        return level, message, kv

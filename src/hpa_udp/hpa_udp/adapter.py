@@ -34,7 +34,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from hpa_core.hardware import DeviceLimits
+from hpa_core.hardware import AdapterContext, DeviceLimits
 from hpa_core.sensors import Measurement
 
 from .protocol import (
@@ -50,6 +50,7 @@ from .protocol import (
     decode,
     encode,
 )
+from .settings import SECTION
 
 __all__ = ["UdpAdapter", "RigUnavailable"]
 
@@ -91,6 +92,8 @@ class UdpAdapter:
 
     hello_interval = 0.1
     state_resend = 0.05
+    #: its parameter section, ``driver.udp.*`` (:mod:`hpa_udp.settings`)
+    SETTINGS = SECTION
 
     def __init__(self, host: str, port: int, limits: DeviceLimits, *, local_port: int = 0,
                  open_timeout: float = 2.0,
@@ -117,6 +120,17 @@ class UdpAdapter:
         self._reasons: dict[str, int] = {}
         self.done = False
         self.rig_closed = False
+
+    @classmethod
+    def from_context(cls, context: AdapterContext) -> UdpAdapter:
+        """The adapter the driver template runs: ``driver.udp.*`` from ``context.params``.
+
+        ``host``, ``port``, ``local_port`` (:class:`hpa_udp.settings.UdpSettings`), the
+        template's device limits and its ``driver.open_timeout``.
+        """
+        p = context.params
+        return cls(p["host"], p["port"], context.limits, local_port=p["local_port"],
+                   open_timeout=context.settings.open_timeout)
 
     # ------------------------------------------------------------------ the port -------
     @property
