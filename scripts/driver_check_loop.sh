@@ -36,10 +36,10 @@ for i in $(seq 1 "$runs"); do
     hpa-udp-rig --scenario hold -p scenario.sim.duration:=600.0 -p "$rate_p" --mode realtime \
       --host 127.0.0.1 --port 0 >"$out/rig_$i.out" 2>"$out/rig_$i.err" &
     pids+=($!)
-    for _ in $(seq 100); do grep -q "listening on" "$out/rig_$i.out" && break; sleep 0.1; done
+    for _ in $(seq 1200); do grep -q "listening on" "$out/rig_$i.out" && break; sleep 0.1; done
     port=$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9]*\) .*/\1/p' "$out/rig_$i.out")
     [ -n "$port" ] || { echo "driver_check_loop: the rig did not start" >&2; stop; exit 2; }
-    args+=(-p driver.udp_port:="$port")
+    args+=(-p driver.udp.port:="$port")
   fi
   hpa-driver --ros-args "${files[@]}" -p timing.mode:=realtime -p scenario.sim.duration:=600.0 \
     -p "$rate_p" "${args[@]}" >"$out/driver_$i.out" 2>"$out/driver_$i.err" &

@@ -59,7 +59,9 @@ NODE_CORE_API: dict[str, set[str] | None] = {
     "hpa_core.control_loop": {"ControlLoop", "ControllerLike", "GuidanceLike"},
     "hpa_core.sim_rig": {"SimulatedRig"},
     # the port's contract: what a driver reads, writes, checks and clamps (hpa_driver)
-    "hpa_core.hardware": {"HardwarePort", "DeviceLimits", "InputLimits", "ActuatorForce"},
+    "hpa_core.hardware": {"HardwarePort", "DeviceLimits", "InputLimits", "ActuatorForce",
+                          "PressureWatch", "Adapter", "AdapterContext", "AdapterError",
+                          "TruthRow"},
     "hpa_core.config": {"RigConfig", "ScenarioConfig"},  # the validated records an adapter gets
     "hpa_core.port_loop": {"PortLoop", "TickStats"},  # the in-process loop on a port
     "hpa_core.guidance_config": {"GuidanceParams"},

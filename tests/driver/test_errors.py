@@ -61,7 +61,7 @@ def test_slow_clock_is_refused(procs):
 def test_help_lists_the_driver_settings(procs):
     p = subprocess.run([exe("hpa-driver"), "--help"], capture_output=True, text=True, timeout=60)
     assert p.returncode == 0
-    for word in ("driver.adapter [-]", "driver.udp_port [-] [1, 65535]", "plant.command_timeout",
+    for word in ("driver.adapter [-]", "driver.udp.port [-] [1, 65535]", "plant.command_timeout",
                  "ros2 run hpa_driver hpa-driver", "hpa-lifecycle plant"):
         assert word in p.stdout, word
 

@@ -343,7 +343,7 @@ def test_rig_watchdog_zeroes_flow_when_the_driver_dies(procs, capsys):
             "amplify_sine", "timing.mode:=realtime", "plant.in_process:=true",
             "plant.wait_subscribers:=0", "plant.wait_truth_subscribers:=0",
             "scenario.sim.duration:=1000.0", "driver.adapter:=udp",
-            f"driver.udp_port:={relay.port}")])
+            f"driver.udp.port:={relay.port}")])
         drv.wait_line("hpa-driver: ready", timeout=120)
         deadline = time.monotonic() + 60
         while len(relay.samples()) < 400 and time.monotonic() < deadline:

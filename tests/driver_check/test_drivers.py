@@ -97,7 +97,7 @@ def setup(procs, adapter: str, rate: float | None = None
     if adapter == "udp":
         rate = rate or UDP_RATE
         port = start_udp_rig(procs, rate)
-        args = ("driver.adapter:=udp", "driver.udp_host:=127.0.0.1", f"driver.udp_port:={port}")
+        args = ("driver.adapter:=udp", "driver.udp.host:=127.0.0.1", f"driver.udp.port:={port}")
     else:
         args = (f"driver.adapter:={adapter}",)
     if rate is None:

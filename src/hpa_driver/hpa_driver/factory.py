@@ -1,11 +1,16 @@
 """``driver.adapter`` → an adapter object: ``sim``, ``udp`` or a lab's ``package.module:Class``.
 
 * ``sim``: :class:`hpa_driver.sim_adapter.SimAdapter` (the simulated rig in this process);
-* ``udp``: ``hpa_udp.adapter.UdpAdapter(driver.udp_host, driver.udp_port, limits,
-  local_port=driver.udp_local_port, open_timeout=driver.open_timeout)``, a rig behind the
-  UDP protocol (``hpa-udp-rig``; package ``hpa_udp``), imported only when asked for;
-* ``package.module:Class``: a lab's adapter, constructed as ``Class(context)``
-  (:class:`hpa_driver.adapter.AdapterContext`).
+* ``udp``: :class:`hpa_udp.adapter.UdpAdapter`, a rig behind the UDP protocol
+  (``hpa-udp-rig``; package ``hpa_udp``), imported only when asked for;
+* ``package.module:Class``: a lab's adapter.
+
+Every adapter is made the same way: ``Class.from_context(context)`` (the core's
+:meth:`hpa_core.hardware.Adapter.from_context`, ``Class(context)`` by default; a class
+without it is constructed as ``Class(context)``), with an
+:class:`hpa_core.hardware.AdapterContext` whose ``params`` are the values of the adapter's
+own parameter section, the one its ``SETTINGS`` names (:func:`settings_section`; the UDP
+adapter's ``driver.udp.*``).
 
 Every failure is a :class:`hpa_core.params.ConfigError` naming ``driver.adapter`` with one
 sentence (the node prints it as one line and exits 2): a malformed name, a module that does
@@ -20,11 +25,14 @@ from typing import Any
 
 from hpa_core.hardware import HardwarePort
 from hpa_core.params import ConfigError
+from hpa_ros.parameters import Section
+
+from hpa_ros import sections
 
 from .adapter import AdapterContext
 from .schema import BUILTIN_ADAPTERS
 
-__all__ = ["make_adapter", "resolve", "PORT_MEMBERS"]
+__all__ = ["make_adapter", "resolve", "adapter_class", "settings_section", "PORT_MEMBERS"]
 
 PARAM = "driver.adapter"
 #: what an adapter must have (hpa_core.hardware.HardwarePort)
@@ -49,6 +57,37 @@ def resolve(spec: str) -> tuple[str, str]:
     return module, name
 
 
+def adapter_class(spec: str) -> type:
+    """The class ``driver.adapter`` names, imported (not constructed).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``driver.adapter``: a malformed name, an import failure, no such class.
+
+    """
+    return _load(spec)
+
+
+def settings_section(spec: str, cls: type) -> Section | None:
+    """The adapter class's parameter section (its ``SETTINGS`` key), read-only, or None.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``driver.adapter`` when the key is not a registered section.
+
+    """
+    key = getattr(cls, "SETTINGS", None)
+    if not key:
+        return None
+    sec = sections.registered(key, read_only=True)
+    if sec is not None:
+        return sec
+    raise ConfigError(PARAM, f"{spec}: its parameter section {key!r} is not registered (the "
+                      "hpa.parameters entry point of its package; is it installed?)")
+
+
 def _load(spec: str) -> type:
     module, name = resolve(spec)
     try:
@@ -64,7 +103,7 @@ def _load(spec: str) -> type:
     return cls
 
 
-def make_adapter(spec: str, context: AdapterContext) -> Any:
+def make_adapter(spec: str, context: AdapterContext, cls: type | None = None) -> Any:
     """The adapter named by ``driver.adapter``, constructed (not opened).
 
     Parameters
@@ -72,7 +111,9 @@ def make_adapter(spec: str, context: AdapterContext) -> Any:
     spec : str
         ``sim``, ``udp`` or ``package.module:Class``.
     context : AdapterContext
-        Rig, scenario, settings, limits, logger.
+        Rig, scenario, settings, limits, logger and the adapter's own ``params``.
+    cls : type, optional
+        The class, when already imported (:func:`adapter_class`).
 
     Raises
     ------
@@ -80,14 +121,10 @@ def make_adapter(spec: str, context: AdapterContext) -> Any:
         Naming ``driver.adapter`` (or the class's own constructor error, as one sentence).
 
     """
-    cls = _load(spec)
+    cls = _load(spec) if cls is None else cls
+    make = getattr(cls, "from_context", None)
     try:
-        if spec == "udp":
-            s = context.settings
-            adapter = cls(s.udp_host, s.udp_port, context.limits, local_port=s.udp_local_port,
-                          open_timeout=s.open_timeout)
-        else:
-            adapter = cls(context)
+        adapter = make(context) if callable(make) else cls(context)
     except ConfigError:
         raise
     except Exception as exc:  # noqa: BLE001 - a lab's constructor: one clear line

@@ -66,6 +66,7 @@ URDF) and ``plant.slow_clock`` (a rig's time cannot be slowed; true is an error)
 from __future__ import annotations
 
 import time
+from dataclasses import fields
 from typing import Any
 
 from hpa_core.config import RigConfig, ScenarioConfig
@@ -90,7 +91,7 @@ from sensor_msgs.msg import JointState
 from hpa_ros import sections
 
 from .adapter import AdapterContext, AdapterError
-from .factory import make_adapter
+from .factory import adapter_class, make_adapter, settings_section
 from .guard import GuardedPort, InputFaultError
 from .schema import driver_sections
 from .trajectory import TruthTrajectory
@@ -114,6 +115,9 @@ SECTIONS = [
 ]
 #: declared only with plant.in_process (the controller and guidance of this process)
 IN_PROCESS_SECTIONS = [sections.controller(read_only=True), sections.guidance(read_only=True)]
+#: the registered adapters' own sections (driver.udp.* ...), for --help; each is declared
+#: only when driver.adapter names its adapter
+ADAPTER_SECTIONS = sections.registered_under("driver.")
 
 SUMMARY = ("Hardware driver template: a lifecycle node that drops in for hpa-plant (node "
            "/hpa/plant, same topics and parameters) and reaches the rig only through one "
@@ -151,8 +155,17 @@ class DriverNode(SampleSourceNode):
         self.in_process = opts.in_process
         self.settings = drv
         self.sample_wait = drv.sample_wait * self.dt  # real time: the wait for a sample [s]
-        ctx = AdapterContext(rig, sc, drv, DeviceLimits.from_rig(rig), self.get_logger())
-        self.port = GuardedPort(make_adapter(drv.adapter, ctx), InputLimits.from_rig(rig))
+        # the adapter's own section (its SETTINGS: driver.udp.* for udp), mounted read-only
+        cls = adapter_class(drv.adapter)
+        sec = settings_section(drv.adapter, cls)
+        self.adapter_params: NodeParameters | None = None
+        own: dict[str, Any] = {}
+        if sec is not None:
+            self.adapter_params = NodeParameters(self, [sec])
+            values = self.adapter_params[sec.key]
+            own = {f.name: getattr(values, f.name) for f in fields(values)}
+        ctx = AdapterContext(rig, sc, drv, DeviceLimits.from_rig(rig), self.get_logger(), own)
+        self.port = GuardedPort(make_adapter(drv.adapter, ctx, cls), InputLimits.from_rig(rig))
         if opts.trajectory_csv and not self.port.has_truth:
             raise ConfigError("plant.trajectory_csv", f"the {drv.adapter} adapter has no ground "
                               "truth (truth_row) to write it from")
@@ -261,8 +274,9 @@ class DriverNode(SampleSourceNode):
     def cleanup(self) -> None:
         """Stop validating parameter changes (the adapter was closed by :meth:`close`)."""
         self.params.close()
-        if self.inproc_params is not None:
-            self.inproc_params.close()
+        for p in (self.inproc_params, self.adapter_params):
+            if p is not None:
+                p.close()
 
     def close(self) -> None:
         """Zero flow and close the adapter; flush the CSV (cleanup, shutdown and signals)."""
@@ -627,7 +641,8 @@ def _one_line(exc: BaseException) -> str:
 
 def main() -> int:
     """Console script ``hpa-driver``."""
-    return run_node("driver", DriverNode, [*SECTIONS, *IN_PROCESS_SECTIONS], SUMMARY,
+    return run_node("driver", DriverNode, [*SECTIONS, *IN_PROCESS_SECTIONS, *ADAPTER_SECTIONS],
+                    SUMMARY,
                     package="hpa_driver", node="plant")
 
 

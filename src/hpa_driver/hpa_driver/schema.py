@@ -33,13 +33,9 @@ class DriverParams:
     adapter: str = param(
         "-", "the hardware adapter: sim (the simulated rig in this process, "
         "hpa_driver.sim_adapter), udp (hpa_udp.adapter:UdpAdapter: a rig behind UDP, e.g. "
-        "hpa-udp-rig), or package.module:Class (a lab's adapter, docs/driver.md)",
+        "hpa-udp-rig; its settings are driver.udp.*), or package.module:Class (a lab's "
+        "adapter, docs/driver.md; its own section, if any, as the class's SETTINGS names)",
         default="sim")
-    udp_host: str = param(
-        "-", "udp: host of the rig (IPv4 address or name)", default="127.0.0.1")
-    udp_port: int = param("-", "udp: UDP port of the rig", 1, 65535, default=47860)
-    udp_local_port: int = param(
-        "-", "udp: local UDP port to bind (0: any free port)", 0, 65535, default=0)
     open_timeout: float = param(
         "s", "configure: how long the adapter's open() may wait for the rig's first sample "
         "(a rig that does not answer fails the configure transition)", 0, 600, lo_open=True,

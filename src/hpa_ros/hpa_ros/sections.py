@@ -73,3 +73,17 @@ def guidance_node() -> Section:
 def safety() -> Section:
     """``safety.*`` (read-only): the envelope of runtime changes of safety parameters."""
     return _mount("safety", True)
+
+
+def registered(key: str, read_only: ReadOnly = True) -> Section | None:
+    """The registered section ``key`` (any package's ``hpa.parameters`` entry), or None."""
+    for s in loader.sections():
+        if s.key == key:
+            return Section(s.key, s.cls, s.prefix, s.title, s.node, read_only=read_only)
+    return None
+
+
+def registered_under(prefix: str, read_only: ReadOnly = True) -> list[Section]:
+    """Every registered section whose key starts with ``prefix`` (``"driver."``: adapters')."""
+    return [Section(s.key, s.cls, s.prefix, s.title, s.node, read_only=read_only)
+            for s in loader.sections() if s.key.startswith(prefix)]

@@ -20,7 +20,7 @@ everything else is unchanged. With ``udp`` the simulated rig runs in its own pro
 UDP: ``hpa-udp-rig`` (package ``hpa_udp``) is started first, before the recorder (the
 machine is powered before anything talks to it), with the same parameter files, the ``-p`` /
 ``--params-file`` of the EXTRA ROS ARGS, ``--mode`` and a free local ``--port`` (handed to
-the driver as ``driver.udp_port``); the suite waits for its ``listening on`` line. It is
+the driver as ``driver.udp.port``); the suite waits for its ``listening on`` line. It is
 stopped (SIGTERM) last, after the driver has disabled it and closed its session.
 
 The stop order and the exit codes are printed as one line, ``stopped: NAME (CODE), ...``
@@ -249,7 +249,7 @@ def _run(sup: Supervisor, args: argparse.Namespace, mode: str, guidance: bool,
         exe = find_exe("hpa-driver", "hpa_driver", roots=[ROOT])
         ros_args = [*ros_args, "-p", f"driver.adapter:={args.driver}"]
         if rig_port is not None:
-            ros_args += ["-p", "driver.udp_host:=127.0.0.1", "-p", f"driver.udp_port:={rig_port}"]
+            ros_args += ["-p", "driver.udp.host:=127.0.0.1", "-p", f"driver.udp.port:={rig_port}"]
     else:
         label = "plant"
         exe = find_exe("hpa-plant", "hpa_plant_node", roots=[ROOT])
