@@ -70,23 +70,17 @@ from dataclasses import fields
 from typing import Any
 
 from hpa_core.config import RigConfig, ScenarioConfig
-from hpa_core.control_loop import ControlLoop
 from hpa_core.hardware import ActuatorForce, DeviceLimits, InputLimits, PressureWatch
 from hpa_core.params import ConfigError
-from hpa_core.port_loop import PortLoop, TickStats
-from hpa_core.setup_run import RunConfig, build_guidance, make_controller
-from hpa_ros.command_gate import CommandGate
+from hpa_core.port_loop import TickStats
 from hpa_ros.convert import ns_to_time, sample_stamp_ns, stamp_seconds
-from hpa_ros.diagnostics import ERROR, OK, WARN, Diagnostics, InputWatch, steady_clock
-from hpa_ros.inprocess import LoopTopics
-from hpa_ros.inputs import InputGate
-from hpa_ros.loop_report import LoopMeter, watchdog_key_values
+from hpa_ros.diagnostics import ERROR, steady_clock
+from hpa_ros.loop_report import LoopMeter
 from hpa_ros.main import run_node
 from hpa_ros.parameters import NodeParameters, Section
-from hpa_ros.sample_source import SampleSourceNode
+from hpa_ros.sample_source import IN_PROCESS_SECTIONS, SampleSourceNode
 from hpa_ros.samples import SampleOutput
-from hpa_ros.topics import FLOW_COMMAND, NAMESPACE, input_qos
-from sensor_msgs.msg import JointState
+from hpa_ros.topics import NAMESPACE
 
 from hpa_ros import sections
 
@@ -113,8 +107,6 @@ SECTIONS = [
     sections.safety(),
     _driver_section(),
 ]
-#: declared only with plant.in_process (the controller and guidance of this process)
-IN_PROCESS_SECTIONS = [sections.controller(read_only=True), sections.guidance(read_only=True)]
 #: the registered adapters' own sections (driver.udp.* ...), for --help; each is declared
 #: only when driver.adapter names its adapter
 ADAPTER_SECTIONS = sections.registered_under("driver.")
@@ -131,6 +123,8 @@ AWAIT_PERIOD = 0.001
 
 class DriverNode(SampleSourceNode):
     """The driver template node (see the module docstring)."""
+
+    ROLE = "driver"
 
     def __init__(self) -> None:
         super().__init__("plant", namespace=NAMESPACE)
@@ -184,48 +178,12 @@ class DriverNode(SampleSourceNode):
         self.pressures = PressureWatch.from_rig(rig)  # chambers vs supply and relief
         self.ticks = TickStats(self.dt)
         self.rtf_warned = 0.0
-        self.gate = InputGate(self.get_logger(),
-                              0 if self.lockstep else int(timing.max_input_age * 1e9),
-                              future_ns=int(timing.future_tolerance * 1e9))
-        self.commands = CommandGate(self.gate, self.port.limits, opts.command_source,
-                                    opts.command_timeout, self.get_logger(),
-                                    reject_factor=opts.command_reject_factor)
-        self.inproc_params: NodeParameters | None = None
-        self.port_loop: PortLoop | None = None
-        self.sub_cmd = None
-        if self.in_process:
-            self.inproc_params = NodeParameters(
-                self, IN_PROCESS_SECTIONS[:2 if sc.sim.guidance else 1])
-            run = RunConfig(rig, sc, self.inproc_params["controller"])
-            guidance = (build_guidance(self.inproc_params["guidance"], run) if sc.sim.guidance
-                        else None)
-            self.port_loop = PortLoop(self.port, ControlLoop(make_controller(run), guidance),
-                                      self.dt)
+        self._make_gates(self.port.limits)
         # the sample path (and /clock, ground truth) is the plant's: hpa_ros.samples
         self.out = SampleOutput(self, truth=opts.ground_truth and self.port.has_truth,
                                 clock=self.lockstep)
-        if self.in_process:
-            self.loop_topics = LoopTopics(self, self.port_loop.loop.guidance is not None,
-                                          always=self.lockstep)
-        else:
-            self.sub_cmd = self.create_subscription(JointState, FLOW_COMMAND, self._on_command,
-                                                    input_qos(self.lockstep))
-        self.diag = Diagnostics(self, f"hpa_{self.get_name()}", timing.diagnostics_period,
-                                self._report, stamp=self._stamp_now,
-                                inputs=InputWatch(self.gate,
-                                                  lambda: () if self.in_process else (FLOW_COMMAND,),
-                                                  lambda: self.active and self.started
-                                                  and not self.done and self.fault is None))
-        if self.lockstep and self.get_parameter("use_sim_time").value:
-            self.get_logger().warning("use_sim_time is ignored in lock-step: the driver is "
-                                      "the /clock source")
-        self.timer = None
-        self.start_wall = time.monotonic()
-        self.handshake = self.create_timer(0.02, self._poll, clock=steady_clock())
-        if not self.in_process:  # in-process nothing subscribes to flow_command
-            self.source_timer = self.create_timer(opts.source_check_period,
-                                                  lambda: self.commands.poll_graph(self),
-                                                  clock=steady_clock())
+        self._make_intake(self.port)
+        self._make_diagnostics_and_timers()
         self.await_timer = None
         if self.lockstep and self.port.has_wait and not self.in_process:
             self.await_timer = self.create_timer(AWAIT_PERIOD, self._await_sample,
@@ -259,24 +217,16 @@ class DriverNode(SampleSourceNode):
                 self.out.publish(self.out.current[1])  # resume: the sample waiting for its answer
             elif not self.awaiting:
                 self._next_sample()  # a fault left no sample out: read and publish one
-        if self.started and not self.lockstep and self.timer is not None:
-            self.timer.reset()
+        self._resume_timer()
 
     def deactivate(self) -> None:
         """Zero flow and hold: the adapter is disabled and the loop stops."""
         self.port.disable()
-        self.commands.reset()
-        if self.timer is not None:
-            self.timer.cancel()
-        if self.csv is not None:
-            self.csv.flush()
+        self._stop_loop()
 
     def cleanup(self) -> None:
         """Stop validating parameter changes (the adapter was closed by :meth:`close`)."""
-        self.params.close()
-        for p in (self.inproc_params, self.adapter_params):
-            if p is not None:
-                p.close()
+        self._close_params()
 
     def close(self) -> None:
         """Zero flow and close the adapter; flush the CSV (cleanup, shutdown and signals)."""
@@ -412,50 +362,21 @@ class DriverNode(SampleSourceNode):
             if row is not None:
                 self.csv.end(self.k, *row)
             self.csv.flush()
-        if self.lockstep:
-            self.out.clock(sample_stamp_ns(self.k, self.rate))
-        self.get_logger().info(f"end of scenario after {self.k} samples "
-                               f"({time.monotonic() - self.t_wall0:.2f} s wall)")
-        self.diag.publish()
-        if self.params["plant"].exit_at_end:
-            self.finish(0)
+        self._announce_end(self.k, f"{time.monotonic() - self.t_wall0:.2f} s wall")
 
     # ------------------------------------------------------------------ start, lock-step
-    def _poll(self) -> None:
-        """Start once the peers are matched; lock-step: re-send a sample left unanswered."""
-        if self.done or not self.active:
-            return
-        now = time.monotonic()
-        if not self.started:
-            self._start_when_ready(now)
-            if self.started:
-                self.last_new = now  # the silent-rig timeout counts from the start
-            return
-        if (self.fault is None and not self.awaiting and self.out.current is not None
-                and self.emitted == self.k
-                and now - self.out.sent_wall > self.params["plant"].resend_timeout):
-            self.out.resend()
+    def _on_started(self, now: float) -> None:
+        self.last_new = now  # the silent-rig timeout counts from the start
 
-    def _on_command(self, msg: JointState) -> None:
-        if not self.active:  # no flow is applied before the node is active
-            self.gate.count(FLOW_COMMAND, "inactive")
-            return
-        if self.lockstep:
-            if (self.done or self.fault is not None or self.out.current is None
-                    or self.emitted != self.k):
-                self.gate.rejected[FLOW_COMMAND]["unexpected"] += 1
-                return
-            ns = self.out.current[0]
-            Q = self.commands.offer(msg, expected_ns=ns)
-            if Q is None:
-                return
-            self._latency(ns)
-            self._hold()  # the safe state: zero flow (Q is zero) and disabled
-            self._write(Q)
-            if not self.done and self.fault is None:
-                self._next_sample()
-            return
-        self._take_realtime_command(msg)
+    def _awaiting_answer(self) -> bool:
+        return (self.fault is None and not self.awaiting and self.out.current is not None
+                and self.emitted == self.k)
+
+    def _answer(self, Q: tuple[float, float]) -> None:
+        self._hold()  # the safe state: zero flow (Q is zero) and disabled
+        self._write(Q)
+        if not self.done and self.fault is None:
+            self._next_sample()
 
     def _next_sample(self) -> None:
         """Lock-step: publish sample k as soon as the adapter has it (inline, then polled)."""
@@ -561,17 +482,9 @@ class DriverNode(SampleSourceNode):
             except Exception as exc:  # noqa: BLE001 - the device is gone: a fault
                 self._fault(f"adapter failed in the in-process loop: {_one_line(exc)}")
                 return
-            self.meter.age(0)
-            meas = loop.last[0]
-            stamp = self.out.emit(meas, self.F_a(meas), ns, clock=self.lockstep)
-            self.emitted = k
-            self.pressures.check(meas.pressures)
+            meas = self._publish_in_process(k, ns, step, self.F_a)
             self.last_t = meas.t
             self.last_new = time.monotonic()
-            self.loop_topics.publish(stamp, step)
-            self._extras(k, stamp)
-            # state→command latency in-process: read to write, no messages in between
-            self.meter.add_latency(loop.stats.last_compute)
             self._advanced()
             if self.done or time.monotonic() >= budget:
                 return
@@ -580,54 +493,28 @@ class DriverNode(SampleSourceNode):
     def _report(self):
         w = self.meter.window()
         realtime = not self.lockstep and not self.in_process
-        level, message = OK, "running"
+        fault = None
         if self.fault is not None:
-            level, message = ERROR, (f"{self.fault}: zero flow, adapter disabled"
-                                     + ("" if self.lockstep else
-                                        " (deactivate and activate to reset)"))
-        elif self.done:
-            message = "scenario finished"
-        elif not self.active:
-            message = "inactive (lifecycle): zero flow, adapter disabled"
-        elif not self.started:
-            level, message = WARN, "waiting for the controller (plant.wait_subscribers)"
-        elif (status := self.commands.status(realtime)):
-            level, message = status
-        elif not self.lockstep and w.rate < 0.95 * self.rate:
-            level = WARN
-            message = (f"real-time factor {w.rate / self.rate:.2f}: the driver cannot keep "
-                       "wall-clock time (commands applied late)")
-            self._warn_rtf(message)
-        elif self.gate.n_rejected:
-            level, message = WARN, f"{self.gate.n_rejected} inputs rejected"
+            fault = ERROR, (f"{self.fault}: zero flow, adapter disabled"
+                            + ("" if self.lockstep else " (deactivate and activate to reset)"))
+        level, message = self._loop_status(w.rate, fault, "adapter disabled",
+                                           "(commands applied late)")
         level, message, pressure_kv = self._pressure_status(level, message)
-        st = self.port_loop.stats if self.in_process else self.ticks
         port = self.port
-        kv = [
-            ("mode", ("lockstep" if self.lockstep else "realtime")
-             + (" in-process" if self.in_process else "")),
-            ("lifecycle", self.state_label),
-            ("adapter", self.settings.adapter),
-            ("adapter enabled", str(port.enabled).lower()),
-            ("sample", f"{self.k}/{self.n}"),
-            ("rig time [s]", f"{self.last_t:.4f}"),
-            *w.key_values(),
-            *watchdog_key_values(self.commands, realtime),
-            *self.commands.key_values(),
-            ("writes clamped by the template", str(port.writes_clamped)),
-            ("resends", str(self.out.resends)),
-            *self.meter.overrun_key_values(st),
-            ("samples read", str(port.samples_read)),
-            ("samples rejected", str(port.samples_rejected)),
-            ("last rejected sample", port.last_problem or "none"),
-            ("faults", str(self.faults)),
-            ("adapter disables (safe state, watchdog)", str(self.disables)),
-            ("ticks without a new sample", str(self.no_new)),
-            ("writes repeated (no new sample)", str(self.refreshes)),
-            *((f"adapter {name}", str(v)) for name, v in port.counters.items()),
-            *pressure_kv,
-            *self.gate.key_values(),
-        ]
+        kv = self._loop_keys(
+            w, realtime,
+            [("adapter", self.settings.adapter), ("adapter enabled", str(port.enabled).lower()),
+             ("sample", f"{self.k}/{self.n}"), ("rig time [s]", f"{self.last_t:.4f}")],
+            [("writes clamped by the template", str(port.writes_clamped))],
+            [("samples read", str(port.samples_read)),
+             ("samples rejected", str(port.samples_rejected)),
+             ("last rejected sample", port.last_problem or "none"),
+             ("faults", str(self.faults)),
+             ("adapter disables (safe state, watchdog)", str(self.disables)),
+             ("ticks without a new sample", str(self.no_new)),
+             ("writes repeated (no new sample)", str(self.refreshes)),
+             *((f"adapter {name}", str(v)) for name, v in port.counters.items())],
+            pressure_kv)
         return level, message, kv
 
 

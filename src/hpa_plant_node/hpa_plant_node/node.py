@@ -52,25 +52,19 @@ from __future__ import annotations
 import math
 import time
 
-from hpa_core.control_loop import ControlLoop
 from hpa_core.hardware import PressureWatch
 from hpa_core.plant import STATE_NAMES
-from hpa_core.port_loop import PortLoop, TickStats
-from hpa_core.setup_run import RunConfig, build_guidance, make_controller
+from hpa_core.port_loop import TickStats
 from hpa_core.sim_rig import SimulatedRig
-from hpa_ros.command_gate import CommandGate
 from hpa_ros.convert import ns_to_time, sample_stamp_ns, stamp_seconds
-from hpa_ros.diagnostics import ERROR, OK, WARN, Diagnostics, InputWatch, steady_clock
-from hpa_ros.inprocess import LoopTopics
-from hpa_ros.inputs import InputGate
-from hpa_ros.loop_report import LoopMeter, watchdog_key_values
+from hpa_ros.diagnostics import ERROR
+from hpa_ros.loop_report import LoopMeter
 from hpa_ros.main import run_node
 from hpa_ros.markers import arm_markers
 from hpa_ros.parameters import NodeParameters
-from hpa_ros.sample_source import SampleSourceNode
+from hpa_ros.sample_source import IN_PROCESS_SECTIONS, SampleSourceNode
 from hpa_ros.samples import SampleOutput
-from hpa_ros.topics import FLOW_COMMAND, LATCHED_QOS, MARKERS, NAMESPACE, input_qos
-from sensor_msgs.msg import JointState
+from hpa_ros.topics import LATCHED_QOS, MARKERS, NAMESPACE, input_qos
 from visualization_msgs.msg import MarkerArray
 
 from hpa_ros import sections
@@ -84,8 +78,6 @@ SECTIONS = [
     sections.timing(),
     sections.safety(),
 ]
-#: declared only with plant.in_process (the controller and guidance of this process)
-IN_PROCESS_SECTIONS = [sections.controller(read_only=True), sections.guidance(read_only=True)]
 
 SUMMARY = ("Simulated HPA plant: integrates the arm, hydraulics, operator and environment of "
            "the core model, publishes the sensors and applies the flow commands. "
@@ -122,12 +114,7 @@ class PlantNode(SampleSourceNode):
         self.pressures = PressureWatch.from_rig(rig)  # chambers vs supply and relief
         mr = opts.marker_rate
         self.marker_every = max(1, int(round(self.rate / mr))) if mr > 0 else 0
-        self.gate = InputGate(self.get_logger(),
-                              0 if self.lockstep else int(timing.max_input_age * 1e9),
-                              future_ns=int(timing.future_tolerance * 1e9))
-        self.commands = CommandGate(self.gate, self.rig.limits, opts.command_source,
-                                    opts.command_timeout, self.get_logger(),
-                                    reject_factor=opts.command_reject_factor)
+        self._make_gates(self.rig.limits)
         # publishers and subscriptions: the sample path (and /clock) is shared with hpa-driver
         self.out = SampleOutput(self, truth=opts.ground_truth,
                                 clock=self.lockstep or opts.slow_clock)
@@ -136,41 +123,12 @@ class PlantNode(SampleSourceNode):
         self.ticks = TickStats(self.dt)
         self.rtf_warned = 0.0
         self.in_process = opts.in_process
-        self.port_loop: PortLoop | None = None
-        self.sub_cmd = None
-        self.inproc_params: NodeParameters | None = None
-        if self.in_process:
-            self.inproc_params = NodeParameters(
-                self, IN_PROCESS_SECTIONS[:2 if sc.sim.guidance else 1])
-            run = RunConfig(rig, sc, self.inproc_params["controller"])
-            guidance = (build_guidance(self.inproc_params["guidance"], run) if sc.sim.guidance
-                        else None)
-            loop = ControlLoop(make_controller(run), guidance)
-            self.port_loop = PortLoop(self.rig, loop, self.dt)
-            self.loop_topics = LoopTopics(self, guidance is not None, always=self.lockstep)
-        else:
-            self.sub_cmd = self.create_subscription(JointState, FLOW_COMMAND, self._on_command,
-                                                    self.in_qos)
+        self._make_intake(self.rig)
         self.csv = None
         if opts.trajectory_csv:
             self.csv = open(opts.trajectory_csv, "w", buffering=1 << 16)  # noqa: SIM115
             self.csv.write(",".join(("k", "t", *STATE_NAMES, "Q_theta_cmd", "Q_x_cmd")) + "\n")
-        self.diag = Diagnostics(self, "hpa_plant", timing.diagnostics_period, self._report,
-                                stamp=self._stamp_now,
-                                inputs=InputWatch(self.gate,
-                                                  lambda: () if self.in_process else (FLOW_COMMAND,),
-                                                  lambda: self.active and self.started
-                                                  and not self.done))
-        if self.lockstep and self.get_parameter("use_sim_time").value:
-            self.get_logger().warning("use_sim_time is ignored in lock-step: the plant is "
-                                      "the /clock source")
-        self.timer = None
-        self.start_wall = time.monotonic()
-        self.handshake = self.create_timer(0.02, self._poll, clock=steady_clock())
-        if not self.in_process:  # in-process its own flow_command publisher is the source
-            self.source_timer = self.create_timer(opts.source_check_period,
-                                                  lambda: self.commands.poll_graph(self),
-                                                  clock=steady_clock())
+        self._make_diagnostics_and_timers()
         self.get_logger().info(
             f"{timing.mode}{' in-process' if self.in_process else ''}: scenario {sc.name!r}, "
             f"{self.n} samples at {self.rate:g} Hz, "
@@ -182,24 +140,17 @@ class PlantNode(SampleSourceNode):
         self.start_wall = time.monotonic()
         if self.started and self.lockstep and self.out.current is not None and not self.done:
             self.out.publish(self.out.current[1])  # resume: the sample still waiting for its answer
-        if self.started and not self.lockstep and self.timer is not None:
-            self.timer.reset()
+        self._resume_timer()
 
     def deactivate(self) -> None:
         """Zero flow and hold: the rig is disabled and the loop stops."""
         self.rig.disable()
-        self.commands.reset()
-        if self.timer is not None:
-            self.timer.cancel()
-        if self.csv is not None:
-            self.csv.flush()
+        self._stop_loop()
 
     def cleanup(self) -> None:
         """Close the rig; stop validating parameter changes."""
         self.rig.close()
-        self.params.close()
-        if self.inproc_params is not None:
-            self.inproc_params.close()
+        self._close_params()
 
     # ------------------------------------------------------------------ parameters -----
     def _reconfigure(self, changed: dict[str, object]) -> None:
@@ -269,47 +220,16 @@ class PlantNode(SampleSourceNode):
             self.csv.write(",".join(map(repr, (self.rig.k, self.rig.t, *self.rig.state)))
                            + ",,\n")
             self.csv.flush()
-        if self.lockstep:
-            self.out.clock(sample_stamp_ns(self.rig.k, self.rate))
         bad = [y for y in self.rig.state if not math.isfinite(y)]
-        self.get_logger().info(
-            f"end of scenario after {self.rig.k} samples ({self.rig.t:g} s simulated, "
-            f"{time.monotonic() - self.t_wall0:.2f} s wall){'; NON-FINITE STATE' if bad else ''}")
-        self.diag.publish()
-        if self.params["plant"].exit_at_end:
-            self.finish(0)
+        self._announce_end(self.rig.k, f"{self.rig.t:g} s simulated, "
+                           f"{time.monotonic() - self.t_wall0:.2f} s wall"
+                           + ("; NON-FINITE STATE" if bad else ""))
 
     # ------------------------------------------------------------------ start, lock-step
-    def _poll(self) -> None:
-        """Start once the peers are matched; in lock-step, re-send a sample left unanswered."""
-        if self.done or not self.active:
-            return
-        now = time.monotonic()
-        if not self.started:
-            self._start_when_ready(now)
-            return
-        if (self.out.current is not None
-                and now - self.out.sent_wall > self.params["plant"].resend_timeout):
-            self.out.resend()
-
-    def _on_command(self, msg: JointState) -> None:
-        if not self.active:  # no flow is applied before the node is active
-            self.gate.count(FLOW_COMMAND, "inactive")
-            return
-        if self.lockstep:
-            if self.done or self.out.current is None:
-                self.gate.rejected[FLOW_COMMAND]["unexpected"] += 1
-                return
-            ns = self.out.current[0]
-            Q = self.commands.offer(msg, expected_ns=ns)
-            if Q is None:
-                return
-            self._latency(ns)
-            self._advance(Q)
-            if not self.done:
-                self._emit()
-            return
-        self._take_realtime_command(msg)
+    def _answer(self, Q: tuple[float, float]) -> None:
+        self._advance(Q)
+        if not self.done:
+            self._emit()
 
     # ------------------------------------------------------------------ real time -------
     def _tick(self) -> None:
@@ -356,15 +276,7 @@ class PlantNode(SampleSourceNode):
                 ns = self.get_clock().now().nanoseconds
             # t from the stamp, as a separate controller (and a replay) computes it
             step = loop.tick(t=stamp_seconds(ns))  # read, step, write: the critical path
-            self.meter.age(0)
-            meas = loop.last[0]
-            stamp = self.out.emit(meas, rig.actuator_force(meas), ns, clock=self.lockstep)
-            self.emitted = k
-            self.pressures.check(meas.pressures)
-            self.loop_topics.publish(stamp, step)
-            self._extras(k, stamp)
-            # state→command latency in-process: read to write, no messages in between
-            self.meter.add_latency(loop.stats.last_compute)
+            self._publish_in_process(k, ns, step, rig.actuator_force)
             self._integrate()
             if self.done or time.monotonic() >= budget:
                 return
@@ -372,47 +284,20 @@ class PlantNode(SampleSourceNode):
     # ------------------------------------------------------------------ diagnostics -----
     def _report(self):
         w = self.meter.window()
-        rate = w.rate
         finite = all(math.isfinite(v) for v in self.rig.state)
-        level, message = OK, "running"
-        if not finite:
-            level, message = ERROR, "non-finite plant state"
-        elif self.done:
-            message = "scenario finished"
-        elif not self.active:
-            message = "inactive (lifecycle): zero flow, simulated time stands still"
-        elif not self.started:
-            level, message = WARN, "waiting for the controller (plant.wait_subscribers)"
-        elif (status := self.commands.status(not self.lockstep and not self.in_process)):
-            level, message = status
-        elif not self.lockstep and self.started and rate < 0.95 * self.rate:
-            level = WARN
-            message = (f"real-time factor {rate / self.rate:.2f}: the plant cannot keep "
-                       "wall-clock time" + (" (simulated time slowed: plant.slow_clock)"
-                                            if self.params["plant"].slow_clock else
-                                            " (commands integrated late)"))
-            self._warn_rtf(message)
-        elif self.gate.n_rejected:
-            level, message = WARN, f"{self.gate.n_rejected} inputs rejected"
+        level, message = self._loop_status(
+            w.rate, None if finite else (ERROR, "non-finite plant state"),
+            "simulated time stands still",
+            "(simulated time slowed: plant.slow_clock)" if self.params["plant"].slow_clock
+            else "(commands integrated late)")
         level, message, pressure_kv = self._pressure_status(level, message)
-        st = self.port_loop.stats if self.in_process else self.ticks
-        kv = [
-            ("mode", ("lockstep" if self.lockstep else "realtime")
-             + (" in-process" if self.in_process else "")),
-            ("lifecycle", self.state_label),
-            ("sample", f"{self.rig.k}/{self.n}"),
-            ("sim time [s]", f"{self.rig.t:.4f}"),
-            *w.key_values(),
-            *watchdog_key_values(self.commands, not self.lockstep),
-            *self.commands.key_values(),
-            ("commands clamped by the rig", str(self.rig.clamped_writes)),
-            ("resends", str(self.out.resends)),
-            *self.meter.overrun_key_values(st),
-            ("commands not applied (disabled)", str(self.rig.ignored_writes)),
-            ("state finite", str(finite).lower()),
-            *pressure_kv,
-            *self.gate.key_values(),
-        ]
+        kv = self._loop_keys(
+            w, not self.lockstep,
+            [("sample", f"{self.rig.k}/{self.n}"), ("sim time [s]", f"{self.rig.t:.4f}")],
+            [("commands clamped by the rig", str(self.rig.clamped_writes))],
+            [("commands not applied (disabled)", str(self.rig.ignored_writes)),
+             ("state finite", str(finite).lower())],
+            pressure_kv)
         return level, message, kv
 
     def close(self) -> None:
