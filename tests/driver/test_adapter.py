@@ -175,3 +175,34 @@ def test_trajectory_from_ground_truth_has_the_plants_rows(tmp_path):
     for (k, state, Q), line in zip(written, lines[1:4], strict=True):
         assert line == ",".join(map(repr, (k, k * 1e-3, *state, *Q)))
     assert lines[4] == ",".join(map(repr, (3, 3e-3, *final))) + ",,"
+
+
+def test_udp_adapter_gets_its_own_section_through_the_generic_path():
+    """No special case: udp is made by from_context from its driver.udp.* values."""
+    from hpa_driver.factory import adapter_class, settings_section
+    from hpa_udp.adapter import UdpAdapter
+    from hpa_udp.settings import UdpSettings
+
+    cls = adapter_class("udp")
+    sec = settings_section("udp", cls)
+    assert cls is UdpAdapter and sec.key == "driver.udp" and sec.cls is UdpSettings
+    assert [s.name for s in sec.specs()] == ["driver.udp.host", "driver.udp.port",
+                                             "driver.udp.local_port"]
+    own = {"host": "10.0.0.7", "port": 47999, "local_port": 47001}
+    ctx = dc.replace(context(open_timeout=0.3), params=own)
+    a = make_adapter("udp", ctx, cls)
+    assert (a.host, a.port, a.local_port, a.open_timeout) == ("10.0.0.7", 47999, 47001, 0.3)
+    assert a.limits == ctx.limits and not a.enabled
+    # the sim adapter has no section of its own
+    assert settings_section("sim", adapter_class("sim")) is None
+
+
+def test_an_unregistered_settings_section_is_one_clear_line():
+    class Orphan(SimAdapter):
+        SETTINGS = "driver.nowhere"
+
+    from hpa_driver.factory import settings_section
+
+    with pytest.raises(ConfigError) as e:
+        settings_section("lab:Orphan", Orphan)
+    assert e.value.name == "driver.adapter" and "'driver.nowhere' is not registered" in str(e.value)
