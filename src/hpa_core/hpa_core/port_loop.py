@@ -127,9 +127,9 @@ class PortLoop:
             The tick's wall time (monotonic) [s].
         t : float, optional
             The sample time the controller and guidance see [s] (default: the port's
-            ``m.t``). A node hosting the loop passes the time of the stamp it publishes the
-            sample with, so that the in-process loop computes from exactly the value a
-            separate controller node (and a bag replay) takes from that stamp.
+            ``m.t``). A node hosting the loop in lock-step passes the time of the stamp it
+            publishes the sample with, so that the in-process loop computes from exactly the
+            value a separate controller node (and a bag replay) takes from that stamp.
 
         """
         t0 = time.perf_counter()

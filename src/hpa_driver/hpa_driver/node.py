@@ -472,8 +472,10 @@ class DriverNode(SampleSourceNode):
             ns = (sample_stamp_ns(k, self.rate) if self.lockstep
                   else self.get_clock().now().nanoseconds)
             try:
-                # t from the stamp, as a separate controller (and a replay) computes it
-                step = loop.tick(t=stamp_seconds(ns))  # read (checked), step, write (clamped)
+                # lock-step: t from the sample's stamp, as a separate controller (and a replay)
+                # computes it; real time: the rig's t (the stamp is the wall clock)
+                # read (checked), step, write (clamped)
+                step = loop.tick(t=stamp_seconds(ns) if self.lockstep else None)
             except InputFaultError as exc:
                 reason = "non_finite" if str(exc).startswith("non-finite") else "out_of_range"
                 self.gate.count(SAMPLES, reason)

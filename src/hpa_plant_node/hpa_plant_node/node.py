@@ -274,8 +274,10 @@ class PlantNode(SampleSourceNode):
                 ns = sample_stamp_ns(k, self.rate)
             else:
                 ns = self.get_clock().now().nanoseconds
-            # t from the stamp, as a separate controller (and a replay) computes it
-            step = loop.tick(t=stamp_seconds(ns))  # read, step, write: the critical path
+            # lock-step: t from the sample's stamp, as a separate controller (and a replay)
+            # computes it; real time: the rig's t (the stamp is the wall clock)
+            # read, step, write: the critical path
+            step = loop.tick(t=stamp_seconds(ns) if self.lockstep else None)
             self._publish_in_process(k, ns, step, rig.actuator_force)
             self._integrate()
             if self.done or time.monotonic() >= budget:

@@ -51,8 +51,8 @@ def stamp_seconds(ns: int) -> float:
 
     Integer true division, correctly rounded (also for epoch stamps beyond 2^53 ns). The
     one conversion: the controller and guidance nodes (through :func:`msgs_to_measurement`),
-    the in-process loop of the plant and the driver (``PortLoop.tick(t=...)``) and a bag
-    replay all take t from the stamp with it, so an in-process bag replays bit for bit.
+    the lock-step in-process loop of the plant and the driver (``PortLoop.tick(t=...)``) and
+    a bag replay all take t from the stamp with it, so an in-process bag replays bit for bit.
     """
     return int(ns) / NS
 
