@@ -464,7 +464,7 @@ class DriverNode(SampleSourceNode):
         budget = time.monotonic() + (0.005 if self.lockstep else 0.0)
         loop = self.port_loop
         while True:
-            if not self.port.wait(INLINE_WAIT if self.lockstep else self.sample_wait):
+            if not self.port.wait(INLINE_WAIT if self.lockstep else 0.0):
                 if not self.lockstep:
                     self._no_new_sample()
                 return

@@ -45,8 +45,9 @@ class DriverParams:
         "flow, adapter disabled, ERROR until deactivate and activate); lock-step: a warning "
         "each time the next sample is this late", 0, 60, lo_open=True, default=0.25)
     sample_wait: float = param(
-        "-", "real time, a rig with its own clock (an adapter with wait()): how long each tick "
-        "waits for the rig's next sample after its write, as a fraction of the control period "
+        "-", "real time with the controller as a separate node, a rig with its own clock (an "
+        "adapter with wait()): how long each tick waits for the rig's next sample after its "
+        "write, as a fraction of the control period "
         "(the sample is published on its arrival; 0: take only what already came, which misses "
         "the samples that arrive just after a tick)", 0, 0.9, default=0.5)
     device: str = param(
