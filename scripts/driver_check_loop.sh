@@ -4,16 +4,19 @@
 # one summary line per run and a total; exit 0 when every run passed.
 #
 #   scripts/driver_check_loop.sh [--runs N] [--rate HZ] [--adapter udp|sim] [--domain D]
+#                                [-p NAME:=VALUE]...   (more driver parameters)
 #
 # Source scripts/env.sh first. Logs and the checker's JSON go to runs/driver_check_loop/.
 set -u
 runs=10 rate=1000 adapter=udp domain=${ROS_DOMAIN_ID:-0}
+extra=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --runs) runs=$2; shift 2 ;;
     --rate) rate=$2; shift 2 ;;
     --adapter) adapter=$2; shift 2 ;;
     --domain) domain=$2; shift 2 ;;
+    -p) extra+=(-p "$2"); shift 2 ;;
     *) echo "driver_check_loop: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -31,7 +34,7 @@ stop() { for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null; done
 trap 'stop; exit 130' INT TERM
 passed=0
 for i in $(seq 1 "$runs"); do
-  args=(-p driver.adapter:="$adapter")
+  args=(-p driver.adapter:="$adapter" "${extra[@]}")
   if [ "$adapter" = udp ]; then
     hpa-udp-rig --scenario hold -p scenario.sim.duration:=600.0 -p "$rate_p" --mode realtime \
       --host 127.0.0.1 --port 0 >"$out/rig_$i.out" 2>"$out/rig_$i.err" &

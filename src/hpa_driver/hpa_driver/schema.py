@@ -49,7 +49,8 @@ class DriverParams:
         "adapter with wait()): how long each tick waits for the rig's next sample after its "
         "write, as a fraction of the control period "
         "(the sample is published on its arrival; 0: take only what already came, which misses "
-        "the samples that arrive just after a tick)", 0, 0.9, default=0.5)
+        "the samples that arrive just after a tick; 0.5 measured no better, docs/driver.md)", 0, 0.9,
+        default=0.0)
     device: str = param(
         "-", "a lab adapter's device address (serial port, CAN interface, host:port ...), "
         "handed to it in AdapterContext.settings; empty: the adapter's default", default="")
