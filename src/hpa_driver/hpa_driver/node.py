@@ -31,7 +31,9 @@ Timing (``timing.mode``):
   watchdog or in the safe state), then reads the newest sample (adapters with ``wait()``:
   only a new one) and publishes it stamped with the node clock. Writing first is what the
   plant's tick does (integrate, then sample); reading first would apply every command one
-  period later (command age 1). A tick after one that found no new sample (a rig with its own
+  period later (command age 1). A rig with its own clock (an adapter with ``wait()``) is
+  waited for up to ``driver.sample_wait`` × the period after the write, and its sample is
+  published as it arrives. A tick after one that found no new sample (a rig with its own
   clock in another phase) writes ``gate.current()`` again instead of skipping: the rig gets
   the newest command every period (``writes repeated (no new sample)``).
 
@@ -64,30 +66,26 @@ URDF) and ``plant.slow_clock`` (a rig's time cannot be slowed; true is an error)
 from __future__ import annotations
 
 import time
+from dataclasses import fields
 from typing import Any
 
 from hpa_core.config import RigConfig, ScenarioConfig
-from hpa_core.control_loop import ControlLoop
-from hpa_core.hardware import ActuatorForce, DeviceLimits, InputLimits
+from hpa_core.hardware import ActuatorForce, DeviceLimits, InputLimits, PressureWatch
 from hpa_core.params import ConfigError
-from hpa_core.port_loop import PortLoop, TickStats
-from hpa_core.setup_run import RunConfig, build_guidance, make_controller
-from hpa_ros.command_gate import CommandGate
-from hpa_ros.convert import ns_to_time, sample_stamp_ns, time_to_ns
-from hpa_ros.diagnostics import ERROR, OK, WARN, Diagnostics, InputWatch, steady_clock
-from hpa_ros.inprocess import LoopTopics
-from hpa_ros.inputs import InputGate
-from hpa_ros.loop_report import LoopMeter, watchdog_key_values
-from hpa_ros.main import HpaNode, run_node
+from hpa_core.port_loop import TickStats
+from hpa_ros.convert import ns_to_time, sample_stamp_ns, stamp_seconds
+from hpa_ros.diagnostics import ERROR, steady_clock
+from hpa_ros.loop_report import LoopMeter
+from hpa_ros.main import run_node
 from hpa_ros.parameters import NodeParameters, Section
+from hpa_ros.sample_source import IN_PROCESS_SECTIONS, SampleSourceNode
 from hpa_ros.samples import SampleOutput
-from hpa_ros.topics import FLOW_COMMAND, NAMESPACE, input_qos
-from sensor_msgs.msg import JointState
+from hpa_ros.topics import NAMESPACE
 
 from hpa_ros import sections
 
 from .adapter import AdapterContext, AdapterError
-from .factory import make_adapter
+from .factory import adapter_class, make_adapter, settings_section
 from .guard import GuardedPort, InputFaultError
 from .schema import driver_sections
 from .trajectory import TruthTrajectory
@@ -109,8 +107,9 @@ SECTIONS = [
     sections.safety(),
     _driver_section(),
 ]
-#: declared only with plant.in_process (the controller and guidance of this process)
-IN_PROCESS_SECTIONS = [sections.controller(read_only=True), sections.guidance(read_only=True)]
+#: the registered adapters' own sections (driver.udp.* ...), for --help; each is declared
+#: only when driver.adapter names its adapter
+ADAPTER_SECTIONS = sections.registered_under("driver.")
 
 SUMMARY = ("Hardware driver template: a lifecycle node that drops in for hpa-plant (node "
            "/hpa/plant, same topics and parameters) and reaches the rig only through one "
@@ -122,8 +121,10 @@ INLINE_WAIT = 0.005
 AWAIT_PERIOD = 0.001
 
 
-class DriverNode(HpaNode):
+class DriverNode(SampleSourceNode):
     """The driver template node (see the module docstring)."""
+
+    ROLE = "driver"
 
     def __init__(self) -> None:
         super().__init__("plant", namespace=NAMESPACE)
@@ -147,8 +148,18 @@ class DriverNode(HpaNode):
         self.lockstep = timing.mode == "lockstep"
         self.in_process = opts.in_process
         self.settings = drv
-        ctx = AdapterContext(rig, sc, drv, DeviceLimits.from_rig(rig), self.get_logger())
-        self.port = GuardedPort(make_adapter(drv.adapter, ctx), InputLimits.from_rig(rig))
+        self.sample_wait = drv.sample_wait * self.dt  # real time: the wait for a sample [s]
+        # the adapter's own section (its SETTINGS: driver.udp.* for udp), mounted read-only
+        cls = adapter_class(drv.adapter)
+        sec = settings_section(drv.adapter, cls)
+        self.adapter_params: NodeParameters | None = None
+        own: dict[str, Any] = {}
+        if sec is not None:
+            self.adapter_params = NodeParameters(self, [sec])
+            values = self.adapter_params[sec.key]
+            own = {f.name: getattr(values, f.name) for f in fields(values)}
+        ctx = AdapterContext(rig, sc, drv, DeviceLimits.from_rig(rig), self.get_logger(), own)
+        self.port = GuardedPort(make_adapter(drv.adapter, ctx, cls), InputLimits.from_rig(rig))
         if opts.trajectory_csv and not self.port.has_truth:
             raise ConfigError("plant.trajectory_csv", f"the {drv.adapter} adapter has no ground "
                               "truth (truth_row) to write it from")
@@ -164,50 +175,15 @@ class DriverNode(HpaNode):
         self.last_t = float("nan")      # rig time of the last published sample [s]
         self.t_wall0 = self.last_new = time.monotonic()
         self.meter = LoopMeter(self.rate)
+        self.pressures = PressureWatch.from_rig(rig)  # chambers vs supply and relief
         self.ticks = TickStats(self.dt)
         self.rtf_warned = 0.0
-        self.gate = InputGate(self.get_logger(),
-                              0 if self.lockstep else int(timing.max_input_age * 1e9),
-                              future_ns=int(timing.future_tolerance * 1e9))
-        self.commands = CommandGate(self.gate, self.port.limits, opts.command_source,
-                                    opts.command_timeout, self.get_logger(),
-                                    reject_factor=opts.command_reject_factor)
-        self.inproc_params: NodeParameters | None = None
-        self.port_loop: PortLoop | None = None
-        self.sub_cmd = None
-        if self.in_process:
-            self.inproc_params = NodeParameters(
-                self, IN_PROCESS_SECTIONS[:2 if sc.sim.guidance else 1])
-            run = RunConfig(rig, sc, self.inproc_params["controller"])
-            guidance = (build_guidance(self.inproc_params["guidance"], run) if sc.sim.guidance
-                        else None)
-            self.port_loop = PortLoop(self.port, ControlLoop(make_controller(run), guidance),
-                                      self.dt)
+        self._make_gates(self.port.limits)
         # the sample path (and /clock, ground truth) is the plant's: hpa_ros.samples
         self.out = SampleOutput(self, truth=opts.ground_truth and self.port.has_truth,
                                 clock=self.lockstep)
-        if self.in_process:
-            self.loop_topics = LoopTopics(self, self.port_loop.loop.guidance is not None,
-                                          always=self.lockstep)
-        else:
-            self.sub_cmd = self.create_subscription(JointState, FLOW_COMMAND, self._on_command,
-                                                    input_qos(self.lockstep))
-        self.diag = Diagnostics(self, f"hpa_{self.get_name()}", timing.diagnostics_period,
-                                self._report, stamp=self._stamp_now,
-                                inputs=InputWatch(self.gate,
-                                                  lambda: () if self.in_process else (FLOW_COMMAND,),
-                                                  lambda: self.active and self.started
-                                                  and not self.done and self.fault is None))
-        if self.lockstep and self.get_parameter("use_sim_time").value:
-            self.get_logger().warning("use_sim_time is ignored in lock-step: the driver is "
-                                      "the /clock source")
-        self.timer = None
-        self.start_wall = time.monotonic()
-        self.handshake = self.create_timer(0.02, self._poll, clock=steady_clock())
-        if not self.in_process:  # in-process nothing subscribes to flow_command
-            self.source_timer = self.create_timer(opts.source_check_period,
-                                                  lambda: self.commands.poll_graph(self),
-                                                  clock=steady_clock())
+        self._make_intake(self.port)
+        self._make_diagnostics_and_timers()
         self.await_timer = None
         if self.lockstep and self.port.has_wait and not self.in_process:
             self.await_timer = self.create_timer(AWAIT_PERIOD, self._await_sample,
@@ -241,23 +217,16 @@ class DriverNode(HpaNode):
                 self.out.publish(self.out.current[1])  # resume: the sample waiting for its answer
             elif not self.awaiting:
                 self._next_sample()  # a fault left no sample out: read and publish one
-        if self.started and not self.lockstep and self.timer is not None:
-            self.timer.reset()
+        self._resume_timer()
 
     def deactivate(self) -> None:
         """Zero flow and hold: the adapter is disabled and the loop stops."""
         self.port.disable()
-        self.commands.reset()
-        if self.timer is not None:
-            self.timer.cancel()
-        if self.csv is not None:
-            self.csv.flush()
+        self._stop_loop()
 
     def cleanup(self) -> None:
         """Stop validating parameter changes (the adapter was closed by :meth:`close`)."""
-        self.params.close()
-        if self.inproc_params is not None:
-            self.inproc_params.close()
+        self._close_params()
 
     def close(self) -> None:
         """Zero flow and close the adapter; flush the CSV (cleanup, shutdown and signals)."""
@@ -304,6 +273,7 @@ class DriverNode(HpaNode):
         # the critical path first: the controller waits for these
         stamp = self.out.emit(meas, self.F_a(meas), ns, clock=self.lockstep)
         self.emitted = k
+        self.pressures.check(meas.pressures)
         self.last_t = meas.t
         self.last_new = time.monotonic()
         self._extras(k, stamp)
@@ -392,80 +362,21 @@ class DriverNode(HpaNode):
             if row is not None:
                 self.csv.end(self.k, *row)
             self.csv.flush()
-        if self.lockstep:
-            self.out.clock(sample_stamp_ns(self.k, self.rate))
-        self.get_logger().info(f"end of scenario after {self.k} samples "
-                               f"({time.monotonic() - self.t_wall0:.2f} s wall)")
-        self.diag.publish()
-        if self.params["plant"].exit_at_end:
-            self.finish(0)
+        self._announce_end(self.k, f"{time.monotonic() - self.t_wall0:.2f} s wall")
 
     # ------------------------------------------------------------------ start, lock-step
-    def _poll(self) -> None:
-        """Start once the peers are matched; lock-step: re-send a sample left unanswered."""
-        if self.done or not self.active:
-            return
-        now = time.monotonic()
-        opts = self.params["plant"]
-        if not self.started:
-            if self.out.peers_present(opts.wait_subscribers, opts.wait_truth_subscribers,
-                                      self.sub_cmd, self.commands, self):
-                self.started = True
-                self.t_wall0 = self.last_new = now
-                self.meter.rate_meter.rate()
-                self.get_logger().info("peers present: starting the run")
-                if self.in_process:
-                    self.handshake.cancel()
-                    # lock-step: as fast as it goes, in batches that let the executor breathe
-                    self.timer = self.create_timer(0.0 if self.lockstep else self.dt,
-                                                   self._tick_in_process,
-                                                   clock=steady_clock() if self.lockstep
-                                                   else None)
-                elif self.lockstep:
-                    self._emit()
-                else:
-                    self.handshake.cancel()
-                    self.timer = self.create_timer(self.dt, self._tick)
-            elif now - self.start_wall > opts.start_timeout:
-                self.get_logger().error(
-                    f"no controller within plant.start_timeout = {opts.start_timeout:g} s "
-                    f"({self.out.pub_js.get_subscription_count()} joint_states subscriptions, "
-                    f"{self.sub_cmd.get_publisher_count() if self.sub_cmd else 0} flow_command "
-                    "publishers)")
-                self.finish(1)
-            return
-        if (self.fault is None and not self.awaiting and self.out.current is not None
-                and self.emitted == self.k and now - self.out.sent_wall > opts.resend_timeout):
-            self.out.resend()
+    def _on_started(self, now: float) -> None:
+        self.last_new = now  # the silent-rig timeout counts from the start
 
-    def _on_command(self, msg: JointState) -> None:
-        if not self.active:  # no flow is applied before the node is active
-            self.gate.count(FLOW_COMMAND, "inactive")
-            return
-        if self.lockstep:
-            if (self.done or self.fault is not None or self.out.current is None
-                    or self.emitted != self.k):
-                self.gate.rejected[FLOW_COMMAND]["unexpected"] += 1
-                return
-            ns = self.out.current[0]
-            Q = self.commands.offer(msg, expected_ns=ns)
-            if Q is None:
-                return
-            self._latency(ns)
-            self._hold()  # the safe state: zero flow (Q is zero) and disabled
-            self._write(Q)
-            if not self.done and self.fault is None:
-                self._next_sample()
-            return
-        now_ns = self.get_clock().now().nanoseconds
-        if self.commands.offer(msg, now_ns=now_ns) is not None:
-            self.cmd_time_ns = time_to_ns(msg.header.stamp)  # the sample it answers
-            self._latency(self.cmd_time_ns)
+    def _awaiting_answer(self) -> bool:
+        return (self.fault is None and not self.awaiting and self.out.current is not None
+                and self.emitted == self.k)
 
-    def _latency(self, ns: int) -> None:
-        sent = self.out.sent_at(ns)
-        if sent is not None:
-            self.meter.add_latency(time.monotonic() - sent)
+    def _answer(self, Q: tuple[float, float]) -> None:
+        self._hold()  # the safe state: zero flow (Q is zero) and disabled
+        self._write(Q)
+        if not self.done and self.fault is None:
+            self._next_sample()
 
     def _next_sample(self) -> None:
         """Lock-step: publish sample k as soon as the adapter has it (inline, then polled)."""
@@ -509,12 +420,7 @@ class DriverNode(HpaNode):
         t0 = time.perf_counter()
         if self.emitted == self.k:  # sample k is out: write the command answering it
             Q = self.commands.current()  # zero: watchdog on the receive time, or safe state
-            current = self.out.current
-            age = None
-            if (not self.commands.watchdog_zero and current is not None
-                    and self.cmd_time_ns is not None):
-                age = max(0, round((current[0] - self.cmd_time_ns) * 1e-9 * self.rate))
-            self.meter.age(age)
+            self.meter.age(self._command_age())
             self._hold()
             self._write(Q)
             if self.done or self.fault is not None:
@@ -527,7 +433,9 @@ class DriverNode(HpaNode):
             self._refresh(self.commands.current())
             if self.fault is not None:
                 return
-        if self.port.wait(0.0):
+        # a rig with its own clock: wait a bounded fraction of a period for its next sample
+        # and publish it on arrival (wait(0) missed every sample that came just after a tick)
+        if self.port.wait(self.sample_wait):
             self._emit()
         else:
             self._no_new_sample()
@@ -564,7 +472,10 @@ class DriverNode(HpaNode):
             ns = (sample_stamp_ns(k, self.rate) if self.lockstep
                   else self.get_clock().now().nanoseconds)
             try:
-                step = loop.tick()  # read (checked), guidance + controller, write (clamped)
+                # lock-step: t from the sample's stamp, as a separate controller (and a replay)
+                # computes it; real time: the rig's t (the stamp is the wall clock)
+                # read (checked), step, write (clamped)
+                step = loop.tick(t=stamp_seconds(ns) if self.lockstep else None)
             except InputFaultError as exc:
                 reason = "non_finite" if str(exc).startswith("non-finite") else "out_of_range"
                 self.gate.count(SAMPLES, reason)
@@ -573,16 +484,9 @@ class DriverNode(HpaNode):
             except Exception as exc:  # noqa: BLE001 - the device is gone: a fault
                 self._fault(f"adapter failed in the in-process loop: {_one_line(exc)}")
                 return
-            self.meter.age(0)
-            meas = loop.last[0]
-            stamp = self.out.emit(meas, self.F_a(meas), ns, clock=self.lockstep)
-            self.emitted = k
+            meas = self._publish_in_process(k, ns, step, self.F_a)
             self.last_t = meas.t
             self.last_new = time.monotonic()
-            self.loop_topics.publish(stamp, step)
-            self._extras(k, stamp)
-            # state→command latency in-process: read to write, no messages in between
-            self.meter.add_latency(loop.stats.last_compute)
             self._advanced()
             if self.done or time.monotonic() >= budget:
                 return
@@ -591,55 +495,28 @@ class DriverNode(HpaNode):
     def _report(self):
         w = self.meter.window()
         realtime = not self.lockstep and not self.in_process
-        level, message = OK, "running"
+        fault = None
         if self.fault is not None:
-            level, message = ERROR, (f"{self.fault}: zero flow, adapter disabled"
-                                     + ("" if self.lockstep else
-                                        " (deactivate and activate to reset)"))
-        elif self.done:
-            message = "scenario finished"
-        elif not self.active:
-            message = "inactive (lifecycle): zero flow, adapter disabled"
-        elif not self.started:
-            level, message = WARN, "waiting for the controller (plant.wait_subscribers)"
-        elif self.commands.status(realtime) is not None:
-            level, message = self.commands.status(realtime)
-        elif not self.lockstep and w.rate < 0.95 * self.rate:
-            level = WARN
-            message = (f"real-time factor {w.rate / self.rate:.2f}: the driver cannot keep "
-                       "wall-clock time (commands applied late)")
-            now = time.monotonic()
-            if now - self.rtf_warned > 10.0:
-                self.rtf_warned = now
-                self.get_logger().warning(message)
-        elif self.gate.n_rejected:
-            level, message = WARN, f"{self.gate.n_rejected} inputs rejected"
-        st = self.port_loop.stats if self.in_process else self.ticks
+            fault = ERROR, (f"{self.fault}: zero flow, adapter disabled"
+                            + ("" if self.lockstep else " (deactivate and activate to reset)"))
+        level, message = self._loop_status(w.rate, fault, "adapter disabled",
+                                           "(commands applied late)")
+        level, message, pressure_kv = self._pressure_status(level, message)
         port = self.port
-        kv = [
-            ("mode", ("lockstep" if self.lockstep else "realtime")
-             + (" in-process" if self.in_process else "")),
-            ("lifecycle", self.state_label),
-            ("adapter", self.settings.adapter),
-            ("adapter enabled", str(port.enabled).lower()),
-            ("sample", f"{self.k}/{self.n}"),
-            ("rig time [s]", f"{self.last_t:.4f}"),
-            *w.key_values(),
-            *watchdog_key_values(self.commands, realtime),
-            *self.commands.key_values(),
-            ("writes clamped by the template", str(port.writes_clamped)),
-            ("resends", str(self.out.resends)),
-            *self.meter.overrun_key_values(st),
-            ("samples read", str(port.samples_read)),
-            ("samples rejected", str(port.samples_rejected)),
-            ("last rejected sample", port.last_problem or "none"),
-            ("faults", str(self.faults)),
-            ("adapter disables (safe state, watchdog)", str(self.disables)),
-            ("ticks without a new sample", str(self.no_new)),
-            ("writes repeated (no new sample)", str(self.refreshes)),
-            *((f"adapter {name}", str(v)) for name, v in port.counters.items()),
-            *self.gate.key_values(),
-        ]
+        kv = self._loop_keys(
+            w, realtime,
+            [("adapter", self.settings.adapter), ("adapter enabled", str(port.enabled).lower()),
+             ("sample", f"{self.k}/{self.n}"), ("rig time [s]", f"{self.last_t:.4f}")],
+            [("writes clamped by the template", str(port.writes_clamped))],
+            [("samples read", str(port.samples_read)),
+             ("samples rejected", str(port.samples_rejected)),
+             ("last rejected sample", port.last_problem or "none"),
+             ("faults", str(self.faults)),
+             ("adapter disables (safe state, watchdog)", str(self.disables)),
+             ("ticks without a new sample", str(self.no_new)),
+             ("writes repeated (no new sample)", str(self.refreshes)),
+             *((f"adapter {name}", str(v)) for name, v in port.counters.items())],
+            pressure_kv)
         return level, message, kv
 
 
@@ -653,7 +530,8 @@ def _one_line(exc: BaseException) -> str:
 
 def main() -> int:
     """Console script ``hpa-driver``."""
-    return run_node("driver", DriverNode, [*SECTIONS, *IN_PROCESS_SECTIONS], SUMMARY,
+    return run_node("driver", DriverNode, [*SECTIONS, *IN_PROCESS_SECTIONS, *ADAPTER_SECTIONS],
+                    SUMMARY,
                     package="hpa_driver", node="plant")
 
 
