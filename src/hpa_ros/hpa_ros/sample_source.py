@@ -109,6 +109,7 @@ class SampleSourceNode(HpaNode):
                                                   lambda: () if self.in_process else (FLOW_COMMAND,),
                                                   lambda: self.active and self.started
                                                   and not self.done and self.fault is None))
+        self.commands.on_change = self.diag.publish  # a new intruder: its ERROR at once
         if self.lockstep and self.get_parameter("use_sim_time").value:
             self.get_logger().warning(f"use_sim_time is ignored in lock-step: the {self.ROLE} "
                                       "is the /clock source")
