@@ -17,12 +17,11 @@ import json
 import sys
 from multiprocessing import Pool
 
-CONTACT = {"scenario.initial.theta": 0.0, "scenario.initial.x": 0.62,
-           "scenario.operator.model": "impedance", "scenario.operator.intent": "point_to_point",
-           "scenario.operator.target": [0.75, 0.0], "scenario.operator.move_time": 1.5,
-           "scenario.environment.wall_enabled": True,
-           "scenario.environment.wall_point": [0.70, 0.0],
-           "scenario.environment.wall_normal": [-1.0, 0.0], "scenario.operator.stiffness": 1000.0}
+from hpa_core.delay_margin import CONTACT as _CONTACT
+
+#: the contact case of the delay-margin tool (its duration is CASES'), grip 1000 N/m
+CONTACT = {**{k: v for k, v in _CONTACT.items() if k != "scenario.sim.duration"},
+           "scenario.operator.stiffness": 1000.0}
 CASES = {"guide_circle": ("guide_circle", 6.0, {}), "obstacle_push": ("obstacle_push", 4.0, {}),
          "contact": ("amplify_sine", 4.0, CONTACT)}
 DELAYS = {"0": {}, "1": {"scenario.sim.sensor_delay": 1}, "2": {"scenario.sim.sensor_delay": 2},

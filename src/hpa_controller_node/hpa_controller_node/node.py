@@ -58,7 +58,6 @@ from hpa_ros.diagnostics import (
     InputWatch,
     LatencyMeter,
     RateMeter,
-    steady_clock,
 )
 from hpa_ros.inputs import InputGate, input_limits
 from hpa_ros.loop_report import AgeMeter, expected_delay, margin_warning
@@ -156,12 +155,8 @@ class ControllerNode(HpaNode):
             expected[GUIDANCE_FORCE] = opts.guidance_source
         if self.lockstep:
             expected[CLOCK] = opts.sensor_source
-        resolved = {t: self.resolve_topic_name(t) for t in expected}
-        self.sources = SourceWatch(self, expected, self.get_logger(), "no command",
-                                   on_change=self._on_source_change,
-                                   counter=lambda t: self.count_publishers(resolved[t]))
-        self.source_timer = self.create_timer(opts.source_check_period, self.sources.poll,
-                                              clock=steady_clock())
+        self.sources = SourceWatch.on_node(self, expected, "no command", self._on_source_change,
+                                           opts.source_check_period)
         self.pairing = None  # the last pairing problem logged
         self.watchdog = None
         if not self.lockstep:

@@ -155,12 +155,8 @@ class GuidanceNode(HpaNode):
         expected[CONTROLLER_STATE] = opts.controller_source
         if self.lockstep:
             expected[CLOCK] = opts.sensor_source
-        resolved = {t: self.resolve_topic_name(t) for t in expected}
-        self.sources = SourceWatch(self, expected, self.get_logger(), "no guidance force",
-                                   on_change=self._on_source_change,
-                                   counter=lambda t: self.count_publishers(resolved[t]))
-        self.source_timer = self.create_timer(opts.source_check_period, self.sources.poll,
-                                              clock=steady_clock())
+        self.sources = SourceWatch.on_node(self, expected, "no guidance force", self._on_source_change,
+                                           opts.source_check_period)
         self.timer = None
         if not self.lockstep and opts.rate > 0:
             self.timer = self.create_timer(1.0 / opts.rate, self._tick)

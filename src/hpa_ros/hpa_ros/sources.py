@@ -34,7 +34,7 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
-from .diagnostics import ERROR
+from .diagnostics import ERROR, steady_clock
 
 __all__ = ["SourceGuard", "SourceWatch", "node_fqn", "publishers_of", "UNNAMED_GRACE"]
 
@@ -171,6 +171,21 @@ class SourceWatch:
         self.on_change = on_change
         self.counter = counter
         self.polls = 0
+        self.timer: Any = None  # the graph poll of :meth:`on_node`
+
+    @classmethod
+    def on_node(cls, node: Any, expected: dict[str, str], safe_action: str,
+                on_change: Callable[[], None] | None, period: float) -> SourceWatch:
+        """The watch of a node's inputs with the graph read every ``period`` [s].
+
+        The node's own matched-publisher counts serve :meth:`admit`; the timer (on the
+        steady clock, so a stalled /clock cannot stop it) is the watch's ``timer``.
+        """
+        resolved = {t: node.resolve_topic_name(t) for t in expected}
+        watch = cls(node, expected, node.get_logger(), safe_action, on_change=on_change,
+                    counter=lambda t: node.count_publishers(resolved[t]))
+        watch.timer = node.create_timer(period, watch.poll, clock=steady_clock())
+        return watch
 
     @property
     def safe(self) -> bool:
