@@ -169,3 +169,24 @@ def test_energy_conserved_with_a_payload(rig):
     # the same energy without the payload's terms would not balance
     bare = dc.replace(m, arm=Arm(rig.arm, rig.motor))
     assert abs(bare.energy(np.array(p.y)) - bare.energy(np.array(m.initial_state(sc.initial)))) > 1e-2
+
+
+@pytest.mark.parametrize("scenario", ["payload_lift_10kg", "payload_hold_15kg"])
+def test_payload_scenarios_converge_and_stay_passive_without_sensor_noise(scenario):
+    """The bars of the payload scenarios, on the physics alone (exact sensors).
+
+    |V_E| → 0 (RMS below 1e-3 over the last second) and (57) without allowance ≥ 0. With the
+    rig's sensor noise the RMS is the velocity noise (2e-3 rad/s) and S dips by ~0.2 mJ.
+    """
+    from hpa_core.run_summary import run_summary
+    from hpa_core.setup_run import load_run, make_controller, make_guidance
+    from hpa_core.simulator import simulate
+
+    quiet = {f"sensors.noise_{k}": 0.0
+             for k in ("theta", "x", "theta_dot", "x_dot", "pressure", "force")}
+    run = load_run(scenario, overrides=quiet)
+    res = simulate(run.rig, run.scenario, make_controller(run), make_guidance(run))
+    s = run_summary(run, res, run.kind)
+    assert s["V_E_rms_last_s_0"] < 1e-3 and s["V_E_rms_last_s_1"] < 1e-3, s
+    assert s["supply_min_J"] >= -1e-9, s["supply_min_J"]
+    assert s["passivity_margin_min_J"] > 0.0
