@@ -150,7 +150,9 @@ def test_circle_is_reached_and_circulated(circle, record_property):
     for k, v in m.items():
         record_property(k, v)
     print("guide_circle metrics:", {k: round(v, 5) for k, v in m.items()})
-    assert all(np.all(np.isfinite(v)) for k, v in res.data.items() if k != "guide_clearance")
+    # guide_clearance: inf without obstacles; ctrl_layer_energy: NaN with the layer off
+    assert all(np.all(np.isfinite(v)) for k, v in res.data.items()
+               if k not in ("guide_clearance", "ctrl_layer_energy"))
     assert m["radial_error_start"] == pytest.approx(0.05, abs=1e-3)
     # converged: after 5 s the tip stays within 3 cm of the circle (RMS < 1.5 cm) ...
     assert m["radial_error_max_late"] < 0.03

@@ -94,8 +94,10 @@ def test_node_settings_are_known_but_not_physics():
             "guidance_node.rate", "autostart"} <= set(names)
     assert "watchdog_timeout" not in {f for f in ControllerParams.__dataclass_fields__}
     node = {s.key for s in loader.sections() if s.node}
+    # driver.*: registered by hpa_driver through the entry point; driver.udp.*: by hpa_udp,
+    # the UDP adapter's own section
     assert node == {"node", "timing", "plant", "controller_node", "guidance_node", "safety",
-                    "driver"}  # driver.*: registered by hpa_driver through the entry point
+                    "driver", "driver.udp"}
     assert not any(s.node for s in loader.CORE_SECTIONS)
     assert names["controller.watchdog_timeout"].safety  # the hook for read-only-while-active
 

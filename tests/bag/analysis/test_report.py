@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import io
 import json
+import math
 import subprocess
 from pathlib import Path
 
@@ -216,6 +217,9 @@ def test_report_equals_simulation_summary_with_ground_truth(tmp_path):
     assert got["env_force_source"] == "ground_truth"
     assert set(got["ground_truth"]) >= {"F_env_0", "F_env_1", "theta", "F_human_0"}
     for key, value in expected.items():
+        if isinstance(value, float) and math.isnan(value):  # not defined: null in the report
+            assert got[key] is None and got[f"{key}_reason"], key
+            continue
         assert got[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
     assert not any("taken as 0" in n for n in got["notes"])
 
