@@ -133,8 +133,9 @@ def bag_vs_simulate(bag, ref) -> tuple[int, dict[str, int]]:
         compared += 1
         if name in TIME_SERIES:
             assert np.max(np.abs(got - want)) <= 1e-15, name
-        elif not np.array_equal(got, want):
-            diffs[name] = int(np.sum(got != want))
+        elif not np.array_equal(got, want, equal_nan=True):  # NaN: e.g. the layer off
+            bad = np.flatnonzero(~((got == want) | (np.isnan(got) & np.isnan(want))))
+            diffs[name] = (len(bad), bad[:3].tolist(), got[bad[:1]].tolist(), want[bad[:1]].tolist())
     return compared, diffs
 
 

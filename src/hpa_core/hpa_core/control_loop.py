@@ -120,11 +120,14 @@ class ControlLoop:
         """Guidance step on the handed-over state; None without guidance.
 
         V_L of this sample from ``qd_v_next`` when it was handed over (finite), else the
-        handed-over V_L, else the measured q̇.
+        handed-over V_L, else from the measured q̇ through (16) with q̇_v = q̇ (what the
+        controller's first sample computes, to the bit; mathematically q̇ itself).
         """
         if self.guidance is None:
             return None
         q = self.qd_v_next
+        if self.V_L is None and q is None:
+            q = m.qd  # the first sample: q̇_v starts at q̇, as in the controller's own V_L
         if q is not None and math.isfinite(q[0]) and math.isfinite(q[1]) and hasattr(
                 self.guidance, "arm"):
             from .controller import locked_velocity_f
