@@ -9,6 +9,8 @@ on nodes started with ``-p autostart:=false``:
   applied;
 * the controller publishes no flow command before it is active, answers samples when active,
   and on deactivate publishes one zero flow command and then answers nothing;
+* a transition the current state does not have is refused (answered false, one warning), and
+  the node lives on;
 * ``hpa-lifecycle`` prints the state; shutdown ends the process with exit code 0.
 """
 
@@ -130,6 +132,18 @@ def test_controller_publishes_no_flow_unless_active(procs, probe):
     answers = list(probe.msgs["flow_command"])
     assert len(answers) > 20
     assert {time_to_ns(m.header.stamp) for m in answers} <= set(sent[first_active - 1:])
+
+    # a transition the active state does not have (a second supervisor, a stale script) is
+    # refused; rclpy alone would raise it out of the executor and end the node
+    from hpa_ros.lifecycle import LifecycleError
+    with pytest.raises(LifecycleError, match="configure"):
+        lc.change("controller", "configure")
+    assert ctrl.alive() and lc.get("controller") == "active"
+    assert "refused lifecycle transition 1 in state 'active'" in ctrl.stderr()
+    n = len(probe.msgs["flow_command"])
+    _spin_publishing(probe, 0.5, sample)
+    assert len(probe.msgs["flow_command"]) > n, "stopped answering after the refused request"
+    answers = list(probe.msgs["flow_command"])
 
     assert lc.change("controller", "deactivate") == "inactive"
     probe.spin(0.5)

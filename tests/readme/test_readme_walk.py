@@ -24,7 +24,7 @@ import re
 import signal
 import subprocess
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import pytest
@@ -57,6 +57,7 @@ class Command:
 
     text: str
     how: str
+    block: int = field(default=0, compare=False)  # which shell block of its document
 
 
 def readme_commands(text: str) -> list[Command]:
@@ -74,7 +75,7 @@ def readme_commands(text: str) -> list[Command]:
 
     """
     out = []
-    for lang, body in BLOCK.findall(text):
+    for block, (lang, body) in enumerate(BLOCK.findall(text)):
         if lang not in ("bash", "sh", "shell", "console"):
             continue
         joined = re.sub(r"\s*\\\n\s*", " ", body)
@@ -88,7 +89,7 @@ def readme_commands(text: str) -> list[Command]:
                 how = "skip"
             elif "(until Ctrl-C)" in comment:
                 how = "interrupt"
-            out.append(Command(cmd.strip(), how))
+            out.append(Command(cmd.strip(), how, block))
     return out
 
 
@@ -119,15 +120,27 @@ def _named_paths(text: str, doc: str = "README.md") -> set[str]:
 
 
 def walked_commands(root: Path) -> list[tuple[str, Command]]:
-    """(document, command) of every walked document in order, each command text once."""
-    seen: set[str] = set()
+    """(document, command) of every walked document in order.
+
+    A command of an earlier document is not walked again in a later one (the README's
+    commands reappear in the manual); within a document every line runs where it stands (the
+    same ``hpa-lifecycle plant shutdown`` ends two different plants).
+    """
+    earlier: set[str] = set()
     out = []
     for doc in WALKED:
-        for c in readme_commands((root / doc).read_text()):
-            if c.text not in seen:
-                seen.add(c.text)
-                out.append((doc, c))
+        cmds = readme_commands((root / doc).read_text())
+        out += [(doc, c) for c in cmds if c.text not in earlier]
+        earlier |= {c.text for c in cmds}
     return out
+
+
+def _alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+    except (ProcessLookupError, PermissionError):
+        return False
+    return True
 
 
 def test_the_readme_is_a_front_door():
@@ -182,9 +195,34 @@ def test_every_readme_command_runs_from_a_fresh_clone(tmp_path):
     assert len(commands) >= 20
     failures = []
     t_walk = time.monotonic()
+    # the block being walked; the process group, text and log of each line it ran
+    block, groups = None, []
+
+    def end_block() -> None:
+        """A block must not leave a process behind (a node it started and did not stop)."""
+        deadline = time.monotonic() + 15.0
+        while any(_alive(g) for g, _, _ in groups) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        for g, text, log in groups:
+            if "Traceback" in open(f"{log}.err").read():  # a background process's, later
+                failures.append(f"{block[0]}: `{text}`: a traceback after the line returned:\n"
+                                + open(f"{log}.err").read()[-1500:])
+            if _alive(g):
+                failures.append(f"{block[0]}: block {block[1]}: `{text}` left a process "
+                                "running after the block's last line")
+                os.killpg(g, signal.SIGTERM)
+                time.sleep(2.0)
+                if _alive(g):
+                    os.killpg(g, signal.SIGKILL)
+        groups.clear()
+
     for doc, c in commands:
         if c.how == "skip" or c.text == TEST_COMMAND:
             continue
+        if (doc, c.block) != block:
+            if block is not None:
+                end_block()
+            block = (doc, c.block)
         t0 = time.monotonic()
         # output to files, not pipes: a command may leave a process in the background
         # (``node ... &``) that keeps a pipe open long after the command itself is done
@@ -193,6 +231,7 @@ def test_every_readme_command_runs_from_a_fresh_clone(tmp_path):
             p = subprocess.Popen(["bash", "-c", f". scripts/env.sh && {c.text}"], cwd=clone,
                                  env=env, stdout=out_f, stderr=err_f, text=True,
                                  start_new_session=True)
+            groups.append((p.pid, c.text, log))
             try:
                 if c.how == "interrupt":
                     try:
@@ -218,6 +257,8 @@ def test_every_readme_command_runs_from_a_fresh_clone(tmp_path):
             out = open(f"{log}.out").read()
             failures.append(f"{doc}: {c.text}: exit {p.returncode} after {time.monotonic() - t0:.0f} s\n"
                             f"stderr: {err[-1500:]}\nstdout: {out[-800:]}")
+    if block is not None:
+        end_block()
     print(f"walked {len(commands)} commands of {', '.join(WALKED)} in "
           f"{time.monotonic() - t_walk:.0f} s")
     assert not failures, "\n\n".join(failures)

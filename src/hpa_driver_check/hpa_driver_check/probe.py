@@ -68,6 +68,22 @@ def _reason(problem: str | None) -> str | None:
     return None if problem is None else problem.split(":")[0]
 
 
+def _content_reason(problem: Callable[[Any], str | None], msg: Any) -> str | None:
+    """The suite's input check of ``msg`` with its frame taken as the expected one.
+
+    The ``frame`` check reports a wrong frame on its own; the other checks still read the
+    sample's values.
+    """
+    frame = msg.header.frame_id
+    if frame in ("", FRAME):
+        return _reason(problem(msg))
+    msg.header.frame_id = FRAME
+    try:
+        return _reason(problem(msg))
+    finally:
+        msg.header.frame_id = frame
+
+
 def _level(level: Any) -> int:
     return int.from_bytes(level, "little") if isinstance(level, bytes) else int(level)
 
@@ -126,7 +142,7 @@ class Probe:
 
     def _on_joints(self, msg: JointState) -> None:
         recv, age, ns = self._stamp(msg)
-        reason = _reason(joint_state_problem(msg))
+        reason = _content_reason(joint_state_problem, msg)
         if reason is None:
             q = labelled_values(msg, JOINT_NAMES, "position")
             qd = labelled_values(msg, JOINT_NAMES, "velocity")
@@ -155,7 +171,7 @@ class Probe:
 
     def _on_wrench(self, msg: WrenchStamped) -> None:
         recv, age, ns = self._stamp(msg)
-        reason = _reason(wrench_problem(msg))
+        reason = _content_reason(wrench_problem, msg)
         F = (msg.wrench.force.x, msg.wrench.force.z) if reason is None else None
         self.g.wrenches.append(WrenchRec(recv, age, ns, msg.header.frame_id, reason, F))
 

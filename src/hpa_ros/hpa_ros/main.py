@@ -43,6 +43,7 @@ from collections.abc import Callable, Sequence
 
 import rclpy
 from hpa_core.params import ConfigError, iter_specs
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
@@ -80,7 +81,36 @@ class HpaNode(LifecycleNode):
         self.param_guard = None  # hpa_ros.param_guard.ParamGuard once configured
         spec = next(s for s in iter_specs(NodeBaseParams) if s.name == AUTOSTART)
         self.declare_parameter(AUTOSTART, spec.default, descriptor_for(spec, read_only=True))
+        self._refuse_invalid_transitions()
         self._base = (set(self.publishers), set(self.subscriptions), set(self.timers))
+
+    def _refuse_invalid_transitions(self) -> None:
+        """A change_state request not valid in the current state fails; the node lives on.
+
+        rclpy's lifecycle service raises out of the executor on a transition id the current
+        state does not have (e.g. ``configure`` to an active node: a second supervisor, a
+        stale script), which ends the node with a traceback. Here the request is answered
+        ``success: false`` with one warning line, and the state is unchanged (the state
+        machine refuses before any callback runs).
+        """
+        srv = getattr(self, "_service_change_state", None)
+        if srv is None:
+            return
+        inner = srv.callback
+
+        def change_state(req, resp):
+            try:
+                return inner(req, resp)
+            except _rclpy.RCLError:
+                state = self._state_machine.current_state[1]
+                label = f" ({req.transition.label})" if req.transition.label else ""
+                self.get_logger().warning(
+                    f"refused lifecycle transition {req.transition.id}{label} in state "
+                    f"{state!r}: not a transition of that state")
+                resp.success = False
+                return resp
+
+        srv.callback = change_state
 
     # ------------------------------------------------------------------ hooks -----------
     def configure(self) -> None:

@@ -26,6 +26,8 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import IO
 
+from .discovery import DISCOVERY_VARIABLE, PROFILE_VARIABLES
+
 __all__ = ["Proc", "Supervisor", "SupervisorError", "find_exe"]
 
 
@@ -283,17 +285,23 @@ class Supervisor:
             from .lifecycle import LifecycleClient
 
             dom = self.env.get("ROS_DOMAIN_ID")
-            old = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")
-            if "ROS_AUTOMATIC_DISCOVERY_RANGE" in self.env:
-                os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = self.env["ROS_AUTOMATIC_DISCOVERY_RANGE"]
+            # the client applies the discovery range (and the loopback profile) to this
+            # process's environment before rclpy.init: the children's range, then every
+            # variable it touches put back, or the next launcher's children inherit a stale
+            # profile path as "the user's own" and bind every interface
+            touched = (DISCOVERY_VARIABLE, "ROS_LOCALHOST_ONLY", *PROFILE_VARIABLES)
+            old = {v: os.environ.get(v) for v in touched}
+            if DISCOVERY_VARIABLE in self.env:
+                os.environ[DISCOVERY_VARIABLE] = self.env[DISCOVERY_VARIABLE]
             try:
                 self._lifecycle = LifecycleClient(int(dom) if dom else None)
                 self._lifecycle.cancel = self.cancel
             finally:
-                if old is None:
-                    os.environ.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
-                else:
-                    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = old
+                for v, val in old.items():
+                    if val is None:
+                        os.environ.pop(v, None)
+                    else:
+                        os.environ[v] = val
         return self._lifecycle
 
     def bring_up(self, proc: Proc, node: str, timeout: float = 60.0,
