@@ -54,3 +54,19 @@ def test_realtime_uses_the_latest_guidance_unless_stale():
         a.state(t, m9[t])
     assert a.state(HANDLE_WRENCH, m9[HANDLE_WRENCH]).F_guide == (0.0, 0.0)
     assert a.stale_guidance == 1
+
+
+def test_lockstep_bound_keeps_a_backlog_taken_topic_by_topic():
+    """A node behind a fast replay takes its inputs topic by topic in long runs: each topic
+    in order, the samples complete in order; the lock-step bound loses none of them, the
+    real-time bound (the newest wins) drops all but the last 64."""
+    from hpa_ros.assembler import LOCKSTEP_MAX_PENDING, MAX_PENDING
+
+    n = 200
+    batch = [msgs(k * 1_000_000) for k in range(n)]
+    for bound, want in ((LOCKSTEP_MAX_PENDING, n), (MAX_PENDING, MAX_PENDING)):
+        a = SampleAssembler(InputGate(), max_pending=bound)
+        out = [s.ns for t in (JOINT_STATES, PRESSURES, HANDLE_WRENCH) for m in batch
+               if isinstance(s := a.state(t, m[t]), Sample)]
+        assert len(out) == want and out == sorted(out)
+        assert (a.incomplete == 0) == (want == n)

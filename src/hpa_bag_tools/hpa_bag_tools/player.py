@@ -211,6 +211,39 @@ class Player:
                 return
             time.sleep(min(left, period, 0.05))
 
+    def drain(self, timeout: float, stop: Any) -> bool:
+        """Wait until every reliable reader acknowledged everything published (``/clock`` on).
+
+        A reliable writer repairs a lost datagram only while it exists, after the reader's
+        negative acknowledgement: a player that exits right after its last message (it
+        waited a fixed 0.2 s before) may leave the last samples of a fast replay missing for
+        good. Best-effort publishers count as acknowledged at once.
+
+        Parameters
+        ----------
+        timeout : float
+            Give up after this many seconds.
+        stop : object
+            Flag with a ``stop`` attribute.
+
+        Returns
+        -------
+        bool
+            Whether every publisher's readers acknowledged all its messages.
+
+        """
+        from rclpy.duration import Duration
+
+        deadline = time.monotonic() + timeout
+        waiting = list(self.publishers.values())
+        while waiting and not stop.stop:
+            waiting = [p for p in waiting
+                       if not p.wait_for_all_acked(Duration(nanoseconds=20_000_000))]
+            self.publish_clock(self.bag_end_ns)
+            if waiting and time.monotonic() >= deadline:
+                return False
+        return not waiting
+
     # -- playback -------------------------------------------------------------------------------
     def play_once(self, stop: Any) -> int:
         """Play the bag once.
@@ -301,6 +334,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="settle time before the first message (0.5)",
     )
     p.add_argument("--qos-depth", type=int, default=100, help="publisher history depth (100)")
+    p.add_argument(
+        "--ack-timeout",
+        type=float,
+        default=10.0,
+        metavar="SECONDS",
+        help="at the end, wait at most this long for reliable subscribers to acknowledge (10)",
+    )
     p.add_argument("--node-name", default="hpa_player")
     p.add_argument("--json", action="store_true", help="print the final counts as one JSON line")
     return p
@@ -359,6 +399,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     bad = bad_numbers(args, [("--rate", "rate", 0, True), ("--start-offset", "start_offset", 0, False),
                              ("--delay", "delay", 0, False), ("--wait-timeout", "wait_timeout", 0, False),
                              ("--clock", "clock", 0, False), ("--qos-depth", "qos_depth", 1, False),
+                             ("--ack-timeout", "ack_timeout", 0, False),
                              ("--wait-for-subscribers", "wait_for_subscribers", 0, False)])
     if bad:
         print(f"hpa-play: {bad}", file=sys.stderr)
@@ -402,9 +443,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             player.play_once(stop)
             if not args.loop:
                 break
-        # Let reliable transport deliver the last samples before the publishers go away.
-        if not stop.stop:
-            player.idle(0.2, stop, clock_ns=player.bag_end_ns)
+        # Let reliable transport deliver (and repair) everything before the publishers go away.
+        if not stop.stop and not player.drain(args.ack_timeout, stop) and not stop.stop:
+            print(f"hpa-play: warning: not every reliable subscriber acknowledged all "
+                  f"messages within --ack-timeout {args.ack_timeout:g} s", file=sys.stderr,
+                  flush=True)
     except (ImportError, ValueError, OSError, BagError) as exc:
         print(f"hpa-play: {one_line(exc)}", file=sys.stderr)
         return 2

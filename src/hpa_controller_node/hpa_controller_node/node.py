@@ -48,7 +48,14 @@ import time
 from geometry_msgs.msg import WrenchStamped
 from hpa_core.control_loop import ControlLoop
 from hpa_core.setup_run import RunConfig, make_controller
-from hpa_ros.assembler import RESEND, STATE_TOPICS, Sample, SampleAssembler
+from hpa_ros.assembler import (
+    LOCKSTEP_MAX_PENDING,
+    MAX_PENDING,
+    RESEND,
+    STATE_TOPICS,
+    Sample,
+    SampleAssembler,
+)
 from hpa_ros.convert import controller_state, flow_command, ns_to_time
 from hpa_ros.diagnostics import (
     ERROR,
@@ -121,7 +128,9 @@ class ControllerNode(HpaNode):
         loss_ns = int(timing.guidance_loss_periods * 1e9 / sc.sim.control_rate)
         self.samples = SampleAssembler(self.gate, wait_guidance=self.wait_guidance,
                                        max_age_ns=loss_ns, limits=input_limits(rig),
-                                       guidance=sc.sim.guidance)
+                                       guidance=sc.sim.guidance,
+                                       max_pending=LOCKSTEP_MAX_PENDING if self.lockstep
+                                       else MAX_PENDING)
         self.guidance_lost_logged = False
         self.cached: tuple[JointState | None, JointState] | None = None
         self.state_published = 0   # controller_state messages published (resends included)

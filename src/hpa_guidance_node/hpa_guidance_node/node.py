@@ -43,7 +43,14 @@ from geometry_msgs.msg import WrenchStamped
 from hpa_core.control_loop import ControlLoop, GuidanceLike
 from hpa_core.guidance_config import GuidanceParams
 from hpa_core.setup_run import RunConfig, build_guidance
-from hpa_ros.assembler import RESEND, STATE_TOPICS, Sample, SampleAssembler
+from hpa_ros.assembler import (
+    LOCKSTEP_MAX_PENDING,
+    MAX_PENDING,
+    RESEND,
+    STATE_TOPICS,
+    Sample,
+    SampleAssembler,
+)
 from hpa_ros.convert import (
     controller_state,
     guidance_force,
@@ -91,7 +98,6 @@ SUMMARY = ("HPA guidance: passive velocity field control with a virtual flywheel
            "obstacle avoidance (hpa_core.guidance); publishes the guidance force.")
 
 V_L_NAMES = ("V_L_0", "V_L_1")
-MAX_PENDING = 64
 PATH_POINTS = 120
 
 
@@ -127,7 +133,9 @@ class GuidanceNode(HpaNode):
         self.gate = InputGate(self.get_logger(), 0 if self.lockstep else self.max_age_ns,
                               future_ns=int(timing.future_tolerance * 1e9))
         self.limits = input_limits(self.params["rig"])
-        self.samples = SampleAssembler(self.gate, limits=self.limits, guidance=False)
+        self.samples = SampleAssembler(
+            self.gate, limits=self.limits, guidance=False,
+            max_pending=LOCKSTEP_MAX_PENDING if self.lockstep else MAX_PENDING)
         self.v_l: dict[int, tuple[float, float]] = {}   # controller_state stamp -> V_L
         # controller_state stamp -> the controller's next q̇_v (lock-step: this sample's V_L)
         self.qd_v_next: dict[int, tuple[float, float]] = {}

@@ -15,7 +15,12 @@ Rules (``docs/interfaces.md``, input validation):
   returns :data:`RESEND` and the caller re-publishes its cached answer;
 * a stamp not newer than the last sample handed out is ``out_of_order``;
 * when a sample completes, older incomplete ones are dropped (``incomplete``); at most
-  ``max_pending`` incomplete samples are kept;
+  ``max_pending`` incomplete samples are kept: :data:`MAX_PENDING` in real time,
+  :data:`LOCKSTEP_MAX_PENDING` in lock-step. Lock-step inputs keep every message and each
+  topic arrives in its publisher's order, but a node working through a backlog (a replay
+  faster than it) takes them topic by topic in runs of tens to hundreds: with 64 pending a
+  ROS replay at ``--rate 20`` dropped 250-830 of 1000 samples as incomplete (measured);
+  none completes out of order, so holding them all loses nothing;
 * guidance: without ``guidance`` (the scenario or node does not enable it) every
   ``guidance_force`` is counted ``disabled`` and ignored, ``F_guide`` is zero. With
   ``wait_guidance`` (lock-step with guidance) a sample is complete only with the
@@ -56,10 +61,13 @@ from .inputs import (
 )
 from .topics import GUIDANCE_FORCE, HANDLE_WRENCH, JOINT_NAMES, JOINT_STATES, PRESSURES
 
-__all__ = ["Sample", "SampleAssembler", "RESEND", "STATE_TOPICS", "PROBLEMS", "MAX_PENDING"]
+__all__ = ["Sample", "SampleAssembler", "RESEND", "STATE_TOPICS", "PROBLEMS", "MAX_PENDING",
+           "LOCKSTEP_MAX_PENDING"]
 
 STATE_TOPICS: Final = (JOINT_STATES, PRESSURES, HANDLE_WRENCH)
 MAX_PENDING: Final = 64
+#: lock-step: a backlog's worth (about 1 kB each; the DDS reader keeps the rest anyway)
+LOCKSTEP_MAX_PENDING: Final = 100_000
 #: content checks of the assembler's inputs, by (relative) topic name: ``f(msg, limits)``
 PROBLEMS: Final = {
     JOINT_STATES: joint_state_problem,
