@@ -137,6 +137,10 @@ def test_hpa_recover_rebuilds_a_bomb_metadata_yaml(files, tmp_path):
     ["hpa-replay-check", str(GOLDEN), "--timeout", "-1"],
     ["hpa-udp-host", "--open-timeout", "-1"],
     ["hpa-udp-rig", "--mode", "lockstep", "--command-timeout", "-1"],
+    ["hpa-report", str(GOLDEN), "-o", "{tmp}/r", "--settle", "-1"],
+    ["hpa-report", str(GOLDEN), "-o", "{tmp}/r", "--settle", "nan"],
+    ["hpa-bench", "--duration", "-1"],
+    ["hpa-bench", "--suite", "--repeat", "0"],
 ], ids=lambda c: " ".join(c[:1] + c[-2:]))
 def test_bad_durations_are_one_line_and_exit_2(cmd, tmp_path):
     rc, lines, _, _ = run_tool([_exe(cmd[0]), *(a.format(tmp=tmp_path) for a in cmd[1:])])

@@ -32,6 +32,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from hpa_bag_tools.cli import bad_numbers
+
 __all__ = ["main"]
 
 SWEEP_HEADING = "## Sweeps"
@@ -407,6 +409,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--analysis", metavar="FILE", help="markdown inserted after the tables")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     a = ap.parse_args(argv)
+    bad = bad_numbers(a, [("--duration", "duration", 0, True), ("--repeat", "repeat", 1, False)])
+    if bad:
+        print(f"hpa-bench: {bad}", file=sys.stderr)
+        return 2
     if not a.suite:
         from hpa_core.bench import bench_main
 

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 from hpa_bag.reader import BagReader
-from hpa_bag_tools.cli import one_line
+from hpa_bag_tools.cli import bad_numbers, one_line
 from hpa_core.analysis import json_safe
 
 from hpa_core import metrics as metric_table
@@ -458,6 +458,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     from hpa_core.params import ConfigError
 
     args = build_parser().parse_args(list(sys.argv[1:] if argv is None else argv))
+    bad = bad_numbers(args, [("--settle", "settle", 0, False)])
+    if bad:
+        print(f"hpa-report: {bad}", file=sys.stderr)
+        return 2
 
     def _interrupt(_signum: int, _frame: Any) -> None:
         raise KeyboardInterrupt
