@@ -65,9 +65,16 @@ def test_in_process_plant_reports_no_second_command_publisher(procs, probe):
         "hold", "timing.mode:=realtime", "plant.in_process:=true", "plant.wait_subscribers:=0",
         "scenario.sim.duration:=1000.0", "timing.diagnostics_period:=0.1")])
     plant.wait_line("hpa-plant: ready")
-    probe.spin(1.5)  # source_check_period 20 ms: the graph has long shown the publisher
-    levels = [st.level for arr in probe.msgs["/diagnostics"] for st in arr.status
-              if st.name == "hpa_plant: loop"]
+
+    def levels():
+        return [st.level for arr in probe.msgs["/diagnostics"] for st in arr.status
+                if st.name == "hpa_plant: loop"]
+
+    # discovery under load can take seconds before the first report arrives; then 1.5 s more
+    # (source_check_period 20 ms: the graph has long shown the publisher)
+    assert probe.spin_until(lambda: len(levels()) > 0, timeout=30.0), "no /diagnostics"
+    probe.spin(1.5)
+    levels = levels()
     assert len(levels) > 3
     assert all(lv != b"\x02" for lv in levels), probe.diagnostics("hpa_plant: loop")
     assert plant.stop() == 0
