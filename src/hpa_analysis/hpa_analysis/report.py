@@ -413,6 +413,9 @@ def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str |
     if dropped:
         notes.append(f"{dropped} of {len(rows)} samples lack a sensor or controller_state value "
                      "and are left out of the metrics")
+        why = controller_coverage(reader, bc, namespace)
+        if why:
+            notes.append(why)
     used = bc.select(rows)
     if len(used) < 2:
         raise ValueError(f"only {len(used)} complete samples in {bag}: nothing to analyse")
@@ -445,6 +448,56 @@ def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str |
     result = json_safe({**info, **metrics})
     (out / "metrics.json").write_text(json.dumps(result, indent=1, sort_keys=True) + "\n")
     return result
+
+
+def _last_controller_loop_status(reader: BagReader) -> dict[str, str] | None:
+    """Key/values of the last ``hpa_controller: loop`` status on ``/diagnostics``, if recorded."""
+    if "/diagnostics" not in reader.topics:
+        return None
+    last = None
+    for m in reader.messages(["/diagnostics"]):
+        for st in m.msg.status:
+            if st.name == "hpa_controller: loop":
+                last = {kv.key: kv.value for kv in st.values}
+    return last
+
+
+def controller_coverage(reader: BagReader, bc: BagColumns, namespace: str = "/hpa"
+                        ) -> str | None:
+    """Why samples of the bag have no ``controller_state``: one line, or None.
+
+    From the controller's own counts, as its last ``/diagnostics`` in the bag reports them
+    (``samples answered``, ``controller_state published``, ``... not published (no
+    subscriber)``), against the plant's samples and the ``controller_state`` messages in the
+    bag: what the controller never answered (real time: a controller behind the plant takes
+    the newest sample), what it answered without publishing, and what it published that is
+    not in the bag (lost between it and the recorder). None without those diagnostics.
+    """
+    from .columns import topic_names
+
+    tn = topic_names(namespace)
+    kv = _last_controller_loop_status(reader)
+    if kv is None:
+        return None
+    try:
+        answered = int(kv["samples answered"])
+        published = int(kv["controller_state published"])
+        unlistened = int(kv.get("controller_state not published (no subscriber)", "0"))
+    except (KeyError, ValueError):
+        return None
+    plant = int(bc.counts.get(tn["joint_states"], 0))
+    in_bag = int(bc.counts.get(tn["controller_state"], 0))
+    lost = max(published - in_bag, 0)
+    line = (f"controller_state: the plant published {plant} samples, the controller answered "
+            f"{answered} (its last /diagnostics in the bag), published {published} "
+            f"controller_state ({unlistened} answered while nobody subscribed), the bag holds "
+            f"{in_bag}")
+    if lost:
+        line += f": {lost} published but not recorded (lost between controller and recorder)"
+    if plant > answered:
+        line += (f"; {plant - answered} samples never answered (real time: a controller behind "
+                 "the plant takes the newest sample; see its 'incomplete samples dropped')")
+    return line
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -358,3 +358,31 @@ def test_html_report_is_self_contained(tmp_path):
     assert sorted(base64.b64decode(s.split(",", 1)[1]) for s in page.srcs) == pngs
     metrics = json.loads((out / "metrics.json").read_text())
     assert "passivity_margin_min_J" in page.cells and metrics["scenario"] in " ".join(page.cells)
+
+
+def _coverage(values: dict[str, str], counts: dict[str, int]):
+    from types import SimpleNamespace
+
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    from hpa_analysis.report import controller_coverage
+
+    arr = DiagnosticArray(status=[DiagnosticStatus(name="hpa_controller: loop", values=[
+        KeyValue(key=k, value=v) for k, v in values.items()])])
+    reader = SimpleNamespace(topics={"/diagnostics": None},
+                messages=lambda topics: [SimpleNamespace(topic="/diagnostics", log_time_ns=0, msg=arr)])
+    return controller_coverage(reader, SimpleNamespace(counts=counts))
+
+
+def test_missing_controller_states_are_explained_from_the_controllers_own_counts():
+    """A real-time bag with fewer controller_state than plant samples says why: never
+    answered, answered without a subscriber, or published and lost before the recorder."""
+    counts = {"/hpa/joint_states": 5000, "/hpa/controller_state": 4600}
+    line = _coverage({"samples answered": "4694", "controller_state published": "4690",
+                      "controller_state not published (no subscriber)": "4"}, counts)
+    assert "the plant published 5000 samples, the controller answered 4694" in line
+    assert "published 4690 controller_state (4 answered while nobody subscribed)" in line
+    assert "90 published but not recorded" in line and "306 samples never answered" in line
+    complete = _coverage({"samples answered": "4600", "controller_state published": "4600"},
+                         counts)
+    assert "not recorded" not in complete and "400 samples never answered" in complete
+    assert _coverage({"rate achieved [Hz]": "1000"}, counts) is None  # no counts: no claim
