@@ -52,13 +52,14 @@
       # sample at 1 kHz (1.5 ms) is at the margin; a real-time suite of separate processes
       # often applies commands 2 samples old: the controller node warns while it measures that
       delay_margin: 0.0015           # s
-      # passivity layer at the human port (docs/theory.md 6.1): OFF by default. Measured with it
-      # on: the payload scenarios return 18-27 J (min S of (57); off: -0.0002 J), because its
-      # observer counts only the human port while the payload's port carries the energy
-      # (docs/robustness.md). Switch it on for a delayed loop without payload.
+      # passivity layer at the external port of (57) (docs/theory.md 6.1): on. Delay-free it
+      # never acts on the shipped scenarios, payloads included (0 active samples, measured);
+      # with a loop delay it keeps the returned energy within 0.1 J where the layer-off loop
+      # returns 109-449 J, except obstacle_push (docs/robustness.md).
       passivity_layer:
-        enabled: false
+        enabled: true
         initial_energy: 0.05         # J: what the machine may return before the layer acts
         threshold: 0.04              # J: the layer acts below this observed energy (< E_0: not on noise at rest)
         damping_rate: 450.0          # 1/s: virtual-inertia damping at full activity (<= rate)
+        environment_gain: 300.0      # 1/s: bandwidth of the environment-force observer (0: human port only)
       watchdog_timeout: 0.05         # s

@@ -88,7 +88,8 @@ def main(argv: list[str] | None = None) -> int:
               f"{_f(r['supply_min_J'], '{:.3f}')} | {_f(r['coordination_error_0'], '{:.4f}')}, "
               f"{_f(r['coordination_error_1'], '{:.4f}')} | {_f(rad, '{:.1f}')} | "
               f"{_f(r['rendered_gain_0'])}, {_f(r['rendered_gain_1'])} | "
-              f"{_f(r['layer_dissipated_J'])} | {_f(r['layer_active_fraction'], '{:.1%}')} |")
+              f"{_f(r['layer_dissipated_J'] if r['layer'] else None)} | "
+              f"{_f(r['layer_active_fraction'] if r['layer'] else None, '{:.1%}')} |")
     if a.json:
         with open(a.json, "w") as fh:
             json.dump(rows, fh, indent=1)

@@ -73,12 +73,23 @@ def test_every_shipped_scenario_is_stable_and_passive(name):
 
 
 def test_without_compensation_the_reference_rig_is_unstable(amplify_run):
-    _, on = _run(amplify_run, 1.5)
-    _, off = _run(amplify_run, 1.5, lag_compensation=False)
+    """The device lag alone (passivity layer off, which would contain the limit cycle)."""
+    no_layer = dc.replace(amplify_run.controller.passivity_layer, enabled=False)
+    _, on = _run(amplify_run, 1.5, passivity_layer=no_layer)
+    _, off = _run(amplify_run, 1.5, lag_compensation=False, passivity_layer=no_layer)
     rms = [float(np.sqrt(np.mean(r.data["ctrl_V_E_0"][500:] ** 2))) for r in (on, off)]
     ferr = float(np.sqrt(np.mean((off.data["ctrl_F_a_0"] - off.data["ctrl_F_a_d_0"])[500:] ** 2)))
     assert rms[0] < 0.01 and rms[1] > 0.1, rms  # measured 0.004 against 0.66 rad/s
     assert ferr > 50.0  # the pitch limit cycle (about 200 N*m RMS)
+
+
+def test_the_layer_contains_the_uncompensated_limit_cycle(amplify_run):
+    """With the layer on (the default), the same uncompensated rig stays near the compensated
+    one instead of the 0.66 rad/s limit cycle (measured 0.0077 rad/s)."""
+    _, off = _run(amplify_run, 1.5, lag_compensation=False)
+    rms = float(np.sqrt(np.mean(off.data["ctrl_V_E_0"][500:] ** 2)))
+    assert rms < 0.05, rms
+    assert np.mean(off.data["ctrl_layer_activity"] > 0.0) > 0.01  # it is the layer that acts
 
 
 @pytest.mark.parametrize("rho", [3.0, 7.0, 10.0])

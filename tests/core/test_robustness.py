@@ -5,7 +5,8 @@ The full table is docs/robustness.md (``python -m hpa_core.robustness``). Here:
 * the passive controller is passive (57) with the allowance c² under every condition, stable
   wherever the plant's flow devices match the controller's device model, and passive with
   c² = 0 wherever the controller's model is right (no static force error to allow for);
-* it needs that device model: a plant valve 2x slower than modelled leaves a reach limit cycle;
+* it needs that device model: a plant valve 2x slower than modelled leaves a reach limit cycle
+  (passivity layer off; with the layer on, the default, the cycle is contained);
 * the baseline is not stable and passive under a 20 % flow-gain error (its velocity
   feed-forward turns into positive velocity feedback).
 """
@@ -31,8 +32,16 @@ def test_passive_controller_is_passive_and_stable_with_the_device_model(amplify_
 
 
 def test_passive_controller_needs_the_device_model(amplify_run):
-    r = run_condition(amplify_run, "passive", "lag x2", duration=2.0)
+    """Without the passivity layer; with it (the default) the limit cycle is contained."""
+    import dataclasses as dc
+
+    cp = amplify_run.controller
+    off = dc.replace(amplify_run, controller=dc.replace(
+        cp, passivity_layer=dc.replace(cp.passivity_layer, enabled=False)))
+    r = run_condition(off, "passive", "lag x2", duration=2.0)
     assert r.rms_force_error[1] > 100.0 or not r.stable, r  # reach limit cycle
+    on = run_condition(amplify_run, "passive", "lag x2", duration=2.0)
+    assert on.stable and on.passive and on.rms_force_error[1] < 0.5 * r.rms_force_error[1], on
 
 
 def test_baseline_fails_with_a_flow_gain_error(amplify_run):

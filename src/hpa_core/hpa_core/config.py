@@ -473,16 +473,16 @@ class ModelErrorParams:
 
 @dataclass(frozen=True)
 class PassivityLayerParams:
-    """Discrete-time passivity layer at the human port of (57) (docs/theory.md §6.1).
+    """Discrete-time passivity layer at the external port of (57) (docs/theory.md §6.1).
 
-    Observer: E = E_0 + Σ dt (ρ+1) F_humanᵀ q̇ from the controller's measured signals.
+    Observer: E = E_0 + Σ dt [(ρ+1) F_human + F̂_env]ᵀ q̇ from the controller's measured
+    signals, F̂_env from a generalized-momentum observer of bandwidth ``environment_gain``.
     Controller: below ``threshold`` the activity κ = (threshold − E)/threshold ∈ [0, 1] scales the
     amplification to (1 − κ) ρ and damps the virtual inertia with κ ``damping_rate`` M_v q̇_v.
     """
 
     enabled: bool = param("-", "passivity layer on (off: the controller is bit-identical to one "
-                          "without it; off by default: with a payload its human-port observer "
-                          "returns energy, docs/robustness.md)", default=False)
+                          "without it)", default=True)
     initial_energy: float = param("J", "initial observed energy E_0 of the human port: what "
                                   "the machine may return before the layer acts", 0, 10,
                                   default=0.05)
@@ -491,6 +491,10 @@ class PassivityLayerParams:
     damping_rate: float = param("1/s", "damping of the virtual inertia at full activity: "
                                 "-damping_rate M_v qd_v (capped at the control rate)",
                                 0, 1e4, default=450.0)
+    environment_gain: float = param("1/s", "bandwidth K of the environment observer (a "
+                                    "generalized-momentum observer on the controller's arm "
+                                    "model): its force estimate joins the observed port; 0 = "
+                                    "the human port alone", 0, 1e4, default=300.0)
 
 
 @safety_section

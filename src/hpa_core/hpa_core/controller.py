@@ -332,7 +332,8 @@ class VirtualCoordinationController(_Common):
             self._LS = lk.new_state(self._LP)
             self._lstep = lk.layer_step
         else:
-            self._layer = PassivityLayer(lp, self._params.rho, self._params.M_v, self.dt)
+            self._layer = PassivityLayer(lp, self._params.rho, self._params.M_v, self.dt,
+                                         self.arm)
 
     @property
     def layer_state(self) -> dict[str, float] | None:
@@ -434,8 +435,8 @@ class VirtualCoordinationController(_Common):
                 F_guide[0], F_guide[1], bool(self.compute_storage)))
         # passivity layer: F_pc joins F_guide (passivity_layer.py)
         S = self._S
-        Fp0, Fp1, E, kappa, work = self._lstep(self._LP, self._LS, S, q[0], q[1], qd[0], qd[1],
-                                               F[0], F[1])
+        Fp0, Fp1, E, kappa, work = self._lstep(self._LP, self._LS, S, self._C, q[0], q[1],
+                                               qd[0], qd[1], P[0], P[2], P[3], F[0], F[1])
         return ControllerOutput(m.t, *self._kstep(
             self._C, S, q[0], q[1], qd[0], qd[1], P[0], P[2], P[3], F[0], F[1],
             F_guide[0] + Fp0, F_guide[1] + Fp1, bool(self.compute_storage)), E, kappa, work)
@@ -453,6 +454,18 @@ class VirtualCoordinationController(_Common):
         qd_v = self.qd_v if init else (qd[0], qd[1])
         return locked_velocity_f(self.arm, self.params.M_v, m, qd_v)
 
+    def _known_force(self, m: Measurement) -> Vec2:
+        """F_a + F_fric [N·m, N]: the forces on the arm the layer's environment observer knows.
+
+        F_a from the measured pressures (2)-(4), F_fric the model's friction at the measured q̇.
+        """
+        th = m.q[0]
+        P = m.pressures
+        Fa = self.act.force_f(th, P[0], P[2], P[3])
+        _, J_A, _ = self.act.cylinder.geometry(th)
+        Ff = friction_force(self.model.friction, self.model.motor.r_m, J_A, m.qd[0], m.qd[1])
+        return (Fa[0] + Ff[0], Fa[1] + Ff[1])
+
     def step_reference(self, m: Measurement, F_guide: Vec2 = (0.0, 0.0)) -> ControllerOutput:
         """:meth:`step` in readable Python (the reference the compiled kernel is tested on)."""
         if self._S is not None:
@@ -463,7 +476,7 @@ class VirtualCoordinationController(_Common):
         qd = m.qd
         lay = self._layer
         if lay is not None:  # passivity layer: F_pc joins F_guide (passivity_layer.py)
-            Fp = lay.step(m.q, qd, m.F_handle, self.qd_v)
+            Fp = lay.step(m.q, qd, m.F_handle, self.qd_v, self._known_force(m))
             F_guide = (F_guide[0] + Fp[0], F_guide[1] + Fp[1])
         if not self._init:
             self.q_v, self.qd_v, self._init = (th, x), (qd[0], qd[1]), True

@@ -1,16 +1,26 @@
-"""Discrete-time passivity layer at the human port of (57) (docs/theory.md §6.1).
+"""Discrete-time passivity layer at the external port of (57) (docs/theory.md §6.1).
 
 The paper's (57) is continuous-time with no delay. With a loop delay the amplified force
 ρ F_human reaches the virtual inertia late; against the grip's stiffness that lag is negative
 damping, and the machine returns energy to the person holding it (docs/robustness.md). This
-layer watches the energy the person has put in and, when it runs out, withdraws the
-controller's active actions until it is positive again.
+layer watches the energy the person and the environment have put in and, when it runs out,
+withdraws the controller's active actions until it is positive again.
 
-Observer (a passivity observer, Hannaford & Ryu 2002, on the human port of (57) once
+Observer (a passivity observer, Hannaford & Ryu 2002, on the external port of (57) once
 coordinated, V_L = q̇). From the controller's own measured signals only, the handle force
-F_human = J_tipᵀ F_handle and the measured velocity q̇, both of the same sample:
+F_human = J_tipᵀ F_handle and the measured velocity q̇, both of the same sample, and an
+estimate r of the environment force F_env:
 
-    E_k = E_0 + Σ_{j ≤ k} dt (ρ+1) F_human,jᵀ q̇_j          (E_0 = ``initial_energy``)
+    E_k = E_0 + Σ_{j ≤ k} dt [(ρ+1) F_human,j + r_j]ᵀ q̇_j      (E_0 = ``initial_energy``)
+
+r is a generalized-momentum observer (De Luca & Mattone 2003) on the controller's arm model,
+p = M_p(q) q̇, with K = ``environment_gain``:
+
+    r_k = K (p_k − p̂_k),   p̂_{k+1} = p̂_k + dt (F_known + F_human − G_p + C_pᵀ q̇ + r_k)
+
+F_known = F_a (measured pressures) + the model's friction at q̇; p̂_0 = p_0. Then r follows
+F_env through a first-order lag of bandwidth K. K = 0: r = 0, the human port alone, which
+reads a payload sinking under the person's hold as energy returned (docs/robustness.md).
 
 Controller (an energy tank's rule, Ferraguti et al. 2013: the active action is scaled down as
 the tank empties). With the activity κ = clip((E_thr − E)/E_thr, 0, 1), E_thr = ``threshold``,
@@ -34,7 +44,7 @@ from __future__ import annotations
 
 import math
 
-from .arm import Vec2
+from .arm import Arm, Vec2
 from .config import PassivityLayerParams
 
 __all__ = ["PassivityLayer", "effective_rate"]
@@ -62,6 +72,9 @@ class PassivityLayer:
         Virtual inertia, row-major [kg·m², kg].
     dt : float
         Sample period [s].
+    arm : Arm, optional
+        The controller's arm model (M_p, C_p, G_p) for the environment observer; None: the
+        human port alone.
 
     Attributes
     ----------
@@ -71,19 +84,25 @@ class PassivityLayer:
         Activity κ ∈ [0, 1] of the latest sample.
     dissipated : float
         Work the layer's force took out of the virtual inertia, Σ −dt F_pcᵀ q̇_v [J].
+    F_env_hat : tuple of 2 floats
+        The environment observer's latest r [N·m, N].
     active, samples : int
         Samples with κ > 0, and all samples.
 
     """
 
-    def __init__(self, params: PassivityLayerParams, rho: float, M_v: tuple, dt: float) -> None:
+    def __init__(self, params: PassivityLayerParams, rho: float, M_v: tuple, dt: float,
+                 arm: Arm | None = None) -> None:
         self.params, self.rho, self.M_v, self.dt = params, float(rho), M_v, float(dt)
+        self.arm = arm
         self.rate = effective_rate(params, dt)
         self.reset()
 
     def reset(self) -> None:
         """Start afresh: E = E_0, κ = 0, counters zero."""
         self.energy = float(self.params.initial_energy)
+        self.p_hat: Vec2 | None = None  # the environment observer's momentum estimate
+        self.F_env_hat: Vec2 = (0.0, 0.0)
         self.kappa = 0.0
         self.dissipated = 0.0
         self.active = 0
@@ -113,16 +132,40 @@ class PassivityLayer:
         self.dissipated -= self.dt * (Fp0 * qd_v[0] + Fp1 * qd_v[1])
         return (Fp0, Fp1)
 
-    def step(self, q: Vec2, qd: Vec2, F_handle: Vec2, qd_v: Vec2) -> Vec2:
+    def step(self, q: Vec2, qd: Vec2, F_handle: Vec2, qd_v: Vec2,
+             F_known: Vec2 | None = None) -> Vec2:
         """:meth:`force` then :meth:`observe`: F_pc of this sample, E updated with it."""
         F = self.force(q, F_handle, qd_v)
-        self.observe(q, qd, F_handle)
+        self.observe(q, qd, F_handle, F_known)
         return F
 
-    def observe(self, q: Vec2, qd: Vec2, F_handle: Vec2) -> None:
-        """Add the sample's port energy dt (ρ+1) F_humanᵀ q̇ (measured) to E."""
-        c, s = math.cos(q[0]), math.sin(q[0])
-        x = q[1]
+    def observe(self, q: Vec2, qd: Vec2, F_handle: Vec2, F_known: Vec2 | None = None) -> None:
+        """Add the sample's port energy dt [(ρ+1) F_human + r]ᵀ q̇ (measured) to E.
+
+        r: the environment observer's estimate of F_env (module docstring) [N·m, N], from
+        ``F_known`` = F_a + the model's friction at q̇; zero without an arm model, without
+        ``F_known`` or with ``environment_gain`` 0.
+        """
+        th, x = q
+        c, s = math.cos(th), math.sin(th)
         F0 = -x * s * F_handle[0] + x * c * F_handle[1]
         F1 = c * F_handle[0] + s * F_handle[1]
-        self.energy += self.dt * (self.rho + 1.0) * (F0 * qd[0] + F1 * qd[1])
+        p = self.dt * (self.rho + 1.0) * (F0 * qd[0] + F1 * qd[1])
+        K = self.params.environment_gain
+        if K > 0.0 and self.arm is not None and F_known is not None:
+            arm = self.arm
+            M = arm.M_f(th, x)
+            mom = (M[0] * qd[0] + M[1] * qd[1], M[2] * qd[0] + M[3] * qd[1])
+            if self.p_hat is None:
+                self.p_hat = mom
+            r = (K * (mom[0] - self.p_hat[0]), K * (mom[1] - self.p_hat[1]))
+            C = arm.C_f(th, x, qd[0], qd[1])
+            G = arm.G_f(th, x)
+            self.p_hat = (
+                self.p_hat[0] + self.dt * (F_known[0] + F0 - G[0] + C[0] * qd[0] + C[2] * qd[1]
+                                           + r[0]),
+                self.p_hat[1] + self.dt * (F_known[1] + F1 - G[1] + C[1] * qd[0] + C[3] * qd[1]
+                                           + r[1]))
+            self.F_env_hat = r
+            p += self.dt * (r[0] * qd[0] + r[1] * qd[1])
+        self.energy += p

@@ -12,27 +12,51 @@ import math
 import numpy as np
 from numba import njit, types
 
-from .controller_kernel import _S_QD_V_0  # where the controller's state keeps q̇_v
+from .controller_kernel import (  # the controller's packed model (its constants C) and state
+    _A_1,
+    _A_2,
+    _CYL_A,
+    _CYL_B,
+    _CYL_COULOMB,
+    _CYL_THETA_0,
+    _CYL_VISCOUS,
+    _D_M,
+    _FR_ENABLED,
+    _G,
+    _I_0,
+    _M0_L0,
+    _M_REACH,
+    _MOTOR_COULOMB,
+    _MOTOR_VISCOUS,
+    _MX,
+    _P_T,
+    _R_M,
+    _S_QD_V_0,
+    _V_SMOOTH,
+    _W_SMOOTH,
+)
 
 _VEC = types.float64[::1]
 _F64 = types.float64
 
 __all__ = ["pack", "new_state", "layer_force", "layer_observe", "layer_step", "warm_up",
-           "N_LSTATE"]
+           "N_LSTATE", "N_LPAR"]
 
 # constants
-_RHO, _DT, _E0, _THR, _RATE, _MV0, _MV1, _MV2, _MV3 = range(9)
-# state
+_RHO, _DT, _E0, _THR, _RATE, _MV0, _MV1, _MV2, _MV3, _KENV = range(10)
+N_LPAR = 10
+# state: E, κ, work, counters; the environment observer's momentum estimate, its force
 _L_ENERGY, _L_KAPPA, _L_DISSIPATED, _L_ACTIVE, _L_SAMPLES = range(5)
-N_LSTATE = 5
+_L_PINIT, _L_PHAT0, _L_PHAT1, _L_R0, _L_R1 = range(5, 10)
+N_LSTATE = 10
 
 
 def pack(params, rho: float, M_v, dt: float) -> np.ndarray:
-    """The layer's constants: ρ, dt, E_0, E_thr, c, M_v."""
+    """The layer's constants: ρ, dt, E_0, E_thr, c, M_v, K (``environment_gain``)."""
     from .passivity_layer import effective_rate
 
     return np.array([rho, dt, params.initial_energy, params.threshold,
-                     effective_rate(params, dt), *M_v], dtype=float)
+                     effective_rate(params, dt), *M_v, params.environment_gain], dtype=float)
 
 
 def new_state(P: np.ndarray) -> np.ndarray:
@@ -63,24 +87,60 @@ def layer_force(P, L, th, x, FhX, FhY, qdv0, qdv1):
     return Fp0, Fp1
 
 
-@njit((_VEC, _VEC, *(_F64,) * 6), cache=True, error_model="numpy")
-def layer_observe(P, L, th, x, thd, xd, FhX, FhY):
-    """Add dt (ρ+1) F_humanᵀ q̇ to E (PassivityLayer.observe)."""
+@njit((_VEC, _VEC, _VEC, *(_F64,) * 9), cache=True, error_model="numpy")
+def layer_observe(P, L, C, th, x, thd, xd, P_th, P_m1, P_m2, FhX, FhY):
+    """Add dt [(ρ+1) F_human + F̂_env]ᵀ q̇ to E (PassivityLayer.observe).
+
+    ``C``: the controller kernel's constants (its arm, actuator and friction model), for the
+    environment observer's known forces F_a + F_fric (PassivityLayer.observe's ``F_known``).
+    """
     c, s = math.cos(th), math.sin(th)
     F0 = -x * s * FhX + x * c * FhY
     F1 = c * FhX + s * FhY
-    L[_L_ENERGY] += P[_DT] * (P[_RHO] + 1.0) * (F0 * thd + F1 * xd)
+    dt = P[_DT]
+    p = dt * (P[_RHO] + 1.0) * (F0 * thd + F1 * xd)
+    K = P[_KENV]
+    if K > 0.0:
+        mx = C[_MX]
+        m0, m1 = (C[_I_0] + mx * x * x) * thd, C[_M_REACH] * xd
+        if L[_L_PINIT] == 0.0:
+            L[_L_PHAT0], L[_L_PHAT1], L[_L_PINIT] = m0, m1, 1.0
+        r0, r1 = K * (m0 - L[_L_PHAT0]), K * (m1 - L[_L_PHAT1])
+        # known forces: F_a (2)-(4) and the model's friction at q̇ (controller_kernel)
+        ca, cb = C[_CYL_A], C[_CYL_B]
+        Lc = math.sqrt(ca * ca + cb * cb - 2.0 * ca * cb * math.cos(th + C[_CYL_THETA_0]))
+        J_A = ca * cb * math.sin(th + C[_CYL_THETA_0]) / Lc
+        Fa0 = J_A * (P_th * C[_A_1] - C[_P_T] * C[_A_2])
+        Fa1 = C[_D_M] * (P_m1 - P_m2) / C[_R_M]
+        fr0, fr1 = 0.0, 0.0
+        if C[_FR_ENABLED] != 0.0:
+            v = J_A * thd
+            F_cyl = -(C[_CYL_COULOMB] * math.tanh(v / C[_V_SMOOTH]) + C[_CYL_VISCOUS] * v)
+            w = xd / C[_R_M]
+            T_mot = -(C[_MOTOR_COULOMB] * math.tanh(w / C[_W_SMOOTH]) + C[_MOTOR_VISCOUS] * w)
+            fr0, fr1 = J_A * F_cyl, T_mot / C[_R_M]
+        g = C[_G]
+        G0, G1 = (C[_M0_L0] + mx * x) * g * math.cos(th), mx * g * math.sin(th)
+        # C_pᵀ q̇ (C_p = [[mx x ẋ, mx x θ̇], [−mx x θ̇, 0]])
+        ct0 = mx * x * xd * thd - mx * x * thd * xd
+        ct1 = mx * x * thd * thd
+        L[_L_PHAT0] += dt * ((Fa0 + fr0) + F0 - G0 + ct0 + r0)
+        L[_L_PHAT1] += dt * ((Fa1 + fr1) + F1 - G1 + ct1 + r1)
+        L[_L_R0], L[_L_R1] = r0, r1
+        p += dt * (r0 * thd + r1 * xd)
+    L[_L_ENERGY] += p
 
 
-@njit((_VEC, _VEC, _VEC, *(_F64,) * 6), cache=True, error_model="numpy")
-def layer_step(P, L, S, th, x, thd, xd, FhX, FhY):
+@njit((_VEC, _VEC, _VEC, _VEC, *(_F64,) * 9), cache=True, error_model="numpy")
+def layer_step(P, L, S, C, th, x, thd, xd, P_th, P_m1, P_m2, FhX, FhY):
     """:func:`layer_force` then :func:`layer_observe` (PassivityLayer.step).
 
-    ``S`` is the controller kernel's state (q̇_v read at ``_S_QD_V_0``). Returns F_pc and the
-    layer's E, κ and work after the sample (one call per sample from the controller).
+    ``S`` and ``C`` are the controller kernel's state (q̇_v read at ``_S_QD_V_0``) and
+    constants. Returns F_pc and the layer's E, κ and work after the sample (one call per
+    sample from the controller).
     """
     Fp0, Fp1 = layer_force(P, L, th, x, FhX, FhY, S[_S_QD_V_0], S[_S_QD_V_0 + 1])
-    layer_observe(P, L, th, x, thd, xd, FhX, FhY)
+    layer_observe(P, L, C, th, x, thd, xd, P_th, P_m1, P_m2, FhX, FhY)
     return Fp0, Fp1, L[_L_ENERGY], L[_L_KAPPA], L[_L_DISSIPATED]
 
 
@@ -92,9 +152,10 @@ def warm_up() -> None:
     global _warm
     if _warm:
         return
-    P = np.ones(9)
+    P = np.ones(N_LPAR)
     L = np.zeros(N_LSTATE)
+    C = np.ones(_W_SMOOTH + 1)
     layer_force(P, L, 0.1, 0.5, 1.0, 1.0, 0.1, 0.1)
-    layer_observe(P, L, 0.1, 0.5, 0.1, 0.1, 1.0, 1.0)
-    layer_step(P, L, np.zeros(_S_QD_V_0 + 2), 0.1, 0.5, 0.1, 0.1, 1.0, 1.0)
+    layer_observe(P, L, C, 0.1, 0.5, 0.1, 0.1, 1e6, 1e6, 1e6, 1.0, 1.0)
+    layer_step(P, L, np.zeros(_S_QD_V_0 + 2), C, 0.1, 0.5, 0.1, 0.1, 1e6, 1e6, 1e6, 1.0, 1.0)
     _warm = True
