@@ -216,6 +216,8 @@ def test_realtime_suite_over_udp_within_the_limits(procs, tmp_path, capsys, scen
     d, rig = driver_diagnostics(bag), rig_summary(procs)
     bc = bag_columns(bag)
     lim = DeviceLimits.from_rig(load_run(scenario).rig)
+    for k in ("passivity_margin_min_J", "passivity_margin_min_t_s", "passivity_margin_final_J"):
+        assert res.get(k) is not None, (k, res.get(k + "_reason"), res["notes"])
     with capsys.disabled():
         print(f"\n[udp realtime {scenario} {'in-process' if inproc else 'separate'} {duration} s] "
               f"{res['samples']} of {res['samples_in_bag']} samples in the metrics (rig: {n}), "

@@ -106,6 +106,9 @@ def _analysis_rows(bc: BagColumns) -> np.ndarray:
     if "ctrl_V_L_0" in bc:
         need += ["ctrl_V_L_0", "ctrl_V_L_1", "ctrl_F_a_0", "ctrl_F_a_1", "ctrl_V_E_0",
                  "ctrl_V_E_1", "ctrl_F_human_0", "ctrl_F_human_1"]
+    # the flywheel and obstacle storage join W_total (57): a sample without guidance_state
+    # (guidance not answering yet, or recorded late) would make c² and every margin NaN
+    need += [k for k in ("guide_flywheel_energy", "guide_U_oa") if k in bc]
     return bc.valid_rows(need)
 
 
@@ -411,8 +414,8 @@ def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str |
     notes = list(rc.notes) + list(bc.notes)
     dropped = int(len(rows) - rows.sum())
     if dropped:
-        notes.append(f"{dropped} of {len(rows)} samples lack a sensor or controller_state value "
-                     "and are left out of the metrics")
+        notes.append(f"{dropped} of {len(rows)} samples lack a sensor, controller_state or "
+                     "guidance_state value and are left out of the metrics")
         why = controller_coverage(reader, bc, namespace)
         if why:
             notes.append(why)
