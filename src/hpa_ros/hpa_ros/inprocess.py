@@ -49,6 +49,12 @@ class LoopTopics:
             self.pub_force = node.create_publisher(JointState, GUIDANCE_FORCE, DATA_QOS)
             self.pub_gstate = node.create_publisher(JointState, GUIDANCE_STATE, DATA_QOS)
 
+    def subscribed(self, need: int) -> bool:
+        """Whether every output topic has ``need`` subscriptions (a recorder before sample 0)."""
+        pubs = [p for p in (self.pub_flow, self.pub_state, self.pub_force, self.pub_gstate)
+                if p is not None]
+        return all(p.get_subscription_count() >= need for p in pubs)
+
     def publish(self, stamp: Time, step: LoopStep) -> None:
         """Flow command first, then the states (only when subscribed)."""
         self.pub_flow.publish(flow_command(stamp, step.Q[0], step.Q[1]))

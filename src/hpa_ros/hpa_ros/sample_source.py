@@ -195,8 +195,11 @@ class SampleSourceNode(HpaNode):
     def _start_when_ready(self, now: float) -> None:
         """Start the run once the peers are matched; give up after ``plant.start_timeout``."""
         opts = self.params["plant"]
-        if self.out.peers_present(opts.wait_subscribers, opts.wait_truth_subscribers,
-                                  self.sub_cmd, self.commands, self):
+        loop_listened = (not self.in_process or opts.wait_subscribers == 0
+                         or self.loop_topics.subscribed(opts.wait_truth_subscribers))
+        if loop_listened and self.out.peers_present(opts.wait_subscribers,
+                                                    opts.wait_truth_subscribers,
+                                                    self.sub_cmd, self.commands, self):
             self.started = True
             self.t_wall0 = now
             self.meter.rate_meter.rate()

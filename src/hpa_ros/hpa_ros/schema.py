@@ -89,9 +89,10 @@ class PlantNodeParams:
     exit_at_end: bool = param(
         "-", "exit (code 0) after scenario.sim.duration instead of idling", default=True)
     wait_truth_subscribers: int = param(
-        "-", "with wait_subscribers > 0 and ground_truth on: also wait for this many "
-        "subscriptions of /hpa/sim/ground_truth (run_suite.sh sets 1 when recording)", 0, 100,
-        default=0)
+        "-", "with wait_subscribers > 0: also wait for this many subscriptions of "
+        "/hpa/sim/ground_truth (with ground_truth on) and, in-process, of each loop output "
+        "topic (flow_command, controller_state, guidance_*); run_suite.sh sets 1 when "
+        "recording", 0, 100, default=0)
     ground_truth: bool = param(
         "-", "publish /hpa/sim/ground_truth every sample: true plant state and the forces no "
         "sensor sees (F_env), for analysis of simulated runs", default=True)
