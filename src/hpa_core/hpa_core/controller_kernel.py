@@ -285,6 +285,30 @@ def _pymin(a, b):
 
 
 @njit(cache=True, error_model="numpy")
+def actuator_force(C, th, P_th, P_m1, P_m2):
+    """Cylinder stroke x_θ and J_A (6), and F_a (2)-(4) from the pressures, of the model ``C``."""
+    ca, cb = C[_CYL_A], C[_CYL_B]
+    L = math.sqrt(ca * ca + cb * cb - 2.0 * ca * cb * math.cos(th + C[_CYL_THETA_0]))
+    x_th = L - C[_L_REF]
+    J_A = ca * cb * math.sin(th + C[_CYL_THETA_0]) / L
+    Fa0 = J_A * (P_th * C[_A_1] - C[_P_T] * C[_A_2])
+    Fa1 = C[_D_M] * (P_m1 - P_m2) / C[_R_M]
+    return x_th, J_A, Fa0, Fa1
+
+
+@njit(cache=True, error_model="numpy")
+def friction_force(C, J_A, thd, xd):
+    """The model's generalized friction at the rates (θ̇, ẋ) (hpa_core.friction.friction_force)."""
+    if C[_FR_ENABLED] == 0.0:
+        return 0.0, 0.0
+    v = J_A * thd
+    F_cyl = -(C[_CYL_COULOMB] * math.tanh(v / C[_V_SMOOTH]) + C[_CYL_VISCOUS] * v)
+    w = xd / C[_R_M]
+    T_mot = -(C[_MOTOR_COULOMB] * math.tanh(w / C[_W_SMOOTH]) + C[_MOTOR_VISCOUS] * w)
+    return J_A * F_cyl, T_mot / C[_R_M]
+
+
+@njit(cache=True, error_model="numpy")
 def _saturate(v, limit):
     """hpa_core.hardware.saturate: clipped to ±limit, NaN → 0."""
     if v != v:
@@ -337,13 +361,8 @@ def passive_step(C, S, th, x, thd, xd, P_th, P_m1, P_m2, Fh_X, Fh_Y, Fg0, Fg1, s
     J0, J1, J2, J3 = -x * s, c, x * c, s
     Fh0, Fh1 = J0 * Fh_X + J2 * Fh_Y, J1 * Fh_X + J3 * Fh_Y
     # cylinder geometry (6) and F_a (2)-(4)
-    ca, cb = C[_CYL_A], C[_CYL_B]
-    L = math.sqrt(ca * ca + cb * cb - 2.0 * ca * cb * math.cos(th + C[_CYL_THETA_0]))
-    x_th = L - C[_L_REF]
-    J_A = ca * cb * math.sin(th + C[_CYL_THETA_0]) / L
+    x_th, J_A, Fa0, Fa1 = actuator_force(C, th, P_th, P_m1, P_m2)
     V1 = C[_V_10] + C[_A_1] * x_th
-    Fa0 = J_A * (P_th * C[_A_1] - C[_P_T] * C[_A_2])
-    Fa1 = C[_D_M] * (P_m1 - P_m2) / C[_R_M]
     rho = C[_RHO]
     Fd0, Fd1 = rho * Fh0, rho * Fh1
     g = C[_G]
@@ -363,13 +382,7 @@ def passive_step(C, S, th, x, thd, xd, P_th, P_m1, P_m2, Fh_X, Fh_Y, Fg0, Fg1, s
     # friction feed-forward F*_E1 = φᵀ F_fric(q̇_v)
     ff0, ff1 = 0.0, 0.0
     if C[_FRICTION_FEEDFORWARD] != 0.0:
-        fr0, fr1 = 0.0, 0.0
-        if C[_FR_ENABLED] != 0.0:
-            v = J_A * qdv0
-            F_cyl = -(C[_CYL_COULOMB] * math.tanh(v / C[_V_SMOOTH]) + C[_CYL_VISCOUS] * v)
-            w = qdv1 / C[_R_M]
-            T_mot = -(C[_MOTOR_COULOMB] * math.tanh(w / C[_W_SMOOTH]) + C[_MOTOR_VISCOUS] * w)
-            fr0, fr1 = J_A * F_cyl, T_mot / C[_R_M]
+        fr0, fr1 = friction_force(C, J_A, qdv0, qdv1)
         ff0, ff1 = ph0 * fr0 + ph2 * fr1, ph1 * fr0 + ph3 * fr1
     FE10, FE11 = S[_S_F_E1_HAT_0] + ff0, S[_S_F_E1_HAT_1] + ff1
     # (24)

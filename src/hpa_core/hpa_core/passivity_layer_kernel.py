@@ -13,27 +13,15 @@ import numpy as np
 from numba import njit, types
 
 from .controller_kernel import (  # the controller's packed model (its constants C) and state
-    _A_1,
-    _A_2,
-    _CYL_A,
-    _CYL_B,
-    _CYL_COULOMB,
-    _CYL_THETA_0,
-    _CYL_VISCOUS,
-    _D_M,
-    _FR_ENABLED,
     _G,
     _I_0,
     _M0_L0,
     _M_REACH,
-    _MOTOR_COULOMB,
-    _MOTOR_VISCOUS,
     _MX,
-    _P_T,
-    _R_M,
     _S_QD_V_0,
-    _V_SMOOTH,
     _W_SMOOTH,
+    actuator_force,
+    friction_force,
 )
 
 _VEC = types.float64[::1]
@@ -106,19 +94,9 @@ def layer_observe(P, L, C, th, x, thd, xd, P_th, P_m1, P_m2, FhX, FhY):
         if L[_L_PINIT] == 0.0:
             L[_L_PHAT0], L[_L_PHAT1], L[_L_PINIT] = m0, m1, 1.0
         r0, r1 = K * (m0 - L[_L_PHAT0]), K * (m1 - L[_L_PHAT1])
-        # known forces: F_a (2)-(4) and the model's friction at q̇ (controller_kernel)
-        ca, cb = C[_CYL_A], C[_CYL_B]
-        Lc = math.sqrt(ca * ca + cb * cb - 2.0 * ca * cb * math.cos(th + C[_CYL_THETA_0]))
-        J_A = ca * cb * math.sin(th + C[_CYL_THETA_0]) / Lc
-        Fa0 = J_A * (P_th * C[_A_1] - C[_P_T] * C[_A_2])
-        Fa1 = C[_D_M] * (P_m1 - P_m2) / C[_R_M]
-        fr0, fr1 = 0.0, 0.0
-        if C[_FR_ENABLED] != 0.0:
-            v = J_A * thd
-            F_cyl = -(C[_CYL_COULOMB] * math.tanh(v / C[_V_SMOOTH]) + C[_CYL_VISCOUS] * v)
-            w = xd / C[_R_M]
-            T_mot = -(C[_MOTOR_COULOMB] * math.tanh(w / C[_W_SMOOTH]) + C[_MOTOR_VISCOUS] * w)
-            fr0, fr1 = J_A * F_cyl, T_mot / C[_R_M]
+        # known forces: F_a (2)-(4) and the model's friction at q̇ (the controller kernel's)
+        _, J_A, Fa0, Fa1 = actuator_force(C, th, P_th, P_m1, P_m2)
+        fr0, fr1 = friction_force(C, J_A, thd, xd)
         g = C[_G]
         G0, G1 = (C[_M0_L0] + mx * x) * g * math.cos(th), mx * g * math.sin(th)
         # C_pᵀ q̇ (C_p = [[mx x ẋ, mx x θ̇], [−mx x θ̇, 0]])
