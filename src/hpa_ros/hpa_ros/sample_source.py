@@ -84,6 +84,7 @@ class SampleSourceNode(HpaNode):
         self.inproc_params: NodeParameters | None = None
         self.port_loop: PortLoop | None = None
         self.sub_cmd = None
+        self.loop_topics: LoopTopics | None = None  # in-process: the loop's output topics
         if self.in_process:
             self.inproc_params = NodeParameters(
                 self, IN_PROCESS_SECTIONS[:2 if sc.sim.guidance else 1])
@@ -195,11 +196,9 @@ class SampleSourceNode(HpaNode):
     def _start_when_ready(self, now: float) -> None:
         """Start the run once the peers are matched; give up after ``plant.start_timeout``."""
         opts = self.params["plant"]
-        loop_listened = (not self.in_process or opts.wait_subscribers == 0
-                         or self.loop_topics.subscribed(opts.wait_truth_subscribers))
-        if loop_listened and self.out.peers_present(opts.wait_subscribers,
-                                                    opts.wait_truth_subscribers,
-                                                    self.sub_cmd, self.commands, self):
+        if self.out.peers_present(opts.wait_subscribers, opts.wait_truth_subscribers,
+                                  self.sub_cmd, self.commands, self,
+                                  self.loop_topics):
             self.started = True
             self.t_wall0 = now
             self.meter.rate_meter.rate()

@@ -135,12 +135,14 @@ class SampleOutput:
         return min(p.get_subscription_count() for p in (self.pub_js, self.pub_pr, self.pub_wr))
 
     def peers_present(self, need: int, truth_need: int, command_sub: Any = None,
-                      commands: Any = None, node: Any = None) -> bool:
+                      commands: Any = None, node: Any = None, loop_topics: Any = None) -> bool:
         """The start handshake (``plant.wait_subscribers``, ``plant.wait_truth_subscribers``).
 
         True once each sensor topic has ``need`` subscriptions (0: at once), ground truth
         ``truth_need`` and, with a ``command_sub``-scription (not in-process), the flow command
         a publisher and the command gate ``commands`` its configured source in the graph.
+        In-process (no ``command_sub``): the loop's own output topics (``loop_topics``,
+        :class:`hpa_ros.inprocess.LoopTopics`) ``truth_need`` subscriptions each (the recorder).
         """
         if need == 0:
             return True
@@ -149,5 +151,5 @@ class SampleOutput:
         if self.subscriptions() < need or not truth_ok:
             return False
         if command_sub is None:  # the controller is in this process: only listeners
-            return True
+            return loop_topics is None or loop_topics.subscribed(truth_need)
         return command_sub.get_publisher_count() >= 1 and commands.source_present(node)
