@@ -78,7 +78,7 @@ class ControllerOutput:
     sample's update (11), the one the next sample starts from (NaN without a virtual inertia):
     with it a guidance in another process forms the next sample's V_L (16) exactly.
     ``layer_energy`` [J], ``layer_activity`` κ ∈ [0, 1] and
-    ``layer_dissipated`` [J, cumulative] are the passivity layer's observed human-port energy,
+    ``layer_dissipated`` [J, cumulative] are the passivity layer's observed port energy,
     activity and work (:mod:`hpa_core.passivity_layer`; NaN, 0, 0 when the layer is off).
     """
 

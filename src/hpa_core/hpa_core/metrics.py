@@ -225,7 +225,7 @@ METRICS: tuple[Metric, ...] = (
            label="layer active"),
     Metric("layer_activity_mean", "-", "mean activity κ of the passivity layer (1: amplification "
            "off)", columns=("ctrl_layer_activity",), controllers=PASSIVE, group=_SUMMARY),
-    Metric("layer_energy_min_J", "J", "min of the layer's observed human-port energy E (≥ 0 "
+    Metric("layer_energy_min_J", "J", "min of the layer's observed port energy E (≥ 0 "
            "wanted)", columns=("ctrl_layer_energy",), controllers=PASSIVE, group=_SUMMARY),
     *_dof("max_abs_V_E_end", ("rad/s", "m/s"),
           ("max |V_E| over the last 10 % of the run, pitch", "max |V_E| over the last 10 %, reach"),
