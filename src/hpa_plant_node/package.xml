@@ -3,11 +3,12 @@
 <package format="3">
   <name>hpa_plant_node</name>
   <version>0.1.0</version>
-  <description>Plant simulator node: the HPA arm, hydraulics, operator and environment.</description>
+  <description>Plant simulator node: the rig node (hpa_driver) with the simulated adapter (the HPA arm, hydraulics, operator and environment).</description>
   <maintainer email="hpa@example.com">hpa developers</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>hpa_core</exec_depend>
   <exec_depend>hpa_ros</exec_depend>
+  <exec_depend>hpa_driver</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

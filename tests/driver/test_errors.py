@@ -3,7 +3,8 @@
 * a bad ``driver.adapter`` (malformed, not importable, not a port):
   ``hpa-driver: invalid parameter driver.adapter: ...``, exit 2 (``udp`` without package
   ``hpa_udp``: ``tests/driver/test_adapter.py``);
-* ``plant.slow_clock:=true`` (a rig's time cannot be slowed): exit 2 naming it;
+* ``plant.slow_clock:=true`` with a rig that keeps its own time (``udp``): exit 2 naming it
+  (the ``sim`` adapter, paced by its writes, takes it: ``tests/nodes/test_slow_clock.py``);
 * a lab adapter (``tests.driver.lab_adapters:GlitchAdapter``, loaded by name) whose sample 20
   has a NaN position: in lock-step the sample is never published and the run ends with exit 1
   and one error line naming the value; in real time the fault is latched (ERROR, adapter
@@ -52,10 +53,12 @@ def test_bad_adapter_is_one_clear_line(procs, value, words):
     assert "Traceback" not in err
 
 
-def test_slow_clock_is_refused(procs):
-    rc, _, err = _run(procs, "plant.slow_clock:=true")
-    assert rc == 2 and "hpa-driver: invalid parameter plant.slow_clock: true is for " \
-                       "hpa-plant only" in err, err
+def test_slow_clock_is_refused_for_a_rig_with_its_own_clock(procs):
+    rc, _, err = _run(procs, "driver.adapter:=udp", "plant.slow_clock:=true")
+    assert rc == 2 and "hpa-driver: invalid parameter plant.slow_clock: true needs a rig " \
+                       "whose time moves only when written (the sim adapter); the udp " \
+                       "adapter's rig keeps its own time" in err, err
+    assert "Traceback" not in err
 
 
 def test_help_lists_the_driver_settings(procs):

@@ -17,7 +17,8 @@ Life of a rig, as the nodes use it (``docs/interfaces.md``, lifecycle)::
   controller's own model of them lives in its configuration).
 
 :class:`Adapter` is the one adapter contract: the port plus the optional members a driver
-uses (``wait``, ``truth_row``, ``counters``, ``done``), the :class:`AdapterContext` it is
+uses (``wait``, ``truth_row``, ``counters``, ``done``), the capabilities of a simulated rig
+(``PACED_BY_WRITES``, ``marker_pose``, ``rebuild``, ``status``), the :class:`AdapterContext` it is
 constructed with (the rig, the scenario, the device limits, a logger and ``params``, the
 values of its own parameter section :attr:`Adapter.SETTINGS`), and :class:`AdapterError`.
 The driver template (``hpa_driver``) runs any adapter; a lab subclasses :class:`Adapter`
@@ -45,7 +46,8 @@ from .config import RigConfig, ScenarioConfig
 from .sensors import PRESSURE_NAMES, Measurement
 
 __all__ = ["DeviceLimits", "InputLimits", "HardwarePort", "ActuatorForce", "REPORTED_CHANNELS",
-           "PressureWatch", "saturate", "Adapter", "AdapterContext", "AdapterError", "TruthRow"]
+           "PressureWatch", "saturate", "Adapter", "AdapterContext", "AdapterError", "TruthRow",
+           "can_rebuild"]
 
 #: ground truth of one sample: names (``hpa_core.sim_rig.truth_names()`` order) and values
 TruthRow = tuple[tuple[str, ...], tuple[float, ...]]
@@ -515,3 +517,36 @@ class Adapter:
         taking the rig's silence for a fault (a rig with its own clock may finish first).
         """
         return False
+
+    # ------------------------------------------------------------------ capabilities ---
+    #: True: the rig's time moves only in :meth:`write` (a simulated rig), so the template
+    #: may hold it for a late answer (``plant.slow_clock``); a real rig's time moves on its own
+    PACED_BY_WRITES: bool = False
+
+    def marker_pose(self) -> tuple[tuple[float, float], tuple[float, float]] | None:
+        """True tip position (X, Y) [m] and handle force (X, Y) [N] of the sample last read.
+
+        For ``/hpa/markers`` (``plant.marker_rate``); None (the default): the rig cannot see
+        its true pose (real hardware: RViz draws the arm from ``joint_states``).
+        """
+        return None
+
+    def rebuild(self, rig: RigConfig, scenario: ScenarioConfig) -> None:
+        """New physics from now on, state kept (a simulated rig's runtime parameter change).
+
+        The default refuses: a real rig's numbers are its own, and the template then mounts
+        the rig and scenario parameters read-only. An adapter that can (the simulated rig)
+        overrides it; see :func:`can_rebuild`.
+        """
+        raise NotImplementedError(f"{type(self).__name__} cannot change its physics at runtime")
+
+    @property
+    def status(self) -> list[tuple[str, str]]:
+        """Extra ``/diagnostics`` keys of the rig (a simulator: its time, a finite state)."""
+        return []
+
+
+def can_rebuild(adapter_class: type) -> bool:
+    """Whether adapters of ``adapter_class`` change their physics at runtime (``rebuild``)."""
+    method = getattr(adapter_class, "rebuild", None)
+    return callable(method) and method is not Adapter.rebuild

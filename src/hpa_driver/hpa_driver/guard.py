@@ -15,6 +15,11 @@ no path reaches the adapter around the checks:
   (:meth:`hpa_core.hardware.DeviceLimits.clamp`, NaN → 0): the command gate has already
   clamped what came over ROS, the in-process controller's output is clamped here, and the
   adapter never sees a flow beyond its limits.
+
+It also answers for the adapter's optional members and capabilities (``wait``,
+``truth_row``, ``counters``, ``done``; ``PACED_BY_WRITES``, ``marker_pose``, ``rebuild``,
+``status``: :class:`hpa_core.hardware.Adapter`), with the template's defaults when the
+adapter has none; :meth:`GuardedPort.rebuild` also moves the input ranges to the new rig.
 """
 
 from __future__ import annotations
@@ -22,7 +27,8 @@ from __future__ import annotations
 from math import isfinite
 from typing import Any
 
-from hpa_core.hardware import DeviceLimits, InputLimits
+from hpa_core.config import RigConfig, ScenarioConfig
+from hpa_core.hardware import DeviceLimits, InputLimits, can_rebuild
 from hpa_core.sensors import Measurement
 
 from .adapter import Adapter
@@ -158,3 +164,35 @@ class GuardedPort:
     def done(self) -> bool:
         """Whether the adapter says its rig ended its run (False without ``done``)."""
         return bool(getattr(self.adapter, "done", False))
+
+    # ------------------------------------------------------------------ capabilities ---
+    @property
+    def paced_by_writes(self) -> bool:
+        """Whether the rig's time moves only in ``write`` (a simulated rig)."""
+        return bool(getattr(self.adapter, "PACED_BY_WRITES", False))
+
+    @property
+    def has_markers(self) -> bool:
+        """Whether the adapter sees its true pose (``marker_pose`` of its own)."""
+        method = getattr(type(self.adapter), "marker_pose", None)
+        return callable(method) and method is not Adapter.marker_pose
+
+    def marker_pose(self) -> tuple[tuple[float, float], tuple[float, float]] | None:
+        """True tip position [m] and handle force [N] of the sample last read, or None."""
+        method = getattr(self.adapter, "marker_pose", None)
+        return method() if callable(method) else None
+
+    @property
+    def can_rebuild(self) -> bool:
+        """Whether the adapter changes its physics at runtime."""
+        return can_rebuild(type(self.adapter))
+
+    def rebuild(self, rig: RigConfig, scenario: ScenarioConfig) -> None:
+        """New physics for the adapter; the input ranges follow the new rig."""
+        self.adapter.rebuild(rig, scenario)
+        self.inputs = InputLimits.from_rig(rig)
+
+    @property
+    def status(self) -> list[tuple[str, str]]:
+        """The adapter's extra ``/diagnostics`` keys (none without)."""
+        return list(getattr(self.adapter, "status", None) or [])

@@ -1,12 +1,20 @@
-"""``hpa-driver``: the hardware driver template, a lifecycle node that drops in for hpa-plant.
+"""The rig node: ``hpa-driver``, the hardware driver template, and ``hpa-plant``, which is it.
 
-From the outside the driver is the plant: node ``/hpa/plant`` (remap with
-``-r __node:=NAME``), the same topics, stamps, QoS, lifecycle, start handshake, ``plant.*`` /
-``timing.*`` / ``safety.*`` / rig / scenario parameters, ``/diagnostics`` keys and exit codes
-as ``hpa-plant`` (:mod:`hpa_plant_node.node`). Inside, it reaches the machine only through
-one adapter (:mod:`hpa_driver.adapter`; ``driver.adapter``: ``sim``, ``udp`` or a lab's
-``package.module:Class``), wrapped in the template's checks (:class:`hpa_driver.guard.
-GuardedPort`: every sample checked against the rig's physical ranges, every write clamped).
+One node plays ``/hpa/plant`` (remap with ``-r __node:=NAME``): this one. It reaches the
+machine only through one adapter (:mod:`hpa_driver.adapter`; ``driver.adapter``: ``sim``,
+``udp`` or a lab's ``package.module:Class``), wrapped in the template's checks
+(:class:`hpa_driver.guard.GuardedPort`: every sample checked against the rig's physical
+ranges, every write clamped). ``hpa-plant`` (:class:`PlantNode`, :mod:`hpa_plant_node.node`)
+is this node with the simulated adapter and without ``driver.*``, the way ros2_control's mock
+hardware is the hardware interface with a simulated component: the topics, stamps, QoS,
+lifecycle, start handshake, ``plant.*`` / ``timing.*`` / ``safety.*`` / rig / scenario
+parameters, ``/diagnostics`` keys and exit codes are the same whatever the adapter.
+
+What only a simulator can do is a capability of its adapter (:class:`hpa_core.hardware.
+Adapter`): ``PACED_BY_WRITES`` (``plant.slow_clock`` may hold a tick for the answer; refused
+for a rig that keeps its own time), ``marker_pose`` (``/hpa/markers`` at
+``plant.marker_rate``), ``rebuild`` (the rig and scenario physics parameters are writable at
+runtime; read-only otherwise), ``status`` (extra ``/diagnostics`` keys).
 
 Lifecycle: configure loads and validates the parameters, builds and ``open()`` s the adapter
 (a rig that does not answer fails the transition: one line, exit 2 at start-up); activate
@@ -58,9 +66,7 @@ monitoring (:class:`hpa_ros.inprocess.LoopTopics`), exactly as the plant's in-pr
 
 Ground truth: ``/hpa/sim/ground_truth`` from the adapter's ``truth_row()`` when it has one
 (the simulated and UDP rigs; real hardware has none), with ``plant.ground_truth``. The run
-ends after ``scenario.sim.duration`` (``plant.exit_at_end``: exit 0). Not used by the driver:
-``plant.marker_rate`` (no ``/hpa/markers``: RViz draws the arm from ``joint_states`` with the
-URDF) and ``plant.slow_clock`` (a rig's time cannot be slowed; true is an error).
+ends after ``scenario.sim.duration`` (``plant.exit_at_end``: exit 0).
 """
 
 from __future__ import annotations
@@ -70,27 +76,30 @@ from dataclasses import fields
 from typing import Any
 
 from hpa_core.config import RigConfig, ScenarioConfig
-from hpa_core.hardware import ActuatorForce, DeviceLimits, InputLimits, PressureWatch
+from hpa_core.hardware import ActuatorForce, DeviceLimits, InputLimits, PressureWatch, can_rebuild
 from hpa_core.params import ConfigError
 from hpa_core.port_loop import TickStats
 from hpa_ros.convert import ns_to_time, sample_stamp_ns, stamp_seconds
 from hpa_ros.diagnostics import ERROR, steady_clock
 from hpa_ros.loop_report import LoopMeter
 from hpa_ros.main import run_node
+from hpa_ros.markers import arm_markers
 from hpa_ros.parameters import NodeParameters, Section
 from hpa_ros.sample_source import IN_PROCESS_SECTIONS, SampleSourceNode
 from hpa_ros.samples import SampleOutput
-from hpa_ros.topics import NAMESPACE
+from hpa_ros.topics import LATCHED_QOS, MARKERS, NAMESPACE
+from visualization_msgs.msg import MarkerArray
 
 from hpa_ros import sections
 
 from .adapter import AdapterContext, AdapterError
 from .factory import adapter_class, make_adapter, settings_section
 from .guard import GuardedPort, InputFaultError
-from .schema import driver_sections
+from .schema import DriverParams, driver_sections
 from .trajectory import TruthTrajectory
 
-__all__ = ["DriverNode", "main", "SECTIONS"]
+__all__ = ["DriverNode", "PlantNode", "main", "plant_main", "SECTIONS", "PLANT_SECTIONS",
+           "rig_sections"]
 
 
 def _driver_section() -> Section:
@@ -98,15 +107,27 @@ def _driver_section() -> Section:
     return Section(s.key, s.cls, s.prefix, s.title, s.node, read_only=True)
 
 
-SECTIONS = [
-    # the rig's numbers and the scenario are the driver's set-up: read-only (limits, rate)
-    sections.rig(read_only=True),
-    sections.scenario(read_only=True),
-    sections.plant(),
-    sections.timing(),
-    sections.safety(),
-    _driver_section(),
-]
+def rig_sections(rebuilds: bool) -> list[Section]:
+    """The rig node's sections but ``driver.*``; ``rebuilds``: the adapter can ``rebuild``.
+
+    A rig that changes its physics at runtime (the simulated one) takes runtime changes of
+    the rig values and of the operator and environment (not of the run's set-up:
+    ``scenario.sim.*``, ``scenario.initial.*``, the name); a real rig's numbers are its
+    set-up, read-only (limits, rate).
+    """
+    if rebuilds:
+        rig = sections.rig()
+        scenario = sections.scenario(read_only=sections.prefix_in(
+            "scenario.sim.", "scenario.initial.", "scenario.name", "scenario.description"))
+    else:
+        rig, scenario = sections.rig(read_only=True), sections.scenario(read_only=True)
+    return [rig, scenario, sections.plant(), sections.timing(), sections.safety()]
+
+
+#: hpa-driver's sections (the rig's read-only unless the adapter rebuilds: see configure)
+SECTIONS = [*rig_sections(False), _driver_section()]
+#: hpa-plant's: the simulated adapter's, no driver.* (the adapter is sim)
+PLANT_SECTIONS = rig_sections(True)
 #: the registered adapters' own sections (driver.udp.* ...), for --help; each is declared
 #: only when driver.adapter names its adapter
 ADAPTER_SECTIONS = sections.registered_under("driver.")
@@ -122,9 +143,11 @@ AWAIT_PERIOD = 0.001
 
 
 class DriverNode(SampleSourceNode):
-    """The driver template node (see the module docstring)."""
+    """The rig node: the driver template (see the module docstring); :class:`PlantNode` too."""
 
     ROLE = "driver"
+    #: whether the node mounts ``driver.*`` (hpa-plant does not: its adapter is ``sim``)
+    MOUNTS_DRIVER = True
 
     def __init__(self) -> None:
         super().__init__("plant", namespace=NAMESPACE)
@@ -135,13 +158,23 @@ class DriverNode(SampleSourceNode):
     # ------------------------------------------------------------------ lifecycle ------
     def configure(self) -> None:
         """Validate the parameters, build the adapter and the entities, open the adapter."""
-        self.params = NodeParameters(self, SECTIONS, on_change=self._reconfigure)
+        if self.MOUNTS_DRIVER:
+            self.driver_params: NodeParameters | None = NodeParameters(self, [_driver_section()])
+            drv = self.driver_params["driver"]
+        else:
+            self.driver_params, drv = None, DriverParams()  # the simulated adapter
+        # the adapter's capabilities decide what the rest may do (hpa_core.hardware.Adapter)
+        cls = adapter_class(drv.adapter)
+        self.params = NodeParameters(self, rig_sections(can_rebuild(cls)),
+                                     on_change=self._reconfigure)
         rig: RigConfig = self.params["rig"]
         sc: ScenarioConfig = self.params["scenario"]
-        opts, timing, drv = self.params["plant"], self.params["timing"], self.params["driver"]
-        if opts.slow_clock:
-            raise ConfigError("plant.slow_clock", "true is for hpa-plant only: a driver cannot "
-                              "slow its rig's time")
+        opts, timing = self.params["plant"], self.params["timing"]
+        if opts.slow_clock and not getattr(cls, "PACED_BY_WRITES", False):
+            raise ConfigError("plant.slow_clock", f"true needs a rig whose time moves only when "
+                              f"written (the sim adapter); the {drv.adapter} adapter's rig keeps "
+                              "its own time")
+        self.slow_clock = opts.slow_clock
         self.rate = sc.sim.control_rate
         self.dt = 1.0 / self.rate
         self.n = sc.sim.samples
@@ -150,7 +183,6 @@ class DriverNode(SampleSourceNode):
         self.settings = drv
         self.sample_wait = drv.sample_wait * self.dt  # real time: the wait for a sample [s]
         # the adapter's own section (its SETTINGS: driver.udp.* for udp), mounted read-only
-        cls = adapter_class(drv.adapter)
         sec = settings_section(drv.adapter, cls)
         self.adapter_params: NodeParameters | None = None
         own: dict[str, Any] = {}
@@ -181,7 +213,11 @@ class DriverNode(SampleSourceNode):
         self._make_gates(self.port.limits)
         # the sample path (and /clock, ground truth) is the plant's: hpa_ros.samples
         self.out = SampleOutput(self, truth=opts.ground_truth and self.port.has_truth,
-                                clock=self.lockstep)
+                                clock=self.lockstep or self.slow_clock)
+        # /hpa/markers: only a rig that sees its true pose (the simulated one)
+        self.pub_markers = (self.create_publisher(MarkerArray, MARKERS, LATCHED_QOS)
+                            if self.port.has_markers else None)
+        self._marker_rate(opts.marker_rate)
         self._make_intake(self.port)
         self._make_diagnostics_and_timers()
         self.await_timer = None
@@ -227,6 +263,8 @@ class DriverNode(SampleSourceNode):
     def cleanup(self) -> None:
         """Stop validating parameter changes (the adapter was closed by :meth:`close`)."""
         self._close_params()
+        if self.driver_params is not None:
+            self.driver_params.close()
 
     def close(self) -> None:
         """Zero flow and close the adapter; flush the CSV (cleanup, shutdown and signals)."""
@@ -246,8 +284,20 @@ class DriverNode(SampleSourceNode):
 
     # ------------------------------------------------------------------ parameters -----
     def _reconfigure(self, changed: dict[str, Any]) -> None:
+        if "rig" in changed or "scenario" in changed:  # writable only when the port rebuilds
+            rig = changed.get("rig", self.params["rig"])
+            self.port.rebuild(rig, changed.get("scenario", self.params["scenario"]))
+            self.commands.limits = self.port.limits
+            self.pressures.P_supply, self.pressures.P_relief = rig.supply.P_s, rig.supply.P_relief
+            self.F_a = ActuatorForce(rig)
         if "plant" in changed:
             self.commands.timeout = changed["plant"].command_timeout
+            self._marker_rate(changed["plant"].marker_rate)
+
+    def _marker_rate(self, rate: float) -> None:
+        """Publish the markers every n-th sample (``plant.marker_rate``; 0: never)."""
+        self.marker_every = (max(1, int(round(self.rate / rate)))
+                             if rate > 0 and self.pub_markers is not None else 0)
 
     # ------------------------------------------------------------------ samples --------
     def _stamp_now(self):
@@ -280,7 +330,14 @@ class DriverNode(SampleSourceNode):
         return True
 
     def _extras(self, k: int, stamp) -> None:
-        """Ground truth after the sample (real time: only while subscribed) and the CSV."""
+        """Ground truth (real time: only while subscribed), the CSV and the markers.
+
+        The markers are decimated (``plant.marker_rate``), from a rig that sees its pose.
+        """
+        if self.marker_every and k % self.marker_every == 0:
+            pose = self.port.marker_pose()
+            if pose is not None:
+                self.pub_markers.publish(arm_markers(stamp, *pose))
         publish = self.out.truth_wanted(self.lockstep)
         if not publish and self.csv is None:
             return
@@ -420,7 +477,15 @@ class DriverNode(SampleSourceNode):
         t0 = time.perf_counter()
         if self.emitted == self.k:  # sample k is out: write the command answering it
             Q = self.commands.current()  # zero: watchdog on the receive time, or safe state
-            self.meter.age(self._command_age())
+            age = self._command_age()
+            if (age is not None and age > 0 and self.slow_clock
+                    and self.get_clock().now().nanoseconds - self.out.current[0]
+                    <= self.params["plant"].command_timeout * 1e9):
+                # a rig paced by its writes waits for the answer: simulated time slows
+                self.meter.held += 1
+                self.ticks.end(time.perf_counter() - t0)
+                return
+            self.meter.age(age)
             self._hold()
             self._write(Q)
             if self.done or self.fault is not None:
@@ -437,6 +502,8 @@ class DriverNode(SampleSourceNode):
         # and publish it on arrival (wait(0) missed every sample that came just after a tick)
         if self.port.wait(self.sample_wait):
             self._emit()
+            if self.slow_clock:
+                self.out.clock(sample_stamp_ns(self.k, self.rate))
         else:
             self._no_new_sample()
         self.ticks.end(time.perf_counter() - t0)
@@ -499,8 +566,11 @@ class DriverNode(SampleSourceNode):
         if self.fault is not None:
             fault = ERROR, (f"{self.fault}: zero flow, adapter disabled"
                             + ("" if self.lockstep else " (deactivate and activate to reset)"))
-        level, message = self._loop_status(w.rate, fault, "adapter disabled",
-                                           "(commands applied late)")
+        level, message = self._loop_status(
+            w.rate, fault, "adapter disabled" + ("; simulated time stands still"
+                                                 if self.port.paced_by_writes else ""),
+            "(simulated time slowed: plant.slow_clock)" if self.slow_clock
+            else "(commands applied late)")
         level, message, pressure_kv = self._pressure_status(level, message)
         port = self.port
         kv = self._loop_keys(
@@ -515,7 +585,8 @@ class DriverNode(SampleSourceNode):
              ("adapter disables (safe state, watchdog)", str(self.disables)),
              ("ticks without a new sample", str(self.no_new)),
              ("writes repeated (no new sample)", str(self.refreshes)),
-             *((f"adapter {name}", str(v)) for name, v in port.counters.items())],
+             *((f"adapter {name}", str(v)) for name, v in port.counters.items()),
+             *port.status],
             pressure_kv)
         return level, message, kv
 
@@ -528,11 +599,29 @@ def _one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
+class PlantNode(DriverNode):
+    """``hpa-plant``: this node with the simulated adapter, without ``driver.*``."""
+
+    ROLE = "plant"
+    MOUNTS_DRIVER = False
+
+
+PLANT_SUMMARY = ("Simulated HPA plant: the rig node (hpa-driver) with the simulated adapter. It "
+                 "integrates the arm, hydraulics, operator and environment of the core model, "
+                 "publishes the sensors and applies the flow commands. timing.mode:=lockstep "
+                 "makes it the /clock source and deterministic.")
+
+
 def main() -> int:
     """Console script ``hpa-driver``."""
     return run_node("driver", DriverNode, [*SECTIONS, *IN_PROCESS_SECTIONS, *ADAPTER_SECTIONS],
                     SUMMARY,
                     package="hpa_driver", node="plant")
+
+
+def plant_main() -> int:
+    """Console script ``hpa-plant`` (package ``hpa_plant_node``): :class:`PlantNode`."""
+    return run_node("plant", PlantNode, [*PLANT_SECTIONS, *IN_PROCESS_SECTIONS], PLANT_SUMMARY)
 
 
 if __name__ == "__main__":

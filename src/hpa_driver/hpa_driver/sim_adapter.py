@@ -11,10 +11,20 @@ integrates one control period with it (``SimulatedRig.advance``); time moves onl
 real rig's time moves on its own while the command is held. :meth:`SimAdapter.wait` returns
 True at once (the next sample is always there) and :meth:`SimAdapter.truth_row` is the rig's
 ground-truth row of the sample last read (captured before the rig advances).
+
+It has the simulated rig's capabilities (:class:`hpa_core.hardware.Adapter`), which make the
+driver with this adapter the plant node (``hpa-plant`` is that node): its time moves only in
+``write`` (``PACED_BY_WRITES``: ``plant.slow_clock`` may hold it), it sees its true pose
+(``marker_pose``: ``/hpa/markers``), it changes its physics at runtime (``rebuild``: the rig
+and scenario physics parameters are writable), and it reports its time and whether its state
+is finite (``status``).
 """
 
 from __future__ import annotations
 
+import math
+
+from hpa_core.config import RigConfig, ScenarioConfig
 from hpa_core.hardware import DeviceLimits
 from hpa_core.sensors import Measurement
 from hpa_core.sim_rig import SimulatedRig
@@ -38,6 +48,8 @@ class SimAdapter(Adapter):
         The sampled plant.
 
     """
+
+    PACED_BY_WRITES = True
 
     def __init__(self, context: AdapterContext) -> None:
         super().__init__(context)
@@ -101,3 +113,18 @@ class SimAdapter(Adapter):
         """Writes the rig clamped again, writes while disabled (not applied)."""
         return {"writes clamped by the rig": self.rig.clamped_writes,
                 "writes while disabled": self.rig.ignored_writes}
+
+    # ------------------------------------------------------------------ capabilities ---
+    def marker_pose(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """True tip position [m] and exact handle force [N] at the rig's current sample."""
+        return self.rig.tip(), self.rig.exact().F_handle
+
+    def rebuild(self, rig: RigConfig, scenario: ScenarioConfig) -> None:
+        """New physics (rig values, operator, environment) from the next substep; state kept."""
+        self.rig.rebuild(rig, scenario)
+
+    @property
+    def status(self) -> list[tuple[str, str]]:
+        """Simulated time and whether the true state is finite."""
+        finite = all(math.isfinite(v) for v in self.rig.state)
+        return [("sim time [s]", f"{self.rig.t:.4f}"), ("state finite", str(finite).lower())]
