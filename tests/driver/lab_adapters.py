@@ -7,13 +7,16 @@
 * :class:`StopsAdapter` / :class:`EndsAdapter`: a rig that falls silent, without / with
   saying that its run ended (``done``);
 * :class:`EveryOtherAdapter`: a rig with its own clock that has a new sample at every other
-  ``wait()`` (a rig ticking in another phase than the driver), counting the writes.
+  ``wait()`` (a rig ticking in another phase than the driver), counting the writes;
+* :class:`FixedRigAdapter`: the simulated rig without the simulator's capabilities, as real
+  hardware is (its time is its own, no true pose, no runtime physics, no extra status).
 """
 
 from __future__ import annotations
 
 import dataclasses as dc
 
+from hpa_core.hardware import Adapter
 from hpa_driver.sim_adapter import SimAdapter
 
 #: the sample GlitchAdapter corrupts (once)
@@ -90,3 +93,12 @@ class EveryOtherAdapter(SimAdapter):
     @property
     def counters(self):
         return {**super().counters, "writes": self.writes}
+
+
+class FixedRigAdapter(SimAdapter):
+    """The simulated rig behind the defaults of a real rig's capabilities (hpa_core.hardware)."""
+
+    PACED_BY_WRITES = False
+    marker_pose = Adapter.marker_pose
+    rebuild = Adapter.rebuild
+    status = Adapter.status

@@ -1,0 +1,95 @@
+"""One rig node: what only a simulator can do is a capability of its adapter.
+
+``hpa-plant`` is the rig node with the simulated adapter; ``hpa-driver -p driver.adapter:=sim``
+is the same node with ``driver.*`` declared. Both rebuild their physics on a runtime change
+of the rig or operator parameters, publish ``/hpa/markers`` and report ``sim time [s]`` and
+``state finite``. The same simulated rig behind a real rig's defaults
+(``tests.driver.lab_adapters:FixedRigAdapter``: no ``rebuild``, no ``marker_pose``, not paced
+by its writes) gets read-only rig parameters, no markers publisher, and ``plant.slow_clock``
+refused with one line.
+"""
+
+from __future__ import annotations
+
+import subprocess
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.parameter import Parameter
+
+from .conftest import exe, lab_env, ros_args
+
+pytestmark = pytest.mark.integration
+
+FIXED = "tests.driver.lab_adapters:FixedRigAdapter"
+
+
+def _call(probe, future, timeout=20.0):
+    assert probe.spin_until(future.done, timeout=timeout)
+    return future.result()
+
+
+def _start(procs, exe_name, *params):
+    node = procs.start("rig", [exe(exe_name), *ros_args(
+        "hold", "scenario.sim.duration:=1000.0", "plant.wait_subscribers:=0", *params)])
+    node.wait_line(f"{exe_name}: ready")
+    return node
+
+
+def _loop(probe):
+    for arr in reversed(probe.msgs.get("/diagnostics", [])):
+        for st in arr.status:
+            if st.name == "hpa_plant: loop":
+                return {kv.key: kv.value for kv in st.values}
+    return None
+
+
+@pytest.mark.parametrize(("exe_name", "params"), [
+    ("hpa-plant", ()), ("hpa-driver", ("driver.adapter:=sim",))])
+def test_the_simulated_adapter_has_the_simulator_capabilities(procs, probe, exe_name, params):
+    from rclpy.parameter_client import AsyncParameterClient
+
+    probe.subscribe("/diagnostics", DiagnosticArray)
+    node = _start(procs, exe_name, *params)
+    client = AsyncParameterClient(probe.node, "/hpa/plant")
+    assert probe.spin_until(lambda: client.services_are_ready(), timeout=30)
+    res = _call(probe, client.set_parameters([
+        Parameter("friction.enabled", value=False),
+        Parameter("scenario.operator.push_force", value=5.0)])).results
+    assert all(r.successful for r in res), [r.reason for r in res]
+    assert probe.spin_until(lambda: probe.node.count_publishers("/hpa/markers") == 1, timeout=10)
+    assert probe.spin_until(lambda: (_loop(probe) or {}).get("state finite") == "true",
+                            timeout=20), _loop(probe)
+    d = _loop(probe)
+    assert d["adapter"] == "sim" and "sim time [s]" in d, d
+    assert node.stop() == 0
+    err = node.stderr()
+    assert "parameters changed: friction.enabled" in err, err
+    assert "parameters changed: scenario.operator.push_force" in err, err
+    assert "Traceback" not in err
+
+
+def test_a_rig_without_the_capabilities_keeps_its_numbers(procs, probe):
+    from rclpy.parameter_client import AsyncParameterClient
+
+    lab_env(procs)
+    probe.subscribe("/diagnostics", DiagnosticArray)
+    node = _start(procs, "hpa-driver", f"driver.adapter:={FIXED}")
+    client = AsyncParameterClient(probe.node, "/hpa/plant")
+    assert probe.spin_until(lambda: client.services_are_ready(), timeout=30)
+    res = _call(probe, client.set_parameters([Parameter("friction.enabled", value=False)]))
+    assert not res.results[0].successful and "read-only" in res.results[0].reason
+    assert probe.spin_until(lambda: _loop(probe) is not None, timeout=20)
+    d = _loop(probe)
+    assert "state finite" not in d and "sim time [s]" not in d, d
+    assert probe.node.count_publishers("/hpa/markers") == 0
+    assert node.stop() == 0
+    assert "Traceback" not in node.stderr()
+
+    p = subprocess.run([exe("hpa-driver"), *ros_args("hold", f"driver.adapter:={FIXED}",
+                                                     "plant.slow_clock:=true")],
+                       env=procs.env, cwd=procs.cwd, capture_output=True, text=True, timeout=120)
+    lines = [ln for ln in p.stderr.splitlines() if "plant.slow_clock" in ln]
+    assert p.returncode == 2 and len(lines) == 1, p.stderr
+    assert "needs a rig whose time moves only when written" in lines[0]
+    assert "Traceback" not in p.stderr
