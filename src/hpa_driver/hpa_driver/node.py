@@ -27,7 +27,7 @@ content and stamp checks on the driver's clock, one publisher only (``plant.comm
 rejection beyond ``plant.command_reject_factor`` × the device limits, clamp to the limits, and
 the receive-time watchdog (``plant.command_timeout``).
 
-Timing (``timing.mode``):
+Timing (``timing.mode``), one strategy object each (:mod:`hpa_driver.modes`):
 
 * ``lockstep``: the driver is the ``/clock``. For sample k it reads the adapter, publishes
   ``/clock`` = t_k and the sample stamped t_k (:func:`hpa_ros.convert.sample_stamp_ns`);
@@ -79,8 +79,8 @@ from hpa_core.config import RigConfig, ScenarioConfig
 from hpa_core.hardware import ActuatorForce, DeviceLimits, InputLimits, PressureWatch, can_rebuild
 from hpa_core.params import ConfigError
 from hpa_core.port_loop import TickStats
-from hpa_ros.convert import ns_to_time, sample_stamp_ns, stamp_seconds
-from hpa_ros.diagnostics import ERROR, steady_clock
+from hpa_ros.convert import ns_to_time
+from hpa_ros.diagnostics import ERROR
 from hpa_ros.loop_report import LoopMeter
 from hpa_ros.main import run_node
 from hpa_ros.markers import arm_markers
@@ -95,6 +95,7 @@ from hpa_ros import sections
 from .adapter import AdapterContext, AdapterError
 from .factory import adapter_class, make_adapter, settings_section
 from .guard import GuardedPort, InputFaultError
+from .modes import make_mode
 from .schema import DriverParams, driver_sections
 from .trajectory import TruthTrajectory
 
@@ -137,9 +138,6 @@ SUMMARY = ("Hardware driver template: a lifecycle node that drops in for hpa-pla
            "adapter class (driver.adapter: sim, udp or package.module:Class; docs/driver.md).")
 #: where "adapter" counts its rejected samples on /diagnostics (InputGate counters)
 SAMPLES = "adapter"
-#: lock-step: how long a write waits inline for the next sample before polling [s]
-INLINE_WAIT = 0.005
-AWAIT_PERIOD = 0.001
 
 
 class DriverNode(SampleSourceNode):
@@ -181,7 +179,6 @@ class DriverNode(SampleSourceNode):
         self.lockstep = timing.mode == "lockstep"
         self.in_process = opts.in_process
         self.settings = drv
-        self.sample_wait = drv.sample_wait * self.dt  # real time: the wait for a sample [s]
         # the adapter's own section (its SETTINGS: driver.udp.* for udp), mounted read-only
         sec = settings_section(drv.adapter, cls)
         self.adapter_params: NodeParameters | None = None
@@ -200,8 +197,6 @@ class DriverNode(SampleSourceNode):
         self.emitted = -1               # index of the last sample published
         self.cmd_time_ns: int | None = None  # stamp of the sample the latest command answers
         self.started = self.done = False
-        self.awaiting = False           # lock-step: written, waiting for the next sample
-        self.await_since = self.await_warned = 0.0
         self.fault: str | None = None   # latched: input fault, silent rig, adapter error
         self.faults = self.disables = self.no_new = self.refreshes = 0
         self.last_t = float("nan")      # rig time of the last published sample [s]
@@ -219,12 +214,8 @@ class DriverNode(SampleSourceNode):
                             if self.port.has_markers else None)
         self._marker_rate(opts.marker_rate)
         self._make_intake(self.port)
+        self.mode = make_mode(self)  # lock-step or real time: when to read, publish, write
         self._make_diagnostics_and_timers()
-        self.await_timer = None
-        if self.lockstep and self.port.has_wait and not self.in_process:
-            self.await_timer = self.create_timer(AWAIT_PERIOD, self._await_sample,
-                                                 clock=steady_clock())
-            self.await_timer.cancel()
         if opts.trajectory_csv:
             self.csv = TruthTrajectory(opts.trajectory_csv, self.dt)
         try:
@@ -248,11 +239,7 @@ class DriverNode(SampleSourceNode):
         self.fault = None  # deactivate + activate resets a latched fault
         self.port.enable()
         self.start_wall = self.last_new = time.monotonic()
-        if self.started and self.lockstep and not self.done and not self.in_process:
-            if self.out.current is not None and self.emitted == self.k:
-                self.out.publish(self.out.current[1])  # resume: the sample waiting for its answer
-            elif not self.awaiting:
-                self._next_sample()  # a fault left no sample out: read and publish one
+        self.mode.resume()
         self._resume_timer()
 
     def deactivate(self) -> None:
@@ -301,9 +288,7 @@ class DriverNode(SampleSourceNode):
 
     # ------------------------------------------------------------------ samples --------
     def _stamp_now(self):
-        if self.lockstep:
-            return ns_to_time(sample_stamp_ns(self.k, self.rate))
-        return self.get_clock().now().to_msg()
+        return ns_to_time(self.mode.stamp_ns(self.k))
 
     def _emit(self) -> bool:
         """Read the adapter's sample (checked) and publish it as sample k; False on a fault."""
@@ -318,8 +303,7 @@ class DriverNode(SampleSourceNode):
             self._fault(f"adapter read() failed: {_one_line(exc)}")
             return False
         k = self.k
-        ns = (sample_stamp_ns(k, self.rate) if self.lockstep
-              else self.get_clock().now().nanoseconds)
+        ns = self.mode.stamp_ns(k)
         # the critical path first: the controller waits for these
         stamp = self.out.emit(meas, self.F_a(meas), ns, clock=self.lockstep)
         self.emitted = k
@@ -349,23 +333,20 @@ class DriverNode(SampleSourceNode):
         if self.csv is not None:
             self.csv.sample(k, *row)
 
-    def _write(self, Q: tuple[float, float]) -> None:
-        """Write the command answering sample k (through the guard); k += 1."""
-        try:
-            self.port.write(Q[0], Q[1])
-        except Exception as exc:  # noqa: BLE001 - the device is gone: a fault, not a crash
-            self._fault(f"adapter write() failed: {_one_line(exc)}")
-            return
-        self._advanced()
+    def _write(self, Q: tuple[float, float], refresh: bool = False) -> None:
+        """Write the command answering sample k (through the guard); k += 1.
 
-    def _refresh(self, Q: tuple[float, float]) -> None:
-        """Real time: write the newest command again, still answering sample k - 1."""
+        ``refresh`` (real time): the newest command again, still answering sample k - 1.
+        """
         try:
             self.port.write(Q[0], Q[1])
         except Exception as exc:  # noqa: BLE001 - the device is gone: a fault, not a crash
             self._fault(f"adapter write() failed: {_one_line(exc)}")
             return
-        self.refreshes += 1
+        if refresh:
+            self.refreshes += 1
+        else:
+            self._advanced()
 
     def _advanced(self) -> None:
         self.k += 1
@@ -380,7 +361,8 @@ class DriverNode(SampleSourceNode):
         written then, the adapter stays enabled).
         """
         c = self.commands
-        hold = c.safe or (not self.lockstep and c.watchdog_zero and c.received is not None)
+        hold = c.safe or (self.mode.holds_on_watchdog() and c.watchdog_zero
+                          and c.received is not None)
         if hold and self.port.enabled:
             self.port.disable()
             self.disables += 1
@@ -397,14 +379,13 @@ class DriverNode(SampleSourceNode):
             self.port.disable()
         except Exception as exc:  # noqa: BLE001
             self.get_logger().error(f"adapter disable() failed: {_one_line(exc)}")
-        if self.lockstep:
-            self.get_logger().error(f"{reason}: zero flow, adapter disabled; the lock-step run "
-                                    "ends (exit 1)")
-            self.diag.publish()
-            self.finish(1)
-        else:
-            self.get_logger().error(f"{reason}: zero flow, adapter disabled until the node is "
-                                    "deactivated and activated again")
+        self.mode.on_fault(reason)  # lock-step: the run ends; real time: latched
+
+    def _rig_ended(self) -> None:
+        """The adapter says its rig ended its run: end ours as at the end of the duration."""
+        self.get_logger().info(f"the rig ended its run first (after {self.k} of {self.n} "
+                               "samples here)")
+        self._end()
 
     def _end(self) -> None:
         self.done = True
@@ -421,103 +402,12 @@ class DriverNode(SampleSourceNode):
             self.csv.flush()
         self._announce_end(self.k, f"{time.monotonic() - self.t_wall0:.2f} s wall")
 
-    # ------------------------------------------------------------------ start, lock-step
     def _on_started(self, now: float) -> None:
         self.last_new = now  # the silent-rig timeout counts from the start
 
-    def _awaiting_answer(self) -> bool:
-        return (self.fault is None and not self.awaiting and self.out.current is not None
-                and self.emitted == self.k)
-
-    def _answer(self, Q: tuple[float, float]) -> None:
-        self._hold()  # the safe state: zero flow (Q is zero) and disabled
-        self._write(Q)
-        if not self.done and self.fault is None:
-            self._next_sample()
-
-    def _next_sample(self) -> None:
-        """Lock-step: publish sample k as soon as the adapter has it (inline, then polled)."""
-        if self.port.wait(min(INLINE_WAIT, self.settings.sample_timeout)):
-            self._emit()
-            return
-        self.awaiting = True
-        self.await_since = self.await_warned = time.monotonic()
-        self.await_timer.reset()
-
-    def _await_sample(self) -> None:
-        if not self.awaiting or self.done or self.fault is not None:
-            self.awaiting = False
-            self.await_timer.cancel()
-            return
-        if not self.active:
-            return
-        if self.port.wait(0.0):
-            self.awaiting = False
-            self.await_timer.cancel()
-            self._emit()
-            return
-        now = time.monotonic()
-        if now - self.await_since > self.settings.sample_timeout and self.port.done:
-            self.awaiting = False
-            self.await_timer.cancel()
-            self.get_logger().info(f"the rig ended its run first (after {self.k} of {self.n} "
-                                   "samples here)")
-            self._end()
-        elif now - self.await_warned > self.settings.sample_timeout:
-            self.await_warned = now
-            self.get_logger().warning(f"no sample {self.k} from the adapter "
-                                      f"{now - self.await_since:.2f} s after the command "
-                                      "(lock-step: still waiting)")
-
-    # ------------------------------------------------------------------ real time -------
     def _tick(self) -> None:
-        if self.done or not self.active or self.fault is not None:
-            return
-        self.ticks.begin(time.monotonic())
-        t0 = time.perf_counter()
-        if self.emitted == self.k:  # sample k is out: write the command answering it
-            Q = self.commands.current()  # zero: watchdog on the receive time, or safe state
-            age = self._command_age()
-            if (age is not None and age > 0 and self.slow_clock
-                    and self.get_clock().now().nanoseconds - self.out.current[0]
-                    <= self.params["plant"].command_timeout * 1e9):
-                # a rig paced by its writes waits for the answer: simulated time slows
-                self.meter.held += 1
-                self.ticks.end(time.perf_counter() - t0)
-                return
-            self.meter.age(age)
-            self._hold()
-            self._write(Q)
-            if self.done or self.fault is not None:
-                return
-        elif self.emitted >= 0:
-            # No new sample came last tick (a rig with its own clock, in another phase): the
-            # rig applies whatever it holds, so give it the newest command now instead of
-            # skipping this tick's write (that held every command one more period).
-            self._hold()
-            self._refresh(self.commands.current())
-            if self.fault is not None:
-                return
-        # a rig with its own clock: wait a bounded fraction of a period for its next sample
-        # and publish it on arrival (wait(0) missed every sample that came just after a tick)
-        if self.port.wait(self.sample_wait):
-            self._emit()
-            if self.slow_clock:
-                self.out.clock(sample_stamp_ns(self.k, self.rate))
-        else:
-            self._no_new_sample()
-        self.ticks.end(time.perf_counter() - t0)
-
-    def _no_new_sample(self) -> None:
-        self.no_new += 1
-        silent = time.monotonic() - self.last_new
-        if self.port.done:  # the newest sample says so: nothing more will come
-            self.get_logger().info(f"the rig ended its run first (after {self.k} of {self.n} "
-                                   "samples here)")
-            self._end()
-        elif silent > self.settings.sample_timeout:
-            self._fault(f"no new sample from the adapter for {silent:.3f} s "
-                        f"(driver.sample_timeout = {self.settings.sample_timeout:g} s)")
+        """The real-time timer's callback: one period of the mode (:meth:`RealtimeMode.tick`)."""
+        self.mode.tick()
 
     # ------------------------------------------------------------------ in-process ------
     def _tick_in_process(self) -> None:
@@ -528,21 +418,19 @@ class DriverNode(SampleSourceNode):
         """
         if self.done or not self.active or self.fault is not None:
             return
-        budget = time.monotonic() + (0.005 if self.lockstep else 0.0)
-        loop = self.port_loop
+        mode, loop = self.mode, self.port_loop
+        budget = time.monotonic() + mode.budget
         while True:
-            if not self.port.wait(INLINE_WAIT if self.lockstep else 0.0):
-                if not self.lockstep:
-                    self._no_new_sample()
+            if not self.port.wait(mode.inline_wait):
+                mode.no_new_sample()
                 return
             k = self.k
-            ns = (sample_stamp_ns(k, self.rate) if self.lockstep
-                  else self.get_clock().now().nanoseconds)
+            ns = mode.stamp_ns(k)
             try:
                 # lock-step: t from the sample's stamp, as a separate controller (and a replay)
                 # computes it; real time: the rig's t (the stamp is the wall clock)
                 # read (checked), step, write (clamped)
-                step = loop.tick(t=stamp_seconds(ns) if self.lockstep else None)
+                step = loop.tick(t=mode.loop_time(ns))
             except InputFaultError as exc:
                 reason = "non_finite" if str(exc).startswith("non-finite") else "out_of_range"
                 self.gate.count(SAMPLES, reason)

@@ -1,13 +1,15 @@
-"""The node that owns a rig: what ``hpa-plant`` and ``hpa-driver`` share beyond the samples.
+"""The node that owns a rig: the rclpy glue of the one rig node beyond the samples.
 
-Both nodes publish the sensor samples (:class:`hpa_ros.samples.SampleOutput`), take the flow
-commands through a :class:`hpa_ros.command_gate.CommandGate` and account their loop in a
-:class:`hpa_ros.loop_report.LoopMeter`. :class:`SampleSourceNode` holds the glue around those
-that is the same in both, once:
+The rig node (:mod:`hpa_driver.node`; ``hpa-plant`` is it with the simulated adapter)
+publishes the sensor samples (:class:`hpa_ros.samples.SampleOutput`), takes the flow commands
+through a :class:`hpa_ros.command_gate.CommandGate` and accounts its loop in a
+:class:`hpa_ros.loop_report.LoopMeter`. :class:`SampleSourceNode` holds the glue around those:
 
 * the start: once the peers are matched (``plant.wait_subscribers``, a ``flow_command``
-  publisher), the loop's timer (real time, in-process) or the first sample (lock-step); no
-  peers within ``plant.start_timeout``: exit 1;
+  publisher), the mode's start (``mode.start()``: the loop's timer in real time and
+  in-process, the first sample in lock-step); no peers within ``plant.start_timeout``: exit 1;
+* a command, handed to the mode (``mode.on_command``: the answer to the sample out in
+  lock-step, the gate's newest command in real time);
 * a real-time command: checked on the node's clock, remembered with the stamp of the sample
   it answers, its latency measured;
 * the age of the command applied, in control periods;
@@ -21,8 +23,8 @@ A subclass sets in its ``configure``: ``params`` (with the ``plant`` section), `
 ``handshake`` (the start poll timer), ``start_wall``, ``started``, ``t_wall0``, ``timer``,
 ``rtf_warned``, ``cmd_time_ns`` (the stamp of the sample the latest command answers) and
 ``pressures`` (a :class:`~hpa_core.hardware.PressureWatch`, fed with every sample it
-publishes); and it implements ``_emit`` (publish the next sample), ``_tick`` (a real-time
-tick) and ``_tick_in_process``.
+publishes) and ``mode`` (the timing strategy, :mod:`hpa_driver.modes`); and it implements
+``_emit`` (publish the next sample) and ``_tick_in_process``.
 """
 
 from __future__ import annotations
@@ -203,17 +205,7 @@ class SampleSourceNode(HpaNode):
             self.t_wall0 = now
             self.meter.rate_meter.rate()
             self.get_logger().info("peers present: starting the run")
-            if self.in_process:
-                self.handshake.cancel()
-                # lock-step: as fast as it goes, in batches that let the executor breathe
-                self.timer = self.create_timer(0.0 if self.lockstep else self.dt,
-                                               self._tick_in_process,
-                                               clock=steady_clock() if self.lockstep else None)
-            elif self.lockstep:
-                self._emit()
-            else:
-                self.handshake.cancel()
-                self.timer = self.create_timer(self.dt, self._tick)
+            self.mode.start()  # the first sample (lock-step) or the loop's timer
         elif now - self.start_wall > opts.start_timeout:
             self.get_logger().error(
                 f"no controller within plant.start_timeout = {opts.start_timeout:g} s "
@@ -241,29 +233,14 @@ class SampleSourceNode(HpaNode):
 
     def _awaiting_answer(self) -> bool:
         """Lock-step: a sample is out and waits for its answer (accepted, or re-published)."""
-        return self.out.current is not None
+        return self.mode.awaiting_answer()
 
     def _on_command(self, msg: JointState) -> None:
-        """A ``flow_command``: real time to the gate; lock-step the answer to the sample out."""
+        """A ``flow_command``, to the mode: real time to the gate, lock-step the answer."""
         if not self.active:  # no flow is applied before the node is active
             self.gate.count(FLOW_COMMAND, "inactive")
             return
-        if not self.lockstep:
-            self._take_realtime_command(msg)
-            return
-        if self.done or not self._awaiting_answer():
-            self.gate.rejected[FLOW_COMMAND]["unexpected"] += 1
-            return
-        ns = self.out.current[0]
-        Q = self.commands.offer(msg, expected_ns=ns)
-        if Q is None:
-            return
-        self._latency(ns)
-        self._answer(Q)
-
-    def _answer(self, Q: tuple[float, float]) -> None:
-        """Lock-step: apply the accepted answer ``Q`` to the sample out; publish the next."""
-        raise NotImplementedError
+        self.mode.on_command(msg)
 
     def _announce_end(self, k: int, detail: str) -> None:
         """The run ended after ``k`` samples: last ``/clock``, log, diagnostics, exit 0."""
