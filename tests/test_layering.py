@@ -41,15 +41,19 @@ ALLOWED_WORKSPACE = {
     "hpa_ros": {"hpa_core"},
     "hpa_bag": set(),
     "hpa_bag_tools": {"hpa_bag"},
-    "hpa_analysis": {"hpa_core", "hpa_ros", "hpa_bag", "hpa_bag_tools"},
+    "hpa_analysis": {"hpa_core", "hpa_ros", "hpa_bag", "hpa_bag_tools", "hpa_tools"},
+    # the offline tools around the core (hpa-sim, figures, progress, the core benchmark)
+    "hpa_tools": {"hpa_core"},
     "hpa_description": {"hpa_core"},
     "hpa_bringup": {"hpa_core"},
-    "hpa_sweep": {"hpa_core"},
+    "hpa_sweep": {"hpa_core", "hpa_tools"},
     "hpa_udp": {"hpa_core"},  # the UDP test rig: ROS-free like the core
     # a tool like the analysis (it may compute with the core's models); it drives a node
     # through ROS only, so it imports no node package
     "hpa_driver_check": {"hpa_core", "hpa_ros"},
     **{n: {"hpa_core", "hpa_ros"} for n in NODES},
+    # hpa-plant is the one rig node (hpa_driver) with the simulated adapter: an alias
+    "hpa_plant_node": {"hpa_core", "hpa_ros", "hpa_driver"},
 }
 #: the core's public API for nodes: factories, records, names; None = every name
 NODE_CORE_API: dict[str, set[str] | None] = {
@@ -61,7 +65,7 @@ NODE_CORE_API: dict[str, set[str] | None] = {
     # the port's contract: what a driver reads, writes, checks and clamps (hpa_driver)
     "hpa_core.hardware": {"HardwarePort", "DeviceLimits", "InputLimits", "ActuatorForce",
                           "PressureWatch", "Adapter", "AdapterContext", "AdapterError",
-                          "TruthRow"},
+                          "TruthRow", "can_rebuild"},
     "hpa_core.config": {"RigConfig", "ScenarioConfig"},  # the validated records an adapter gets
     "hpa_core.port_loop": {"PortLoop", "TickStats"},  # the in-process loop on a port
     "hpa_core.guidance_config": {"GuidanceParams"},
@@ -101,7 +105,7 @@ def core_violations(imports: list[Import]) -> list[str]:
 
 #: packages that must run without ROS (no rclpy, no message packages), with the least
 #: number of imports the scan must see in each (guards against a vacuous pass)
-ROS_FREE = {"hpa_core": 50, "hpa_udp": 20}
+ROS_FREE = {"hpa_core": 50, "hpa_udp": 20, "hpa_tools": 10}
 
 
 @pytest.mark.parametrize("package", sorted(ROS_FREE))
@@ -113,10 +117,7 @@ def test_ros_free_packages_import_no_ros(package):
 
 #: what the core may not depend on: it is a library of math (package.xml: numpy, PyYAML)
 CORE_BANNED_TOPS = {"matplotlib", "tqdm"}
-#: the core modules that still reach matplotlib or tqdm (directly or through another core
-#: module): the tools that issue 20 moves out of the core (the CLI is edited in parallel,
-#: so it moves later). Shrink this set as each moves; none may join it.
-CORE_TOOL_MODULES = {"hpa_core.cli", "hpa_core.plots", "hpa_core.progress"}
+#: the tools that reach matplotlib or tqdm live in hpa_tools (hpa-sim, plots, progress)
 
 
 def core_modules_reaching(banned: set[str]) -> set[str]:
@@ -140,9 +141,15 @@ def core_modules_reaching(banned: set[str]) -> set[str]:
 
 def test_the_core_math_imports_neither_matplotlib_nor_tqdm():
     reach = core_modules_reaching(CORE_BANNED_TOPS)
-    assert "hpa_core.plots" in reach  # the scan sees the imports
-    assert reach <= CORE_TOOL_MODULES, \
-        f"{sorted(reach - CORE_TOOL_MODULES)} reach matplotlib/tqdm: keep them in the tools"
+    assert reach == set(), f"{sorted(reach)} reach matplotlib/tqdm: keep them in hpa_tools"
+    # the scan sees such imports: the tools package has them
+    tools = {i.module.split(".")[0] for i in imports_of_package(PACKAGES["hpa_tools"])}
+    assert CORE_BANNED_TOPS <= tools, tools
+
+
+def test_the_core_package_needs_no_plotting_or_progress():
+    xml = (PACKAGES["hpa_core"] / "package.xml").read_text()
+    assert "matplotlib" not in xml and "tqdm" not in xml
 
 
 def storage_literals(path: Path) -> list[str]:
@@ -206,7 +213,8 @@ def node_violations(imports: list[Import], tree_texts: list[str]) -> list[str]:
 def test_nodes_contain_no_physics_or_control_math(node):
     pkg = PACKAGES[node]
     imports = imports_of_package(pkg)
-    assert any(i.top == "hpa_ros" for i in imports)  # the scan sees the node
+    # the scan sees the node (hpa-plant's package is an alias of the rig node, hpa_driver)
+    assert any(i.top in ("hpa_ros", "hpa_driver") for i in imports)
     texts = [f.read_text() for f in package_modules(pkg)]
     assert node_violations(imports, texts) == []
 

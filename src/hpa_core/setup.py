@@ -34,11 +34,6 @@ setup(
     zip_safe=True,
     maintainer="hpa developers",
     maintainer_email="hpa@example.com",
-    description="ROS-free HPA physics, hydraulics, controllers, guidance and the offline simulator.",
+    description="ROS-free HPA physics, hydraulics, controllers, guidance, the offline simulator.",
     license="Apache-2.0",
-    entry_points={
-        "console_scripts": [
-            "hpa-sim = hpa_core.cli:sim_main",
-        ]
-    },
 )

@@ -7,10 +7,11 @@
   <maintainer email="hpa@example.com">hpa developers</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>hpa_core</exec_depend>
+  <exec_depend>hpa_tools</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- pip: pyarrow, dask[distributed] (pinned in requirements.txt); the progress bar is hpa_core.progress -->
+  <!-- pip: pyarrow, dask[distributed] (pinned in requirements.txt); the progress bar is hpa_tools.progress -->
   <exec_depend>python3-pyarrow</exec_depend>
   <exec_depend>python3-distributed</exec_depend>
   <test_depend>python3-pytest</test_depend>

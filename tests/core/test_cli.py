@@ -4,8 +4,8 @@ import json
 import textwrap
 
 import pytest
-from hpa_core.bench import bench_main
-from hpa_core.cli import sim_main
+from hpa_tools.core_bench import bench_main
+from hpa_tools.sim_cli import sim_main
 
 
 def test_sim_json_has_the_documented_keys(capsys, tmp_path):

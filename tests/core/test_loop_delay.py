@@ -7,10 +7,10 @@ import dataclasses as dc
 import numpy as np
 import pytest
 from hpa_core.analysis import supply_without_allowance
-from hpa_core.cli import sim_main
 from hpa_core.loop_delay import ages_from_file, delivered_index, seeded_ages
 from hpa_core.setup_run import load_run, make_controller, make_guidance
 from hpa_core.simulator import simulate
+from hpa_tools.sim_cli import sim_main
 
 
 def _sim(run, duration, ages=None):

@@ -11,8 +11,8 @@ from __future__ import annotations
 import json
 
 import pytest
-from hpa_core.cli import sim_main
 from hpa_core.controller import virtual_speed_limit
+from hpa_tools.sim_cli import sim_main
 
 
 def _sim(capsys, *args):

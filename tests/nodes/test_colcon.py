@@ -22,8 +22,8 @@ pytestmark = [pytest.mark.colcon, pytest.mark.integration]
 
 PACKAGES = ("hpa_core", "hpa_ros", "hpa_plant_node", "hpa_controller_node", "hpa_guidance_node",
             "hpa_description", "hpa_bag", "hpa_bag_tools", "hpa_analysis", "hpa_bringup",
-            "hpa_sweep", "hpa_udp", "hpa_driver_check", "hpa_driver")
-EXECUTABLES = (("hpa_core", "hpa-sim"), ("hpa_plant_node", "hpa-plant"),
+            "hpa_sweep", "hpa_udp", "hpa_driver_check", "hpa_driver", "hpa_tools")
+EXECUTABLES = (("hpa_tools", "hpa-sim"), ("hpa_plant_node", "hpa-plant"),
                ("hpa_controller_node", "hpa-controller"), ("hpa_guidance_node", "hpa-guidance"),
                ("hpa_bag_tools", "hpa-record"), ("hpa_bag_tools", "hpa-play"),
                ("hpa_bag_tools", "hpa-recover"), ("hpa_analysis", "hpa-report"),
@@ -100,7 +100,7 @@ def test_a_copy_of_install_alone_runs(install, tmp_path):
     away = install.with_name("install.away")  # the original may not serve by accident
     install.rename(away)
     try:
-        sim = moved / "hpa_core" / "lib" / "hpa_core" / "hpa-sim"
+        sim = moved / "hpa_tools" / "lib" / "hpa_tools" / "hpa-sim"
         plant = moved / "hpa_plant_node" / "lib" / "hpa_plant_node" / "hpa-plant"
         script = (f"{_setup_script(moved)} && "
                   "python -c 'import hpa_core.config as c; print(c.__file__); "

@@ -6,9 +6,9 @@ from __future__ import annotations
 import json
 
 import pytest
-from hpa_core.cli import sim_main
 from hpa_sweep.cli import main
 from hpa_sweep.spec import load_sweep
+from hpa_tools.sim_cli import sim_main
 
 from .conftest import SMALL, same, table
 

@@ -1,6 +1,6 @@
 """``hpa-bench``: the benchmark suite (never a test; its figures go to docs/benchmarks.md).
 
-``hpa-bench`` alone measures the core (``hpa_core.bench``: plant period, compiled and Python
+``hpa-bench`` alone measures the core (``hpa_tools.core_bench``: plant period, compiled and Python
 reference, sensors, controller steps, offline simulator). ``hpa-bench --suite`` adds the node
 suite, each figure beside its floor measured in the same run, interleaved, ``--repeat`` times:
 
@@ -202,7 +202,7 @@ def _fmt(xs: list[float], nd: int = 2) -> str:
 
 def run_suite(repeat: int, duration: float, domain: int, log=print) -> dict:
     """Every measurement, interleaved, ``repeat`` times."""
-    from hpa_core.bench import measure
+    from hpa_tools.core_bench import measure
 
     res: dict = {"core": [], "floor_rt": [], "suite_rt": [], "inproc_rt": [], "floor_ls": [],
                  "suite_ls": []}
@@ -414,7 +414,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hpa-bench: {bad}", file=sys.stderr)
         return 2
     if not a.suite:
-        from hpa_core.bench import bench_main
+        from hpa_tools.core_bench import bench_main
 
         return bench_main(["--json"] if a.json else [])
     res = run_suite(a.repeat, a.duration, a.domain,

@@ -62,7 +62,7 @@ def topic_names(namespace: str = "/hpa") -> dict[str, str]:
 
 
 class Progress:
-    """Progress of reading a long bag: a bar on stderr (:func:`hpa_core.progress.progress_bar`).
+    """Progress of reading a long bag: a bar on stderr (:func:`hpa_tools.progress.progress_bar`).
 
     Parameters
     ----------
@@ -81,7 +81,7 @@ class Progress:
 
     def __init__(self, total: int, label: str = "reading bag", enabled: bool | None = None,
                  threshold: int = 50_000, stream: Any = None) -> None:
-        from hpa_core.progress import progress_bar
+        from hpa_tools.progress import progress_bar
 
         self.total = max(int(total), 1)
         on = enabled if enabled is not None else (None if total >= threshold else False)

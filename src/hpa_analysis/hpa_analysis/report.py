@@ -7,7 +7,7 @@
 Reads the bag into columns (:mod:`hpa_analysis.columns`), resolves the run's configuration
 (:mod:`hpa_analysis.runconfig`: the parameters recorded in the bag by default), computes the
 metrics with :mod:`hpa_core.analysis` (plus the guidance, obstacle and amplification figures
-below), draws the figures with :mod:`hpa_core.plots` and writes ``OUTDIR/report.md``,
+below), draws the figures with :mod:`hpa_tools.plots` and writes ``OUTDIR/report.md``,
 ``OUTDIR/metrics.json`` and the PNGs. ``--json`` prints the metrics as one JSON object
 (keys documented in docs/report.md; NaN and infinities become ``null``).
 """
@@ -199,7 +199,7 @@ def compute_metrics(bc: BagColumns, rc: ResolvedRun, settle: float | None = None
 
 
 def _margin_figure(t: np.ndarray, margin: np.ndarray, path: Path, env_note: str) -> Path:
-    from hpa_core.plots import pyplot, save
+    from hpa_tools.plots import pyplot, save
 
     plt = pyplot()
 
@@ -215,7 +215,7 @@ def _margin_figure(t: np.ndarray, margin: np.ndarray, path: Path, env_note: str)
 
 
 def _guidance_errors_figure(t: np.ndarray, series: Mapping[str, np.ndarray], path: Path) -> Path:
-    from hpa_core.plots import pyplot, save
+    from hpa_tools.plots import pyplot, save
 
     plt = pyplot()
 
@@ -236,8 +236,8 @@ def _guidance_errors_figure(t: np.ndarray, series: Mapping[str, np.ndarray], pat
 
 def make_figures(bc: BagColumns, rc: ResolvedRun, extra: Mapping[str, Any], outdir: Path
                  ) -> list[Path]:
-    """The PNG figures of the report (``hpa_core.plots`` plus the margin and guidance errors)."""
-    from hpa_core.plots import all_figures
+    """The PNG figures of the report (``hpa_tools.plots`` plus the margin and guidance errors)."""
+    from hpa_tools.plots import all_figures
 
     cols = dict(bc.columns)
     if rc.kind != "passive" or "margin" not in extra["series"]:

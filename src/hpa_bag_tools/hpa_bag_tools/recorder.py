@@ -205,7 +205,7 @@ def build_parser() -> argparse.ArgumentParser:
 def progress_bar(enabled: bool | None = None, stream: Any = None) -> Any:
     """The counter of messages written so far: a tqdm bar on stderr.
 
-    The rule of every hpa tool (``hpa_core.progress``; the bag tools do not depend on the
+    The rule of every hpa tool (``hpa_tools.progress``; the bag tools do not depend on the
     core): drawn on ``stream`` (stderr), only when it is a terminal, never with ``--json``.
 
     Parameters

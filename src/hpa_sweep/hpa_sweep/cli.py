@@ -33,7 +33,7 @@ def _on_sigterm(signum: int, frame: Any) -> None:
 
 def _progress(total: int, initial: int, quiet: bool) -> Any:
     """Points done of the whole sweep, failures, rate and time left; on a terminal only."""
-    from hpa_core.progress import progress_bar
+    from hpa_tools.progress import progress_bar
 
     return progress_bar(total, "hpa-sweep", unit="pt", enabled=False if quiet else None,
                         initial=initial, smoothing=0.1)

@@ -8,15 +8,15 @@ import sys
 import time
 
 import numpy as np
+from hpa_core.analysis import json_safe
+from hpa_core.kernels import warm_up
+from hpa_core.loader import load, parse_override
+from hpa_core.params import ConfigError
+from hpa_core.run_summary import guidance_geometry, run_summary
+from hpa_core.setup_run import default_files, make_controller, make_guidance
+from hpa_core.simulator import simulate
 
-from .analysis import json_safe
-from .kernels import warm_up
-from .loader import load, parse_override
-from .params import ConfigError
-from .progress import progress_bar
-from .run_summary import guidance_geometry, run_summary
-from .setup_run import default_files, make_controller, make_guidance
-from .simulator import simulate
+from hpa_tools.progress import progress_bar
 
 DEFAULT_PLOT_DIR = "runs/figures"
 
@@ -63,7 +63,7 @@ def sim_main(argv: list[str] | None = None) -> int:
     n = int(round((sim.duration if a.duration is None else a.duration) * sim.control_rate))
     ages = None
     if a.command_ages:
-        from .loop_delay import ages_from_file
+        from hpa_core.loop_delay import ages_from_file
 
         try:
             ages = ages_from_file(a.command_ages, 1.0 / sim.control_rate, n)
@@ -87,7 +87,7 @@ def sim_main(argv: list[str] | None = None) -> int:
         np.savez_compressed(a.save, t=res.t, **res.data)
         out["saved"] = a.save
     if a.plot:
-        from .plots import all_figures
+        from hpa_tools.plots import all_figures
 
         figs = all_figures(res.t, res.data, run.controller, run.rig, a.plot, circle, obstacles,
                            prefix=f"{run.scenario.name}_")

@@ -11,10 +11,9 @@ from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
-
-from .analysis import storage_and_supply
-from .arm import Arm
-from .config import ControllerParams, RigConfig
+from hpa_core.analysis import storage_and_supply
+from hpa_core.arm import Arm
+from hpa_core.config import ControllerParams, RigConfig
 
 
 def pyplot():

@@ -14,9 +14,9 @@ import platform
 import sys
 import time
 
-from .kernels import warm_up
-from .setup_run import controller_model, load_run, make_controller
-from .simulator import simulate
+from hpa_core.kernels import warm_up
+from hpa_core.setup_run import controller_model, load_run, make_controller
+from hpa_core.simulator import simulate
 
 
 def _best_of(fn, n: int, repeat: int = 5) -> float:
@@ -31,7 +31,7 @@ def _best_of(fn, n: int, repeat: int = 5) -> float:
 
 
 def _controller(run, kind: str, storage: bool, kernel: str | None):
-    from .controller import VirtualCoordinationController
+    from hpa_core.controller import VirtualCoordinationController
 
     if kind == "passive":
         return VirtualCoordinationController(
@@ -42,8 +42,8 @@ def _controller(run, kind: str, storage: bool, kernel: str | None):
 
 def measure(scenario: str = "amplify_sine") -> dict[str, float | str]:
     """Run every benchmark and return the figures."""
-    from .plant import Plant, PlantModel
-    from .sensors import Sensors
+    from hpa_core.plant import Plant, PlantModel
+    from hpa_core.sensors import Sensors
 
     run = load_run(scenario)
     sc = run.scenario
@@ -72,7 +72,7 @@ def measure(scenario: str = "amplify_sine") -> dict[str, float | str]:
     args = (o.P_d, o.P_tilde, ref.act.cylinder.geometry(meas.q[0])[2],
             0.5 * (meas.pressures[2] + meas.pressures[3]))
     out["storage_W_python_us"] = 1e6 * _best_of(lambda: ref._fluid_storage(*args), 500)
-    from .controller_kernel import fluid_storage, pack_fluid
+    from hpa_core.controller_kernel import fluid_storage, pack_fluid
 
     F = pack_fluid(run.rig.fluid)
     (Pd, Pt, V1, P_mean), Vm = args, run.rig.motor.V_m
