@@ -20,6 +20,7 @@ from hpa_core.control_loop import LoopStep
 from hpa_core.controller import ControllerOutput, VirtualCoordinationController
 from hpa_core.fluid import Fluid, natural_storage
 from hpa_core.guidance import GuidanceOutput
+from hpa_core.kernel_index import layout
 from hpa_core.records import fast_init, flat_columns, flat_fields
 from hpa_core.sensors import Measurement
 from hpa_core.setup_run import controller_model, load_run, make_controller, make_guidance
@@ -152,7 +153,7 @@ def test_storage_toggled_at_run_time_and_new_gains_reach_the_kernel():
             return tw.step(m, F_guide)
 
     res = simulate(run.rig, run.scenario, Toggling(ref, fast), duration=0.2)
-    assert fast.params.rho == 3.0 and ck.pack(fast)[ck._RHO] == 3.0
+    assert fast.params.rho == 3.0 and ck.pack(fast)[ck.CP.RHO] == 3.0
     W = res.data["ctrl_W"]
     assert np.isnan(W[2::3]).all() and np.isfinite(W[::3][1:]).all()
 
@@ -379,11 +380,20 @@ def test_reference_step_needs_the_python_kernel():
 
 
 def test_packed_indices_follow_the_names():
+    """The indices are generated from the name lists (hpa_core.kernel_index), and pack() puts
+    each value at its name's index."""
     names = ck._NAMES
-    assert [getattr(ck, "_" + n.upper()) for n in names[ck.N_FLUID:]] == \
-        list(range(ck.N_FLUID, len(names)))
-    fluid = ["_F_" + n.upper() for n in ("constant", "beta_const", "p_atm", "p_vapor_abs", "E_l",
-                                         "alpha", "n")]
-    assert [getattr(ck, n) for n in fluid] == list(range(ck.N_FLUID))
-    assert [getattr(ck, "_S_" + n.upper()) for n in ck._STATE] == list(range(ck.N_STATE))
-    assert names[ck.GAINS_START] == "rho"
+    assert [m.name for m in ck.CP] == [n.upper() for n in names]
+    assert [int(m) for m in ck.CP] == list(range(ck.N_PAR))
+    assert [int(m) for m in ck.CS] == list(range(ck.N_STATE)) and len(ck._STATE) == ck.N_STATE
+    assert names[ck.GAINS_START] == "rho" and names[ck.N_FLUID] == "I_0"
+    ctrl = _pair(load_run("amplify_sine"))[1]
+    C = ck.pack(ctrl)
+    p = ctrl.params
+    assert C[ck.CP.RHO] == p.rho and C[ck.CP.SIGMA] == p.sigma and C[ck.CP.DT] == ctrl.dt
+    assert list(C[ck.CP.MV_0:ck.CP.MV_3 + 1]) == list(p.M_v)
+    assert C[ck.CP.BETA_CONST] == ctrl.model.fluid.beta_const
+    assert C[ck.CP.FRICTION_FEEDFORWARD] == (1.0 if p.friction_feedforward else 0.0)
+    assert C[ck.CP.I_0] == ctrl.arm.arm.I_0 and C[ck.CP.A_2] == ctrl.act.cylinder.params.A_2
+    with pytest.raises(ValueError, match="repeated names"):
+        layout("Bad", ("a", "A"))

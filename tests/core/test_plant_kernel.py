@@ -135,7 +135,10 @@ def test_unknown_kernel_is_named():
 
 
 def test_packed_indices_follow_the_names():
+    """Generated from the name lists (hpa_core.kernel_index); pack() follows them."""
     names = plant_kernel._NAMES
-    assert [getattr(plant_kernel, "_" + n.upper()) for n in names] == list(range(len(names)))
+    assert [m.name for m in plant_kernel.PP] == [n.upper() for n in names]
+    assert [int(m) for m in plant_kernel.PP] == list(range(plant_kernel.N_PAR))
     prof = plant_kernel._PROF
-    assert [getattr(plant_kernel, "_PR_" + n.upper()) for n in prof] == list(range(len(prof)))
+    assert [m.name for m in plant_kernel.PF] == [n.upper() for n in prof]
+    assert [int(m) for m in plant_kernel.PF] == list(range(plant_kernel.N_PROF))

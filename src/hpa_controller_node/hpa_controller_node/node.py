@@ -55,6 +55,7 @@ from hpa_ros.assembler import (
     STATE_TOPICS,
     Sample,
     SampleAssembler,
+    subscribe_state,
 )
 from hpa_ros.convert import controller_state, flow_command, ns_to_time
 from hpa_ros.diagnostics import (
@@ -77,10 +78,7 @@ from hpa_ros.topics import (
     DATA_QOS,
     FLOW_COMMAND,
     GUIDANCE_FORCE,
-    HANDLE_WRENCH,
-    JOINT_STATES,
     NAMESPACE,
-    PRESSURES,
     input_qos,
 )
 from rclpy.parameter import Parameter
@@ -150,12 +148,7 @@ class ControllerNode(HpaNode):
         self.pub_flow = self.create_publisher(JointState, FLOW_COMMAND, DATA_QOS)
         self.pub_state = self.create_publisher(JointState, CONTROLLER_STATE, DATA_QOS)
         self.subs = [
-            self.create_subscription(JointState, JOINT_STATES,
-                                     lambda m: self._on_state(JOINT_STATES, m), self.in_qos),
-            self.create_subscription(JointState, PRESSURES,
-                                     lambda m: self._on_state(PRESSURES, m), self.in_qos),
-            self.create_subscription(WrenchStamped, HANDLE_WRENCH,
-                                     lambda m: self._on_state(HANDLE_WRENCH, m), self.in_qos),
+            *subscribe_state(self, self._on_state, self.in_qos),
             self.create_subscription(JointState, GUIDANCE_FORCE, self._on_guidance, self.in_qos),
         ]
         opts = self.params["controller_node"]
@@ -211,13 +204,7 @@ class ControllerNode(HpaNode):
     # ------------------------------------------------------------------ inputs ----------
     def _admit(self, topic: str) -> bool:
         """Active and the input's source alone in the graph (else counted, not used)."""
-        if not self.active:
-            self.gate.count(topic, "inactive")
-            return False
-        if not self.sources.admit(topic):
-            self.gate.count(topic, "foreign_source")
-            return False
-        return True
+        return self.sources.take(topic, self.gate, self.active)
 
     def _on_source_change(self) -> None:
         """An input entered or left the safe state: zero flow now, start afresh, report."""

@@ -312,9 +312,9 @@ class VirtualCoordinationController(_Common):
             ck.warm_up()
             self._C = ck.pack(self)
             self._S = np.zeros(ck.N_STATE)
-            self._state_index = {"q_v": ck._S_Q_V_0, "qd_v": ck._S_QD_V_0,
-                                 "F_E1_hat": ck._S_F_E1_HAT_0,
-                                 "saturated_samples": ck._S_SATURATED_SAMPLES}
+            self._state_index = {"q_v": ck.CS.Q_V_0, "qd_v": ck.CS.QD_V_0,
+                                 "F_E1_hat": ck.CS.F_E1_HAT_0,
+                                 "saturated_samples": ck.CS.SATURATED_SAMPLES}
             self._kstep = ck.passive_step
         self._build_layer()
 
@@ -450,7 +450,7 @@ class VirtualCoordinationController(_Common):
         """
         th, x = m.q
         qd = m.qd
-        init = self._init if self._S is None else self._S[0] != 0.0  # controller_kernel._S_INIT
+        init = self._init if self._S is None else self._S[0] != 0.0  # controller_kernel.CS.INIT
         qd_v = self.qd_v if init else (qd[0], qd[1])
         return locked_velocity_f(self.arm, self.params.M_v, m, qd_v)
 

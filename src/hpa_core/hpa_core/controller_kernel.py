@@ -34,21 +34,16 @@ from numba import njit, types
 
 from .fluid import _GL8_W, _GL8_X
 from .fluid_kernel import beta_air
+from .kernel_index import layout
 
 _VEC = types.float64[::1]  # explicit signatures of the entry points
 _F64 = types.float64
 
-__all__ = ["pack", "pack_fluid", "passive_step", "fluid_storage", "warm_up", "N_PAR", "N_STATE"]
+__all__ = ["pack", "pack_fluid", "passive_step", "fluid_storage", "warm_up", "N_PAR", "N_STATE",
+           "CP", "CS"]
 
 # ------------------------------------------------------------------ packed layout -----------
 # fluid (the first block, also packed alone by pack_fluid for fluid_storage)
-_F_CONSTANT = 0
-_F_BETA_CONST = 1
-_F_P_ATM = 2
-_F_P_VAPOR_ABS = 3
-_F_E_L = 4
-_F_ALPHA = 5
-_F_N = 6
 N_FLUID = 7
 _NAMES = (
     "fluid_constant", "beta_const", "p_atm", "p_vapor_abs", "E_l", "alpha", "n",
@@ -72,97 +67,18 @@ _NAMES = (
     "lambda_p_theta", "lambda_p_x", "sigma", "gravity_compensation", "pd_filter_tau",
     "limit_virtual_speed", "virtual_speed_fraction", "friction_feedforward",
 )
-_I_0 = 7
-_MX = 8
-_M_REACH = 9
-_M0_L0 = 10
-_G = 11
-_CYL_A = 12
-_CYL_B = 13
-_CYL_THETA_0 = 14
-_L_REF = 15
-_V_10 = 16
-_A_1 = 17
-_A_2 = 18
-_P_T = 19
-_D_M = 20
-_R_M = 21
-_V_M = 22
-_FLOW_PER_SPEED = 23
-_FR_ENABLED = 24
-_CYL_COULOMB = 25
-_CYL_VISCOUS = 26
-_V_SMOOTH = 27
-_MOTOR_COULOMB = 28
-_MOTOR_VISCOUS = 29
-_W_SMOOTH = 30
-_Q_MAX = 31
-_Q_RATED = 32
-_Q_THETA_LIMIT = 33
-_Q_X_LIMIT = 34
-_LAG_ON = 35
-_LT_B0 = 36
-_LT_B1 = 37
-_LT_B2 = 38
-_LT_A1 = 39
-_LT_A2 = 40
-_LX_B0 = 41
-_LX_B1 = 42
-_LX_B2 = 43
-_LX_A1 = 44
-_LX_A2 = 45
-_DT = 46
-_BOUND_0 = 47
-_BOUND_1 = 48
-_RHO = 49
-_MV_0 = 50
-_MV_1 = 51
-_MV_2 = 52
-_MV_3 = 53
-_LAM_0 = 54
-_LAM_1 = 55
-_LAM_2 = 56
-_LAM_3 = 57
-_LAMBDA_P_THETA = 58
-_LAMBDA_P_X = 59
-_SIGMA = 60
-_GRAVITY_COMPENSATION = 61
-_PD_FILTER_TAU = 62
-_LIMIT_VIRTUAL_SPEED = 63
-_VIRTUAL_SPEED_FRACTION = 64
-_FRICTION_FEEDFORWARD = 65
+#: indices of the packed constants C, generated from the names (hpa_core.kernel_index)
+CP = layout("ControllerParam", _NAMES)
 N_PAR = len(_NAMES)
-assert N_PAR == _FRICTION_FEEDFORWARD + 1
-GAINS_START = _RHO  # pack_gains fills [GAINS_START, N_PAR)
+GAINS_START = int(CP.RHO)  # pack_gains fills [GAINS_START, N_PAR)
 
 # state
 _STATE = ("init", "q_v_0", "q_v_1", "qd_v_0", "qd_v_1", "F_E1_hat_0", "F_E1_hat_1", "init_pd",
           "Pd_prev_0", "Pd_prev_1", "Pd_dot_0", "Pd_dot_1", "lag_init", "lt_u0", "lt_u1",
           "lt_y0", "lt_y1", "lx_u0", "lx_u1", "lx_y0", "lx_y1", "saturated_samples")
-_S_INIT = 0
-_S_Q_V_0 = 1
-_S_Q_V_1 = 2
-_S_QD_V_0 = 3
-_S_QD_V_1 = 4
-_S_F_E1_HAT_0 = 5
-_S_F_E1_HAT_1 = 6
-_S_INIT_PD = 7
-_S_PD_PREV_0 = 8
-_S_PD_PREV_1 = 9
-_S_PD_DOT_0 = 10
-_S_PD_DOT_1 = 11
-_S_LAG_INIT = 12
-_S_LT_U0 = 13
-_S_LT_U1 = 14
-_S_LT_Y0 = 15
-_S_LT_Y1 = 16
-_S_LX_U0 = 17
-_S_LX_U1 = 18
-_S_LX_Y0 = 19
-_S_LX_Y1 = 20
-_S_SATURATED_SAMPLES = 21
+#: indices of the packed state S
+CS = layout("ControllerState", _STATE)
 N_STATE = len(_STATE)
-assert N_STATE == _S_SATURATED_SAMPLES + 1
 
 
 def pack_fluid(fp) -> np.ndarray:
@@ -214,9 +130,9 @@ def beta(F, p):
 
     Equal to :meth:`hpa_core.fluid.Fluid.beta` at every finite pressure.
     """
-    if F[_F_CONSTANT] != 0.0:
-        return F[_F_BETA_CONST]
-    return beta_air(p, F[_F_P_ATM], F[_F_P_VAPOR_ABS], F[_F_N], F[_F_ALPHA], F[_F_E_L])
+    if F[CP.FLUID_CONSTANT] != 0.0:
+        return F[CP.BETA_CONST]
+    return beta_air(p, F[CP.P_ATM], F[CP.P_VAPOR_ABS], F[CP.N], F[CP.ALPHA], F[CP.E_L])
 
 
 @njit(cache=True, error_model="numpy")
@@ -287,25 +203,25 @@ def _pymin(a, b):
 @njit(cache=True, error_model="numpy")
 def actuator_force(C, th, P_th, P_m1, P_m2):
     """Cylinder stroke x_θ and J_A (6), and F_a (2)-(4) from the pressures, of the model ``C``."""
-    ca, cb = C[_CYL_A], C[_CYL_B]
-    L = math.sqrt(ca * ca + cb * cb - 2.0 * ca * cb * math.cos(th + C[_CYL_THETA_0]))
-    x_th = L - C[_L_REF]
-    J_A = ca * cb * math.sin(th + C[_CYL_THETA_0]) / L
-    Fa0 = J_A * (P_th * C[_A_1] - C[_P_T] * C[_A_2])
-    Fa1 = C[_D_M] * (P_m1 - P_m2) / C[_R_M]
+    ca, cb = C[CP.CYL_A], C[CP.CYL_B]
+    L = math.sqrt(ca * ca + cb * cb - 2.0 * ca * cb * math.cos(th + C[CP.CYL_THETA_0]))
+    x_th = L - C[CP.L_REF]
+    J_A = ca * cb * math.sin(th + C[CP.CYL_THETA_0]) / L
+    Fa0 = J_A * (P_th * C[CP.A_1] - C[CP.P_T] * C[CP.A_2])
+    Fa1 = C[CP.D_M] * (P_m1 - P_m2) / C[CP.R_M]
     return x_th, J_A, Fa0, Fa1
 
 
 @njit(cache=True, error_model="numpy")
 def friction_force(C, J_A, thd, xd):
     """The model's generalized friction at the rates (θ̇, ẋ) (hpa_core.friction.friction_force)."""
-    if C[_FR_ENABLED] == 0.0:
+    if C[CP.FR_ENABLED] == 0.0:
         return 0.0, 0.0
     v = J_A * thd
-    F_cyl = -(C[_CYL_COULOMB] * math.tanh(v / C[_V_SMOOTH]) + C[_CYL_VISCOUS] * v)
-    w = xd / C[_R_M]
-    T_mot = -(C[_MOTOR_COULOMB] * math.tanh(w / C[_W_SMOOTH]) + C[_MOTOR_VISCOUS] * w)
-    return J_A * F_cyl, T_mot / C[_R_M]
+    F_cyl = -(C[CP.CYL_COULOMB] * math.tanh(v / C[CP.V_SMOOTH]) + C[CP.CYL_VISCOUS] * v)
+    w = xd / C[CP.R_M]
+    T_mot = -(C[CP.MOTOR_COULOMB] * math.tanh(w / C[CP.W_SMOOTH]) + C[CP.MOTOR_VISCOUS] * w)
+    return J_A * F_cyl, T_mot / C[CP.R_M]
 
 
 @njit(cache=True, error_model="numpy")
@@ -327,16 +243,16 @@ def passive_step(C, S, th, x, thd, xd, P_th, P_m1, P_m2, Fh_X, Fh_Y, Fg0, Fg1, s
     from the cache, at import): an integer or numpy scalar argument is converted, never a
     new compilation inside a loop.
     """
-    if S[_S_INIT] == 0.0:
-        S[_S_Q_V_0], S[_S_Q_V_1], S[_S_QD_V_0], S[_S_QD_V_1] = th, x, thd, xd
-        S[_S_INIT] = 1.0
-    qv0, qv1, qdv0, qdv1 = S[_S_Q_V_0], S[_S_Q_V_1], S[_S_QD_V_0], S[_S_QD_V_1]
+    if S[CS.INIT] == 0.0:
+        S[CS.Q_V_0], S[CS.Q_V_1], S[CS.QD_V_0], S[CS.QD_V_1] = th, x, thd, xd
+        S[CS.INIT] = 1.0
+    qv0, qv1, qdv0, qdv1 = S[CS.Q_V_0], S[CS.Q_V_1], S[CS.QD_V_0], S[CS.QD_V_1]
     # model matrices (1): M_p, Ṁ_p, C_p
-    mx = C[_MX]
-    Mp0, Mp1, Mp2, Mp3 = C[_I_0] + mx * x * x, 0.0, 0.0, C[_M_REACH]
+    mx = C[CP.MX]
+    Mp0, Mp1, Mp2, Mp3 = C[CP.I_0] + mx * x * x, 0.0, 0.0, C[CP.M_REACH]
     Md0, Md1, Md2, Md3 = 2.0 * mx * x * xd, 0.0, 0.0, 0.0
     Cp0, Cp1, Cp2, Cp3 = mx * x * xd, mx * x * thd, -mx * x * thd, 0.0
-    Mv0, Mv1, Mv2, Mv3 = C[_MV_0], C[_MV_1], C[_MV_2], C[_MV_3]
+    Mv0, Mv1, Mv2, Mv3 = C[CP.MV_0], C[CP.MV_1], C[CP.MV_2], C[CP.MV_3]
     # decomposition (16)-(19) (decompose_f)
     S0, S1, S2, S3 = Mp0 + Mv0, Mp1 + Mv1, Mp2 + Mv2, Mp3 + Mv3
     Si0, Si1, Si2, Si3 = _inv2(S0, S1, S2, S3)
@@ -362,14 +278,14 @@ def passive_step(C, S, th, x, thd, xd, P_th, P_m1, P_m2, Fh_X, Fh_Y, Fg0, Fg1, s
     Fh0, Fh1 = J0 * Fh_X + J2 * Fh_Y, J1 * Fh_X + J3 * Fh_Y
     # cylinder geometry (6) and F_a (2)-(4)
     x_th, J_A, Fa0, Fa1 = actuator_force(C, th, P_th, P_m1, P_m2)
-    V1 = C[_V_10] + C[_A_1] * x_th
-    rho = C[_RHO]
+    V1 = C[CP.V_10] + C[CP.A_1] * x_th
+    rho = C[CP.RHO]
     Fd0, Fd1 = rho * Fh0, rho * Fh1
-    g = C[_G]
-    G0, G1 = (C[_M0_L0] + mx * x) * g * math.cos(th), mx * g * math.sin(th)
+    g = C[CP.G]
+    G0, G1 = (C[CP.M0_L0] + mx * x) * g * math.cos(th), mx * g * math.sin(th)
     # w (32), F_E2 (22)
     w0, w1 = CLE0 * VE0 + CLE1 * VE1, CLE2 * VE0 + CLE3 * VE1
-    if C[_GRAVITY_COMPENSATION] != 0.0:
+    if C[CP.GRAVITY_COMPENSATION] != 0.0:
         w0, w1 = w0 + G0, w1 + G1
     e0, e1 = Fh0 - G0, Fh1 - G1
     a0, a1 = ph0 * e0 + ph2 * e1, ph1 * e0 + ph3 * e1
@@ -377,74 +293,74 @@ def passive_step(C, S, th, x, thd, xd, P_th, P_m1, P_m2, Fh_X, Fh_Y, Fg0, Fg1, s
     b0, b1 = ip0 * s0 + ip2 * s1, ip1 * s0 + ip3 * s1
     FE20, FE21 = a0 - b0, a1 - b1
     cel0, cel1 = CEL0 * VL0 + CEL1 * VL1, CEL2 * VL0 + CEL3 * VL1
-    lam0 = C[_LAM_0] * VE0 + C[_LAM_1] * VE1
-    lam1 = C[_LAM_2] * VE0 + C[_LAM_3] * VE1
+    lam0 = C[CP.LAM_0] * VE0 + C[CP.LAM_1] * VE1
+    lam1 = C[CP.LAM_2] * VE0 + C[CP.LAM_3] * VE1
     # friction feed-forward F*_E1 = φᵀ F_fric(q̇_v)
     ff0, ff1 = 0.0, 0.0
-    if C[_FRICTION_FEEDFORWARD] != 0.0:
+    if C[CP.FRICTION_FEEDFORWARD] != 0.0:
         fr0, fr1 = friction_force(C, J_A, qdv0, qdv1)
         ff0, ff1 = ph0 * fr0 + ph2 * fr1, ph1 * fr0 + ph3 * fr1
-    FE10, FE11 = S[_S_F_E1_HAT_0] + ff0, S[_S_F_E1_HAT_1] + ff1
+    FE10, FE11 = S[CS.F_E1_HAT_0] + ff0, S[CS.F_E1_HAT_1] + ff1
     # (24)
     Fad0 = -cel0 - lam0 - FE10 - FE20
     Fad1 = -cel1 - lam1 - FE11 - FE21
     # desired pressures (27)-(28) and their filtered derivative
-    Pd_th = (C[_P_T] * C[_A_2] + Fad0 / J_A) / C[_A_1]
-    Pd_x = C[_R_M] * Fad1 / C[_D_M]
-    if S[_S_INIT_PD] == 0.0:
-        S[_S_PD_PREV_0], S[_S_PD_PREV_1] = Pd_th, Pd_x
-        S[_S_INIT_PD] = 1.0
-    dt = C[_DT]
-    raw0, raw1 = (Pd_th - S[_S_PD_PREV_0]) / dt, (Pd_x - S[_S_PD_PREV_1]) / dt
-    af = dt / (C[_PD_FILTER_TAU] + dt)
-    Pdd0 = S[_S_PD_DOT_0] + af * (raw0 - S[_S_PD_DOT_0])
-    Pdd1 = S[_S_PD_DOT_1] + af * (raw1 - S[_S_PD_DOT_1])
-    S[_S_PD_DOT_0], S[_S_PD_DOT_1] = Pdd0, Pdd1
-    S[_S_PD_PREV_0], S[_S_PD_PREV_1] = Pd_th, Pd_x
+    Pd_th = (C[CP.P_T] * C[CP.A_2] + Fad0 / J_A) / C[CP.A_1]
+    Pd_x = C[CP.R_M] * Fad1 / C[CP.D_M]
+    if S[CS.INIT_PD] == 0.0:
+        S[CS.PD_PREV_0], S[CS.PD_PREV_1] = Pd_th, Pd_x
+        S[CS.INIT_PD] = 1.0
+    dt = C[CP.DT]
+    raw0, raw1 = (Pd_th - S[CS.PD_PREV_0]) / dt, (Pd_x - S[CS.PD_PREV_1]) / dt
+    af = dt / (C[CP.PD_FILTER_TAU] + dt)
+    Pdd0 = S[CS.PD_DOT_0] + af * (raw0 - S[CS.PD_DOT_0])
+    Pdd1 = S[CS.PD_DOT_1] + af * (raw1 - S[CS.PD_DOT_1])
+    S[CS.PD_DOT_0], S[CS.PD_DOT_1] = Pdd0, Pdd1
+    S[CS.PD_PREV_0], S[CS.PD_PREV_1] = Pd_th, Pd_x
     P_mean = 0.5 * (P_m1 + P_m2)
     Pt0, Pt1 = P_th - Pd_th, (P_m1 - P_m2) - Pd_x
     # flows (25)-(26)
-    Q_th_d = (C[_A_1] * J_A * qdv0 + V1 / beta(C, Pd_th) * Pdd0
-              - C[_LAMBDA_P_THETA] * Pt0)
-    Q_x_d = (C[_FLOW_PER_SPEED] * qdv1 + C[_V_M] / _beta_e(C, Pd_x, P_mean) * Pdd1
-             - C[_LAMBDA_P_X] * Pt1)
+    Q_th_d = (C[CP.A_1] * J_A * qdv0 + V1 / beta(C, Pd_th) * Pdd0
+              - C[CP.LAMBDA_P_THETA] * Pt0)
+    Q_x_d = (C[CP.FLOW_PER_SPEED] * qdv1 + C[CP.V_M] / _beta_e(C, Pd_x, P_mean) * Pdd1
+             - C[CP.LAMBDA_P_X] * Pt1)
     # lag compensation (lagcomp.DeviceLagCompensator) on the flows within the device limits
     Qc0, Qc1 = Q_th_d, Q_x_d
-    if C[_LAG_ON] != 0.0:
-        qt, qx = C[_Q_MAX], C[_Q_RATED]
+    if C[CP.LAG_ON] != 0.0:
+        qt, qx = C[CP.Q_MAX], C[CP.Q_RATED]
         q0 = _pymin(_pymax(Q_th_d, -qt), qt)
         q1 = _pymin(_pymax(Q_x_d, -qx), qx)
-        if S[_S_LAG_INIT] == 0.0:
-            S[_S_LT_U0], S[_S_LT_U1], S[_S_LT_Y0], S[_S_LT_Y1] = q0, q0, q0, q0
-            S[_S_LX_U0], S[_S_LX_U1], S[_S_LX_Y0], S[_S_LX_Y1] = q1, q1, q1, q1
-            S[_S_LAG_INIT] = 1.0
-        Qc0 = (C[_LT_B0] * q0 + C[_LT_B1] * S[_S_LT_U0] + C[_LT_B2] * S[_S_LT_U1]
-               - C[_LT_A1] * S[_S_LT_Y0] - C[_LT_A2] * S[_S_LT_Y1])
-        S[_S_LT_U1], S[_S_LT_U0] = S[_S_LT_U0], q0
-        S[_S_LT_Y1], S[_S_LT_Y0] = S[_S_LT_Y0], Qc0
-        Qc1 = (C[_LX_B0] * q1 + C[_LX_B1] * S[_S_LX_U0] + C[_LX_B2] * S[_S_LX_U1]
-               - C[_LX_A1] * S[_S_LX_Y0] - C[_LX_A2] * S[_S_LX_Y1])
-        S[_S_LX_U1], S[_S_LX_U0] = S[_S_LX_U0], q1
-        S[_S_LX_Y1], S[_S_LX_Y0] = S[_S_LX_Y0], Qc1
-    Q_th = _saturate(Qc0, C[_Q_THETA_LIMIT])
-    Q_x = _saturate(Qc1, C[_Q_X_LIMIT])
+        if S[CS.LAG_INIT] == 0.0:
+            S[CS.LT_U0], S[CS.LT_U1], S[CS.LT_Y0], S[CS.LT_Y1] = q0, q0, q0, q0
+            S[CS.LX_U0], S[CS.LX_U1], S[CS.LX_Y0], S[CS.LX_Y1] = q1, q1, q1, q1
+            S[CS.LAG_INIT] = 1.0
+        Qc0 = (C[CP.LT_B0] * q0 + C[CP.LT_B1] * S[CS.LT_U0] + C[CP.LT_B2] * S[CS.LT_U1]
+               - C[CP.LT_A1] * S[CS.LT_Y0] - C[CP.LT_A2] * S[CS.LT_Y1])
+        S[CS.LT_U1], S[CS.LT_U0] = S[CS.LT_U0], q0
+        S[CS.LT_Y1], S[CS.LT_Y0] = S[CS.LT_Y0], Qc0
+        Qc1 = (C[CP.LX_B0] * q1 + C[CP.LX_B1] * S[CS.LX_U0] + C[CP.LX_B2] * S[CS.LX_U1]
+               - C[CP.LX_A1] * S[CS.LX_Y0] - C[CP.LX_A2] * S[CS.LX_Y1])
+        S[CS.LX_U1], S[CS.LX_U0] = S[CS.LX_U0], q1
+        S[CS.LX_Y1], S[CS.LX_Y0] = S[CS.LX_Y0], Qc1
+    Q_th = _saturate(Qc0, C[CP.Q_THETA_LIMIT])
+    Q_x = _saturate(Qc1, C[CP.Q_X_LIMIT])
     # W (30) without the adaptation term
     W_shape = 0.5 * (VE0 * (ME0 * VE0 + ME1 * VE1) + VE1 * (ME2 * VE0 + ME3 * VE1))
     if storage:
-        W_fluid = fluid_storage(C, Pt0, Pd_th, Pt1, Pd_x, V1, C[_V_M], P_mean)
+        W_fluid = fluid_storage(C, Pt0, Pd_th, Pt1, Pd_x, V1, C[CP.V_M], P_mean)
     else:
         W_fluid = np.nan
     # adaptation (29), projected on the rated-payload box
-    bd0, bd1 = C[_BOUND_0], C[_BOUND_1]
-    sig = C[_SIGMA]
-    fe0 = S[_S_F_E1_HAT_0] + dt * sig * VE0
-    fe1 = S[_S_F_E1_HAT_1] + dt * sig * VE1
+    bd0, bd1 = C[CP.BOUND_0], C[CP.BOUND_1]
+    sig = C[CP.SIGMA]
+    fe0 = S[CS.F_E1_HAT_0] + dt * sig * VE0
+    fe1 = S[CS.F_E1_HAT_1] + dt * sig * VE1
     at0 = 1.0 if abs(fe0) >= bd0 else 0.0
     at1 = 1.0 if abs(fe1) >= bd1 else 0.0
     if at0 != 0.0 or at1 != 0.0:
-        S[_S_SATURATED_SAMPLES] += 1.0
-    S[_S_F_E1_HAT_0] = _pymin(_pymax(fe0, -bd0), bd0)
-    S[_S_F_E1_HAT_1] = _pymin(_pymax(fe1, -bd1), bd1)
+        S[CS.SATURATED_SAMPLES] += 1.0
+    S[CS.F_E1_HAT_0] = _pymin(_pymax(fe0, -bd0), bd0)
+    S[CS.F_E1_HAT_1] = _pymin(_pymax(fe1, -bd1), bd1)
     # virtual inertia (11), semi-implicit Euler
     iv0, iv1, iv2, iv3 = _inv2(Mv0, Mv1, Mv2, Mv3)
     r0 = Fd0 - Fa0 + w0 + Fg0
@@ -452,19 +368,19 @@ def passive_step(C, S, th, x, thd, xd, P_th, P_m1, P_m2, Fh_X, Fh_Y, Fg0, Fg1, s
     acc0, acc1 = iv0 * r0 + iv1 * r1, iv2 * r0 + iv3 * r1
     nqd0, nqd1 = qdv0 + dt * acc0, qdv1 + dt * acc1
     vm0, vm1, cl0, cl1 = np.inf, np.inf, 0.0, 0.0
-    if C[_LIMIT_VIRTUAL_SPEED] != 0.0:
+    if C[CP.LIMIT_VIRTUAL_SPEED] != 0.0:
         # controller.virtual_speed_limit: device flow left after this sample's pressure loop
-        k = C[_VIRTUAL_SPEED_FRACTION]
-        a1j = C[_A_1] * J_A
-        fps = C[_FLOW_PER_SPEED]
-        vm0 = k * _pymax(C[_Q_MAX] - abs(Q_th_d - a1j * qdv0), 0.0) / a1j
-        vm1 = k * _pymax(C[_Q_RATED] - abs(Q_x_d - fps * qdv1), 0.0) / fps
+        k = C[CP.VIRTUAL_SPEED_FRACTION]
+        a1j = C[CP.A_1] * J_A
+        fps = C[CP.FLOW_PER_SPEED]
+        vm0 = k * _pymax(C[CP.Q_MAX] - abs(Q_th_d - a1j * qdv0), 0.0) / a1j
+        vm1 = k * _pymax(C[CP.Q_RATED] - abs(Q_x_d - fps * qdv1), 0.0) / fps
         cl0 = 1.0 if abs(nqd0) > vm0 else 0.0
         cl1 = 1.0 if abs(nqd1) > vm1 else 0.0
         nqd0 = _pymin(_pymax(nqd0, -vm0), vm0)
         nqd1 = _pymin(_pymax(nqd1, -vm1), vm1)
-    S[_S_QD_V_0], S[_S_QD_V_1] = nqd0, nqd1
-    S[_S_Q_V_0], S[_S_Q_V_1] = qv0 + dt * nqd0, qv1 + dt * nqd1
+    S[CS.QD_V_0], S[CS.QD_V_1] = nqd0, nqd1
+    S[CS.Q_V_0], S[CS.Q_V_1] = qv0 + dt * nqd0, qv1 + dt * nqd1
     return (Q_th, Q_x, (qv0, qv1), (qdv0, qdv1), (VL0, VL1), (VE0, VE1), (Fh0, Fh1),
             (Fa0, Fa1), (Fad0, Fad1), (FE10, FE11), (Pd_th, Pd_x), (Pt0, Pt1), (Pdd0, Pdd1),
             W_shape + W_fluid, W_shape, W_fluid, (Q_th_d, Q_x_d), (ff0, ff1), (at0, at1),
@@ -480,7 +396,7 @@ def warm_up() -> None:
     if _warm:
         return
     C = np.ones(N_PAR)
-    C[_F_CONSTANT] = 1.0
+    C[CP.FLUID_CONSTANT] = 1.0
     S = np.zeros(N_STATE)
     passive_step(C, S, 0.1, 0.5, 0.0, 0.0, 1e6, 1e6, 1e6, 0.0, 0.0, 0.0, 0.0, True)
     fluid_storage(C[:N_FLUID].copy(), 1e5, 1e6, 1e5, 1e6, 1e-4, 1e-5, 1e6)

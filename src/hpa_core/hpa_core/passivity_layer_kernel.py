@@ -13,13 +13,8 @@ import numpy as np
 from numba import njit, types
 
 from .controller_kernel import (  # the controller's packed model (its constants C) and state
-    _G,
-    _I_0,
-    _M0_L0,
-    _M_REACH,
-    _MX,
-    _S_QD_V_0,
-    _W_SMOOTH,
+    CP,
+    CS,
     actuator_force,
     friction_force,
 )
@@ -89,16 +84,16 @@ def layer_observe(P, L, C, th, x, thd, xd, P_th, P_m1, P_m2, FhX, FhY):
     p = dt * (P[_RHO] + 1.0) * (F0 * thd + F1 * xd)
     K = P[_KENV]
     if K > 0.0:
-        mx = C[_MX]
-        m0, m1 = (C[_I_0] + mx * x * x) * thd, C[_M_REACH] * xd
+        mx = C[CP.MX]
+        m0, m1 = (C[CP.I_0] + mx * x * x) * thd, C[CP.M_REACH] * xd
         if L[_L_PINIT] == 0.0:
             L[_L_PHAT0], L[_L_PHAT1], L[_L_PINIT] = m0, m1, 1.0
         r0, r1 = K * (m0 - L[_L_PHAT0]), K * (m1 - L[_L_PHAT1])
         # known forces: F_a (2)-(4) and the model's friction at q̇ (the controller kernel's)
         _, J_A, Fa0, Fa1 = actuator_force(C, th, P_th, P_m1, P_m2)
         fr0, fr1 = friction_force(C, J_A, thd, xd)
-        g = C[_G]
-        G0, G1 = (C[_M0_L0] + mx * x) * g * math.cos(th), mx * g * math.sin(th)
+        g = C[CP.G]
+        G0, G1 = (C[CP.M0_L0] + mx * x) * g * math.cos(th), mx * g * math.sin(th)
         # C_pᵀ q̇ (C_p = [[mx x ẋ, mx x θ̇], [−mx x θ̇, 0]])
         ct0 = mx * x * xd * thd - mx * x * thd * xd
         ct1 = mx * x * thd * thd
@@ -113,11 +108,11 @@ def layer_observe(P, L, C, th, x, thd, xd, P_th, P_m1, P_m2, FhX, FhY):
 def layer_step(P, L, S, C, th, x, thd, xd, P_th, P_m1, P_m2, FhX, FhY):
     """:func:`layer_force` then :func:`layer_observe` (PassivityLayer.step).
 
-    ``S`` and ``C`` are the controller kernel's state (q̇_v read at ``_S_QD_V_0``) and
+    ``S`` and ``C`` are the controller kernel's state (q̇_v read at ``CS.QD_V_0``) and
     constants. Returns F_pc and the layer's E, κ and work after the sample (one call per
     sample from the controller).
     """
-    Fp0, Fp1 = layer_force(P, L, th, x, FhX, FhY, S[_S_QD_V_0], S[_S_QD_V_0 + 1])
+    Fp0, Fp1 = layer_force(P, L, th, x, FhX, FhY, S[CS.QD_V_0], S[CS.QD_V_0 + 1])
     layer_observe(P, L, C, th, x, thd, xd, P_th, P_m1, P_m2, FhX, FhY)
     return Fp0, Fp1, L[_L_ENERGY], L[_L_KAPPA], L[_L_DISSIPATED]
 
@@ -132,8 +127,8 @@ def warm_up() -> None:
         return
     P = np.ones(N_LPAR)
     L = np.zeros(N_LSTATE)
-    C = np.ones(_W_SMOOTH + 1)
+    C = np.ones(CP.W_SMOOTH + 1)
     layer_force(P, L, 0.1, 0.5, 1.0, 1.0, 0.1, 0.1)
     layer_observe(P, L, C, 0.1, 0.5, 0.1, 0.1, 1e6, 1e6, 1e6, 1.0, 1.0)
-    layer_step(P, L, np.zeros(_S_QD_V_0 + 2), C, 0.1, 0.5, 0.1, 0.1, 1e6, 1e6, 1e6, 1.0, 1.0)
+    layer_step(P, L, np.zeros(CS.QD_V_0 + 2), C, 0.1, 0.5, 0.1, 0.1, 1e6, 1e6, 1e6, 1.0, 1.0)
     _warm = True

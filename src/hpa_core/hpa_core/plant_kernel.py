@@ -26,6 +26,7 @@ from numba import njit
 
 from .config import OPERATOR_INTENTS, PROFILE_KINDS
 from .fluid_kernel import beta_air
+from .kernel_index import layout
 
 __all__ = ["KernelParams", "pack", "advance", "warm_up", "N_PAR"]
 
@@ -61,107 +62,16 @@ _NAMES = (
     # payload rigid body (the point mass is payload_mass)
     "payload_inertia",
 )
-# indices into the packed array (numba reads module constants as compile-time constants)
-_I_0 = 0
-_M_X = 1
-_M_REACH = 2
-_M0_L0 = 3
-_G = 4
-_THETA_MIN = 5
-_THETA_MAX = 6
-_X_MIN = 7
-_X_MAX = 8
-_K_THETA = 9
-_B_THETA = 10
-_K_X = 11
-_B_X = 12
-_CYL_A = 13
-_CYL_B = 14
-_CYL_THETA_0 = 15
-_L_REF = 16
-_V_10 = 17
-_A_1 = 18
-_A_2 = 19
-_P_T = 20
-_D_M = 21
-_R_M = 22
-_V_M = 23
-_FLOW_PER_SPEED = 24
-_FLUID_CONSTANT = 25
-_BETA_CONST = 26
-_P_ATM = 27
-_P_VAPOR_ABS = 28
-_E_L = 29
-_ALPHA = 30
-_N_POLY = 31
-_P_FLOOR = 32
-_P_S = 33
-_P_RELIEF = 34
-_RELIEF_GAIN = 35
-_Q_MAX = 36
-_TAU = 37
-_K_E = 38
-_DP_MIN = 39
-_OMEGA_N = 40
-_ZETA = 41
-_FR_ENABLED = 42
-_CYL_COULOMB = 43
-_CYL_VISCOUS = 44
-_V_SMOOTH = 45
-_MOTOR_COULOMB = 46
-_MOTOR_VISCOUS = 47
-_W_SMOOTH = 48
-_OP_MODEL = 49
-_OP_INTENT = 50
-_X0 = 51
-_Y0 = 52
-_OP_START_TIME = 53
-_OP_MOVE_TIME = 54
-_TARGET_X = 55
-_TARGET_Y = 56
-_CIRCLE_CX = 57
-_CIRCLE_CY = 58
-_CIRCLE_PERIOD = 59
-_CIRCLE_RADIUS = 60
-_PUSH_FORCE = 61
-_FORCE_LIMIT = 62
-_OP_STIFFNESS = 63
-_OP_DAMPING = 64
-_GRIP_STIFFNESS = 65
-_GRIP_DAMPING = 66
-_HAND_MASS = 67
-_PAYLOAD_MASS = 68
-_WALL_ENABLED = 69
-_WALL_X = 70
-_WALL_Y = 71
-_WALL_NX = 72
-_WALL_NY = 73
-_WALL_STIFFNESS = 74
-_WALL_DAMPING = 75
-_PAYLOAD_INERTIA = 76
+#: indices into the packed array, generated from the names (hpa_core.kernel_index; numba
+#: compiles the members as constants)
+PP = layout("PlantParam", _NAMES)
 N_PAR = len(_NAMES)
-assert N_PAR == _PAYLOAD_INERTIA + 1
 
 # profile rows: one per profile (0 the operator's, 1 the environment's external)
 _PROF = ("kind", "frame_joint", "t_start", "t_end", "ramp", "a1", "a2", "o1", "o2", "ph1",
          "ph2", "frequency", "f0", "f1", "n_components")
-_PR_KIND = 0
-_PR_FRAME_JOINT = 1
-_PR_T_START = 2
-_PR_T_END = 3
-_PR_RAMP = 4
-_PR_A1 = 5
-_PR_A2 = 6
-_PR_O1 = 7
-_PR_O2 = 8
-_PR_PH1 = 9
-_PR_PH2 = 10
-_PR_FREQUENCY = 11
-_PR_F0 = 12
-_PR_F1 = 13
-_PR_N_COMPONENTS = 14
+PF = layout("ProfileField", _PROF)
 N_PROF = len(_PROF)
-assert N_PROF == _PR_N_COMPONENTS + 1
 
 OP_NONE, OP_PROFILE, OP_IMPEDANCE = 0, 1, 2
 _OP_MODELS = {"none": OP_NONE, "profile": OP_PROFILE, "impedance": OP_IMPEDANCE}
@@ -258,34 +168,34 @@ def pack(model) -> KernelParams:
 @njit(cache=True, error_model="numpy")
 def _profile(pr, freqs, phases, i, t):
     """hpa_core.profiles.Profile.__call__ of profile row i."""
-    kind = int(pr[i, _PR_KIND])
-    if kind == PK_NONE or t < pr[i, _PR_T_START] or t >= pr[i, _PR_T_END]:
+    kind = int(pr[i, PF.KIND])
+    if kind == PK_NONE or t < pr[i, PF.T_START] or t >= pr[i, PF.T_END]:
         return 0.0, 0.0
-    tt = t - pr[i, _PR_T_START]
+    tt = t - pr[i, PF.T_START]
     ramp = 1.0
-    rp = pr[i, _PR_RAMP]
+    rp = pr[i, PF.RAMP]
     if rp > 0.0 and tt < rp:
         ramp = 0.5 - 0.5 * math.cos(math.pi * tt / rp)
-    a1, a2 = pr[i, _PR_A1], pr[i, _PR_A2]
-    o1, o2 = pr[i, _PR_O1], pr[i, _PR_O2]
-    ph1, ph2 = pr[i, _PR_PH1], pr[i, _PR_PH2]
+    a1, a2 = pr[i, PF.A1], pr[i, PF.A2]
+    o1, o2 = pr[i, PF.O1], pr[i, PF.O2]
+    ph1, ph2 = pr[i, PF.PH1], pr[i, PF.PH2]
     if kind == PK_CONSTANT:
         return o1, o2
     if kind == PK_STEP:
         return o1 + a1, o2 + a2
     if kind == PK_SINE:
-        w = 2 * math.pi * pr[i, _PR_FREQUENCY]
+        w = 2 * math.pi * pr[i, PF.FREQUENCY]
         return o1 + ramp * a1 * math.sin(w * tt + ph1), o2 + ramp * a2 * math.sin(w * tt + ph2)
     if kind == PK_CHIRP:
-        t_end, t_start = pr[i, _PR_T_END], pr[i, _PR_T_START]
+        t_end, t_start = pr[i, PF.T_END], pr[i, PF.T_START]
         T = (t_end - t_start) if t_end < 1e8 else 20.0
-        f0, f1 = pr[i, _PR_F0], pr[i, _PR_F1]
+        f0, f1 = pr[i, PF.F0], pr[i, PF.F1]
         k = (f1 - f0) / T
         arg = 2 * math.pi * (f0 * tt + 0.5 * k * tt * tt)
         return o1 + ramp * a1 * math.sin(arg + ph1), o2 + ramp * a2 * math.sin(arg + ph2)
     s1 = 0.0
     s2 = 0.0
-    n = int(pr[i, _PR_N_COMPONENTS])
+    n = int(pr[i, PF.N_COMPONENTS])
     for j in range(n):
         w = 2 * math.pi * freqs[i, j] * tt
         s1 += math.sin(w + phases[i, j, 0])
@@ -306,54 +216,54 @@ def _sat(fx, fy, limit):
 @njit(cache=True, error_model="numpy")
 def _muscle(P, t, h0, h1, h2, h3, tdx, tdy):
     """hpa_core.operator.Operator.muscle_force."""
-    intent = int(P[_OP_INTENT])
-    if t < P[_OP_START_TIME] and (intent == IN_PUSH_TOWARD or intent == IN_PUSH_VEL):
+    intent = int(P[PP.OP_INTENT])
+    if t < P[PP.OP_START_TIME] and (intent == IN_PUSH_TOWARD or intent == IN_PUSH_VEL):
         return 0.0, 0.0
-    lim = P[_FORCE_LIMIT]
+    lim = P[PP.FORCE_LIMIT]
     if intent == IN_PUSH_TOWARD:
-        dx, dy = P[_TARGET_X] - h0, P[_TARGET_Y] - h1
+        dx, dy = P[PP.TARGET_X] - h0, P[PP.TARGET_Y] - h1
         n = math.hypot(dx, dy)
         if n < 1e-9:
             return 0.0, 0.0
-        return _sat(P[_PUSH_FORCE] * dx / n, P[_PUSH_FORCE] * dy / n, lim)
+        return _sat(P[PP.PUSH_FORCE] * dx / n, P[PP.PUSH_FORCE] * dy / n, lim)
     if intent == IN_PUSH_VEL:
         v = math.hypot(tdx, tdy)
-        s = P[_PUSH_FORCE] / max(v, V0_PUSH)
+        s = P[PP.PUSH_FORCE] / max(v, V0_PUSH)
         return _sat(s * tdx, s * tdy, lim)
     # intent(t)
-    X0, Y0 = P[_X0], P[_Y0]
-    tt = t - P[_OP_START_TIME]
+    X0, Y0 = P[PP.X0], P[PP.Y0]
+    tt = t - P[PP.OP_START_TIME]
     Xi, Yi, Xid, Yid = X0, Y0, 0.0, 0.0
     if intent == IN_P2P and tt > 0.0:
-        mt = P[_OP_MOVE_TIME]
+        mt = P[PP.OP_MOVE_TIME]
         s = min(tt / mt, 1.0)
         sh = 10 * s**3.0 - 15 * s**4.0 + 6 * s**5.0
         sd = (30 * s**2.0 - 60 * s**3.0 + 30 * s**4.0) / mt if s < 1.0 else 0.0
-        dX, dY = P[_TARGET_X] - X0, P[_TARGET_Y] - Y0
+        dX, dY = P[PP.TARGET_X] - X0, P[PP.TARGET_Y] - Y0
         Xi, Yi, Xid, Yid = X0 + sh * dX, Y0 + sh * dY, sd * dX, sd * dY
     elif intent == IN_CIRCLE and tt > 0.0:
-        cx, cy = P[_CIRCLE_CX], P[_CIRCLE_CY]
-        w = 2 * math.pi / P[_CIRCLE_PERIOD]
+        cx, cy = P[PP.CIRCLE_CX], P[PP.CIRCLE_CY]
+        w = 2 * math.pi / P[PP.CIRCLE_PERIOD]
         ph = math.atan2(Y0 - cy, X0 - cx) + w * tt
-        R = P[_CIRCLE_RADIUS]
+        R = P[PP.CIRCLE_RADIUS]
         Xi, Yi = cx + R * math.cos(ph), cy + R * math.sin(ph)
         Xid, Yid = -R * w * math.sin(ph), R * w * math.cos(ph)
-    K, B = P[_OP_STIFFNESS], P[_OP_DAMPING]
+    K, B = P[PP.OP_STIFFNESS], P[PP.OP_DAMPING]
     return _sat(K * (Xi - h0) + B * (Xid - h2), K * (Yi - h1) + B * (Yid - h3), lim)
 
 
 @njit(cache=True, error_model="numpy")
 def _beta(P, p):
     """hpa_core.fluid.beta_scalar."""
-    if P[_FLUID_CONSTANT] != 0.0:
-        return P[_BETA_CONST]
-    return beta_air(p, P[_P_ATM], P[_P_VAPOR_ABS], P[_N_POLY], P[_ALPHA], P[_E_L])
+    if P[PP.FLUID_CONSTANT] != 0.0:
+        return P[PP.BETA_CONST]
+    return beta_air(p, P[PP.P_ATM], P[PP.P_VAPOR_ABS], P[PP.N_POLY], P[PP.ALPHA], P[PP.E_L])
 
 
 @njit(cache=True, error_model="numpy")
 def _relief(P, p):
-    over = p - P[_P_RELIEF]
-    return P[_RELIEF_GAIN] * over if over > 0.0 else 0.0
+    over = p - P[PP.P_RELIEF]
+    return P[PP.RELIEF_GAIN] * over if over > 0.0 else 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -367,29 +277,29 @@ def deriv(P, pr, freqs, phases, t, y, Qc_th, Qc_x, out):
     th, x, thd, xd = y[0], y[1], y[2], y[3]
     Pth, Pm1, Pm2, Qth, u, ud = y[4], y[5], y[6], y[7], y[8], y[9]
     # cylinder geometry
-    ca, cb = P[_CYL_A], P[_CYL_B]
-    L = math.sqrt(ca * ca + cb * cb - 2.0 * ca * cb * math.cos(th + P[_CYL_THETA_0]))
-    x_th = L - P[_L_REF]
-    J_A = ca * cb * math.sin(th + P[_CYL_THETA_0]) / L
-    V1 = P[_V_10] + P[_A_1] * x_th
+    ca, cb = P[PP.CYL_A], P[PP.CYL_B]
+    L = math.sqrt(ca * ca + cb * cb - 2.0 * ca * cb * math.cos(th + P[PP.CYL_THETA_0]))
+    x_th = L - P[PP.L_REF]
+    J_A = ca * cb * math.sin(th + P[PP.CYL_THETA_0]) / L
+    V1 = P[PP.V_10] + P[PP.A_1] * x_th
     c, s = math.cos(th), math.sin(th)
     tip0, tip1 = x * c, x * s
     tpd0, tpd1 = -x * s * thd + c * xd, x * c * thd + s * xd
-    Ta = J_A * (Pth * P[_A_1] - P[_P_T] * P[_A_2])
-    Fa = P[_D_M] * (Pm1 - Pm2) / P[_R_M]
+    Ta = J_A * (Pth * P[PP.A_1] - P[PP.P_T] * P[PP.A_2])
+    Fa = P[PP.D_M] * (Pm1 - Pm2) / P[PP.R_M]
     # operator
-    model = int(P[_OP_MODEL])
+    model = int(P[PP.OP_MODEL])
     ah0, ah1 = 0.0, 0.0
     if model == OP_IMPEDANCE:
-        gk, gd = P[_GRIP_STIFFNESS], P[_GRIP_DAMPING]
+        gk, gd = P[PP.GRIP_STIFFNESS], P[PP.GRIP_DAMPING]
         Fh0 = gk * (y[10] - tip0) + gd * (y[12] - tpd0)
         Fh1 = gk * (y[11] - tip1) + gd * (y[13] - tpd1)
         Fm0, Fm1 = _muscle(P, t, y[10], y[11], y[12], y[13], tpd0, tpd1)
-        m = P[_HAND_MASS]
+        m = P[PP.HAND_MASS]
         ah0, ah1 = (Fm0 - Fh0) / m, (Fm1 - Fh1) / m
     elif model == OP_PROFILE:
         F0, F1 = _profile(pr, freqs, phases, 0, t)
-        if pr[0, _PR_FRAME_JOINT] == 0.0:
+        if pr[0, PF.FRAME_JOINT] == 0.0:
             Fh0, Fh1 = F0, F1
         else:
             ja, jb, jc, jd = -x * s, c, x * c, s
@@ -399,20 +309,20 @@ def deriv(P, pr, freqs, phases, t, y, Qc_th, Qc_x, out):
         Fh0, Fh1 = 0.0, 0.0
     # environment
     fx, fy = 0.0, 0.0  # the payload is part of the body (M_p, C_p, G_p below)
-    if P[_WALL_ENABLED] != 0.0:
-        nx, ny = P[_WALL_NX], P[_WALL_NY]
+    if P[PP.WALL_ENABLED] != 0.0:
+        nx, ny = P[PP.WALL_NX], P[PP.WALL_NY]
         n = (nx * nx + ny * ny) ** 0.5
-        d = -((tip0 - P[_WALL_X]) * nx + (tip1 - P[_WALL_Y]) * ny) / n
+        d = -((tip0 - P[PP.WALL_X]) * nx + (tip1 - P[PP.WALL_Y]) * ny) / n
         if d > 0.0:
             n = (nx * nx + ny * ny) ** 0.5
             nx, ny = nx / n, ny / n
             vn = tpd0 * nx + tpd1 * ny
-            f = P[_WALL_STIFFNESS] * d - P[_WALL_DAMPING] * vn
+            f = P[PP.WALL_STIFFNESS] * d - P[PP.WALL_DAMPING] * vn
             if f > 0.0:
                 fx += f * nx
                 fy += f * ny
     e0, e1 = _profile(pr, freqs, phases, 1, t)
-    if pr[1, _PR_FRAME_JOINT] == 0.0:  # tip frame (joint_force is zero)
+    if pr[1, PF.FRAME_JOINT] == 0.0:  # tip frame (joint_force is zero)
         fx += e0
         fy += e1
         Fej0, Fej1 = 0.0, 0.0
@@ -423,45 +333,45 @@ def deriv(P, pr, freqs, phases, t, y, Qc_th, Qc_x, out):
     Fj2 = c * FX + s * FY + Fej1
     # friction
     ff0, ff1 = 0.0, 0.0
-    if P[_FR_ENABLED] != 0.0:
+    if P[PP.FR_ENABLED] != 0.0:
         v = J_A * thd
-        F_cyl = -(P[_CYL_COULOMB] * math.tanh(v / P[_V_SMOOTH]) + P[_CYL_VISCOUS] * v)
-        r_m = P[_R_M]
+        F_cyl = -(P[PP.CYL_COULOMB] * math.tanh(v / P[PP.V_SMOOTH]) + P[PP.CYL_VISCOUS] * v)
+        r_m = P[PP.R_M]
         w = xd / r_m
-        T_mot = -(P[_MOTOR_COULOMB] * math.tanh(w / P[_W_SMOOTH]) + P[_MOTOR_VISCOUS] * w)
+        T_mot = -(P[PP.MOTOR_COULOMB] * math.tanh(w / P[PP.W_SMOOTH]) + P[PP.MOTOR_VISCOUS] * w)
         ff0, ff1 = J_A * F_cyl, T_mot / r_m
     # hard stops
     fs0, fs1 = 0.0, 0.0
-    if th > P[_THETA_MAX]:
-        fs0 = min(0.0, -P[_K_THETA] * (th - P[_THETA_MAX]) - P[_B_THETA] * thd)
-    elif th < P[_THETA_MIN]:
-        fs0 = max(0.0, -P[_K_THETA] * (th - P[_THETA_MIN]) - P[_B_THETA] * thd)
-    if x > P[_X_MAX]:
-        fs1 = min(0.0, -P[_K_X] * (x - P[_X_MAX]) - P[_B_X] * xd)
-    elif x < P[_X_MIN]:
-        fs1 = max(0.0, -P[_K_X] * (x - P[_X_MIN]) - P[_B_X] * xd)
-    mx = P[_M_X] + P[_PAYLOAD_MASS]
-    m11 = P[_I_0] + mx * x * x + P[_PAYLOAD_INERTIA]
-    m22 = P[_M_REACH]
-    g = P[_G]
-    G1 = (P[_M0_L0] + mx * x) * g * math.cos(th)
+    if th > P[PP.THETA_MAX]:
+        fs0 = min(0.0, -P[PP.K_THETA] * (th - P[PP.THETA_MAX]) - P[PP.B_THETA] * thd)
+    elif th < P[PP.THETA_MIN]:
+        fs0 = max(0.0, -P[PP.K_THETA] * (th - P[PP.THETA_MIN]) - P[PP.B_THETA] * thd)
+    if x > P[PP.X_MAX]:
+        fs1 = min(0.0, -P[PP.K_X] * (x - P[PP.X_MAX]) - P[PP.B_X] * xd)
+    elif x < P[PP.X_MIN]:
+        fs1 = max(0.0, -P[PP.K_X] * (x - P[PP.X_MIN]) - P[PP.B_X] * xd)
+    mx = P[PP.M_X] + P[PP.PAYLOAD_MASS]
+    m11 = P[PP.I_0] + mx * x * x + P[PP.PAYLOAD_INERTIA]
+    m22 = P[PP.M_REACH]
+    g = P[PP.G]
+    G1 = (P[PP.M0_L0] + mx * x) * g * math.cos(th)
     G2 = mx * g * math.sin(th)
     Cq1 = 2.0 * mx * x * xd * thd
     Cq2 = -mx * x * thd * thd
     out[2] = (Fj1 + Ta + ff0 + fs0 - Cq1 - G1) / m11
     out[3] = (Fj2 + Fa + ff1 + fs1 - Cq2 - G2) / m22
     # pressures (5), (7), (8)
-    floor = P[_P_FLOOR]
-    A1 = P[_A_1]
+    floor = P[PP.P_FLOOR]
+    A1 = P[PP.A_1]
     dPth = _beta(P, Pth) / V1 * (Qth - A1 * J_A * thd - _relief(P, Pth))
-    K = P[_K_E]
-    Ps, PT = P[_P_S], P[_P_T]
+    K = P[PP.K_E]
+    Ps, PT = P[PP.P_S], P[PP.P_T]
     if u >= 0.0:
         Qm1, Qm2 = K * u * _sgn_sqrt(Ps - Pm1), K * u * _sgn_sqrt(Pm2 - PT)
     else:
         Qm1, Qm2 = K * u * _sgn_sqrt(Pm1 - PT), K * u * _sgn_sqrt(Ps - Pm2)
-    w_flow = P[_FLOW_PER_SPEED] * xd
-    Vm = P[_V_M]
+    w_flow = P[PP.FLOW_PER_SPEED] * xd
+    Vm = P[PP.V_M]
     dPm1 = _beta(P, Pm1) / Vm * (Qm1 - w_flow - _relief(P, Pm1))
     dPm2 = _beta(P, Pm2) / Vm * (-Qm2 + w_flow - _relief(P, Pm2))
     if Pth <= floor and dPth < 0.0:
@@ -471,15 +381,15 @@ def deriv(P, pr, freqs, phases, t, y, Qc_th, Qc_x, out):
     if Pm2 <= floor and dPm2 < 0.0:
         dPm2 = 0.0
     # devices
-    qm = P[_Q_MAX]
+    qm = P[PP.Q_MAX]
     Qs = qm if Qc_th > qm else (-qm if Qc_th < -qm else Qc_th)
-    dQth = (Qs - Qth) / P[_TAU]
+    dQth = (Qs - Qth) / P[PP.TAU]
     dp_in = (Ps - Pm1) if Qc_x >= 0.0 else (Ps - Pm2)
-    dp_in = max(dp_in, P[_DP_MIN])
+    dp_in = max(dp_in, P[PP.DP_MIN])
     uc = Qc_x / (K * math.sqrt(dp_in))
     uc = 1.0 if uc > 1.0 else (-1.0 if uc < -1.0 else uc)
-    wn = P[_OMEGA_N]
-    udd = wn * wn * (uc - u) - 2.0 * P[_ZETA] * wn * ud
+    wn = P[PP.OMEGA_N]
+    udd = wn * wn * (uc - u) - 2.0 * P[PP.ZETA] * wn * ud
     out[0] = thd
     out[1] = xd
     out[4] = dPth
@@ -502,7 +412,7 @@ def advance(P, pr, freqs, phases, y, t, Qc_th, Qc_x, n_sub, h, work):
     """
     n = y.shape[0]
     k1, k2, k3, k4, ys = work[0], work[1], work[2], work[3], work[4]
-    floor = P[_P_FLOOR]
+    floor = P[PP.P_FLOOR]
     for _ in range(n_sub):
         deriv(P, pr, freqs, phases, t, y, Qc_th, Qc_x, k1)
         for i in range(n):
@@ -532,11 +442,11 @@ def warm_up() -> None:
     if _warm:
         return
     P = np.zeros(N_PAR)
-    P[_FLUID_CONSTANT] = 1.0
-    P[_BETA_CONST] = 1.0
-    P[_CYL_THETA_0] = 1.0
-    for k in (_V_10, _V_M, _TAU, _K_E, _R_M, _M_REACH, _I_0, _CYL_A, _CYL_B, _HAND_MASS,
-              _V_SMOOTH, _W_SMOOTH):
+    P[PP.FLUID_CONSTANT] = 1.0
+    P[PP.BETA_CONST] = 1.0
+    P[PP.CYL_THETA_0] = 1.0
+    for k in (PP.V_10, PP.V_M, PP.TAU, PP.K_E, PP.R_M, PP.M_REACH, PP.I_0, PP.CYL_A, PP.CYL_B, PP.HAND_MASS,
+              PP.V_SMOOTH, PP.W_SMOOTH):
         P[k] = 1.0
     pr = np.zeros((2, N_PROF))
     y = np.zeros(14)

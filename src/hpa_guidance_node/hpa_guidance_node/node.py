@@ -50,6 +50,7 @@ from hpa_ros.assembler import (
     STATE_TOPICS,
     Sample,
     SampleAssembler,
+    subscribe_state,
 )
 from hpa_ros.convert import (
     controller_state,
@@ -70,12 +71,9 @@ from hpa_ros.topics import (
     DATA_QOS,
     GUIDANCE_FORCE,
     GUIDANCE_STATE,
-    HANDLE_WRENCH,
-    JOINT_STATES,
     LATCHED_QOS,
     MARKERS,
     NAMESPACE,
-    PRESSURES,
     input_qos,
 )
 from rclpy.parameter import Parameter
@@ -149,12 +147,7 @@ class GuidanceNode(HpaNode):
         self.pub_state = self.create_publisher(JointState, GUIDANCE_STATE, DATA_QOS)
         self.pub_markers = self.create_publisher(MarkerArray, MARKERS, LATCHED_QOS)
         self.subs = [
-            self.create_subscription(JointState, JOINT_STATES,
-                                     lambda m: self._on_state(JOINT_STATES, m), self.in_qos),
-            self.create_subscription(JointState, PRESSURES,
-                                     lambda m: self._on_state(PRESSURES, m), self.in_qos),
-            self.create_subscription(WrenchStamped, HANDLE_WRENCH,
-                                     lambda m: self._on_state(HANDLE_WRENCH, m), self.in_qos),
+            *subscribe_state(self, self._on_state, self.in_qos),
             self.create_subscription(JointState, CONTROLLER_STATE, self._on_controller,
                                      self.in_qos),
         ]
@@ -211,26 +204,7 @@ class GuidanceNode(HpaNode):
     # ------------------------------------------------------------------ inputs ----------
     def _admit(self, topic: str) -> bool:
         """Active and the input's source alone in the graph (else counted, not used)."""
-        if not self.active:
-            self.gate.count(topic, "inactive")
-            return False
-        if not self.sources.admit(topic):
-            self.gate.count(topic, "foreign_source")
-            return False
-        return True
-
-    def _on_source_change(self) -> None:
-        """An input entered or left the safe state: forget the pending inputs, report."""
-        self.samples.reset()
-        self.latest_sample = None
-        self.latest_v_l = None
-        self.v_l.clear()
-        self.cached = None
-        self.last_ns = None
-        if not self.sources.safe:
-            self.loop.reset()  # the flywheel restarts from the next sample
-        if getattr(self, "diag", None) is not None:
-            self.diag.publish()
+        return self.sources.take(topic, self.gate, self.active)
 
     def _on_state(self, topic: str, msg: JointState | WrenchStamped) -> None:
         if not self._admit(topic):
@@ -275,6 +249,19 @@ class GuidanceNode(HpaNode):
             self._try_lockstep()
 
     # ------------------------------------------------------------------ compute ---------
+    def _on_source_change(self) -> None:
+        """An input entered or left the safe state: forget the pending inputs, report."""
+        self.samples.reset()
+        self.latest_sample = None
+        self.latest_v_l = None
+        self.v_l.clear()
+        self.cached = None
+        self.last_ns = None
+        if not self.sources.safe:
+            self.loop.reset()  # the flywheel restarts from the next sample
+        if getattr(self, "diag", None) is not None:
+            self.diag.publish()
+
     def _try_lockstep(self) -> None:
         if self.latest_sample is None:
             return

@@ -61,8 +61,8 @@ from .inputs import (
 )
 from .topics import GUIDANCE_FORCE, HANDLE_WRENCH, JOINT_NAMES, JOINT_STATES, PRESSURES
 
-__all__ = ["Sample", "SampleAssembler", "RESEND", "STATE_TOPICS", "PROBLEMS", "MAX_PENDING",
-           "LOCKSTEP_MAX_PENDING"]
+__all__ = ["Sample", "SampleAssembler", "RESEND", "STATE_TOPICS", "STATE_TYPES", "subscribe_state",
+           "PROBLEMS", "MAX_PENDING", "LOCKSTEP_MAX_PENDING"]
 
 STATE_TOPICS: Final = (JOINT_STATES, PRESSURES, HANDLE_WRENCH)
 MAX_PENDING: Final = 64
@@ -268,3 +268,24 @@ class SampleAssembler:
             return (0.0, 0.0)
         self.guidance_lost = False
         return F
+
+
+#: the message type of each sensor topic
+STATE_TYPES: Final = {JOINT_STATES: JointState, PRESSURES: JointState, HANDLE_WRENCH: WrenchStamped}
+
+
+def subscribe_state(node, on_state, qos) -> list:
+    """The three sensor subscriptions of a consumer: ``on_state(topic, msg)`` for each message.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The consumer that subscribes.
+    on_state : callable
+        ``on_state(topic, msg)`` (what feeds :meth:`SampleAssembler.state`).
+    qos : rclpy.qos.QoSProfile
+        The input QoS of the node's mode (:func:`hpa_ros.topics.input_qos`).
+
+    """
+    return [node.create_subscription(STATE_TYPES[t], t, lambda m, t=t: on_state(t, m), qos)
+            for t in STATE_TOPICS]

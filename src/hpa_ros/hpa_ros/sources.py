@@ -214,6 +214,20 @@ class SourceWatch:
             self.poll((topic,))
         return not self.safe
 
+    def take(self, topic: str, gate: Any, active: bool) -> bool:
+        """Whether a message just received on ``topic`` is used by a node that is ``active``.
+
+        Not used, and counted in ``gate`` (:class:`hpa_ros.inputs.InputGate`), while the node
+        is inactive (``inactive``) or any input is in the safe state (``foreign_source``).
+        """
+        if not active:
+            gate.count(topic, "inactive")
+            return False
+        if not self.admit(topic):
+            gate.count(topic, "foreign_source")
+            return False
+        return True
+
     def cause(self) -> str:
         """Every unsafe topic's cause, '; '-joined ('' when none)."""
         return "; ".join(g.cause() for g in self.guards.values() if g.safe)
