@@ -42,23 +42,10 @@ from typing import Any
 import numpy as np
 from hpa_bag.reader import BagReader
 from hpa_core.arm import Arm, mtv2
+from hpa_core.wire import FLOW_NAMES, GROUND_TRUTH, JOINT_NAMES, PRESSURE_NAMES, topic_names
 
 __all__ = ["BagColumns", "bag_columns", "topic_names", "GROUND_TRUTH", "Progress"]
 
-GROUND_TRUTH = "sim/ground_truth"
-JOINT_NAMES = ("pitch", "reach")
-PRESSURE_NAMES = ("pitch_cap", "pitch_rod", "reach_motor_a", "reach_motor_b")
-FLOW_NAMES = ("pitch_flow", "reach_flow")
-
-
-def topic_names(namespace: str = "/hpa") -> dict[str, str]:
-    """Absolute topic names of the suite under ``namespace``."""
-    ns = "/" + namespace.strip("/") if namespace.strip("/") else ""
-    names = ("joint_states", "pressures", "handle_wrench", "controller_state", "flow_command",
-             "guidance_force", "guidance_state")
-    out = {n: f"{ns}/{n}" for n in names}
-    out["ground_truth"] = f"{ns}/{GROUND_TRUTH}"
-    return out
 
 
 class Progress:

@@ -78,6 +78,7 @@ from hpa_ros.topics import (
     DATA_QOS,
     FLOW_COMMAND,
     GUIDANCE_FORCE,
+    JOINT_NAMES,
     NAMESPACE,
     input_qos,
 )
@@ -396,7 +397,7 @@ class ControllerNode(HpaNode):
             *self.sources.key_values(),
             *((f"virtual speed clipped [%] {j}",
                f"{100.0 * self.clipped[i] / max(self.clip_samples, 1):.2f}")
-              for i, j in enumerate(("pitch", "reach"))),
+              for i, j in enumerate(JOINT_NAMES)),
             *self.gate.key_values(),
         ]
         return level, message, kv

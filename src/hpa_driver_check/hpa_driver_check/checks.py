@@ -17,6 +17,7 @@ from collections import Counter
 from collections.abc import Callable, Sequence
 
 from hpa_core.sensors import PRESSURE_NAMES
+from hpa_core.wire import JOINT_NAMES
 
 from .expect import Expectation
 from .records import DiagRec, Gathered, JointRec, Move
@@ -51,7 +52,7 @@ EDGE_WINDOW = 0.1
 STOP_WINDOW = 0.1
 #: diagnostic_msgs/DiagnosticStatus.ERROR
 ERROR_LEVEL = 2
-JOINTS = ("pitch", "reach")
+JOINTS = JOINT_NAMES
 UNITS = ("rad", "m")
 
 #: check id -> what it checks (the order is the order of the report)

@@ -37,6 +37,7 @@ from .topics import (
     FLOW_COMMAND,
     GUIDANCE_FORCE,
     HANDLE_WRENCH,
+    JOINT_NAMES,
     JOINT_STATES,
     NAMESPACE,
     PRESSURES,
@@ -75,7 +76,7 @@ def run(role: str, mode: str, duration: float) -> dict:
 
     if role == "plant":
         pubs = [node.create_publisher(t, name, DATA_QOS) for name, t in STATE]
-        js = _js(("pitch", "reach"), (0.1, 0.6), (0.0, 0.0), (1.0, 2.0))
+        js = _js(JOINT_NAMES, (0.1, 0.6), (0.0, 0.0), (1.0, 2.0))
         pr = _js(("pitch_cap", "pitch_rod", "reach_motor_a", "reach_motor_b"), (1e6, 1e5, 5e6, 5e6))
         wr = WrenchStamped()
         sent: dict[int, float] = {}
@@ -157,7 +158,7 @@ def run(role: str, mode: str, duration: float) -> dict:
                 pub_state.publish(cs)
         elif role == "guidance":
             pub_g = node.create_publisher(JointState, GUIDANCE_FORCE, DATA_QOS)
-            gf = _js(("pitch", "reach"), (), (), (0.0, 0.0))
+            gf = _js(JOINT_NAMES, (), (), (0.0, 0.0))
 
             def answer(stamp) -> None:
                 gf.header.stamp = stamp

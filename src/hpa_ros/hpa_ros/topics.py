@@ -1,13 +1,31 @@
 """Topic names, labels, frames and QoS profiles of the suite (see docs/interfaces.md).
 
-The nodes live in the namespace ``/hpa`` and use relative topic names, so
-``--ros-args -r __ns:=/other`` or ``-r joint_states:=...`` remaps them; ``/diagnostics`` and
-``/clock`` are absolute by convention.
+The names are the core's (:mod:`hpa_core.wire`, rclpy-free, re-exported here); this module
+adds the QoS profiles. The nodes live in the namespace ``/hpa`` and use relative topic names,
+so ``--ros-args -r __ns:=/other`` or ``-r joint_states:=...`` remaps them; ``/diagnostics``
+and ``/clock`` are absolute by convention.
 """
 
 from __future__ import annotations
 
-from hpa_core.sensors import PRESSURE_NAMES
+from hpa_core.wire import (
+    CLOCK,
+    CONTROLLER_STATE,
+    DIAGNOSTICS,
+    FLOW_COMMAND,
+    FLOW_NAMES,
+    FRAME,
+    GROUND_TRUTH,
+    GUIDANCE_FORCE,
+    GUIDANCE_STATE,
+    HANDLE_WRENCH,
+    JOINT_NAMES,
+    JOINT_STATES,
+    MARKERS,
+    NAMESPACE,
+    PRESSURE_NAMES,
+    PRESSURES,
+)
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 __all__ = [
@@ -17,23 +35,6 @@ __all__ = [
     "REALTIME_INPUT_QOS", "LOCKSTEP_INPUT_QOS", "input_qos",
 ]
 
-NAMESPACE = "hpa"
-FRAME = "hpa_base"
-
-JOINT_STATES = "joint_states"
-PRESSURES = "pressures"
-HANDLE_WRENCH = "handle_wrench"
-FLOW_COMMAND = "flow_command"
-GUIDANCE_FORCE = "guidance_force"
-CONTROLLER_STATE = "controller_state"
-GUIDANCE_STATE = "guidance_state"
-GROUND_TRUTH = "sim/ground_truth"
-MARKERS = "markers"
-DIAGNOSTICS = "/diagnostics"
-CLOCK = "/clock"
-
-JOINT_NAMES = ("pitch", "reach")
-FLOW_NAMES = ("pitch_flow", "reach_flow")
 
 #: Sensor, command, guidance and controller-state topics: every sample matters (lock-step
 #: waits for each one), so reliable, volatile, a deep history for late readers.
