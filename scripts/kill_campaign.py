@@ -131,7 +131,7 @@ class Probe:
 def session(victim: str, kills: int, env: dict[str, str], work: Path, dead: float,
             settle: float, say) -> list[dict[str, Any]]:
     """Start the suite, kill ``victim`` ``kills`` times; the rows of the kills."""
-    from hpa_ros.supervisor import Supervisor
+    from hpa_procs.supervisor import Supervisor
 
     sup = Supervisor(env, work / f"logs_{victim}", cwd=ROOT)
     args = _params("guide_circle", "scenario.sim.duration:=100000.0",

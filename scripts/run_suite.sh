@@ -31,7 +31,7 @@
 #
 # Every node starts with -p autostart:=false and is brought up through its lifecycle services
 #   (configure, activate; ready = lifecycle state active), then stopped in reverse order.
-#   The work is done by the Python supervisor hpa_ros.suite (console script hpa-suite);
+#   The work is done by the Python supervisor hpa_procs.suite (console script hpa-suite);
 #   this script only sets up the environment.
 # With a full ROS 2 install (colcon build; . install/setup.bash) each line below maps to
 #   ros2 run hpa_plant_node hpa-plant --ros-args --params-file config/rig.yaml ...
@@ -65,4 +65,4 @@ if [ -z "${FASTRTPS_DEFAULT_PROFILES_FILE:-}${FASTDDS_DEFAULT_PROFILES_FILE:-}${
   HPA_DDS_PROFILE="$(python3 -c 'from hpa_ros.discovery import localhost_profile as p; print(p())')"
   export FASTRTPS_DEFAULT_PROFILES_FILE="$HPA_DDS_PROFILE" FASTDDS_DEFAULT_PROFILES_FILE="$HPA_DDS_PROFILE"
 fi
-exec python3 -m hpa_ros.suite "$@"
+exec python3 -m hpa_procs.suite "$@"

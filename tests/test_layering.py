@@ -41,7 +41,9 @@ ALLOWED_WORKSPACE = {
     "hpa_ros": {"hpa_core"},
     "hpa_bag": set(),
     "hpa_bag_tools": {"hpa_bag"},
-    "hpa_analysis": {"hpa_core", "hpa_ros", "hpa_bag", "hpa_bag_tools", "hpa_tools"},
+    "hpa_analysis": {"hpa_core", "hpa_ros", "hpa_bag", "hpa_bag_tools", "hpa_tools", "hpa_procs"},
+    # the process tools (supervisor, hpa-suite, hpa-lifecycle, the bench floor)
+    "hpa_procs": {"hpa_core", "hpa_ros"},
     # the offline tools around the core (hpa-sim, figures, progress, the core benchmark)
     "hpa_tools": {"hpa_core"},
     "hpa_description": {"hpa_core"},
@@ -50,7 +52,7 @@ ALLOWED_WORKSPACE = {
     "hpa_udp": {"hpa_core"},  # the UDP test rig: ROS-free like the core
     # a tool like the analysis (it may compute with the core's models); it drives a node
     # through ROS only, so it imports no node package
-    "hpa_driver_check": {"hpa_core", "hpa_ros"},
+    "hpa_driver_check": {"hpa_core", "hpa_ros", "hpa_procs"},
     **{n: {"hpa_core", "hpa_ros"} for n in NODES},
     # hpa-plant is the one rig node (hpa_driver) with the simulated adapter: an alias
     "hpa_plant_node": {"hpa_core", "hpa_ros", "hpa_driver"},

@@ -50,7 +50,7 @@ TEST_OWNERS = {
     "tests/core/test_cli.py": "hpa_tools",  # hpa-sim and the core benchmark
     "tests/core/test_virtual_speed_clip.py": "hpa_tools",
     "tests/core/test_loop_delay.py": "hpa_tools",
-    "tests/processes.py": "hpa_ros",  # the supervisor's processes, for the integration tests
+    "tests/processes.py": "hpa_procs",  # the supervisor's processes, for the integration tests
     "tests/test_metrics.py": "hpa_analysis",  # the table's readers: hpa-sim, hpa-report, sweeps
     "tests/test_bad_yaml.py": "hpa_analysis",  # every tool on a bad file
     "tests/sweep": "hpa_sweep",

@@ -11,6 +11,7 @@
   <exec_depend>hpa_core</exec_depend>
   <exec_depend>hpa_tools</exec_depend>
   <exec_depend>hpa_ros</exec_depend>
+  <exec_depend>hpa_procs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

@@ -23,6 +23,7 @@
   <test_depend>hpa_analysis</test_depend>
   <test_depend>hpa_bag</test_depend>
   <test_depend>hpa_ros</test_depend>
+  <test_depend>hpa_procs</test_depend>
   <test_depend>python3-yaml</test_depend>
   <test_depend>rcl_interfaces</test_depend>
   <test_depend>rclpy</test_depend>

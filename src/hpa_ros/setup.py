@@ -21,10 +21,6 @@ setup(
     ),
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [
-            "hpa-lifecycle = hpa_ros.lifecycle:main",
-            "hpa-suite = hpa_ros.suite:main",
-        ],
         # the nodes' own settings, known to hpa_core.loader (and so to every tool)
         "hpa.parameters": ["nodes = hpa_ros.schema:node_sections"],
     },

@@ -30,7 +30,7 @@ HAVE_UDP = (importlib.util.find_spec("hpa_udp") is not None
 
 def run_suite(procs, scenario, *args, extra=()):
     """``hpa-suite SCENARIO ARGS -- EXTRA``; returns its process (exited)."""
-    cmd = [sys.executable, "-m", "hpa_ros.suite", scenario, "--domain", procs.env["ROS_DOMAIN_ID"],
+    cmd = [sys.executable, "-m", "hpa_procs.suite", scenario, "--domain", procs.env["ROS_DOMAIN_ID"],
            "--logs", str(procs.log_dir / "suite"), *args, "--", *extra]
     p = procs.start("suite", cmd)
     assert p.wait(timeout=240) == 0, "\n".join(p.lines) + p.stderr()

@@ -35,7 +35,7 @@ HPA_REPORT = [str(BIN_DIR / "hpa-report")]
 
 def _suite_and_report(procs, tmp_path, duration, *args):
     bag = tmp_path / "bag"
-    cmd = [sys.executable, "-m", "hpa_ros.suite", "amplify_sine", "--mode", "realtime",
+    cmd = [sys.executable, "-m", "hpa_procs.suite", "amplify_sine", "--mode", "realtime",
            "--driver", "sim", "--record", str(bag), "--domain", procs.env["ROS_DOMAIN_ID"],
            "--logs", str(procs.log_dir / "suite"), *args,
            "--", "-p", f"scenario.sim.duration:={duration}"]

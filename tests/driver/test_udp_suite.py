@@ -60,7 +60,7 @@ TIME_SERIES = ("ctrl_t", "guide_t")
 
 def run_suite(procs, scenario, *args, extra=(), timeout=240.0):
     """``hpa-suite SCENARIO --driver udp ARGS -- EXTRA``, exited 0; its process."""
-    cmd = [sys.executable, "-m", "hpa_ros.suite", scenario, "--driver", "udp",
+    cmd = [sys.executable, "-m", "hpa_procs.suite", scenario, "--driver", "udp",
            "--domain", procs.env["ROS_DOMAIN_ID"], "--logs", str(procs.log_dir / "suite"),
            *args, "--", *extra]
     p = procs.start("suite", cmd)
@@ -259,7 +259,7 @@ def test_realtime_suite_over_udp_within_the_limits(procs, tmp_path, capsys, scen
 
 # ---------------------------------------------------------------------- stopping ------
 def test_sigterm_of_the_suite_stops_the_driver_first_and_the_rig_last(procs):
-    cmd = [sys.executable, "-m", "hpa_ros.suite", "amplify_sine", "--driver", "udp", "--mode",
+    cmd = [sys.executable, "-m", "hpa_procs.suite", "amplify_sine", "--driver", "udp", "--mode",
            "realtime", "--domain", procs.env["ROS_DOMAIN_ID"], "--logs",
            str(procs.log_dir / "suite"), "--", "-p", "scenario.sim.duration:=1000.0"]
     p = procs.start("suite", cmd)

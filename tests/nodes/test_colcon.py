@@ -22,7 +22,7 @@ pytestmark = [pytest.mark.colcon, pytest.mark.integration]
 
 PACKAGES = ("hpa_core", "hpa_ros", "hpa_plant_node", "hpa_controller_node", "hpa_guidance_node",
             "hpa_description", "hpa_bag", "hpa_bag_tools", "hpa_analysis", "hpa_bringup",
-            "hpa_sweep", "hpa_udp", "hpa_driver_check", "hpa_driver", "hpa_tools")
+            "hpa_sweep", "hpa_udp", "hpa_driver_check", "hpa_driver", "hpa_tools", "hpa_procs")
 EXECUTABLES = (("hpa_tools", "hpa-sim"), ("hpa_plant_node", "hpa-plant"),
                ("hpa_controller_node", "hpa-controller"), ("hpa_guidance_node", "hpa-guidance"),
                ("hpa_bag_tools", "hpa-record"), ("hpa_bag_tools", "hpa-play"),

@@ -135,7 +135,7 @@ def test_controller_publishes_no_flow_unless_active(procs, probe):
 
     # a transition the active state does not have (a second supervisor, a stale script) is
     # refused; rclpy alone would raise it out of the executor and end the node
-    from hpa_ros.lifecycle import LifecycleError
+    from hpa_procs.lifecycle import LifecycleError
     with pytest.raises(LifecycleError, match="configure"):
         lc.change("controller", "configure")
     assert ctrl.alive() and lc.get("controller") == "active"

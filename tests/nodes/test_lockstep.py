@@ -152,7 +152,7 @@ def test_in_process_bag_replays_bit_exact(procs, tmp_path):
     from .conftest import BIN
 
     bag = tmp_path / "bag"
-    p = procs.start("suite", [sys.executable, "-m", "hpa_ros.suite", "guide_circle",
+    p = procs.start("suite", [sys.executable, "-m", "hpa_procs.suite", "guide_circle",
                               "--in-process", "--record", str(bag),
                               "--domain", procs.env["ROS_DOMAIN_ID"],
                               "--logs", str(procs.log_dir / "suite"),

@@ -57,7 +57,7 @@ def test_descriptors_and_runtime_changes(procs, probe):
 
 
 def test_safety_parameters_are_read_only_while_active(procs, probe):
-    from hpa_ros.lifecycle import LifecycleClient
+    from hpa_procs.lifecycle import LifecycleClient
     from rclpy.parameter_client import AsyncParameterClient
 
     plant = procs.start("plant", [exe("hpa-plant"), *ros_args(

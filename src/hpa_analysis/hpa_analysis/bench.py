@@ -4,7 +4,7 @@
 reference, sensors, controller steps, offline simulator). ``hpa-bench --suite`` adds the node
 suite, each figure beside its floor measured in the same run, interleaved, ``--repeat`` times:
 
-* real time at 1 kHz: the bare three-process rclpy loop (``hpa_ros.bench_floor``: toy plant,
+* real time at 1 kHz: the bare three-process rclpy loop (``hpa_procs.bench_floor``: toy plant,
   toy controller answering each sample, toy guidance; the suite's messages, QoS and
   executor) against the suite with the recorder (``hpa-suite --mode realtime --record``)
   and against the in-process loop with the recorder (``--in-process``);
@@ -58,7 +58,7 @@ def floor(mode: str, duration: float, domain: int, recorder: bool = False,
           guidance: bool = True) -> dict:
     """One run of the bare loop; the toy plant's figures plus the others' CPU per sample."""
     env = _env(domain)
-    exe = [sys.executable, "-m", "hpa_ros.bench_floor"]
+    exe = [sys.executable, "-m", "hpa_procs.bench_floor"]
     roles = ["controller", *(["guidance"] if guidance else []), *(["recorder"] if recorder else [])]
     others = [subprocess.Popen([*exe, r, "--mode", mode, "--duration", str(duration)], env=env,
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -300,7 +300,7 @@ def markdown(res: dict) -> str:
         "",
         "## Real time at 1 kHz: the suite beside the bare loop",
         "",
-        "Bare loop: `hpa_ros.bench_floor` (toy plant, toy controller answering each sample with "
+        "Bare loop: `hpa_procs.bench_floor` (toy plant, toy controller answering each sample with "
         "flow_command and a 30-value controller_state, toy guidance; the suite's messages, QoS "
         "and EventsExecutor). Suite: `hpa-suite amplify_sine --mode realtime --record` "
         "(plant, controller, recorder); in-process: the same with `--in-process` (controller "

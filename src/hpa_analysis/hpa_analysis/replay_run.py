@@ -53,7 +53,7 @@ def core_replay(inp: ReplayInputs, rc: ResolvedRun, mode: str
 
 # ---------------------------------------------------------------------------- ROS mode -----
 def _exe(name: str, package: str, module: str) -> list[str]:
-    from hpa_ros.supervisor import find_exe
+    from hpa_procs.supervisor import find_exe
 
     return find_exe(name, package, module)
 
@@ -161,7 +161,7 @@ def ros_replay(reader: BagReader, inp: ReplayInputs, rc: ResolvedRun, mode: str,
             flows.setdefault(ns, (float(vals[FLOW_NAMES[0]]), float(vals[FLOW_NAMES[1]])))
         last_rx[0] = time.monotonic()
 
-    from hpa_ros.supervisor import Supervisor, SupervisorError
+    from hpa_procs.supervisor import Supervisor, SupervisorError
 
     sup = Supervisor(env, work)
     node = None

@@ -11,7 +11,7 @@ commands on a timer instead (stamped with the checker's clock).
 
 Lifecycle and parameter services are called from this node too (asynchronously, while it
 keeps spinning), so the answers never stop during a transition; this is why it does not use
-:class:`hpa_ros.lifecycle.LifecycleClient`, which blocks on its own context (it reuses its
+:class:`hpa_procs.lifecycle.LifecycleClient`, which blocks on its own context (it reuses its
 transition table). Everything spins on one ``EventsExecutor``, always with a finite timeout.
 """
 
@@ -24,11 +24,11 @@ from typing import Any
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
+from hpa_procs.lifecycle import TRANSITIONS
 from hpa_ros.command_gate import node_fqn
 from hpa_ros.convert import flow_command, labelled_values, time_to_ns
 from hpa_ros.discovery import default_discovery_range
 from hpa_ros.inputs import joint_state_problem, pressures_problem, wrench_problem
-from hpa_ros.lifecycle import TRANSITIONS
 from hpa_ros.topics import (
     DATA_QOS,
     DIAGNOSTICS,
@@ -267,7 +267,7 @@ class Probe:
     def change_state(self, transition: str, timeout: float = 10.0) -> tuple[bool, str | None]:
         """Trigger a transition; (success, the state label after it).
 
-        ``transition``: a key of :data:`hpa_ros.lifecycle.TRANSITIONS` (configure, activate,
+        ``transition``: a key of :data:`hpa_procs.lifecycle.TRANSITIONS` (configure, activate,
         deactivate, cleanup).
         """
         req = ChangeState.Request(transition=Transition(id=TRANSITIONS[transition][0]))

@@ -14,7 +14,7 @@ Exit status: 0 done; 1 the transition was refused or failed (e.g. an invalid par
 configure: the node's log names it); 2 usage error or the node did not answer within
 ``--timeout`` (default 10 s).
 
-:class:`LifecycleClient` is the library behind it, used by :mod:`hpa_ros.supervisor`.
+:class:`LifecycleClient` is the library behind it, used by :mod:`hpa_procs.supervisor`.
 """
 
 from __future__ import annotations
@@ -26,11 +26,10 @@ import time
 from collections.abc import Sequence
 
 import rclpy
+from hpa_ros.topics import NAMESPACE
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState, GetState
 from rclpy.signals import SignalHandlerOptions
-
-from .topics import NAMESPACE
 
 __all__ = ["LifecycleClient", "LifecycleError", "TRANSITIONS", "node_name", "main"]
 
@@ -67,9 +66,8 @@ class LifecycleClient:
     """
 
     def __init__(self, domain: int | None = None):
+        from hpa_ros.discovery import default_discovery_range
         from rclpy.experimental import EventsExecutor
-
-        from .discovery import default_discovery_range
 
         default_discovery_range()  # localhost only, loopback transports (docs/security.md)
         self.ctx = rclpy.Context()

@@ -1,6 +1,6 @@
 """The bare floor of the benchmarks: a toy three-process rclpy loop with the suite's messages.
 
-``python -m hpa_ros.bench_floor ROLE --mode realtime|lockstep --duration S`` runs one of
+``python -m hpa_procs.bench_floor ROLE --mode realtime|lockstep --duration S`` runs one of
 
 * ``plant``: publishes ``joint_states``, ``pressures`` (JointState) and ``handle_wrench``
   (WrenchStamped) per sample, like ``hpa-plant``. Real time: a 1 kHz timer, each tick
@@ -27,11 +27,8 @@ import time
 
 import rclpy
 from geometry_msgs.msg import WrenchStamped
-from rclpy.experimental import EventsExecutor
-from sensor_msgs.msg import JointState
-
-from .convert import ns_to_time, time_to_ns
-from .topics import (
+from hpa_ros.convert import ns_to_time, time_to_ns
+from hpa_ros.topics import (
     CONTROLLER_STATE,
     DATA_QOS,
     FLOW_COMMAND,
@@ -43,6 +40,8 @@ from .topics import (
     PRESSURES,
     input_qos,
 )
+from rclpy.experimental import EventsExecutor
+from sensor_msgs.msg import JointState
 
 STATE = ((JOINT_STATES, JointState), (PRESSURES, JointState), (HANDLE_WRENCH, WrenchStamped))
 PERIOD_NS = 1_000_000
@@ -62,7 +61,7 @@ def _pct(v: list[float], q: float) -> float:
 
 def run(role: str, mode: str, duration: float) -> dict:
     """Run one toy node for ``duration`` seconds of activity; return its figures."""
-    from .discovery import default_discovery_range
+    from hpa_ros.discovery import default_discovery_range
 
     default_discovery_range()  # the suite's transports (loopback in LOCALHOST mode)
     rclpy.init()
@@ -206,8 +205,8 @@ def run(role: str, mode: str, duration: float) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point (``python -m hpa_ros.bench_floor``)."""
-    ap = argparse.ArgumentParser(prog="python -m hpa_ros.bench_floor", description=__doc__,
+    """Entry point (``python -m hpa_procs.bench_floor``)."""
+    ap = argparse.ArgumentParser(prog="python -m hpa_procs.bench_floor", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("role", choices=("plant", "controller", "guidance", "recorder"))
     ap.add_argument("--mode", choices=("realtime", "lockstep"), default="realtime")

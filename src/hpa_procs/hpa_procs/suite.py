@@ -6,7 +6,7 @@
               [--no-plant] [--in-process] [--driver sim|udp] [-- EXTRA ROS ARGS...]
 
 It starts the recorder (``--record``), the controller, the guidance (when the scenario sets
-``scenario.sim.guidance``) and the plant with :class:`hpa_ros.supervisor.Supervisor`. Every
+``scenario.sim.guidance``) and the plant with :class:`hpa_procs.supervisor.Supervisor`. Every
 node is started with ``-p autostart:=false`` and brought up through its lifecycle services
 (configure, then activate; ready = state ``active``), in that order, so that the plant's
 first sample finds the controller active. The plant ends the run (lock-step: after
@@ -41,7 +41,8 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from .discovery import loopback_transports
+from hpa_ros.discovery import loopback_transports
+
 from .supervisor import Supervisor, SupervisorError, find_exe
 
 __all__ = ["main"]

@@ -1,12 +1,12 @@
 """The process supervisor: start nodes, wait until they are ready, stop them in order.
 
-One implementation for ``scripts/run_suite.sh`` (:mod:`hpa_ros.suite`), the integration tests
+One implementation for ``scripts/run_suite.sh`` (:mod:`hpa_procs.suite`), the integration tests
 (``tests/processes.py``) and ``hpa-replay-check --mode ros``.
 
 * :class:`Proc` is one child: its stdout lines are collected by a thread (and copied to
   ``<log_dir>/<name>.out`` when asked), its stderr goes to ``<log_dir>/<name>.err``.
 * :class:`Supervisor` starts children with one environment, brings lifecycle nodes up with
-  the standard lifecycle services (:class:`hpa_ros.lifecycle.LifecycleClient`: configure,
+  the standard lifecycle services (:class:`hpa_procs.lifecycle.LifecycleClient`: configure,
   then activate, then wait for ``active``; readiness is the lifecycle state, not a stdout
   line) and stops them in the reverse order of their start (SIGTERM, then SIGKILL after a
   timeout).
@@ -26,7 +26,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import IO
 
-from .discovery import DISCOVERY_VARIABLE, PROFILE_VARIABLES
+from hpa_ros.discovery import DISCOVERY_VARIABLE, PROFILE_VARIABLES
 
 __all__ = ["Proc", "Supervisor", "SupervisorError", "find_exe"]
 
@@ -280,7 +280,7 @@ class Supervisor:
 
     @property
     def lifecycle(self):
-        """The :class:`hpa_ros.lifecycle.LifecycleClient` on the children's domain."""
+        """The :class:`hpa_procs.lifecycle.LifecycleClient` on the children's domain."""
         if self._lifecycle is None:
             from .lifecycle import LifecycleClient
 

@@ -1,0 +1,25 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>hpa_procs</name>
+  <version>0.1.0</version>
+  <description>Process tools of the HPA suite: the supervisor, hpa-suite, hpa-lifecycle and the benchmark floor.</description>
+  <maintainer email="hpa@example.com">hpa developers</maintainer>
+  <license>Apache-2.0</license>
+  <exec_depend>hpa_core</exec_depend>
+  <exec_depend>hpa_ros</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>lifecycle_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <!-- hpa-suite starts these executables -->
+  <exec_depend>hpa_plant_node</exec_depend>
+  <exec_depend>hpa_controller_node</exec_depend>
+  <exec_depend>hpa_guidance_node</exec_depend>
+  <exec_depend>hpa_bag_tools</exec_depend>
+  <exec_depend>hpa_driver</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
