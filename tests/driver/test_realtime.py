@@ -63,6 +63,12 @@ def test_realtime_suite_with_the_driver_is_passive(procs, tmp_path, capsys, dura
               f"{res['rendered_gain_0']:.2f} / {res['rendered_gain_1']:.2f}")
     assert res["samples"] > 100
     assert res["passivity_holds"] is True and res["passivity_margin_min_J"] >= 0.0
+    # the measured loop delay, from the bag's /diagnostics (the rig's command ages)
+    delay = res["loop_delay_measured"]
+    assert sum(delay["periods"].values()) > 100 and 0.0 <= delay["age0_fraction"] <= 1.0, delay
+    assert res["loop_delay"].startswith("command age at the rig: 0 periods "), res["loop_delay"]
+    if not args:  # a separate controller measures its sample ages too
+        assert delay["controller_median_ms"] > 0.0 and delay["delay_margin_ms"] == 1.5, delay
 
 
 def test_a_tick_without_a_new_sample_still_writes_the_newest_command(procs, probe):

@@ -32,7 +32,8 @@ from hpa_core import metrics as metric_table
 from .columns import BagColumns, bag_columns
 from .runconfig import ResolvedRun, add_config_arguments, detect_mode, resolve
 
-__all__ = ["compute_metrics", "make_figures", "write_markdown", "main", "UNITS", "verdict"]
+__all__ = ["compute_metrics", "make_figures", "write_markdown", "main", "UNITS", "verdict",
+           "loop_delay"]
 
 #: unit and meaning of each metric (report.md table): read from the one table,
 #: :mod:`hpa_core.metrics` (docs/metrics.md)
@@ -287,7 +288,7 @@ def _fmt(v: Any) -> str:
 _FACTS = (("scenario", "scenario"), ("controller_kind", "controller"),
           ("timing_mode", "timing mode"), ("samples", "samples used"),
           ("duration_s", "duration [s]"), ("config_source", "configuration"),
-          ("env_force_source", "environment force"))
+          ("env_force_source", "environment force"), ("loop_delay", "loop delay"))
 
 
 def _report_content(info: Mapping[str, Any], metrics: Mapping[str, Any],
@@ -438,6 +439,11 @@ def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str |
         "missing": dict(bc.missing), "topics": dict(bc.counts),
     }
     info.update(verdict(metrics))
+    delay = loop_delay(_loop_statuses(reader, "hpa_plant: loop"),
+                       _loop_statuses(reader, "hpa_controller: loop"))
+    if delay is not None:
+        info["loop_delay"] = delay["text"]
+        info["loop_delay_measured"] = delay
     figs = make_figures(used, rc, extra, out) if figures else []
     info["figures"] = [f.name for f in figs]
     info["report"] = str(out / "report.md")
@@ -453,16 +459,86 @@ def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str |
     return result
 
 
+def _loop_statuses(reader: BagReader, name: str) -> list[dict[str, str]]:
+    """Key/values of every ``name`` status on the bag's ``/diagnostics`` (oldest first)."""
+    if "/diagnostics" not in reader.topics:
+        return []
+    return [{kv.key: kv.value for kv in st.values}
+            for m in reader.messages(["/diagnostics"]) for st in m.msg.status if st.name == name]
+
+
 def _last_controller_loop_status(reader: BagReader) -> dict[str, str] | None:
     """Key/values of the last ``hpa_controller: loop`` status on ``/diagnostics``, if recorded."""
-    if "/diagnostics" not in reader.topics:
+    got = _loop_statuses(reader, "hpa_controller: loop")
+    return got[-1] if got else None
+
+
+#: the rig node's command-age counters (hpa_ros.loop_report), cumulative since the start
+_AGE_KEYS = (("0", "command age 0 periods (answer to the previous sample)"),
+             ("1", "command age 1 period"), (">=2", "command age >= 2 periods"),
+             ("none", "command none (zero flow)"))
+
+
+def loop_delay(plant: Sequence[Mapping[str, str]], controller: Sequence[Mapping[str, str]]
+               ) -> dict[str, Any] | None:
+    """The measured loop delay of a run from its recorded ``/diagnostics`` (None: not there).
+
+    Parameters
+    ----------
+    plant : sequence of mapping
+        The ``hpa_plant: loop`` statuses, oldest first: the last one's cumulative counts of
+        the periods the rig ran with a command 0, 1, ≥ 2 periods old or with none.
+    controller : sequence of mapping
+        The ``hpa_controller: loop`` statuses: per diagnostics window the median, p95 and max
+        age of the samples it answered (wall clock at the answer − sample stamp) [ms].
+
+    Returns
+    -------
+    dict or None
+        ``periods`` (counts by age), ``age0_fraction``, ``controller_median_ms`` (median of
+        the windows' medians), ``controller_p95_ms`` (largest window p95),
+        ``controller_max_ms``, ``delay_margin_ms`` and ``text``, one line for the report.
+
+    """
+    out: dict[str, Any] = {}
+    parts = []
+    if plant:
+        last = plant[-1]
+        try:
+            counts = {k: int(last[key]) for k, key in _AGE_KEYS}
+        except (KeyError, ValueError):
+            counts = None
+        if counts is not None and sum(counts.values()):
+            n = sum(counts.values())
+            out["periods"] = counts
+            out["age0_fraction"] = counts["0"] / n
+            parts.append("command age at the rig: " + ", ".join(
+                f"{label} {100.0 * counts[k] / n:.1f} %" for k, label in
+                (("0", "0 periods"), ("1", "1 period"), (">=2", "≥ 2"), ("none", "none (zero flow)"))))
+    windows = []
+    for kv in controller:
+        try:
+            if int(kv.get("command age samples", "0")) > 0:
+                windows.append((float(kv["command age median [ms]"]),
+                                float(kv["command age p95 [ms]"]),
+                                float(kv["command age max [ms]"])))
+        except (KeyError, ValueError):
+            continue
+    if windows:
+        med = sorted(w[0] for w in windows)[len(windows) // 2]
+        out.update(controller_median_ms=med, controller_p95_ms=max(w[1] for w in windows),
+                   controller_max_ms=max(w[2] for w in windows))
+        parts.append(f"sample age at the controller's answer: median {med:.3f} ms, p95 "
+                     f"{out['controller_p95_ms']:.3f} ms, max {out['controller_max_ms']:.3f} ms")
+        try:
+            out["delay_margin_ms"] = float(controller[-1]["delay margin of the tuning [ms]"])
+            parts.append(f"the tuning's delay margin {out['delay_margin_ms']:.3f} ms")
+        except (KeyError, ValueError):
+            pass
+    if not parts:
         return None
-    last = None
-    for m in reader.messages(["/diagnostics"]):
-        for st in m.msg.status:
-            if st.name == "hpa_controller: loop":
-                last = {kv.key: kv.value for kv in st.values}
-    return last
+    out["text"] = "; ".join(parts)
+    return out
 
 
 def controller_coverage(reader: BagReader, bc: BagColumns, namespace: str = "/hpa"

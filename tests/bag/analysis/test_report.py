@@ -386,3 +386,35 @@ def test_missing_controller_states_are_explained_from_the_controllers_own_counts
                          counts)
     assert "not recorded" not in complete and "400 samples never answered" in complete
     assert _coverage({"rate achieved [Hz]": "1000"}, counts) is None  # no counts: no claim
+
+
+def test_loop_delay_from_the_recorded_diagnostics():
+    """hpa-report shows the measured loop delay: the rig's command ages (its cumulative
+    counts, the last status) and the controller's sample ages (median of the windows'
+    medians, the largest p95 and max), beside the tuning's delay margin."""
+    from hpa_analysis.report import loop_delay
+
+    plant = [{"command age 0 periods (answer to the previous sample)": "10",
+              "command age 1 period": "0", "command age >= 2 periods": "0",
+              "command none (zero flow)": "0"},
+             {"command age 0 periods (answer to the previous sample)": "900",
+              "command age 1 period": "60", "command age >= 2 periods": "30",
+              "command none (zero flow)": "10"}]
+    ctrl = [{"command age samples": "0", "command age median [ms]": "0.000",
+             "command age p95 [ms]": "0.000", "command age max [ms]": "0.000"},
+            *({"command age samples": "1000", "command age median [ms]": f"{m:.3f}",
+               "command age p95 [ms]": f"{p:.3f}", "command age max [ms]": f"{x:.3f}",
+               "delay margin of the tuning [ms]": "1.500"}
+              for m, p, x in ((0.2, 0.6, 3.0), (0.3, 0.9, 12.0), (0.25, 0.7, 4.0)))]
+    d = loop_delay(plant, ctrl)
+    assert d["periods"] == {"0": 900, "1": 60, ">=2": 30, "none": 10}
+    assert d["age0_fraction"] == pytest.approx(0.9)
+    assert d["controller_median_ms"] == pytest.approx(0.25)  # the window with no sample: out
+    assert d["controller_p95_ms"] == pytest.approx(0.9) and d["controller_max_ms"] == 12.0
+    assert d["delay_margin_ms"] == 1.5
+    assert "0 periods 90.0 %, 1 period 6.0 %, ≥ 2 3.0 %, none (zero flow) 1.0 %" in d["text"]
+    assert "median 0.250 ms, p95 0.900 ms, max 12.000 ms" in d["text"]
+    assert loop_delay([], []) is None
+    # lock-step: the rig counts no ages (every command answers its own sample)
+    zero = [{k: "0" for k in plant[0]}]
+    assert loop_delay(zero, []) is None
