@@ -14,7 +14,7 @@ PKG = Path(hpa_sweep.__file__).parent
 # import name -> the package.xml key that provides it
 KEYS = {"numpy": "python3-numpy", "yaml": "python3-yaml", "matplotlib": "python3-matplotlib",
         "pyarrow": "python3-pyarrow", "distributed": "python3-distributed",
-        "hpa_core": "hpa_core"}
+        "hpa_core": "hpa_core", "hpa_tools": "hpa_tools"}
 
 
 def imports() -> set[str]:
