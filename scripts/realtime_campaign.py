@@ -10,7 +10,10 @@ guidance when the scenario has it, recorder: separate processes at the files' 1 
 ``-p controller.passivity_layer.enabled:=true|false`` and ``-p scenario.sim.duration:=D``,
 then ``hpa-report DIR --json --no-figures``. Prints one markdown row per run (verdict, min S of
 (57) without allowance, worst margin with it, the layer's activity, coordination and radial
-errors) and a summary per scenario × layer. A short case for CI:
+errors, and the measured loop delay: the share of the rig's periods run with the answer to
+the previous sample (command age 0) and the controller's median sample age, from the bag's
+/diagnostics via hpa-report) and writes every report to OUT/campaign.json. A short case for
+CI (tests/nodes/test_realtime_campaign.py):
 
     python scripts/realtime_campaign.py --runs 1 --duration 1 --scenarios amplify_sine --layers on
 
@@ -64,8 +67,8 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     print("| scenario | layer | run | verdict | min S (57) [J] | worst S + c² [J] | layer active "
-          "| V_E RMS pitch, reach | radial RMS [mm] |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "| V_E RMS pitch, reach | radial RMS [mm] | command age 0 | sample age median [ms] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for scen in a.scenarios.split(","):
         for lay in a.layers.split(","):
             layer = lay == "on"
@@ -79,12 +82,15 @@ def main(argv: list[str] | None = None) -> int:
                     return 2
                 rows.append({"scenario": scen, "layer": layer, "run": i, **m})
                 rad = m.get("radial_error_rms")
+                delay = m.get("loop_delay_measured") or {}
                 print(f"| {scen} | {lay} | {i} | {'passive' if m.get('verdict_passive') else 'NOT passive'}"
                       f" | {_f(m.get('supply_min_J'))} | {_f(m.get('passivity_margin_min_J'))} | "
                       f"{_f(m.get('layer_active_fraction'), '{:.1%}')} | "
                       f"{_f(m.get('coordination_error_0'), '{:.4f}')}, "
                       f"{_f(m.get('coordination_error_1'), '{:.4f}')} | "
-                      f"{_f(None if rad is None else 1e3 * rad, '{:.1f}')} |", flush=True)
+                      f"{_f(None if rad is None else 1e3 * rad, '{:.1f}')} | "
+                      f"{_f(delay.get('age0_fraction'), '{:.1%}')} | "
+                      f"{_f(delay.get('controller_median_ms'))} |", flush=True)
     (out / "campaign.json").write_text(json.dumps(rows, indent=1, default=str))
     bad = [r for r in rows if r["layer"] and r.get("verdict_passive") is not True]
     return 1 if bad else 0

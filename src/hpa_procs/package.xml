@@ -12,12 +12,8 @@
   <exec_depend>lifecycle_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
-  <!-- hpa-suite starts these executables -->
-  <exec_depend>hpa_plant_node</exec_depend>
-  <exec_depend>hpa_controller_node</exec_depend>
-  <exec_depend>hpa_guidance_node</exec_depend>
-  <exec_depend>hpa_bag_tools</exec_depend>
-  <exec_depend>hpa_driver</exec_depend>
+  <!-- hpa-suite starts the nodes' executables: hpa_bringup depends on them (the suite); not
+       declared here, because the node packages' tests use these tools (a dependency cycle) -->
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

@@ -197,6 +197,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 timeout=args.timeout, stop=stop, domain=args.domain,
                 log_dir=Path(args.logs) if args.logs else None,
                 log=lambda m: human.write(f"hpa-replay-check: {m}\n"))
+        if inp.cut_at is not None:
+            human.write(f"hpa-replay-check: note: the bag ends inside the sample stamped "
+                        f"{inp.cut_at} ns (its inputs are incomplete and nothing complete "
+                        "follows: a recorder stopped hard); replayed up to the sample before\n")
         if stop.stop:
             raise ReplayError("interrupted")
         cmp = compare(seq, replayed, inp, tol)

@@ -48,6 +48,10 @@ class ReplayInputs:
         Messages re-sent with a known stamp but other values (should be 0).
     topics : dict
         Role → topic name.
+    cut_at : int or None
+        Lock-step: the stamp of the first sample whose inputs the bag lacks when no later
+        sample is complete: the bag ends there (a recorder killed between the inputs and the
+        answer of that sample); the replay stops before it (:func:`sample_sequence`).
 
     """
 
@@ -59,6 +63,7 @@ class ReplayInputs:
     rejected: dict[str, int] = field(default_factory=dict)
     duplicates_differing: int = 0
     topics: dict[str, str] = field(default_factory=dict)
+    cut_at: int | None = None
 
     def complete(self, ns: int) -> bool:
         """Whether the three sensor messages of ``ns`` were recorded."""
@@ -157,6 +162,11 @@ def assemble(inp: ReplayInputs, rc: ResolvedRun, mode: str) -> None:
 def sample_sequence(inp: ReplayInputs, mode: str, kind: str) -> list[int]:
     """The stamps the controller processed, in order (see the module docstring).
 
+    Lock-step: every sample up to the last answered one must be complete, except at the end
+    of a cut bag: when no sample after the first incomplete one is complete, the bag ends
+    there (the recorder was killed between that sample's inputs and its answer, which come
+    from different nodes), the replay stops before it and :attr:`ReplayInputs.cut_at` says so.
+
     Raises
     ------
     ReplayError
@@ -166,9 +176,12 @@ def sample_sequence(inp: ReplayInputs, mode: str, kind: str) -> list[int]:
     answered = sorted(set(inp.states) if kind != "none" else set(inp.flows))
     if mode == "lockstep":
         last_answer = answered[-1] if answered else None
-        for ns in sorted(inp.samples):
-            if ns in inp.assembled or (last_answer is not None and ns > last_answer):
-                continue
+        holes = [ns for ns in sorted(inp.samples) if ns not in inp.assembled
+                 and (last_answer is None or ns <= last_answer)]
+        if holes and not any(ns > holes[0] for ns in inp.assembled):
+            inp.cut_at = holes[0]
+            return [ns for ns in sorted(inp.assembled) if ns < holes[0]]
+        for ns in holes:
             have = inp.samples[ns]
             lacking = [inp_topic(inp, k) for k in SENSORS if k not in have]
             if not lacking:

@@ -159,6 +159,39 @@ def test_incomplete_inputs_cannot_be_replayed(tmp_path, capsys):
     assert "incomplete" in res["error"] and "/hpa/pressures" in res["error"]
 
 
+def test_a_bag_cut_inside_its_last_sample_replays_up_to_the_cut(tmp_path, capsys):
+    """A recorder killed between a sample's inputs (the plant) and its answer (the
+    controller) can leave the answer in the bag without the inputs: the end of the bag, not
+    a hole. The replay stops before that sample, bit-exact, and says so on stderr."""
+    reader = BagReader(AMPLIFY)
+
+    def stamp_ns(raw):
+        st = reader.deserialize(raw).header.stamp
+        return st.sec * 1_000_000_000 + st.nanosec
+
+    stamps = sorted({stamp_ns(raw) for raw in reader.read_raw() if raw.topic == "/hpa/joint_states"})
+    last = stamps[400]
+    cut = tmp_path / "cut"
+    with BagWriter(cut, custom_data=dict(reader.metadata["custom_data"])) as out:
+        for name, info in reader.topics.items():
+            out.add_topic(name, info.type_name, qos_profiles=info.offered_qos_profiles,
+                          type_hash=info.type_hash, schema_text=info.schema)
+        for raw in reader.read_raw():
+            if not raw.topic.startswith("/hpa/") or raw.topic == "/hpa/markers":
+                out.write(raw.topic, raw.data, raw.log_time_ns)
+                continue
+            ns = stamp_ns(raw)
+            if ns > last or (ns == last and raw.topic == "/hpa/handle_wrench"):
+                continue  # the bag ends inside sample 400: its answer, not its wrench
+            out.write(raw.topic, raw.data, raw.log_time_ns)
+    rc = main([str(cut), "--json"])
+    cap = capsys.readouterr()
+    res = json.loads(cap.out.strip().splitlines()[-1])
+    assert rc == 0 and res["passed"], res
+    assert res["samples"] == 400, res
+    assert f"the bag ends inside the sample stamped {last} ns" in cap.err
+
+
 def test_unreadable_bag_is_a_usage_error(tmp_path, capsys):
     rc, res = run_json(capsys, tmp_path / "nothing")
     assert rc == 2 and res["error"]
