@@ -24,7 +24,13 @@ GLITCH_SAMPLE = 20
 
 
 class GlitchAdapter(SimAdapter):
-    """SimAdapter whose first read of sample GLITCH_SAMPLE has x = NaN."""
+    """SimAdapter whose first read of sample GLITCH_SAMPLE has x = NaN.
+
+    A broken encoder on real hardware: not paced by its writes (a real rig's fault latches
+    until deactivate and activate; a simulator's fault ends its run).
+    """
+
+    PACED_BY_WRITES = False
 
     def __init__(self, context):
         super().__init__(context)
@@ -52,6 +58,8 @@ STOP_SAMPLE = 30
 class StopsAdapter(SimAdapter):
     """A rig that falls silent after STOP_SAMPLE samples (wait() is False from then on)."""
 
+    PACED_BY_WRITES = False  # a rig whose time is its own (real hardware)
+
     ends = False
 
     def wait(self, timeout):
@@ -74,6 +82,8 @@ class EveryOtherAdapter(SimAdapter):
     The rig integrates one period (with the command written last) when wait() says a new
     sample is there, i.e. at every second call; :attr:`counters` counts the writes.
     """
+
+    PACED_BY_WRITES = False  # a rig whose time is its own (real hardware)
 
     def __init__(self, context):
         super().__init__(context)

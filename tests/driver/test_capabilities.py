@@ -93,3 +93,40 @@ def test_a_rig_without_the_capabilities_keeps_its_numbers(procs, probe):
     assert p.returncode == 2 and len(lines) == 1, p.stderr
     assert "needs a rig whose time moves only when written" in lines[0]
     assert "Traceback" not in p.stderr
+
+
+def test_an_impossible_simulated_sample_ends_a_realtime_plant_run(procs):
+    """A simulated rig is paced by its writes: a latched input fault would hold it for ever
+    (hpa-suite waits for the plant), so the run ends with exit 1 and one ERROR line, as in
+    lock-step. A handle-force sensor of 0.5 N full scale under amplify_sine's 1.5 N push."""
+    p = subprocess.run([exe("hpa-plant"), *ros_args(
+        "amplify_sine", "timing.mode:=realtime", "plant.wait_subscribers:=0",
+        "sensors.force_range:=0.5")], env=procs.env, cwd=procs.cwd, capture_output=True,
+        text=True, timeout=120)
+    lines = [ln for ln in p.stderr.splitlines() if "input fault" in ln]
+    assert p.returncode == 1 and len(lines) == 1, p.stderr
+    assert "handle force" in lines[0] and "a simulated rig's run ends (exit 1)" in lines[0]
+    assert "Traceback" not in p.stderr
+
+
+def test_an_in_process_lockstep_run_resumes_after_deactivate(procs, probe):
+    """Regression: the in-process lock-step loop's timer stopped at deactivate and nothing
+    restarted it at activate (the run stalled for ever)."""
+    probe.subscribe("/diagnostics", DiagnosticArray)
+    node = _start(procs, "hpa-plant", "timing.mode:=lockstep", "plant.in_process:=true",
+                  "timing.diagnostics_period:=0.2", "plant.slow_clock:=false")
+    lc = procs.lifecycle
+
+    def sample():
+        d = _loop(probe) or {}
+        return int(d.get("sample", "0/0").split("/")[0])
+
+    assert probe.spin_until(lambda: sample() > 100, timeout=60), _loop(probe)
+    assert lc.change("plant", "deactivate") == "inactive"
+    assert probe.spin_until(lambda: (_loop(probe) or {}).get("lifecycle") == "inactive",
+                            timeout=20)
+    held = sample()
+    assert lc.change("plant", "activate") == "active"
+    assert probe.spin_until(lambda: sample() > held + 100, timeout=60), (held, _loop(probe))
+    assert node.stop() == 0
+    assert "Traceback" not in node.stderr()

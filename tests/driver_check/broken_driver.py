@@ -125,6 +125,8 @@ class WallClockSim(SimAdapter):
     Not a fault: the rig of the ``stalls`` variant.
     """
 
+    PACED_BY_WRITES = False  # on the wall clock: its time is its own
+
     _t0: float | None = None  # wall time of the rig's t = 0 [s]
 
     def write(self, Q_theta, Q_x):

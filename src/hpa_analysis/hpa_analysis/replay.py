@@ -109,6 +109,7 @@ def _result_json(args: Any, rc: ResolvedRun | None, mode: str | None, cmp: Compa
     if inp is not None:
         out["inputs_rejected"] = dict(inp.rejected)
         out["duplicates_differing"] = inp.duplicates_differing
+        out["cut_at_ns"] = inp.cut_at  # the bag ends inside this sample (None: it does not)
     if cmp is not None:
         first = cmp.mismatches[0] if cmp.mismatches else None
         out.update(

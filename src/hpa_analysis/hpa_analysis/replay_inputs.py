@@ -49,9 +49,9 @@ class ReplayInputs:
     topics : dict
         Role → topic name.
     cut_at : int or None
-        Lock-step: the stamp of the first sample whose inputs the bag lacks when no later
-        sample is complete: the bag ends there (a recorder killed between the inputs and the
-        answer of that sample); the replay stops before it (:func:`sample_sequence`).
+        Lock-step: the stamp of the bag's last sample when it alone lacks an input: the bag
+        ends there (a recorder killed between the inputs and the answer of that sample); the
+        replay stops before it (:func:`sample_sequence`).
 
     """
 
@@ -162,10 +162,10 @@ def assemble(inp: ReplayInputs, rc: ResolvedRun, mode: str) -> None:
 def sample_sequence(inp: ReplayInputs, mode: str, kind: str) -> list[int]:
     """The stamps the controller processed, in order (see the module docstring).
 
-    Lock-step: every sample up to the last answered one must be complete, except at the end
-    of a cut bag: when no sample after the first incomplete one is complete, the bag ends
-    there (the recorder was killed between that sample's inputs and its answer, which come
-    from different nodes), the replay stops before it and :attr:`ReplayInputs.cut_at` says so.
+    Lock-step: every sample up to the last answered one must be complete, except the very
+    last sample of a cut bag: when that one alone lacks an input, the bag ends there (the
+    recorder was killed between its inputs and its answer, which come from different
+    nodes), the replay stops before it and :attr:`ReplayInputs.cut_at` says so.
 
     Raises
     ------
@@ -178,7 +178,8 @@ def sample_sequence(inp: ReplayInputs, mode: str, kind: str) -> list[int]:
         last_answer = answered[-1] if answered else None
         holes = [ns for ns in sorted(inp.samples) if ns not in inp.assembled
                  and (last_answer is None or ns <= last_answer)]
-        if holes and not any(ns > holes[0] for ns in inp.assembled):
+        if holes == [max(inp.samples)]:
+            # only the bag's very last sample lacks an input: the cut end, not a hole
             inp.cut_at = holes[0]
             return [ns for ns in sorted(inp.assembled) if ns < holes[0]]
         for ns in holes:

@@ -528,8 +528,9 @@ def loop_delay(plant: Sequence[Mapping[str, str]], controller: Sequence[Mapping[
         med = sorted(w[0] for w in windows)[len(windows) // 2]
         out.update(controller_median_ms=med, controller_p95_ms=max(w[1] for w in windows),
                    controller_max_ms=max(w[2] for w in windows))
-        parts.append(f"sample age at the controller's answer: median {med:.3f} ms, p95 "
-                     f"{out['controller_p95_ms']:.3f} ms, max {out['controller_max_ms']:.3f} ms")
+        parts.append(f"sample age at the controller's answer: median {med:.3f} ms, worst-window "
+                     f"p95 {out['controller_p95_ms']:.3f} ms, max "
+                     f"{out['controller_max_ms']:.3f} ms")
         try:
             out["delay_margin_ms"] = float(controller[-1]["delay margin of the tuning [ms]"])
             parts.append(f"the tuning's delay margin {out['delay_margin_ms']:.3f} ms")

@@ -16,13 +16,13 @@ Life of a rig, as the nodes use it (``docs/interfaces.md``, lifecycle)::
 * ``limits`` are the device limits a rig must report (a driver saturates to them; the
   controller's own model of them lives in its configuration).
 
-:class:`Adapter` is the one adapter contract: the port plus the optional members a driver
-uses (``wait``, ``truth_row``, ``counters``, ``done``), the capabilities of a simulated rig
-(``PACED_BY_WRITES``, ``marker_pose``, ``rebuild``, ``status``), the :class:`AdapterContext` it is
-constructed with (the rig, the scenario, the device limits, a logger and ``params``, the
-values of its own parameter section :attr:`Adapter.SETTINGS`), and :class:`AdapterError`.
-The driver template (``hpa_driver``) runs any adapter; a lab subclasses :class:`Adapter`
-(``docs/driver.md``), the simulated and the UDP rig are adapters too.
+:class:`Adapter` is the one adapter contract: the port plus the optional members a driver uses
+(``wait``, ``truth_row``, ``counters``, ``done``), the capabilities of a simulated rig
+(``PACED_BY_WRITES``, ``marker_pose``, ``rebuild``, ``status``, ``rig_fault``), the
+:class:`AdapterContext` it is constructed with (the rig, the scenario, the device limits, a
+logger and ``params``, the values of its own parameter section :attr:`Adapter.SETTINGS`), and
+:class:`AdapterError`. The driver template (``hpa_driver``) runs any adapter; a lab subclasses
+:class:`Adapter` (``docs/driver.md``), the simulated and the UDP rig are adapters too.
 
 :class:`InputLimits` are the physical ranges of every input of the control loop (joint travel,
 speeds, pressures up to relief, the force sensor's range, the actuators' largest force), derived
@@ -544,6 +544,11 @@ class Adapter:
     def status(self) -> list[tuple[str, str]]:
         """Extra ``/diagnostics`` keys of the rig (a simulator: its time, a finite state)."""
         return []
+
+    @property
+    def rig_fault(self) -> str | None:
+        """A fault of the rig itself the template reports as ERROR (a diverged simulation)."""
+        return None
 
 
 def can_rebuild(adapter_class: type) -> bool:

@@ -18,7 +18,7 @@ no path reaches the adapter around the checks:
 
 It also answers for the adapter's optional members and capabilities (``wait``,
 ``truth_row``, ``counters``, ``done``; ``PACED_BY_WRITES``, ``marker_pose``, ``rebuild``,
-``status``: :class:`hpa_core.hardware.Adapter`), with the template's defaults when the
+``status``, ``rig_fault``: :class:`hpa_core.hardware.Adapter`), with the template's defaults when the
 adapter has none; :meth:`GuardedPort.rebuild` also moves the input ranges to the new rig.
 """
 
@@ -28,7 +28,7 @@ from math import isfinite
 from typing import Any
 
 from hpa_core.config import RigConfig, ScenarioConfig
-from hpa_core.hardware import DeviceLimits, InputLimits, can_rebuild
+from hpa_core.hardware import DeviceLimits, InputLimits
 from hpa_core.sensors import Measurement
 
 from .adapter import Adapter
@@ -182,11 +182,6 @@ class GuardedPort:
         method = getattr(self.adapter, "marker_pose", None)
         return method() if callable(method) else None
 
-    @property
-    def can_rebuild(self) -> bool:
-        """Whether the adapter changes its physics at runtime."""
-        return can_rebuild(type(self.adapter))
-
     def rebuild(self, rig: RigConfig, scenario: ScenarioConfig) -> None:
         """New physics for the adapter; the input ranges follow the new rig."""
         self.adapter.rebuild(rig, scenario)
@@ -196,3 +191,8 @@ class GuardedPort:
     def status(self) -> list[tuple[str, str]]:
         """The adapter's extra ``/diagnostics`` keys (none without)."""
         return list(getattr(self.adapter, "status", None) or [])
+
+    @property
+    def rig_fault(self) -> str | None:
+        """The adapter's own fault for ERROR on ``/diagnostics`` (None without)."""
+        return getattr(self.adapter, "rig_fault", None)

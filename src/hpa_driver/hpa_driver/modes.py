@@ -86,7 +86,11 @@ class LockstepMode:
     def resume(self) -> None:
         """Activate after a deactivate: the sample out is published again, or the next read."""
         node = self.node
-        if not node.started or node.done or node.in_process:
+        if not node.started or node.done:
+            return
+        if node.in_process:  # the loop's timer stopped at deactivate: samples back to back again
+            if node.timer is not None:
+                node.timer.reset()
             return
         if node.out.current is not None and node.emitted == node.k:
             node.out.publish(node.out.current[1])  # the sample still waiting for its answer
@@ -217,9 +221,21 @@ class RealtimeMode:
         return True
 
     def on_fault(self, reason: str) -> None:
-        """A latched fault holds zero flow until deactivate and activate."""
-        self.node.get_logger().error(f"{reason}: zero flow, adapter disabled until the node "
-                                     "is deactivated and activated again")
+        """A latched fault holds zero flow until deactivate and activate.
+
+        A rig paced by its writes (the simulator) would never reach the end of its run with
+        the fault latched: a simulation that produced an impossible sample is broken, and
+        the run ends with exit 1, as in lock-step.
+        """
+        node = self.node
+        if node.port.paced_by_writes:
+            node.get_logger().error(f"{reason}: zero flow, adapter disabled; a simulated rig's "
+                                    "run ends (exit 1)")
+            node.diag.publish()
+            node.finish(1)
+            return
+        node.get_logger().error(f"{reason}: zero flow, adapter disabled until the node is "
+                                "deactivated and activated again")
 
     def tick(self) -> None:
         """One period: write the answer to the sample out, publish the rig's next sample."""

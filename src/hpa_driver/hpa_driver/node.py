@@ -36,14 +36,14 @@ Timing (``timing.mode``), one strategy object each (:mod:`hpa_driver.modes`):
   A sample unanswered for ``plant.resend_timeout`` is re-published.
 * ``realtime``: a timer at ``scenario.sim.control_rate`` on the node clock. Each tick writes
   ``gate.current()`` (the answer to the sample published by the previous tick; zero after the
-  watchdog or in the safe state), then reads the newest sample (adapters with ``wait()``:
-  only a new one) and publishes it stamped with the node clock. Writing first is what the
-  plant's tick does (integrate, then sample); reading first would apply every command one
-  period later (command age 1). A rig with its own clock (an adapter with ``wait()``) is
-  waited for up to ``driver.sample_wait`` × the period after the write, and its sample is
-  published as it arrives. A tick after one that found no new sample (a rig with its own
-  clock in another phase) writes ``gate.current()`` again instead of skipping: the rig gets
-  the newest command every period (``writes repeated (no new sample)``).
+  watchdog or in the safe state), then reads the newest sample (adapters with ``wait()``: only
+  a new one) and publishes it stamped with the node clock. Writing first is what a simulated
+  rig needs (it integrates in ``write()``, then samples); reading first would apply every
+  command one period later (command age 1). A rig with its own clock (an adapter with
+  ``wait()``) is waited for up to ``driver.sample_wait`` × the period after the write, and its
+  sample is published as it arrives. A tick after one that found no new sample (a rig with its
+  own clock in another phase) writes ``gate.current()`` again instead of skipping: the rig
+  gets the newest command every period (``writes repeated (no new sample)``).
 
 Faults, and what the template does (``docs/driver.md``):
 
@@ -62,7 +62,7 @@ Faults, and what the template does (``docs/driver.md``):
 
 ``plant.in_process``: the controller (and guidance) run in this process on the guarded port
 through :class:`hpa_core.port_loop.PortLoop` (read, step, write), their topics published for
-monitoring (:class:`hpa_ros.inprocess.LoopTopics`), exactly as the plant's in-process path.
+monitoring (:class:`hpa_ros.inprocess.LoopTopics`).
 
 Ground truth: ``/hpa/sim/ground_truth`` from the adapter's ``truth_row()`` when it has one
 (the simulated and UDP rigs; real hardware has none), with ``plant.ground_truth``. The run
@@ -416,6 +416,9 @@ class DriverNode(SampleSourceNode):
         Real time: one sample per timer tick (only a new one). Lock-step: samples back to
         back for up to 5 ms of wall time per callback.
         """
+        if self.signalled:  # the 0 s timer never lets the executor see its spin timeout
+            self.finish(0)
+            return
         if self.done or not self.active or self.fault is not None:
             return
         mode, loop = self.mode, self.port_loop
@@ -451,6 +454,8 @@ class DriverNode(SampleSourceNode):
         w = self.meter.window()
         realtime = not self.lockstep and not self.in_process
         fault = None
+        if self.port.rig_fault is not None:  # the rig itself (a diverged simulation)
+            fault = ERROR, self.port.rig_fault
         if self.fault is not None:
             fault = ERROR, (f"{self.fault}: zero flow, adapter disabled"
                             + ("" if self.lockstep else " (deactivate and activate to reset)"))

@@ -56,6 +56,7 @@ class SimAdapter(Adapter):
         self.rig = SimulatedRig(context.rig, context.scenario)
         self._read_k = -1
         self._row: tuple[tuple[str, ...], tuple[float, ...]] | None = None
+        self._pose: tuple[tuple[float, float], tuple[float, float]] | None = None
 
     @property
     def limits(self) -> DeviceLimits:
@@ -87,14 +88,17 @@ class SimAdapter(Adapter):
         """The (delayed, noisy) sample of the rig's current period, stamped t_k."""
         m = self.rig.read()
         if self.rig.k != self._read_k:
-            self._read_k, self._row = self.rig.k, None
+            self._read_k, self._row, self._pose = self.rig.k, None, None
         return m
 
     def write(self, Q_theta: float, Q_x: float) -> None:
         """Write the flows and integrate one period with them held (the rig's time moves)."""
         rig = self.rig
-        if self._row is None and rig.k == self._read_k:
-            self._row = rig.truth_row()  # the sample last read: before the rig moves on
+        if rig.k == self._read_k:  # the sample last read: captured before the rig moves on
+            if self._row is None:
+                self._row = rig.truth_row()
+            if self._pose is None:
+                self._pose = self.marker_pose()
         rig.write(Q_theta, Q_x)
         rig.advance()
 
@@ -116,7 +120,12 @@ class SimAdapter(Adapter):
 
     # ------------------------------------------------------------------ capabilities ---
     def marker_pose(self) -> tuple[tuple[float, float], tuple[float, float]]:
-        """True tip position [m] and exact handle force [N] at the rig's current sample."""
+        """True tip position [m] and exact handle force [N] of the sample last read.
+
+        Captured before a write moves the rig on (the in-process loop publishes after it).
+        """
+        if self._pose is not None and self.rig.k != self._read_k:
+            return self._pose
         return self.rig.tip(), self.rig.exact().F_handle
 
     def rebuild(self, rig: RigConfig, scenario: ScenarioConfig) -> None:
@@ -126,5 +135,10 @@ class SimAdapter(Adapter):
     @property
     def status(self) -> list[tuple[str, str]]:
         """Simulated time and whether the true state is finite."""
-        finite = all(math.isfinite(v) for v in self.rig.state)
-        return [("sim time [s]", f"{self.rig.t:.4f}"), ("state finite", str(finite).lower())]
+        return [("sim time [s]", f"{self.rig.t:.4f}"),
+                ("state finite", str(self.rig_fault is None).lower())]
+
+    @property
+    def rig_fault(self) -> str | None:
+        """``non-finite plant state`` when the simulation diverged, else None."""
+        return None if all(math.isfinite(v) for v in self.rig.state) else "non-finite plant state"

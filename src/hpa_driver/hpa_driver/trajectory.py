@@ -1,7 +1,7 @@
 """``plant.trajectory_csv`` for the driver: the plant's debug dump, rebuilt from ground truth.
 
-The plant writes, before integrating period k, the true state at t_k and the command it
-holds over [t_k, t_k+1]. A driver cannot look inside its rig; an adapter with ground truth
+The file has, for period k, the true state at t_k and the command held over [t_k, t_k+1]
+(the simulator's debug dump). The node cannot look inside its rig; an adapter with ground truth
 (:meth:`hpa_driver.adapter.Adapter.truth_row`) gives, with sample k, the true state at t_k
 and the command applied over the period that *ended* at t_k. :class:`TruthTrajectory` joins
 row k's state with row k+1's applied command, so the file has the plant's columns and

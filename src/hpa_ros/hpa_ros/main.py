@@ -206,6 +206,10 @@ class HpaNode(LifecycleNode):
         for p in [p for p in self.publishers if p not in pubs]:
             self.destroy_publisher(p)
 
+    #: set by the process's SIGINT/SIGTERM handler: a callback that keeps the executor busy
+    #: (the in-process lock-step loop, a 0 s timer) calls :meth:`finish` when it sees it
+    signalled = False
+
     def finish(self, code: int = 0) -> None:
         """Leave the spin loop and exit the process with ``code``."""
         if not self.finished.done():
@@ -275,9 +279,12 @@ def run_node(name: str, factory: Callable[[], HpaNode], sections: Sequence[Secti
                          f"--ros-args; see --help)\n")
         return 2
     stop = {"signal": 0}
+    current: list[HpaNode] = []
 
     def _on_signal(signum, _frame):
         stop["signal"] = signum
+        for n in current:  # a callback that never lets the executor idle checks this flag
+            n.signalled = True
 
     signal.signal(signal.SIGINT, _on_signal)
     signal.signal(signal.SIGTERM, _on_signal)
@@ -291,6 +298,7 @@ def run_node(name: str, factory: Callable[[], HpaNode], sections: Sequence[Secti
     code = 0
     try:
         node = factory()
+        current.append(node)
         node.ros_argv = argv
         from rclpy.experimental import EventsExecutor
 

@@ -24,7 +24,8 @@ A subclass sets in its ``configure``: ``params`` (with the ``plant`` section), `
 ``rtf_warned``, ``cmd_time_ns`` (the stamp of the sample the latest command answers) and
 ``pressures`` (a :class:`~hpa_core.hardware.PressureWatch`, fed with every sample it
 publishes) and ``mode`` (the timing strategy, :mod:`hpa_driver.modes`); and it implements
-``_emit`` (publish the next sample) and ``_tick_in_process``.
+``_emit`` (publish the next sample), ``_tick`` (the real-time timer's callback) and
+``_tick_in_process``.
 """
 
 from __future__ import annotations

@@ -158,6 +158,23 @@ def test_incomplete_inputs_cannot_be_replayed(tmp_path, capsys):
     assert rc == 2, res
     assert "incomplete" in res["error"] and "/hpa/pressures" in res["error"]
 
+    # a topic that stops being recorded mid-bag is a hole, not a cut end, even though no
+    # complete sample follows: the answers go on after it
+    tail = tmp_path / "tail"
+    with BagWriter(tail, custom_data=dict(reader.metadata["custom_data"])) as out:
+        for name, info in reader.topics.items():
+            out.add_topic(name, info.type_name, qos_profiles=info.offered_qos_profiles,
+                          type_hash=info.type_hash, schema_text=info.schema)
+        n = 0
+        for raw in reader.read_raw():
+            if raw.topic == "/hpa/handle_wrench":
+                n += 1
+                if n >= 600:
+                    continue
+            out.write(raw.topic, raw.data, raw.log_time_ns)
+    rc, res = run_json(capsys, tail)
+    assert rc == 2 and "incomplete" in res["error"] and "/hpa/handle_wrench" in res["error"], res
+
 
 def test_a_bag_cut_inside_its_last_sample_replays_up_to_the_cut(tmp_path, capsys):
     """A recorder killed between a sample's inputs (the plant) and its answer (the
@@ -189,6 +206,7 @@ def test_a_bag_cut_inside_its_last_sample_replays_up_to_the_cut(tmp_path, capsys
     res = json.loads(cap.out.strip().splitlines()[-1])
     assert rc == 0 and res["passed"], res
     assert res["samples"] == 400, res
+    assert res["cut_at_ns"] == last, res
     assert f"the bag ends inside the sample stamped {last} ns" in cap.err
 
 

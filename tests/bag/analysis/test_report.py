@@ -413,7 +413,7 @@ def test_loop_delay_from_the_recorded_diagnostics():
     assert d["controller_p95_ms"] == pytest.approx(0.9) and d["controller_max_ms"] == 12.0
     assert d["delay_margin_ms"] == 1.5
     assert "0 periods 90.0 %, 1 period 6.0 %, ≥ 2 3.0 %, none (zero flow) 1.0 %" in d["text"]
-    assert "median 0.250 ms, p95 0.900 ms, max 12.000 ms" in d["text"]
+    assert "median 0.250 ms, worst-window p95 0.900 ms, max 12.000 ms" in d["text"]
     assert loop_delay([], []) is None
     # lock-step: the rig counts no ages (every command answers its own sample)
     zero = [{k: "0" for k in plant[0]}]
