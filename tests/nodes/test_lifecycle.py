@@ -131,7 +131,12 @@ def test_controller_publishes_no_flow_unless_active(procs, probe):
     _spin_publishing(probe, 1.5, sample)
     answers = list(probe.msgs["flow_command"])
     assert len(answers) > 20
-    assert {time_to_ns(m.header.stamp) for m in answers} <= set(sent[first_active - 1:])
+    # every command answers a sample sent after activation, or is the watchdog's zero flow
+    # (stamped now) when its tick came before the first sample was taken (seen under load)
+    after_activation = set(sent[first_active - 1:])
+    others = [m for m in answers if time_to_ns(m.header.stamp) not in after_activation]
+    assert all(list(m.position) == [0.0, 0.0] for m in others), others
+    assert len(others) <= 2, others
 
     # a transition the active state does not have (a second supervisor, a stale script) is
     # refused; rclpy alone would raise it out of the executor and end the node
