@@ -140,38 +140,42 @@ def test_recorded_parameters_resolve_like_the_nodes():
         parse_override("no-separator")
 
 
-def test_incomplete_inputs_cannot_be_replayed(tmp_path, capsys):
-    reader = BagReader(AMPLIFY)
-    cut = tmp_path / "cut"
-    with BagWriter(cut, custom_data=dict(reader.metadata["custom_data"])) as out:
+def _copy_bag(reader, path, keep):
+    """A copy of ``reader``'s bag at ``path`` with the raw messages ``keep(raw)`` accepts."""
+    with BagWriter(path, custom_data=dict(reader.metadata["custom_data"])) as out:
         for name, info in reader.topics.items():
             out.add_topic(name, info.type_name, qos_profiles=info.offered_qos_profiles,
                           type_hash=info.type_hash, schema_text=info.schema)
-        n = 0
         for raw in reader.read_raw():
-            if raw.topic == "/hpa/pressures":
-                n += 1
-                if n == 300:
-                    continue  # the recorder "lost" one pressure message
-            out.write(raw.topic, raw.data, raw.log_time_ns)
+            if keep(raw):
+                out.write(raw.topic, raw.data, raw.log_time_ns)
+    return path
+
+
+def _drop_nth(topic, lost):
+    """A ``keep`` for :func:`_copy_bag`: drops the messages of ``topic`` numbered in ``lost``."""
+    n = {"count": 0}
+
+    def keep(raw):
+        if raw.topic != topic:
+            return True
+        n["count"] += 1
+        return not lost(n["count"])
+    return keep
+
+
+def test_incomplete_inputs_cannot_be_replayed(tmp_path, capsys):
+    reader = BagReader(AMPLIFY)
+    # the recorder "lost" one pressure message
+    cut = _copy_bag(reader, tmp_path / "cut", _drop_nth("/hpa/pressures", lambda n: n == 300))
     rc, res = run_json(capsys, cut)
     assert rc == 2, res
     assert "incomplete" in res["error"] and "/hpa/pressures" in res["error"]
 
     # a topic that stops being recorded mid-bag is a hole, not a cut end, even though no
     # complete sample follows: the answers go on after it
-    tail = tmp_path / "tail"
-    with BagWriter(tail, custom_data=dict(reader.metadata["custom_data"])) as out:
-        for name, info in reader.topics.items():
-            out.add_topic(name, info.type_name, qos_profiles=info.offered_qos_profiles,
-                          type_hash=info.type_hash, schema_text=info.schema)
-        n = 0
-        for raw in reader.read_raw():
-            if raw.topic == "/hpa/handle_wrench":
-                n += 1
-                if n >= 600:
-                    continue
-            out.write(raw.topic, raw.data, raw.log_time_ns)
+    tail = _copy_bag(reader, tmp_path / "tail",
+                     _drop_nth("/hpa/handle_wrench", lambda n: n >= 600))
     rc, res = run_json(capsys, tail)
     assert rc == 2 and "incomplete" in res["error"] and "/hpa/handle_wrench" in res["error"], res
 
@@ -188,19 +192,13 @@ def test_a_bag_cut_inside_its_last_sample_replays_up_to_the_cut(tmp_path, capsys
 
     stamps = sorted({stamp_ns(raw) for raw in reader.read_raw() if raw.topic == "/hpa/joint_states"})
     last = stamps[400]
-    cut = tmp_path / "cut"
-    with BagWriter(cut, custom_data=dict(reader.metadata["custom_data"])) as out:
-        for name, info in reader.topics.items():
-            out.add_topic(name, info.type_name, qos_profiles=info.offered_qos_profiles,
-                          type_hash=info.type_hash, schema_text=info.schema)
-        for raw in reader.read_raw():
-            if not raw.topic.startswith("/hpa/") or raw.topic == "/hpa/markers":
-                out.write(raw.topic, raw.data, raw.log_time_ns)
-                continue
-            ns = stamp_ns(raw)
-            if ns > last or (ns == last and raw.topic == "/hpa/handle_wrench"):
-                continue  # the bag ends inside sample 400: its answer, not its wrench
-            out.write(raw.topic, raw.data, raw.log_time_ns)
+    def keep(raw):  # the bag ends inside sample 400: its answer, not its wrench
+        if not raw.topic.startswith("/hpa/") or raw.topic == "/hpa/markers":
+            return True
+        ns = stamp_ns(raw)
+        return ns < last or (ns == last and raw.topic != "/hpa/handle_wrench")
+
+    cut = _copy_bag(reader, tmp_path / "cut", keep)
     rc = main([str(cut), "--json"])
     cap = capsys.readouterr()
     res = json.loads(cap.out.strip().splitlines()[-1])
