@@ -67,7 +67,7 @@ NODE_CORE_API: dict[str, set[str] | None] = {
     # the port's contract: what a driver reads, writes, checks and clamps (hpa_driver)
     "hpa_core.hardware": {"HardwarePort", "DeviceLimits", "InputLimits", "ActuatorForce",
                           "PressureWatch", "Adapter", "AdapterContext", "AdapterError",
-                          "TruthRow", "can_rebuild"},
+                          "TruthRow", "can_rebuild", "has_own"},
     "hpa_core.config": {"RigConfig", "ScenarioConfig"},  # the validated records an adapter gets
     "hpa_core.port_loop": {"PortLoop", "TickStats"},  # the in-process loop on a port
     "hpa_core.guidance_config": {"GuidanceParams"},

@@ -47,7 +47,7 @@ from .sensors import PRESSURE_NAMES, Measurement
 
 __all__ = ["DeviceLimits", "InputLimits", "HardwarePort", "ActuatorForce", "REPORTED_CHANNELS",
            "PressureWatch", "saturate", "Adapter", "AdapterContext", "AdapterError", "TruthRow",
-           "can_rebuild"]
+           "can_rebuild", "has_own"]
 
 #: ground truth of one sample: names (``hpa_core.sim_rig.truth_names()`` order) and values
 TruthRow = tuple[tuple[str, ...], tuple[float, ...]]
@@ -551,7 +551,12 @@ class Adapter:
         return None
 
 
+def has_own(adapter_class: type, name: str) -> bool:
+    """Whether ``adapter_class`` has member ``name`` of its own, not the :class:`Adapter` default."""
+    method = getattr(adapter_class, name, None)
+    return callable(method) and method is not getattr(Adapter, name, None)
+
+
 def can_rebuild(adapter_class: type) -> bool:
     """Whether adapters of ``adapter_class`` change their physics at runtime (``rebuild``)."""
-    method = getattr(adapter_class, "rebuild", None)
-    return callable(method) and method is not Adapter.rebuild
+    return has_own(adapter_class, "rebuild")

@@ -28,10 +28,8 @@ from math import isfinite
 from typing import Any
 
 from hpa_core.config import RigConfig, ScenarioConfig
-from hpa_core.hardware import DeviceLimits, InputLimits
+from hpa_core.hardware import DeviceLimits, InputLimits, has_own
 from hpa_core.sensors import Measurement
-
-from .adapter import Adapter
 
 __all__ = ["GuardedPort", "InputFaultError"]
 
@@ -68,9 +66,7 @@ class GuardedPort:
         self.last_problem = ""
         self._wait = getattr(adapter, "wait", None)
         # the template's default truth_row (None: real hardware) is no ground truth
-        truth = getattr(type(adapter), "truth_row", None)
-        self._truth = (getattr(adapter, "truth_row", None)
-                       if truth is not None and truth is not Adapter.truth_row else None)
+        self._truth = adapter.truth_row if has_own(type(adapter), "truth_row") else None
 
     # ------------------------------------------------------------------ the port -------
     @property
@@ -174,8 +170,7 @@ class GuardedPort:
     @property
     def has_markers(self) -> bool:
         """Whether the adapter sees its true pose (``marker_pose`` of its own)."""
-        method = getattr(type(self.adapter), "marker_pose", None)
-        return callable(method) and method is not Adapter.marker_pose
+        return has_own(type(self.adapter), "marker_pose")
 
     def marker_pose(self) -> tuple[tuple[float, float], tuple[float, float]] | None:
         """True tip position [m] and handle force [N] of the sample last read, or None."""
