@@ -5,7 +5,7 @@
 /**:
   ros__parameters:
     controller:
-      kind: scenario                 # scenario = scenario.sim.controller; passive | baseline | none
+      kind: loop                     # loop = loop.controller; passive | baseline | none
       rho: 7.0                       # paper: rendered gain rho + 1 = 8
       M_v: [3.0, 0.0, 0.0, 6.0]      # kg*m^2, kg: the reference value, same order as M_p
       # lambda/M_E ≈ 17 to 25 1/s pitch, 20 1/s reach (reference range 10 to 30 1/s); the

@@ -10,10 +10,10 @@ dur="${1:-10}"
 out="$(mktemp -d /tmp/hpa-bench.XXXXXX)"
 start=$(python3 -c "import time; print(time.time())")
 scripts/run_suite.sh amplify_sine --mode lockstep --record "$out/lockstep" -- \
-  -p scenario.sim.duration:="$dur" -p timing.diagnostics_period:=1.0 > "$out/lockstep.log" 2>&1
+  -p loop.duration:="$dur" -p timing.diagnostics_period:=1.0 > "$out/lockstep.log" 2>&1
 lock_wall=$(python3 -c "import time; print(time.time() - $start)")
 scripts/run_suite.sh amplify_sine --mode realtime --record "$out/realtime" -- \
-  -p scenario.sim.duration:="$dur" -p timing.diagnostics_period:=1.0 > "$out/realtime.log" 2>&1
+  -p loop.duration:="$dur" -p timing.diagnostics_period:=1.0 > "$out/realtime.log" 2>&1
 python3 - "$out" "$dur" "$lock_wall" <<'PY'
 import json, statistics, sys
 from hpa_bag.reader import read_messages

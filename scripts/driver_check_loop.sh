@@ -27,7 +27,7 @@ mkdir -p "$out"
 cfg=${HPA_CONFIG:-$here/config}
 files=(--params-file "$cfg/rig.yaml" --params-file "$cfg/controller.yaml"
        --params-file "$cfg/scenarios/hold.yaml")
-rate_p=scenario.sim.control_rate:=$rate
+rate_p=loop.rate:=$rate
 pids=()
 stop() { for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null; done
          for p in "${pids[@]}"; do wait "$p" 2>/dev/null; done; pids=(); }
@@ -36,7 +36,7 @@ passed=0
 for i in $(seq 1 "$runs"); do
   args=(-p driver.adapter:="$adapter" "${extra[@]}")
   if [ "$adapter" = udp ]; then
-    hpa-udp-rig --scenario hold -p scenario.sim.duration:=600.0 -p "$rate_p" --mode realtime \
+    hpa-udp-rig --scenario hold -p loop.duration:=600.0 -p "$rate_p" --mode realtime \
       --host 127.0.0.1 --port 0 >"$out/rig_$i.out" 2>"$out/rig_$i.err" &
     pids+=($!)
     for _ in $(seq 1200); do grep -q "listening on" "$out/rig_$i.out" && break; sleep 0.1; done
@@ -44,7 +44,7 @@ for i in $(seq 1 "$runs"); do
     [ -n "$port" ] || { echo "driver_check_loop: the rig did not start" >&2; stop; exit 2; }
     args+=(-p driver.udp.port:="$port")
   fi
-  hpa-driver --ros-args "${files[@]}" -p timing.mode:=realtime -p scenario.sim.duration:=600.0 \
+  hpa-driver --ros-args "${files[@]}" -p timing.mode:=realtime -p loop.duration:=600.0 \
     -p "$rate_p" "${args[@]}" >"$out/driver_$i.out" 2>"$out/driver_$i.err" &
   pids+=($!)
   hpa-driver-check -p "$rate_p" --json "$out/check_$i.json" >"$out/check_$i.out" 2>&1

@@ -134,7 +134,7 @@ def session(victim: str, kills: int, env: dict[str, str], work: Path, dead: floa
     from hpa_procs.supervisor import Supervisor
 
     sup = Supervisor(env, work / f"logs_{victim}", cwd=ROOT)
-    args = _params("guide_circle", "scenario.sim.duration:=100000.0",
+    args = _params("guide_circle", "loop.duration:=100000.0",
                    "timing.diagnostics_period:=0.5")
     cmds = {n: [str(BIN / f"hpa-{n}"), *args] for n in ("controller", "guidance", "plant")}
     bag = work / f"bag_{victim}"

@@ -10,7 +10,7 @@ set -euo pipefail
 cd "$HPA_ROOT"
 scenario="${1:-amplify_sine}"
 extra=()
-[ $# -ge 2 ] && extra=(-- -p "scenario.sim.duration:=$2")
+[ $# -ge 2 ] && extra=(-- -p "loop.duration:=$2")
 run="runs/$scenario-$(date +%Y%m%d-%H%M%S)"
 mkdir -p "$run"
 echo "== running the suite: $scenario (lock-step), recording $run/bag"

@@ -43,7 +43,7 @@ for entry in "${GOLDEN[@]}"; do
     bag="$TMP/$name.$attempt"
     echo "make_golden: $name: $scenario, ${duration} s, lock-step (attempt $attempt)"
     if ! "$HERE/run_suite.sh" "$scenario" --mode lockstep --record "$bag" \
-        --logs "$TMP/logs.$name.$attempt" -- -p "scenario.sim.duration:=$duration" >/dev/null; then
+        --logs "$TMP/logs.$name.$attempt" -- -p "loop.duration:=$duration" >/dev/null; then
       echo "make_golden: $name: run_suite.sh failed (logs in $TMP/logs.$name.$attempt)" >&2
       continue
     fi

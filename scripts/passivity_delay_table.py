@@ -20,13 +20,13 @@ from multiprocessing import Pool
 from hpa_core.delay_margin import CONTACT as _CONTACT
 
 #: the contact case of the delay-margin tool (its duration is CASES'), grip 1000 N/m
-CONTACT = {**{k: v for k, v in _CONTACT.items() if k != "scenario.sim.duration"},
+CONTACT = {**{k: v for k, v in _CONTACT.items() if k != "loop.duration"},
            "scenario.operator.stiffness": 1000.0}
 CASES = {"guide_circle": ("guide_circle", 6.0, {}), "obstacle_push": ("obstacle_push", 4.0, {}),
          "contact": ("amplify_sine", 4.0, CONTACT)}
 DELAYS = {"0": {}, "1": {"scenario.sim.sensor_delay": 1}, "2": {"scenario.sim.sensor_delay": 2},
           "3": {"scenario.sim.sensor_delay": 3},
-          "1@500Hz": {"scenario.sim.sensor_delay": 1, "scenario.sim.control_rate": 500.0}}
+          "1@500Hz": {"scenario.sim.sensor_delay": 1, "loop.rate": 500.0}}
 KEYS = ("supply_min_J", "coordination_error_0", "coordination_error_1", "radial_error_rms",
         "rendered_gain_0", "rendered_gain_1", "layer_dissipated_J", "layer_active_fraction",
         "human_energy_J")
@@ -45,11 +45,11 @@ def one(job: tuple[str, str, bool, float | None]) -> dict:
         scen, dur, ov = CASES[case]
     o = {**ov, **DELAYS[delay], "controller.passivity_layer.enabled": layer}
     if dur:
-        o["scenario.sim.duration"] = dur
+        o["loop.duration"] = dur
     if rho is not None:
         o["controller.rho"] = rho
     run = load_run(scen, overrides=o)
-    res = simulate(run.rig, run.scenario, make_controller(run), make_guidance(run))
+    res = simulate(run.rig, run.scenario, run.loop, make_controller(run), make_guidance(run))
     s = run_summary(run, res, run.kind)
     return {"case": case, "delay": delay, "layer": layer, "rho": rho,
             **{k: s.get(k) for k in KEYS}}

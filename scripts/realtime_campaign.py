@@ -7,7 +7,7 @@
 
 Each run is ``scripts/run_suite.sh SCENARIO --mode realtime --record DIR`` (plant, controller,
 guidance when the scenario has it, recorder: separate processes at the files' 1 kHz), with
-``-p controller.passivity_layer.enabled:=true|false`` and ``-p scenario.sim.duration:=D``,
+``-p controller.passivity_layer.enabled:=true|false`` and ``-p loop.duration:=D``,
 then ``hpa-report DIR --json --no-figures``. Prints one markdown row per run (verdict, min S of
 (57) without allowance, worst margin with it, the layer's activity, coordination and radial
 errors, and the measured loop delay: the share of the rig's periods run with the answer to
@@ -36,7 +36,7 @@ def run_one(scen: str, layer: bool, duration: float, domain: int, out: Path) -> 
     """One real-time run and its report (the JSON of hpa-report)."""
     bag = out / f"{scen}_{'on' if layer else 'off'}_{out.name}"
     cmd = [str(ROOT / "scripts" / "run_suite.sh"), scen, "--mode", "realtime", "--record",
-           str(bag), "--domain", str(domain), "--", "-p", f"scenario.sim.duration:={duration}",
+           str(bag), "--domain", str(domain), "--", "-p", f"loop.duration:={duration}",
            "-p", f"controller.passivity_layer.enabled:={'true' if layer else 'false'}"]
     env = {**os.environ, "ROS_DOMAIN_ID": str(domain)}
     p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=120 + 10 * duration)

@@ -165,8 +165,8 @@ def run_faults(work: Path, env: dict[str, str], faults: list[str], mode: str = "
     procs = Procs(env, work / f"logs_faults_{tag}")
     # the relay's schedule is on its wall clock; the run ends when the relay is done
     common = [*_params("amplify_sine"), "-p", f"timing.mode:={mode}",
-              "-p", "scenario.sim.duration:=1000.0", "-p", "timing.diagnostics_period:=0.1",
-              "-p", f"scenario.sim.control_rate:={rate:g}"]
+              "-p", "loop.duration:=1000.0", "-p", "timing.diagnostics_period:=0.1",
+              "-p", f"loop.rate:={rate:g}"]
     try:
         procs.start("record", [_exe("hpa-record"), "-o", str(bag), "--qos-depth", "2000"])
         procs.wait_line("record", "hpa-record: ready")
@@ -302,7 +302,7 @@ def _kill_one(work: Path, env: dict[str, str], victim: str) -> dict[str, Any]:
     procs = Procs(env, work / f"logs_kill_{victim}")
     bag = work / f"kill_{victim}_bag"
     common = [*_params(scenario), "-p", "timing.mode:=realtime",
-              "-p", "scenario.sim.duration:=1000.0", "-p", "timing.diagnostics_period:=0.1"]
+              "-p", "loop.duration:=1000.0", "-p", "timing.diagnostics_period:=0.1"]
     cmds = {
         "controller": [_exe("hpa-controller"), "--ros-args", *common],
         "guidance": [_exe("hpa-guidance"), "--ros-args", *common],

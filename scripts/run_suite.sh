@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs the HPA node suite on one scenario: plant + controller (+ guidance when the scenario
-# sets scenario.sim.guidance) (+ the hpa-record bag recorder with --record).
+# sets loop.guidance) (+ the hpa-record bag recorder with --record).
 #
 #   scripts/run_suite.sh SCENARIO [--mode lockstep|realtime] [--record DIR] [--domain N]
 #                        [--logs DIR] [--no-plant] [--in-process] [--driver sim|udp]
@@ -10,10 +10,10 @@
 # Every node gets the same parameter files, in this order (later files win):
 #   config/rig.yaml config/controller.yaml [config/guidance.yaml] SCENARIO
 # then -p timing.mode:=MODE and the EXTRA ROS ARGS, e.g.
-#   scripts/run_suite.sh amplify_sine -- -p scenario.sim.duration:=2.0
+#   scripts/run_suite.sh amplify_sine -- -p loop.duration:=2.0
 #
 # lockstep (default): the plant is the /clock; the run is deterministic, ends after
-#   scenario.sim.duration simulated seconds (as fast as the machine allows), then every
+#   loop.duration simulated seconds (as fast as the machine allows), then every
 #   node is stopped. realtime: wall-clock 1 kHz loop; ends after the duration or Ctrl-C.
 # Node output goes to --logs DIR (kept); without --logs to a temporary folder that is removed
 #   when the run succeeds and kept (its path printed) when it fails.

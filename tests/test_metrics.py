@@ -104,7 +104,7 @@ def _declared(keys, tool):
                                            ("guide_circle", "passive")])
 def test_every_sim_key_is_declared(scenario, kind):
     run = load_run(scenario, overrides={"controller.kind": kind})
-    res = simulate(run.rig, run.scenario, make_controller(run), make_guidance(run), duration=0.3)
+    res = simulate(run.rig, run.scenario, run.loop, make_controller(run), make_guidance(run), duration=0.3)
     out = run_summary(run, res, run.kind)
     assert run.kind == kind
     assert _declared(out, "sim") == [], "declare it in hpa_core.metrics.METRICS"
@@ -140,7 +140,7 @@ def test_passivity_figures_are_one_function():
     from hpa_core import analysis
 
     run = load_run("amplify_sine")
-    res = simulate(run.rig, run.scenario, make_controller(run), None, duration=0.3)
+    res = simulate(run.rig, run.scenario, run.loop, make_controller(run), None, duration=0.3)
     out = run_summary(run, res, "passive")
     from hpa_core.setup_run import controller_model
 

@@ -7,7 +7,8 @@
   ros__parameters:
     controller:
       rho: 5.0          # amplification: the machine adds rho times the operator's force [-]
+    loop:
+      duration: 3.0   # simulated time [s]
     scenario:
       sim:
-        duration: 3.0   # simulated time [s]
         seed: 7         # another sensor-noise realisation

@@ -2,17 +2,18 @@
 # Shows amplification by rho + 1 and velocity coordination (the paper's Figs. 6-7 analog).
 /**:
   ros__parameters:
+    loop:
+      rate: 1000.0
+      duration: 6.0
+      controller: passive
+      guidance: false
     scenario:
       name: amplify_sine
       description: operator pushes a 0.5 Hz sine on the handle, free motion, rho = 7
       sim:
-        control_rate: 1000.0
         substeps: 4
-        duration: 6.0
         seed: 1
         sensor_delay: 0
-        controller: passive
-        guidance: false
       initial:
         theta: -0.08   # the cosine push oscillates the tip around the workspace centre
         x: 0.58

@@ -3,17 +3,18 @@
 # amplify_sine, docs/design.md "Friction").
 /**:
   ros__parameters:
+    loop:
+      rate: 1000.0
+      duration: 6.0
+      controller: passive
+      guidance: false
     scenario:
       name: amplify_sine_friction_ff
       description: amplify_sine with the controller friction feed-forward on (not in the paper)
       sim:
-        control_rate: 1000.0
         substeps: 4
-        duration: 6.0
         seed: 1
         sensor_delay: 0
-        controller: passive
-        guidance: false
       initial:
         theta: -0.08   # the cosine push oscillates the tip around the workspace centre
         x: 0.58

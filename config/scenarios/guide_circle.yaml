@@ -4,17 +4,18 @@
 # config/guidance.yaml. The tip starts off the circle with a small velocity.
 /**:
   ros__parameters:
+    loop:
+      rate: 1000.0
+      duration: 10.0
+      controller: passive
+      guidance: true
     scenario:
       name: guide_circle
       description: operator pushes along the tip velocity; PVFC converges to and circulates the circle
       sim:
-        control_rate: 1000.0
         substeps: 4
-        duration: 10.0
         seed: 3
         sensor_delay: 0
-        controller: passive
-        guidance: true
       initial:
         theta: 0.17        # rad: the circle centre's pitch
         x: 0.80            # m: tip 0.15 m from the centre, 0.05 m outside the circle

@@ -3,17 +3,18 @@
 # circular obstacle of config/guidance.yaml; the potential field U_oa must keep the tip out.
 /**:
   ros__parameters:
+    loop:
+      rate: 1000.0
+      duration: 3.0
+      controller: passive
+      guidance: true
     scenario:
       name: obstacle_push
       description: operator pushes at full force toward a point behind an obstacle; the tip must stay out
       sim:
-        control_rate: 1000.0
         substeps: 4
-        duration: 3.0
         seed: 5
         sensor_delay: 0
-        controller: passive
-        guidance: true
       initial:
         theta: 0.0         # rad: tip (0.55, 0) m, 0.06 m from the obstacle boundary
         x: 0.55            # m

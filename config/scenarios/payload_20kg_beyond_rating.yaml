@@ -4,12 +4,12 @@
 # Measured figures: docs/theory.md, "Payload".
 /**:
   ros__parameters:
+    loop:
+      duration: 3.0
+      controller: passive
     scenario:
       name: payload_20kg_beyond_rating
       description: a 20 kg payload at full reach, beyond the rated 15 kg (WARN expected)
-      sim:
-        duration: 3.0
-        controller: passive
       initial:
         theta: 0.0
         x: 0.9

@@ -4,12 +4,12 @@
 # Measured figures: docs/theory.md, "Payload".
 /**:
   ros__parameters:
+    loop:
+      duration: 4.0
+      controller: passive
     scenario:
       name: payload_hold_15kg
       description: the operator holds the rated 15 kg payload at full reach
-      sim:
-        duration: 4.0
-        controller: passive
       initial:
         theta: 0.0
         x: 0.9

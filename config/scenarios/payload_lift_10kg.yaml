@@ -4,12 +4,12 @@
 # Measured figures: docs/theory.md, "Payload".
 /**:
   ros__parameters:
+    loop:
+      duration: 6.0
+      controller: passive
     scenario:
       name: payload_lift_10kg
       description: the operator lifts a 10 kg payload 0.15 m in 2 s and holds it
-      sim:
-        duration: 6.0
-        controller: passive
       initial:
         theta: 0.0
         x: 0.7

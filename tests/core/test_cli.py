@@ -68,7 +68,7 @@ def test_sim_unknown_or_mistyped_parameter_is_one_line_naming_the_file(capsys, t
 def test_sim_accepts_node_settings_in_a_shared_file(capsys, tmp_path):
     f = tmp_path / "suite.yaml"  # one file for the suite and the simulator
     f.write_text("/**:\n  ros__parameters:\n    timing: {mode: realtime}\n"
-                 "    plant: {wait_subscribers: 0}\n    scenario: {sim: {duration: 0.01}}\n")
+                 "    plant: {wait_subscribers: 0}\n    loop: {duration: 0.01}\n")
     assert sim_main(["hold", "--params-file", str(f), "--json"]) == 0
 
 
@@ -81,8 +81,8 @@ def test_bench_json(capsys):
 
 def test_sim_p_overrides_a_parameter_and_names_a_bad_one(capsys):
     """``-p name:=value`` as ros2 run's: applied after the files; a bad one is one line."""
-    assert sim_main(["hold", "--json", "-p", "scenario.sim.duration:=0.1",
-                     "-p", "scenario.sim.control_rate:=500.0"]) == 0
+    assert sim_main(["hold", "--json", "-p", "loop.duration:=0.1",
+                     "-p", "loop.rate:=500.0"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["samples"] == 50  # 0.1 s at 500 Hz
     for bad, text in ((["-p", "controller.rho:=-3"], "controller.rho: -3"),

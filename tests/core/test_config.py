@@ -85,12 +85,11 @@ def test_yaml_file_errors_name_the_parameter(tmp_path):
     p = write(tmp_path, """
         /**:
           ros__parameters:
-            scenario:
-              sim:
-                control_rate: -5.0
+            loop:
+              rate: -5.0
     """)
-    with pytest.raises(ConfigError, match=r"^scenario\.sim\.control_rate"):
-        read([p]).section("scenario")
+    with pytest.raises(ConfigError, match=r"^loop\.rate"):
+        read([p]).section("loop")
     bad = write(tmp_path, "just: [text\n")
     with pytest.raises(ConfigError):
         read([bad])
@@ -108,11 +107,10 @@ def test_ros_style_floats_parse(tmp_path):
     p = write(tmp_path, """
         /**:
           ros__parameters:
-            scenario:
-              sim:
-                duration: 2e0
+            loop:
+              duration: 2e0
     """)
-    assert read([p]).section("scenario").sim.duration == 2.0
+    assert read([p]).section("loop").duration == 2.0
 
 
 def test_parameter_reference_is_current():

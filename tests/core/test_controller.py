@@ -96,7 +96,7 @@ def test_coordination_converges_and_W_decreases(amplify_run):
     before it decays (1 % sufficed with the former 5 ms lag); V_E and P̃ vanish.
     """
     run = dc.replace(amplify_run, rig=frictionless(quiet(amplify_run.rig)))
-    res = simulate(run.rig, pressure_error_start(run), make_controller(run), duration=1.5)
+    res = simulate(run.rig, pressure_error_start(run), run.loop, make_controller(run), duration=1.5)
     d = res.data
     W = d["ctrl_W"]
     assert W[0] > 1e-3
@@ -114,7 +114,7 @@ def test_flipped_pressure_feedback_breaks_W(amplify_run):
                      lambda_p_x=-run.controller.lambda_p_x)
     ctrl = make_controller(run)
     ctrl.params = bad  # bypass validation on purpose
-    res = simulate(run.rig, pressure_error_start(run), ctrl, duration=1.5)
+    res = simulate(run.rig, pressure_error_start(run), run.loop, ctrl, duration=1.5)
     W = res.data["ctrl_W"]
     assert not (np.all(np.diff(W[::10]) <= 1e-1 * W[0]) and W[-1] < 1e-3 * W[0])
 
@@ -126,7 +126,7 @@ def test_amplification_renders_the_tool(amplify_run):
     terms; coordination error and the pressure loop leave a few per cent.
     """
     run = dc.replace(amplify_run, rig=frictionless(quiet(amplify_run.rig)))
-    res = simulate(run.rig, run.scenario, make_controller(run), duration=6.0)
+    res = simulate(run.rig, run.scenario, run.loop, make_controller(run), duration=6.0)
     d = res.data
     m = apparent_inertia(res.t, d)
     arm = Arm(run.rig.arm, run.rig.motor)
@@ -161,7 +161,7 @@ def test_passivity_57_random_operators_and_environments(amplify_run, amp, seed, 
         envp = dc.replace(envp, external=dc.replace(prof, seed=seed + 1, amplitude=(5.0, 5.0)))
     sc = dc.replace(run.scenario, operator=OperatorParams(model="profile", profile=prof),
                     environment=envp)
-    res = simulate(run.rig, sc, make_controller(run), duration=2.5)
+    res = simulate(run.rig, sc, run.loop, make_controller(run), duration=2.5)
     ps = storage_and_supply(res.t, res.data, run.controller, run.rig)
     assert np.all(np.isfinite(ps["supply"]))
     assert ps["margin"].min() > -0.01, (ps["margin"].min(), ps["c2"][0])
@@ -178,7 +178,7 @@ class _FlippedCoupling:
 
 
 def passivity_margin(run, sc, ctrl, duration=2.5):
-    res = simulate(run.rig, sc, ctrl, duration=duration)
+    res = simulate(run.rig, sc, run.loop, ctrl, duration=duration)
     ps = storage_and_supply(res.t, res.data, run.controller, run.rig)
     return float(np.min(ps["margin"]))
 
@@ -206,7 +206,7 @@ def test_virtual_speed_limit_prevents_windup_at_the_stop(amplify_run):
     for limit in (True, False):
         cp = dc.replace(run.controller, limit_virtual_speed=limit)
         r = dc.replace(run, controller=cp)
-        res = simulate(run.rig, sc, make_controller(r), duration=3.0)
+        res = simulate(run.rig, sc, run.loop, make_controller(r), duration=3.0)
         peaks[limit] = float(np.abs(res.data["ctrl_qd_v_0"]).max())
     v_max = run.rig.transformer.Q_max / (run.rig.cylinder.A_1 * 0.12)  # J_A ≥ 0.12 m/rad
     assert peaks[True] <= v_max

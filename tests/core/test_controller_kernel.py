@@ -36,7 +36,7 @@ DURATION = 0.3
 
 def _pair(run, **kw):
     model = controller_model(run.rig, run.controller.model_error)
-    dt = 1.0 / run.scenario.sim.control_rate
+    dt = 1.0 / run.loop.rate
     return (VirtualCoordinationController(run.controller, model, dt, kernel="python", **kw),
             VirtualCoordinationController(run.controller, model, dt, kernel="compiled", **kw))
 
@@ -77,8 +77,8 @@ class Twin:
 
 def _run(run, duration=DURATION, **kw) -> Twin:
     tw = Twin(*_pair(run, **kw))
-    simulate(run.rig, run.scenario, tw, make_guidance(run), duration=duration)
-    assert tw.samples == round(duration * run.scenario.sim.control_rate)
+    simulate(run.rig, run.scenario, run.loop, tw, make_guidance(run), duration=duration)
+    assert tw.samples == round(duration * run.loop.rate)
     assert tw.ref.F_E1_saturated_samples == tw.fast.F_E1_saturated_samples
     assert tw.ref.q_v == pytest.approx(tw.fast.q_v, rel=REL)
     assert tw.ref.qd_v == pytest.approx(tw.fast.qd_v, rel=REL)
@@ -152,7 +152,7 @@ def test_storage_toggled_at_run_time_and_new_gains_reach_the_kernel():
                 c.compute_storage = steps["n"] % 3 != 0
             return tw.step(m, F_guide)
 
-    res = simulate(run.rig, run.scenario, Toggling(ref, fast), duration=0.2)
+    res = simulate(run.rig, run.scenario, run.loop, Toggling(ref, fast), duration=0.2)
     assert fast.params.rho == 3.0 and ck.pack(fast)[ck.CP.RHO] == 3.0
     W = res.data["ctrl_W"]
     assert np.isnan(W[2::3]).all() and np.isfinite(W[::3][1:]).all()
@@ -346,7 +346,7 @@ def test_simulate_logs_every_output_field_of_every_sample():
             outs.append(self.c.step(m, F_guide))
             return outs[-1]
 
-    res = simulate(run.rig, run.scenario, Keeping(make_controller(run)), make_guidance(run),
+    res = simulate(run.rig, run.scenario, run.loop, Keeping(make_controller(run)), make_guidance(run),
                    duration=0.05)
     assert len(outs) == 50 and any(k.startswith("guide_") for k in res.data)
     for k in outs[0].flat():

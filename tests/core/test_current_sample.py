@@ -21,7 +21,7 @@ from hpa_core.simulator import simulate
 @pytest.fixture(scope="module")
 def circle_run():
     run = load_run("guide_circle")
-    res = simulate(run.rig, run.scenario, make_controller(run), make_guidance(run))
+    res = simulate(run.rig, run.scenario, run.loop, make_controller(run), make_guidance(run))
     return run, res
 
 
@@ -86,6 +86,6 @@ def test_obstacle_push_keeps_its_clearance():
     from hpa_core.run_summary import run_summary
 
     run = load_run("obstacle_push")
-    res = simulate(run.rig, run.scenario, make_controller(run), make_guidance(run))
+    res = simulate(run.rig, run.scenario, run.loop, make_controller(run), make_guidance(run))
     s = run_summary(run, res, run.kind)
     assert s["min_obstacle_clearance"] >= 0.010, s["min_obstacle_clearance"]

@@ -12,7 +12,7 @@ def test_effective_delay_is_delay_plus_half_a_sample():
     assert _timing(0.5e-3, 1000.0) == {"scenario.sim.sensor_delay": 0}
     t = _timing(1.25e-3, 1000.0)
     assert t["scenario.sim.sensor_delay"] == 1
-    assert 1.5 / t["scenario.sim.control_rate"] == pytest.approx(1.25e-3)
+    assert 1.5 / t["loop.rate"] == pytest.approx(1.25e-3)
 
 
 def test_the_shipped_tuning_is_flagged_exceeded_beyond_its_margin(capsys):

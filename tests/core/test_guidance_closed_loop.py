@@ -34,11 +34,12 @@ def tip(d):
 def run_tree(tree):
     """Simulate a merged parameter tree with the passive controller and the guidance."""
     rig, sc = read(base=tree).section("rig"), read(base=tree).section("scenario")
+    loop = read(base=tree).section("loop")
 
     cp = read(base=tree).section("controller")
-    dt = 1.0 / sc.sim.control_rate
+    dt = loop.dt
     g = Guidance(read(base=tree).section("guidance"), rig, cp, dt)
-    res = simulate(rig, sc, VirtualCoordinationController(cp, rig, dt), g)
+    res = simulate(rig, sc, loop, VirtualCoordinationController(cp, rig, dt), g)
     return res, g, cp
 
 
@@ -249,7 +250,7 @@ def obstacle_tree(base, angle_deg, speed, duration=0.8):
     sc = tree["scenario"]
     sc["initial"].update(theta=th, x=x, theta_dot=(-s * vX + c * vY) / x, x_dot=c * vX + s * vY)
     sc["operator"]["target"] = list(target)
-    sc["sim"]["duration"] = duration
+    tree.setdefault("loop", {})["duration"] = duration
     return tree
 
 

@@ -51,7 +51,7 @@ def test_leads_invert_the_devices_with_bounded_gain():
 
 def _run(run, duration, **ctrl):
     run = dc.replace(run, controller=dc.replace(run.controller, **ctrl))
-    return run, simulate(run.rig, run.scenario, make_controller(run), make_guidance(run),
+    return run, simulate(run.rig, run.scenario, run.loop, make_controller(run), make_guidance(run),
                          duration=duration)
 
 
@@ -61,7 +61,7 @@ SCENARIOS = sorted(p.stem for p in (config_dir() / "scenarios").glob("*.yaml"))
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_every_shipped_scenario_is_stable_and_passive(name):
     run = load_run(name)
-    run, res = _run(run, min(2.0, run.scenario.sim.duration))
+    run, res = _run(run, min(2.0, run.loop.duration))
     d = res.data
     assert all(np.all(np.isfinite(d[k])) for k in ("theta", "x", "P_theta", "P_m1", "P_m2"))
     assert max(d["P_theta"].max(), d["P_m1"].max(), d["P_m2"].max()) < 0.98 * run.rig.supply.P_relief
@@ -113,7 +113,7 @@ def _payload_run(mass, duration=1.5):
                     initial=dc.replace(sc.initial, theta=0.0, x=0.9),
                     environment=dc.replace(sc.environment, payload_mass=mass))
     ctrl = make_controller(run, compute_storage=False)
-    return ctrl, simulate(run.rig, sc, ctrl, duration=duration)
+    return ctrl, simulate(run.rig, sc, run.loop, ctrl, duration=duration)
 
 
 def test_rated_payload_is_held_with_V_E_to_zero(amplify_run):
@@ -136,7 +136,8 @@ def test_friction_feedforward_reduces_the_slip():
     ve = {}
     for name in ("amplify_sine", "amplify_sine_friction_ff"):
         run = load_run(name)
-        res = simulate(run.rig, run.scenario, make_controller(run, compute_storage=False), duration=3.0)
+        res = simulate(run.rig, run.scenario, run.loop, make_controller(run, compute_storage=False),
+                       duration=3.0)
         ve[name] = float(np.sqrt(np.mean(res.data["ctrl_V_E_0"] ** 2)))
         if name.endswith("_ff"):
             assert run.controller.friction_feedforward

@@ -102,12 +102,12 @@ def test_node_settings_are_known_but_not_physics():
     assert names["controller.watchdog_timeout"].safety  # the hook for read-only-while-active
 
 
-@pytest.mark.parametrize(("kind", "scenario_kind", "effective"), [
-    ("scenario", "baseline", "baseline"), ("passive", "baseline", "passive"),
+@pytest.mark.parametrize(("kind", "loop_kind", "effective"), [
+    ("loop", "baseline", "baseline"), ("passive", "baseline", "passive"),
     ("none", "passive", "none")])
-def test_controller_kind_is_resolved_by_the_run(kind, scenario_kind, effective):
+def test_controller_kind_is_resolved_by_the_run(kind, loop_kind, effective):
     run = loader.load(default_files("hold"), {"controller.kind": kind,
-                                              "scenario.sim.controller": scenario_kind})
+                                              "loop.controller": loop_kind})
     assert run.kind == effective
 
 

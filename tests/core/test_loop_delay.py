@@ -14,7 +14,7 @@ from hpa_tools.sim_cli import sim_main
 
 
 def _sim(run, duration, ages=None):
-    return simulate(run.rig, run.scenario, make_controller(run), make_guidance(run),
+    return simulate(run.rig, run.scenario, run.loop, make_controller(run), make_guidance(run),
                     duration=duration, command_ages=ages)
 
 

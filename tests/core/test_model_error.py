@@ -46,9 +46,8 @@ def test_model_error_from_config_reaches_the_controller(tmp_path):
 
 
 def test_summary_of_a_baseline_run_has_stability_and_passivity(amplify_run):
-    sc = dc.replace(amplify_run.scenario, sim=dc.replace(amplify_run.scenario.sim, duration=0.3))
-    run = dc.replace(amplify_run, scenario=sc)
-    res = simulate(run.rig, run.scenario, make_controller(run, "baseline"))
+    run = dc.replace(amplify_run, loop=dc.replace(amplify_run.loop, duration=0.3))
+    res = simulate(run.rig, run.scenario, run.loop, make_controller(run, "baseline"))
     out = run_summary(run, res, "baseline")
     assert out["stable"] is True and out["passive"] is True and out["finite"] is True
     assert out["speed_max"] < 1.0 and out["static_error_bound_J"] < 1e-6

@@ -68,15 +68,15 @@ def test_hand_follows_intent_through_the_grip(rig):
 
 def test_simulation_is_deterministic_and_delay_shifts_measurements(amplify_run):
     run = amplify_run
-    a = simulate(run.rig, run.scenario, make_controller(run), duration=0.3)
-    b = simulate(run.rig, run.scenario, make_controller(run), duration=0.3)
+    a = simulate(run.rig, run.scenario, run.loop, make_controller(run), duration=0.3)
+    b = simulate(run.rig, run.scenario, run.loop, make_controller(run), duration=0.3)
     for k in a.data:
         assert np.array_equal(a.data[k], b.data[k], equal_nan=True), k
     sc2 = dc.replace(run.scenario, sim=dc.replace(run.scenario.sim, seed=99))
-    c = simulate(run.rig, sc2, make_controller(run), duration=0.3)
+    c = simulate(run.rig, sc2, run.loop, make_controller(run), duration=0.3)
     assert not np.array_equal(a.data["meas_P_theta"], c.data["meas_P_theta"])
     sc3 = dc.replace(run.scenario, sim=dc.replace(run.scenario.sim, sensor_delay=3))
-    d = simulate(run.rig, sc3, None, duration=0.2)
-    e = simulate(run.rig, run.scenario, None, duration=0.2)
+    d = simulate(run.rig, sc3, run.loop, None, duration=0.2)
+    e = simulate(run.rig, run.scenario, run.loop, None, duration=0.2)
     assert np.array_equal(d.data["meas_F_X"][3:], e.data["meas_F_X"][:-3])
     assert set(a.data) >= {"theta", "P_m1", "P_m2", "spool", "Q_theta_cmd", "ctrl_V_E_0", "F_env_1"}

@@ -32,7 +32,7 @@ def _with_layer(run, **kw):
 
 
 def _sim(run, duration):
-    return simulate(run.rig, run.scenario, make_controller(run), make_guidance(run),
+    return simulate(run.rig, run.scenario, run.loop, make_controller(run), make_guidance(run),
                     duration=duration)
 
 
@@ -86,7 +86,7 @@ def test_a_delayed_case_returns_energy_without_the_layer_and_not_with_it():
     below zero); with it, S stays ≥ −0.05 J (the bar of docs/robustness.md).
     """
     run = load_run("guide_circle", overrides={"scenario.sim.sensor_delay": 2, **ON})
-    dt = 1.0 / run.scenario.sim.control_rate
+    dt = 1.0 / run.loop.rate
     off = _sim(_with_layer(run, enabled=False), 1.5)
     on = _sim(run, 1.5)
     S_off = supply_without_allowance(off.data, run.controller, dt)
@@ -100,7 +100,7 @@ def test_a_delayed_case_returns_energy_without_the_layer_and_not_with_it():
 def test_kernel_and_reference_agree_while_the_layer_acts():
     run = load_run("guide_circle", overrides={"scenario.sim.sensor_delay": 2, **ON})
     tw = Twin(*_pair(run))
-    simulate(run.rig, run.scenario, tw, make_guidance(run), duration=0.6)
+    simulate(run.rig, run.scenario, run.loop, tw, make_guidance(run), duration=0.6)
     assert tw.range["layer_activity"] > 0.5  # the layer acted, up to κ = 1
     assert tw.range["layer_dissipated"] > 0.0
     assert tw.ref.layer_state == pytest.approx(tw.fast.layer_state, rel=1e-12)
@@ -110,7 +110,7 @@ def test_kernel_and_reference_agree_while_the_layer_acts():
     p = dc.replace(run.controller, rho=5.0)
     tw.ref.params = p
     tw.fast.params = p
-    simulate(run.rig, run.scenario, tw, make_guidance(run), duration=0.2)
+    simulate(run.rig, run.scenario, run.loop, tw, make_guidance(run), duration=0.2)
 
 
 def test_an_inactive_layer_changes_nothing():
@@ -124,7 +124,7 @@ def test_an_inactive_layer_changes_nothing():
 
 
 def test_delay_free_amplification_is_untouched_and_the_summary_reports_the_layer():
-    run = load_run("amplify_sine", overrides={"scenario.sim.duration": 2.0, **ON})
+    run = load_run("amplify_sine", overrides={"loop.duration": 2.0, **ON})
     res = _sim(run, 2.0)
     s = run_summary(run, res, "passive")
     # the bar of docs/robustness.md: the layer's work ≤ 1 % of the person's energy

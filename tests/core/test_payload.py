@@ -185,7 +185,7 @@ def test_payload_scenarios_converge_and_stay_passive_without_sensor_noise(scenar
     quiet = {f"sensors.noise_{k}": 0.0
              for k in ("theta", "x", "theta_dot", "x_dot", "pressure", "force")}
     run = load_run(scenario, overrides=quiet)
-    res = simulate(run.rig, run.scenario, make_controller(run), make_guidance(run))
+    res = simulate(run.rig, run.scenario, run.loop, make_controller(run), make_guidance(run))
     s = run_summary(run, res, run.kind)
     assert s["V_E_rms_last_s_0"] < 1e-3 and s["V_E_rms_last_s_1"] < 1e-3, s
     assert s["supply_min_J"] >= -1e-9, s["supply_min_J"]

@@ -13,8 +13,8 @@ from hpa_core.simulator import simulate
 def test_port_loop_on_the_simulated_rig_is_simulate():
     """read -> guidance + controller -> write through the port reproduces simulate() exactly."""
     run = load_run("guide_circle")
-    ref = simulate(run.rig, run.scenario, make_controller(run), make_guidance(run), duration=0.2)
-    rig = SimulatedRig(run.rig, run.scenario)
+    ref = simulate(run.rig, run.scenario, run.loop, make_controller(run), make_guidance(run), duration=0.2)
+    rig = SimulatedRig(run.rig, run.scenario, run.loop)
     assert isinstance(rig, HardwarePort)
     seen = []
     pl = PortLoop(rig, ControlLoop(make_controller(run), make_guidance(run)), rig.dt,
@@ -33,7 +33,7 @@ def test_port_loop_on_the_simulated_rig_is_simulate():
 
 def test_disabled_port_applies_nothing():
     run = load_run("amplify_sine")
-    rig = SimulatedRig(run.rig, run.scenario)
+    rig = SimulatedRig(run.rig, run.scenario, run.loop)
     rig.open()
     pl = PortLoop(rig, ControlLoop(make_controller(run)), rig.dt)
     pl.tick()

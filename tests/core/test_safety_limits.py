@@ -58,7 +58,7 @@ def test_the_controller_saturates_its_flows_at_the_device_limits():
 
 def test_the_rig_clamps_what_is_written_and_logs_both():
     run = load_run("hold")
-    rig = SimulatedRig(run.rig, run.scenario)
+    rig = SimulatedRig(run.rig, run.scenario, run.loop)
     rig.open()
     rig.enable()
     rig.write(1e12, math.nan)

@@ -14,7 +14,7 @@ from hpa_core.sim_rig import SimulatedRig
 def _rig(**sim):
     run = load_run("hold")
     sc = dc.replace(run.scenario, sim=dc.replace(run.scenario.sim, **sim)) if sim else run.scenario
-    return run, SimulatedRig(run.rig, sc)
+    return run, SimulatedRig(run.rig, sc, run.loop)
 
 
 def test_simulated_rig_is_a_hardware_port_with_the_rig_limits():

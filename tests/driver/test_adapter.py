@@ -40,8 +40,8 @@ def context(run=RUN, **settings) -> AdapterContext:
 
 def test_sim_adapter_in_the_port_loop_equals_simulate():
     n = 200
-    ref = simulate(RUN.rig, RUN.scenario, make_controller(RUN), make_guidance(RUN),
-                   duration=n / RUN.scenario.sim.control_rate)
+    ref = simulate(RUN.rig, RUN.scenario, RUN.loop, make_controller(RUN), make_guidance(RUN),
+                   duration=n / RUN.loop.rate)
     sim = SimAdapter(context())
     port = GuardedPort(sim, InputLimits.from_rig(RUN.rig))
     port.open()

@@ -31,7 +31,7 @@ def _call(probe, future, timeout=20.0):
 
 def _start(procs, exe_name, *params):
     node = procs.start("rig", [exe(exe_name), *ros_args(
-        "hold", "scenario.sim.duration:=1000.0", "plant.wait_subscribers:=0", *params)])
+        "hold", "loop.duration:=1000.0", "plant.wait_subscribers:=0", *params)])
     node.wait_line(f"{exe_name}: ready")
     return node
 

@@ -72,7 +72,7 @@ def test_help_lists_the_driver_settings(procs):
 def test_impossible_sample_ends_a_lockstep_run(procs, tmp_path):
     lab_env(procs)
     rc, _, err = _run(procs, "timing.mode:=lockstep", "plant.in_process:=true",
-                      "plant.wait_subscribers:=0", "scenario.sim.duration:=0.2",
+                      "plant.wait_subscribers:=0", "loop.duration:=0.2",
                       f"driver.adapter:={GLITCH}")
     assert rc == 1, err
     lines = [ln for ln in err.splitlines() if "input fault" in ln]
@@ -90,7 +90,7 @@ def test_impossible_sample_latches_the_safe_state_in_real_time(procs, probe):
     probe.subscribe("/diagnostics", DiagnosticArray)
     drv = procs.start("driver", [exe("hpa-driver"), *ros_args(
         "hold", "timing.mode:=realtime", "plant.in_process:=true", "plant.wait_subscribers:=1",
-        "scenario.sim.duration:=1000.0", "timing.diagnostics_period:=0.1",
+        "loop.duration:=1000.0", "timing.diagnostics_period:=0.1",
         f"driver.adapter:={GLITCH}")])
     drv.wait_line("hpa-driver: ready")
     lc = procs.lifecycle
@@ -121,7 +121,7 @@ def test_impossible_sample_latches_the_safe_state_in_real_time(procs, probe):
 def test_a_silent_rig_is_a_fault_unless_it_ended(procs):
     lab_env(procs)
     base = ("timing.mode:=realtime", "plant.in_process:=true", "plant.wait_subscribers:=0",
-            "scenario.sim.duration:=1000.0", "driver.sample_timeout:=0.1")
+            "loop.duration:=1000.0", "driver.sample_timeout:=0.1")
     rc, _, err = _run(procs, *base, "driver.adapter:=tests.driver.lab_adapters:EndsAdapter")
     assert rc == 0 and "the rig ended its run first (after 30 of 1000000 samples here)" in err, err
     silent = procs.start("silent", [exe("hpa-driver"), *ros_args(

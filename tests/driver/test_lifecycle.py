@@ -56,7 +56,7 @@ def test_driver_applies_no_flow_unless_active(procs, probe, tmp_path):
 
     traj = tmp_path / "traj.csv"
     drv = procs.start("driver", [exe("hpa-driver"), *ros_args(
-        "hold", "timing.mode:=realtime", "scenario.sim.duration:=1000.0", "autostart:=false",
+        "hold", "timing.mode:=realtime", "loop.duration:=1000.0", "autostart:=false",
         "plant.wait_subscribers:=0", "plant.command_timeout:=1.0",
         "plant.command_source:=/hpa/probe", "timing.diagnostics_period:=0.1",
         f"plant.trajectory_csv:={traj}")])

@@ -42,7 +42,7 @@ def run_suite(procs, scenario, *args, extra=()):
 def test_suite_with_the_driver_reproduces_simulate(procs, tmp_path, driver):
     out = tmp_path / "traj.csv"
     p = run_suite(procs, "amplify_sine", "--driver", driver,
-                  extra=("-p", "scenario.sim.duration:=0.5", "-p", f"plant.trajectory_csv:={out}"))
+                  extra=("-p", "loop.duration:=0.5", "-p", f"plant.trajectory_csv:={out}"))
     text = "\n".join(p.lines)
     assert "hpa-driver: ready" in text and "done (driver exit code 0)" in text, text
     assert "hpa-plant" not in text
@@ -55,7 +55,7 @@ def test_in_process_lockstep_driver_reproduces_simulate(procs, tmp_path):
     out = tmp_path / "inproc.csv"
     drv = procs.start("driver", [exe("hpa-driver"), *ros_args(
         "guide_circle", "timing.mode:=lockstep", "plant.in_process:=true",
-        "plant.wait_subscribers:=0", "scenario.sim.duration:=0.3",
+        "plant.wait_subscribers:=0", "loop.duration:=0.3",
         f"plant.trajectory_csv:={out}")])
     assert drv.wait(timeout=240) == 0, drv.stderr()
     assert "Traceback" not in drv.stderr()

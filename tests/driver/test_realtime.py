@@ -38,7 +38,7 @@ def _suite_and_report(procs, tmp_path, duration, *args):
     cmd = [sys.executable, "-m", "hpa_procs.suite", "amplify_sine", "--mode", "realtime",
            "--driver", "sim", "--record", str(bag), "--domain", procs.env["ROS_DOMAIN_ID"],
            "--logs", str(procs.log_dir / "suite"), *args,
-           "--", "-p", f"scenario.sim.duration:={duration}"]
+           "--", "-p", f"loop.duration:={duration}"]
     p = procs.start("suite", cmd)
     assert p.wait(timeout=240) == 0, "\n".join(p.lines) + p.stderr()
     assert "done (driver exit code 0)" in "\n".join(p.lines)
@@ -77,7 +77,7 @@ def test_a_tick_without_a_new_sample_still_writes_the_newest_command(procs, prob
     lab_env(procs)
     probe.subscribe("/diagnostics", DiagnosticArray)
     drv = procs.start("driver", [exe("hpa-driver"), *ros_args(
-        "hold", "timing.mode:=realtime", "scenario.sim.duration:=1000.0",
+        "hold", "timing.mode:=realtime", "loop.duration:=1000.0",
         "plant.wait_subscribers:=0", "timing.diagnostics_period:=0.2",
         "driver.adapter:=tests.driver.lab_adapters:EveryOtherAdapter")])
     drv.wait_line("hpa-driver: ready")

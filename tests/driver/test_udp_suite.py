@@ -145,7 +145,7 @@ def test_lockstep_suite_over_udp_records_simulate_bit_for_bit(procs, tmp_path, c
     bag, out = tmp_path / "bag", tmp_path / "traj.csv"
     p = run_suite(procs, "guide_circle", "--record", str(bag),
                   *(["--in-process"] if inproc else []),
-                  extra=("-p", "scenario.sim.duration:=0.5", "-p", f"plant.trajectory_csv:={out}",
+                  extra=("-p", "loop.duration:=0.5", "-p", f"plant.trajectory_csv:={out}",
                          "-p", "timing.diagnostics_period:=0.2"))
     text = "\n".join(p.lines)
     assert ("hpa-guidance: ready" in text) is not inproc and "hpa-plant" not in text, text
@@ -206,7 +206,7 @@ def test_realtime_suite_over_udp_within_the_limits(procs, tmp_path, capsys, scen
     bag = tmp_path / "bag"
     run_suite(procs, scenario, "--mode", "realtime", "--record", str(bag),
               *(["--in-process"] if inproc else []),
-              extra=("-p", f"scenario.sim.duration:={duration}",
+              extra=("-p", f"loop.duration:={duration}",
                      "-p", "timing.diagnostics_period:=0.2"))
     n = round(duration * 1000)
     res = report(bag, tmp_path)
@@ -261,7 +261,7 @@ def test_realtime_suite_over_udp_within_the_limits(procs, tmp_path, capsys, scen
 def test_sigterm_of_the_suite_stops_the_driver_first_and_the_rig_last(procs):
     cmd = [sys.executable, "-m", "hpa_procs.suite", "amplify_sine", "--driver", "udp", "--mode",
            "realtime", "--domain", procs.env["ROS_DOMAIN_ID"], "--logs",
-           str(procs.log_dir / "suite"), "--", "-p", "scenario.sim.duration:=1000.0"]
+           str(procs.log_dir / "suite"), "--", "-p", "loop.duration:=1000.0"]
     p = procs.start("suite", cmd)
     p.wait_line("run_suite: hpa-driver: ready", timeout=120)
     time.sleep(1.0)  # running
@@ -338,14 +338,14 @@ def test_rig_watchdog_zeroes_flow_when_the_driver_dies(procs, capsys):
     timeout = 0.05  # the rig's --command-timeout [s]
     rig = procs.start("udp_rig", [exe("hpa-udp-rig"), "--scenario", "amplify_sine", "--mode",
                                   "realtime", "--port", "0", "--command-timeout", str(timeout),
-                                  "-p", "scenario.sim.duration:=1000.0"])
+                                  "-p", "loop.duration:=1000.0"])
     port = int(re.search(r":(\d+) ", rig.wait_line("hpa-udp-rig: listening on")).group(1))
     relay = Relay(port)
     try:
         drv = procs.start("driver", [exe("hpa-driver"), *ros_args(
             "amplify_sine", "timing.mode:=realtime", "plant.in_process:=true",
             "plant.wait_subscribers:=0", "plant.wait_truth_subscribers:=0",
-            "scenario.sim.duration:=1000.0", "driver.adapter:=udp",
+            "loop.duration:=1000.0", "driver.adapter:=udp",
             f"driver.udp.port:={relay.port}")])
         drv.wait_line("hpa-driver: ready", timeout=120)
         deadline = time.monotonic() + 60

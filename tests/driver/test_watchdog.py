@@ -37,7 +37,7 @@ def test_stopping_the_commands_gives_zero_flow_within_the_timeout(procs, probe, 
         probe.subscribe(topic, typ)
     pub = probe.publisher("flow_command", JointState)
     drv = procs.start("driver", [exe("hpa-driver"), *ros_args(
-        "hold", "timing.mode:=realtime", "scenario.sim.duration:=1000.0",
+        "hold", "timing.mode:=realtime", "loop.duration:=1000.0",
         "plant.wait_subscribers:=1", "plant.wait_truth_subscribers:=1",
         f"plant.command_timeout:={TIMEOUT}", "plant.command_source:=/hpa/probe",
         "timing.diagnostics_period:=0.2")])

@@ -28,7 +28,7 @@ from .conftest import ROOT, exe, ros_args
 pytestmark = pytest.mark.integration
 
 HERE = Path(__file__).resolve().parent
-DRIVER_ARGS = ("timing.mode:=realtime", "scenario.sim.duration:=600.0")
+DRIVER_ARGS = ("timing.mode:=realtime", "loop.duration:=600.0")
 #: the printed figures of a passing run
 FIGURES = ("rate", "jitter", "continuity", "clock", "direction", "watchdog", "single_source",
            "inactive_hold")
@@ -80,8 +80,8 @@ UDP_RATE = 500.0
 def start_udp_rig(procs, rate: float) -> int:
     """hpa-udp-rig in real time on a free port (the rig picks it); the port."""
     rig = procs.start("udp_rig", [exe("hpa-udp-rig"), "--scenario", "hold", "-p",
-                                  "scenario.sim.duration:=600.0", "-p",
-                                  f"scenario.sim.control_rate:={rate:g}", "--mode", "realtime",
+                                  "loop.duration:=600.0", "-p",
+                                  f"loop.rate:={rate:g}", "--mode", "realtime",
                                   "--host", "127.0.0.1", "--port", "0"])
     line = rig.wait_line("hpa-udp-rig: listening on")
     return int(re.search(r"127\.0\.0\.1:(\d+) ", line).group(1))
@@ -91,7 +91,7 @@ def setup(procs, adapter: str, rate: float | None = None
           ) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """(driver parameters, checker arguments) of ``adapter`` (sim; udp: a rig is started).
 
-    ``rate``: ``scenario.sim.control_rate`` of every process (default: the files', and
+    ``rate``: ``loop.rate`` of every process (default: the files', and
     UDP_RATE for udp).
     """
     if adapter == "udp":
@@ -102,7 +102,7 @@ def setup(procs, adapter: str, rate: float | None = None
         args = (f"driver.adapter:={adapter}",)
     if rate is None:
         return args, ()
-    p = f"scenario.sim.control_rate:={rate:g}"
+    p = f"loop.rate:={rate:g}"
     return (*args, p), ("-p", p)
 
 
@@ -159,7 +159,7 @@ BROKEN = [
     ("no_reopen", {"lifecycle"}, set()),
     ("moves_inactive", {"inactive_hold"}, set()),
 ]
-#: variant -> scenario.sim.control_rate [Hz] (default: the shipped 1 kHz). ``stalls`` at
+#: variant -> loop.rate [Hz] (default: the shipped 1 kHz). ``stalls`` at
 #: 500 Hz: a stall long enough to show in the jitter (8 ms) then costs 4 periods, not 8, so
 #: the samples delivered stay far above the rate check's 50 % on this loaded machine
 RATES = {"stalls": 500.0}

@@ -23,7 +23,7 @@ def exp():
 
 def _open_loop(Q: tuple[float, float], seconds: float) -> list:
     run = load_run("hold")
-    rig = SimulatedRig(run.rig, run.scenario)
+    rig = SimulatedRig(run.rig, run.scenario, run.loop)
     rig.open()
     rig.enable()
     out = []
@@ -75,7 +75,7 @@ def test_speed_per_flow_is_positive_over_the_travel(exp):
 
 def test_the_files_are_read_by_the_core_loader(tmp_path):
     f = tmp_path / "my_rig.yaml"
-    f.write_text("/**:\n  ros__parameters:\n    scenario:\n      sim:\n        control_rate: 500.0\n"
+    f.write_text("/**:\n  ros__parameters:\n    loop:\n      rate: 500.0\n"
                  "    plant:\n      command_timeout: 0.1\n")
     e = load_expectation("hold", [f])
     assert e.control_rate == 500.0 and e.command_timeout == 0.1

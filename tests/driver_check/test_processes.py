@@ -17,7 +17,7 @@ from .conftest import exe, ros_args
 
 pytestmark = pytest.mark.integration
 
-PLANT_ARGS = ("timing.mode:=realtime", "scenario.sim.duration:=600.0")
+PLANT_ARGS = ("timing.mode:=realtime", "loop.duration:=600.0")
 
 
 def check(ros_env, tmp_path, *extra, timeout=120):
@@ -53,7 +53,7 @@ def test_the_simulated_plant_passes_every_check(procs, ros_env, tmp_path, capsys
 
 def test_a_driver_that_dies_during_the_run_fails_continuity(procs, ros_env, tmp_path):
     plant = procs.start("plant", [exe("hpa-plant"), *ros_args("hold", "timing.mode:=realtime",
-                                                               "scenario.sim.duration:=2.0")])
+                                                               "loop.duration:=2.0")])
     plant.wait_line("hpa-plant: ready")
     r, doc = check(ros_env, tmp_path)
     assert plant.wait() == 0  # the end of its scenario

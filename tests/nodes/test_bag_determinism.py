@@ -24,7 +24,7 @@ def record(procs, tmp_path, name):
     p = procs.start(name, ["bash", str(ROOT / "scripts/run_suite.sh"), "amplify_sine",
                            "--domain", procs.env["ROS_DOMAIN_ID"], "--record", str(bag),
                            "--logs", str(procs.log_dir / name),
-                           "--", "-p", "scenario.sim.duration:=0.4"])
+                           "--", "-p", "loop.duration:=0.4"])
     assert p.wait(timeout=180) == 0, p.stderr()
     golden = tmp_path / f"golden_{name}" / "golden"
     copy_topics(bag, golden, [topic_names()[r] for r in KEEP_ROLES])

@@ -56,7 +56,7 @@ def test_params_file_with_a_wrong_value(text, name, needle, ros_env, tmp_path):
     bad.write_text("/**:\n  ros__parameters:\n    " + text)
     args = ros_args("hold")
     args += ["--params-file", str(bad), "-p", "plant.wait_subscribers:=0",
-             "-p", "scenario.sim.duration:=0.01"]
+             "-p", "loop.duration:=0.01"]
     line = one_error_line(run([exe("hpa-plant"), *args], ros_env), "hpa-plant")
     assert f"invalid parameter {name}: " in line and needle in line, line
     assert line.endswith(f"(from {bad})"), line
@@ -79,7 +79,7 @@ def test_node_specific_file_sections_apply_to_their_node_only(ros_env, tmp_path)
     f = tmp_path / "other.yaml"  # a bad value for another node: not this node's business
     f.write_text("/hpa/controller:\n  ros__parameters:\n    arm:\n      I_0: heavy\n")
     args = ros_args("hold") + ["--params-file", str(f), "-p", "plant.wait_subscribers:=0",
-                               "-p", "scenario.sim.duration:=0.01"]
+                               "-p", "loop.duration:=0.01"]
     assert run([exe("hpa-plant"), *args], ros_env).returncode == 0
     line = one_error_line(run([exe("hpa-controller"), *args], ros_env), "hpa-controller")
     assert "arm.I_0: expected a number" in line and line.endswith(f"(from {f})")

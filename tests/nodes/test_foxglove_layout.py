@@ -32,7 +32,7 @@ def test_every_layout_path_exists_in_a_recorded_bag(procs, tmp_path):
     p = procs.start("suite", ["bash", str(ROOT / "scripts/run_suite.sh"), "amplify_sine",
                               "--domain", procs.env["ROS_DOMAIN_ID"], "--record", str(bag),
                               "--logs", str(procs.log_dir / "suite"),
-                              "--", "-p", "scenario.sim.duration:=0.3"])
+                              "--", "-p", "loop.duration:=0.3"])
     assert p.wait(timeout=180) == 0, p.stderr()
     reader = BagReader(bag)
     doc = json.loads(SHIPPED.read_text())

@@ -88,7 +88,7 @@ def test_controller_rejects_and_counts(procs, probe):
 
 def test_plant_rejects_bad_commands(procs, probe):
     plant = procs.start("plant", [exe("hpa-plant"), *ros_args(
-        "hold", "scenario.sim.duration:=1000.0", "timing.diagnostics_period:=0.2",
+        "hold", "loop.duration:=1000.0", "timing.diagnostics_period:=0.2",
         "plant.wait_subscribers:=0", "plant.command_source:=/hpa/probe")])
     plant.wait_line("hpa-plant: ready")
     probe.subscribe("joint_states", JointState)

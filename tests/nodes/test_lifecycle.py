@@ -48,7 +48,7 @@ def test_plant_applies_no_flow_unless_active(procs, probe, tmp_path):
 
     traj = tmp_path / "traj.csv"
     plant = procs.start("plant", [exe("hpa-plant"), *ros_args(
-        "hold", "timing.mode:=realtime", "scenario.sim.duration:=1000.0", "autostart:=false",
+        "hold", "timing.mode:=realtime", "loop.duration:=1000.0", "autostart:=false",
         "plant.wait_subscribers:=0", "plant.command_timeout:=1.0", "plant.ground_truth:=false",
         "plant.command_source:=/hpa/probe",
         f"plant.trajectory_csv:={traj}")])
@@ -106,7 +106,7 @@ def test_controller_publishes_no_flow_unless_active(procs, probe):
         "hold", "timing.mode:=realtime", "autostart:=false", "controller.watchdog_timeout:=2.0")])
     ctrl.wait_line("hpa-controller: unconfigured (autostart:=false)")
     run = load_run("hold")
-    rig = SimulatedRig(run.rig, run.scenario)
+    rig = SimulatedRig(run.rig, run.scenario, run.loop)
     meas = rig.read()
     F_a = rig.actuator_force(meas)
     pubs = [probe.publisher("joint_states", JointState), probe.publisher("pressures", JointState),

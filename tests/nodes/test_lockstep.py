@@ -66,7 +66,7 @@ def reference(scenario, duration, **sim_overrides):
     if sim_overrides:
         sc = dc.replace(run.scenario, sim=dc.replace(run.scenario.sim, **sim_overrides))
         run = dc.replace(run, scenario=sc)
-    return simulate(run.rig, run.scenario, make_controller(run), make_guidance(run),
+    return simulate(run.rig, run.scenario, run.loop, make_controller(run), make_guidance(run),
                     duration=duration)
 
 
@@ -93,7 +93,7 @@ def assert_identical(rows, ref):
 ])
 def test_lockstep_reproduces_simulate(procs, tmp_path, scenario, duration, extra, sim):
     out = tmp_path / "traj.csv"
-    run_lockstep(procs, scenario, out, f"scenario.sim.duration:={duration}", *extra)
+    run_lockstep(procs, scenario, out, f"loop.duration:={duration}", *extra)
     assert_identical(read_csv(out), reference(scenario, duration, **sim))
 
 
@@ -105,7 +105,7 @@ def test_lockstep_with_guidance_reproduces_simulate(procs, probe, tmp_path):
     probe.subscribe("/diagnostics", DiagnosticArray)
     probe.subscribe("markers", MarkerArray, LATCHED_QOS)
     out = tmp_path / "traj.csv"
-    run_lockstep(procs, "guide_circle", out, "scenario.sim.duration:=0.5",
+    run_lockstep(procs, "guide_circle", out, "loop.duration:=0.5",
                  "timing.diagnostics_period:=0.2", guidance=True, probe=probe)
     assert_identical(read_csv(out), reference("guide_circle", 0.5))
     for name in ("hpa_plant: loop", "hpa_controller: loop", "hpa_guidance: loop"):
@@ -118,9 +118,9 @@ def test_lockstep_with_guidance_reproduces_simulate(procs, probe, tmp_path):
 
 def test_two_lockstep_runs_are_identical(procs, tmp_path):
     a, b = tmp_path / "a.csv", tmp_path / "b.csv"
-    run_lockstep(procs, "amplify_sine", a, "scenario.sim.duration:=0.5")
+    run_lockstep(procs, "amplify_sine", a, "loop.duration:=0.5")
     procs.started.clear()
-    run_lockstep(procs, "amplify_sine", b, "scenario.sim.duration:=0.5")
+    run_lockstep(procs, "amplify_sine", b, "loop.duration:=0.5")
     assert a.read_bytes() == b.read_bytes()
     assert len(read_csv(a)) == 501
 
@@ -131,7 +131,7 @@ def test_in_process_lockstep_reproduces_simulate(procs, tmp_path, scenario):
     out = tmp_path / "inproc.csv"
     plant = procs.start("plant", [exe("hpa-plant"), *ros_args(
         scenario, "timing.mode:=lockstep", "plant.in_process:=true", "plant.wait_subscribers:=0",
-        "scenario.sim.duration:=0.3", f"plant.trajectory_csv:={out}")])
+        "loop.duration:=0.3", f"plant.trajectory_csv:={out}")])
     assert plant.wait(timeout=240) == 0, plant.stderr()
     assert "Traceback" not in plant.stderr()
     assert_identical(read_csv(out), reference(scenario, 0.3))
@@ -156,7 +156,7 @@ def test_in_process_bag_replays_bit_exact(procs, tmp_path):
                               "--in-process", "--record", str(bag),
                               "--domain", procs.env["ROS_DOMAIN_ID"],
                               "--logs", str(procs.log_dir / "suite"),
-                              "--", "-p", "scenario.sim.duration:=0.3"])
+                              "--", "-p", "loop.duration:=0.3"])
     assert p.wait(timeout=240) == 0, "\n".join(p.lines) + p.stderr()
     r = subprocess.run([str(BIN / "hpa-replay-check"), str(bag), "--json"],
                        capture_output=True, text=True, timeout=240)

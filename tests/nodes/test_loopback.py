@@ -85,7 +85,7 @@ def test_profile_is_applied_only_in_localhost_mode_and_never_over_the_users():
 
 @pytest.mark.integration
 def test_no_node_socket_is_bound_beyond_loopback(procs):
-    extra = ("scenario.sim.duration:=1000.0",)
+    extra = ("loop.duration:=1000.0",)
     names = ("controller", "guidance", "plant")
     started = {n: procs.start(n, [exe(f"hpa-{n}"), *ros_args("guide_circle", *extra)])
                for n in names}

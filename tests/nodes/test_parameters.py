@@ -47,7 +47,7 @@ def test_descriptors_and_runtime_changes(procs, probe):
     assert not bad.successful
     bad = set_one("controller.rho", 1.0)                     # outside 3 +- 60 %
     assert not bad.successful and "envelope" in bad.reason
-    bad = set_one("scenario.sim.control_rate", 500.0)        # read-only after start-up
+    bad = set_one("loop.rate", 500.0)        # read-only after start-up
     assert not bad.successful and "read-only" in bad.reason
     got = _call(probe, client.get_parameters(["controller.rho", "controller.M_v"]))
     assert got.values[0].double_value == 3.0
@@ -61,7 +61,7 @@ def test_safety_parameters_are_read_only_while_active(procs, probe):
     from rclpy.parameter_client import AsyncParameterClient
 
     plant = procs.start("plant", [exe("hpa-plant"), *ros_args(
-        "hold", "scenario.sim.duration:=1000.0", "plant.wait_subscribers:=0")])
+        "hold", "loop.duration:=1000.0", "plant.wait_subscribers:=0")])
     plant.wait_line("hpa-plant: ready")
     client = AsyncParameterClient(probe.node, "/hpa/plant")
     assert probe.spin_until(lambda: client.services_are_ready(), timeout=30)
@@ -96,7 +96,7 @@ def test_plant_rebuilds_its_model_on_a_valid_rig_change(procs, probe):
     from rclpy.parameter_client import AsyncParameterClient
 
     plant = procs.start("plant", [exe("hpa-plant"), *ros_args(
-        "hold", "scenario.sim.duration:=1000.0", "plant.wait_subscribers:=0")])
+        "hold", "loop.duration:=1000.0", "plant.wait_subscribers:=0")])
     plant.wait_line("hpa-plant: ready")
     client = AsyncParameterClient(probe.node, "/hpa/plant")
     assert probe.spin_until(lambda: client.services_are_ready(), timeout=30)

@@ -24,7 +24,7 @@ P_MIN, P_MAX = -99_325.0 - 5.0e4, 1.0e7 + 5.0e4
 
 
 def test_realtime_amplify_sine_is_stable(procs, probe, capsys):
-    args = ros_args("amplify_sine", "timing.mode:=realtime", "scenario.sim.duration:=2.0",
+    args = ros_args("amplify_sine", "timing.mode:=realtime", "loop.duration:=2.0",
                     "timing.diagnostics_period:=0.5")
     probe.subscribe("joint_states", JointState)
     probe.subscribe("pressures", JointState)
@@ -63,7 +63,7 @@ def test_in_process_plant_reports_no_second_command_publisher(procs, probe):
     probe.subscribe("/diagnostics", DiagnosticArray)
     plant = procs.start("plant", [exe("hpa-plant"), *ros_args(
         "hold", "timing.mode:=realtime", "plant.in_process:=true", "plant.wait_subscribers:=0",
-        "scenario.sim.duration:=1000.0", "timing.diagnostics_period:=0.1")])
+        "loop.duration:=1000.0", "timing.diagnostics_period:=0.1")])
     plant.wait_line("hpa-plant: ready")
 
     def levels():

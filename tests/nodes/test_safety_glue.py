@@ -173,7 +173,7 @@ def test_safety_parameters_come_from_the_schema_flag_alone():
     # whole sections (@safety_section) and single fields (safety=True) both count
     assert {"controller.rho", "controller.model_error.inertia", "sensors.force_range",
             "transformer.Q_max", "arm.theta_max", "plant.command_source"} <= flagged
-    assert not flagged & {"arm.I_0", "scenario.sim.duration", "plant.marker_rate"}
+    assert not flagged & {"arm.I_0", "loop.duration", "plant.marker_rate"}
 
 
 def test_source_guard_pins_the_first_publisher_and_never_an_intruder():

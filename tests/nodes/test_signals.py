@@ -20,7 +20,7 @@ pytestmark = pytest.mark.integration
 def test_signal_exits_cleanly(procs, node, sig):
     # SIGINT ignored at start, as for '&' in a non-interactive shell: the node must still stop
     p = procs.start(node[4:], [exe(node), *ros_args("guide_circle",
-                                                      "scenario.sim.duration:=1000.0",
+                                                      "loop.duration:=1000.0",
                                                       "plant.wait_subscribers:=0")],
                     ignore_sigint=(sig == signal.SIGINT))
     p.wait_line(f"{node}: ready")
@@ -51,7 +51,7 @@ def test_run_suite_lockstep_finishes(procs, tmp_path):
            "--domain", procs.env["ROS_DOMAIN_ID"], "--logs", str(procs.log_dir / "suite")]
     if record:
         cmd += ["--record", str(bag)]
-    p = procs.start("suite", [*cmd, "--", "-p", "scenario.sim.duration:=0.3"])
+    p = procs.start("suite", [*cmd, "--", "-p", "loop.duration:=0.3"])
     assert p.wait(timeout=120) == 0, p.stderr()
     out = "\n".join(p.lines)
     for line in ("hpa-controller: ready", "hpa-plant: ready", "done (plant exit code 0)"):
@@ -74,7 +74,7 @@ def test_run_suite_sigint_stops_every_node(procs):
     p = procs.start("suite", ["bash", str(ROOT / "scripts/run_suite.sh"), "guide_circle",
                               "--mode", "realtime", "--domain", procs.env["ROS_DOMAIN_ID"],
                               "--logs", str(procs.log_dir / "suite"),
-                              "--", "-p", "scenario.sim.duration:=1000.0"])
+                              "--", "-p", "loop.duration:=1000.0"])
     p.wait_line("run_suite: hpa-plant: ready", timeout=120)
     pids = [int(m.group(1)) for line in p.lines
             if (m := re.search(r"started \w+ \(pid (\d+)\)", line))]

@@ -27,7 +27,7 @@ DELAY = 0.003  # s: the probe's answer delay
 def _run(procs, probe, slow: bool) -> tuple[dict[str, str], list[int], float]:
     from hpa_ros.topics import CLOCK_QOS
 
-    args = ros_args("hold", "timing.mode:=realtime", "scenario.sim.duration:=0.5",
+    args = ros_args("hold", "timing.mode:=realtime", "loop.duration:=0.5",
                     "timing.diagnostics_period:=0.2", f"plant.slow_clock:={str(slow).lower()}",
                     "plant.command_source:=/hpa/probe", "plant.ground_truth:=false")
     pending: list[tuple[float, object]] = []

@@ -81,7 +81,7 @@ class _Stamped:
 
 
 def _start(procs, scenario: str, guidance: bool):
-    extra = ("scenario.sim.duration:=1000.0", "timing.diagnostics_period:=0.2")
+    extra = ("loop.duration:=1000.0", "timing.diagnostics_period:=0.2")
     names = ["controller", *(["guidance"] if guidance else []), "plant"]
     started = {n: procs.start(n, [exe(f"hpa-{n}"), *ros_args(scenario, *extra)])
                for n in names}

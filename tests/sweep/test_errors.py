@@ -70,13 +70,13 @@ def test_failed_point_is_a_row(tmp_path):
         controllers: [passive, baseline]
         set: {scenario.sim.substeps: 1}
         axes:
-          scenario.sim.control_rate: {values: [1000.0, 50.0]}
+          loop.rate: {values: [1000.0, 50.0]}
     """)
     r = run_tool("hpa-sweep", str(f), "-o", str(tmp_path / "out"), "--jobs", "2")
     assert r.returncode == 0, r.stderr
     assert "4/4 points" in r.stdout and "2 not ok" in r.stdout
     cols, _ = read_table(tmp_path / "out" / "table.parquet")
-    for rate, status, reason, stable in zip(cols["scenario.sim.control_rate"], cols["status"],
+    for rate, status, reason, stable in zip(cols["loop.rate"], cols["status"],
                                             cols["reason"], cols["stable"], strict=True):
         if rate == 1000.0:
             assert status == "ok" and reason == "" and stable is True

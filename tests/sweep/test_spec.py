@@ -21,7 +21,7 @@ def test_small_sweep_points(amplify_run):
         run = load(base=p.tree)
         assert run.controller.rho == p.axes["controller.rho"]
         assert run.rig.transformer.tau == pytest.approx(tau0 * p.axes["transformer.tau:scale"], rel=1e-12)
-        assert run.scenario.sim.duration == 0.5 and run.scenario.sim.seed == 1
+        assert run.loop.duration == 0.5 and run.scenario.sim.seed == 1
 
 
 def test_grid_lhs_elements_cases_and_seeds(tmp_path):

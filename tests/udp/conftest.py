@@ -19,7 +19,7 @@ from hpa_udp.rig import RigServer, bind_socket
 def serving(run, mode, *, wrap=None, resend_timeout=0.02, command_timeout=0.05):
     """A RigServer of ``run`` on 127.0.0.1 in a thread; yields it (stopped on exit)."""
     sock = bind_socket("127.0.0.1", 0)
-    server = RigServer(SimulatedRig(run.rig, run.scenario), wrap(sock) if wrap else sock, mode,
+    server = RigServer(SimulatedRig(run.rig, run.scenario, run.loop), wrap(sock) if wrap else sock, mode,
                        resend_timeout=resend_timeout, command_timeout=command_timeout)
     stop = threading.Event()
     th = threading.Thread(target=server.serve, args=(stop.is_set, 0.01), daemon=True)
@@ -54,5 +54,5 @@ def quiesce(server, adapter, rounds: int = 5) -> None:
 @pytest.fixture(scope="module")
 def short_run():
     def make(scenario: str, duration: float):
-        return load_run(scenario, overrides={"scenario.sim.duration": duration})
+        return load_run(scenario, overrides={"loop.duration": duration})
     return make

@@ -41,7 +41,7 @@ def one_line_failure(args, code: int, *words: str) -> str:
 
 @pytest.mark.parametrize("mode", ["lockstep", "realtime"])
 def test_rig_prints_ready_answers_and_exits_0_on_sigterm(mode):
-    p = rig("--mode", mode, "--scenario", "hold", "--port", "0", "-p", "scenario.sim.duration:=2.0")
+    p = rig("--mode", mode, "--scenario", "hold", "--port", "0", "-p", "loop.duration:=2.0")
     try:
         line = p.stdout.readline().rstrip("\n")
         m = READY.match(line)
@@ -112,7 +112,7 @@ def test_rig_bad_params_file_is_one_line_naming_parameter_and_file(tmp_path):
 
 def test_host_starts_a_rig_and_equals_simulate():
     r = subprocess.run([str(BIN / "hpa-udp-host"), "--scenario", "guide_circle", "-p",
-                        "scenario.sim.duration:=0.2", "--start-rig", "lockstep", "--compare",
+                        "loop.duration:=0.2", "--start-rig", "lockstep", "--compare",
                         "--json"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)

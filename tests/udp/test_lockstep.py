@@ -28,7 +28,7 @@ def through_udp(run, *, wrap_rig=None, wrap_host=None):
     with serving(run, "lockstep", wrap=wrap_rig) as server:
         adapter = adapter_for(server, run, wrap_socket=wrap_host)
         adapter.open()
-        rec = run_host(adapter, loop_for(run), 1.0 / run.scenario.sim.control_rate,
+        rec = run_host(adapter, loop_for(run), 1.0 / run.loop.rate,
                        sample_timeout=10.0)
         server.stop_thread()
         quiesce(server, adapter)
@@ -42,7 +42,7 @@ def through_udp(run, *, wrap_rig=None, wrap_host=None):
 
 
 def assert_equal_to_simulate(run, rec):
-    sim = simulate(run.rig, run.scenario, loop_for(run).controller, loop_for(run).guidance)
+    sim = simulate(run.rig, run.scenario, run.loop, loop_for(run).controller, loop_for(run).guidance)
     n = len(sim.t)
     assert rec.k == list(range(n))
     assert len(sim.data) > 40  # states, truth, measurements, commands, controller state

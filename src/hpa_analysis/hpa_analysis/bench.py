@@ -105,7 +105,7 @@ def suite(mode: str, duration: float, domain: int, in_process: bool = False) -> 
     bag = tmp / "bag"
     cmd = ["hpa-suite", "amplify_sine", "--mode", mode, "--record", str(bag),
            "--domain", str(domain), *(["--in-process"] if in_process else []), "--",
-           "-p", f"scenario.sim.duration:={duration}", "-p", "timing.diagnostics_period:=0.5"]
+           "-p", f"loop.duration:={duration}", "-p", "timing.diagnostics_period:=0.5"]
     t0 = time.monotonic()
     p = subprocess.run(cmd, env=_env(domain), capture_output=True, text=True,
                        timeout=duration * 20 + 180)

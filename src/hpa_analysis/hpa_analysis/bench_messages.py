@@ -69,7 +69,7 @@ def _builders(stamp_ns: int) -> dict[str, Callable[[], Any]]:
     from rosgraph_msgs.msg import Clock
 
     run = load_run("amplify_sine")
-    rig = SimulatedRig(run.rig, run.scenario)
+    rig = SimulatedRig(run.rig, run.scenario, run.loop)
     rig.open()
     m = rig.read()
     out = make_controller(run).step(m, (0.0, 0.0))

@@ -4,7 +4,7 @@
 --record`` and then calls this module:
 
 * ``python -m hpa_analysis.golden check BAG`` — exit 0 if the bag is a complete lock-step
-  recording (node parameters stored; every sample 0 … N−1 of ``scenario.sim.duration`` has
+  recording (node parameters stored; every sample 0 … N−1 of ``loop.duration`` has
   its three sensor messages, its ``controller_state`` and ``flow_command``, and, with
   guidance, its ``guidance_force``), else print what is missing and exit 1 (the script then
   records again: a recorder subscription can match a publisher a moment too late);
@@ -50,17 +50,16 @@ def check_golden(path: str | Path, namespace: str = "/hpa") -> list[str]:
     roles = ["joint_states", "pressures", "handle_wrench", "flow_command"]
     if rc.kind != "none":
         roles.append("controller_state")
-    if rc.run.scenario.sim.guidance:
+    if rc.run.loop.guidance:
         roles += ["guidance_force", "guidance_state"]
-    sim = rc.run.scenario.sim
-    n = int(round(sim.duration * sim.control_rate))
-    want = {sample_stamp_ns(k, sim.control_rate) for k in range(n)}
+    loop = rc.run.loop
+    want = {sample_stamp_ns(k, loop.rate) for k in range(loop.samples)}
     for role in roles:
         topic = tn[role]
         seen = {time_to_ns(m.msg.header.stamp) for m in reader.messages(topics=[topic])}
         lacking = sorted(want - seen)
         if lacking:
-            problems.append(f"{topic}: {len(lacking)} of {n} samples missing (first stamp "
+            problems.append(f"{topic}: {len(lacking)} of {loop.samples} samples missing (first stamp "
                             f"{lacking[0]} ns)")
     return problems
 

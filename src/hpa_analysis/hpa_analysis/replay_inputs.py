@@ -138,7 +138,7 @@ def assemble(inp: ReplayInputs, rc: ResolvedRun, mode: str) -> None:
     from hpa_ros.inputs import InputGate
 
     gate = InputGate()
-    guided = rc.run.scenario.sim.guidance
+    guided = rc.run.loop.guidance
     asm = SampleAssembler(gate, wait_guidance=mode == "lockstep" and guided,
                           max_age_ns=rc.guidance_loss_ns, limits=InputLimits.from_rig(rc.run.rig),
                           guidance=guided)

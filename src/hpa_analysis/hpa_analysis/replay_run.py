@@ -124,7 +124,7 @@ def ros_replay(reader: BagReader, inp: ReplayInputs, rc: ResolvedRun, mode: str,
     params = work / "controller_params.yaml"
     params.write_text(controller_params_yaml(rc))
     play_topics = [tn[k] for k in SENSORS]
-    if rc.run.scenario.sim.guidance and tn["guidance_force"] in reader.topics:
+    if rc.run.loop.guidance and tn["guidance_force"] in reader.topics:
         play_topics.append(tn["guidance_force"])
     ctrl_cmd = [*_exe("hpa-controller", "hpa_controller_node", "hpa_controller_node.node"),
                 "--ros-args", "--params-file", str(params), "-p", "timing.mode:=lockstep",

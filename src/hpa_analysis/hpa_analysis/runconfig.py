@@ -12,7 +12,7 @@ run. :func:`resolve` assembles them, in this order (later steps override earlier
    config/scenarios/NAME.yaml`` exactly as ``scripts/run_suite.sh`` passes them;
 2. ``params_files`` (``--params-file``, repeatable): ROS parameter files merged on top;
 3. ``overrides`` (``-p name:=value``, repeatable, values parsed as ROS YAML), e.g. the
-   ``-p scenario.sim.duration:=2.0`` the run was started with, or a deliberately perturbed
+   ``-p loop.duration:=2.0`` the run was started with, or a deliberately perturbed
    gain.
 
 All three go through the core's loader (:func:`hpa_core.loader.read`), as in every tool: an
@@ -82,7 +82,7 @@ class ResolvedRun:
     @property
     def control_rate(self) -> float:
         """Samples per second."""
-        return float(self.run.scenario.sim.control_rate)
+        return float(self.run.loop.rate)
 
     @property
     def max_input_age(self) -> float:
@@ -121,7 +121,7 @@ def _recorded_tree(recorded: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
         deep_merge(tree, copy.deepcopy(dict(guide)))
     for key in ("use_sim_time", "start_type_description_service", "qos_overrides"):
         tree.pop(key, None)
-    return tree
+    return loader.migrate(tree)  # a bag of an older version: its parameters' current names
 
 
 def _no_parameters_reason(bag: str | Path | Any | None) -> str:
@@ -198,8 +198,8 @@ def resolve(bag: Any = None, *, scenario: str | Path | None = None,
     for name, value in pairs:
         source += f" + {name}:={value!r}"
     run = params.run()
-    if run.scenario.sim.guidance and run.guidance is None:
-        notes.append("scenario.sim.guidance is true but no guidance.* parameters are known")
+    if run.loop.guidance and run.guidance is None:
+        notes.append("loop.guidance is true but no guidance.* parameters are known")
     tree = params.tree
     return ResolvedRun(run, (tree.get("timing") or {}).get("mode"), source, tree, notes)
 

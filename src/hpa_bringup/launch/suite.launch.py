@@ -1,7 +1,7 @@
 """The HPA node suite on one scenario, for a full ROS 2 install: ``ros2 launch``.
 
 The same suite as ``scripts/run_suite.sh``: the controller, the guidance when the scenario
-sets ``scenario.sim.guidance``, the simulated plant, optionally the bag recorder, plus
+sets ``loop.guidance``, the simulated plant, optionally the bag recorder, plus
 ``robot_state_publisher`` with the arm's URDF (``share/hpa_description/urdf/hpa.urdf``) so
 RViz shows the arm. Every node gets the same parameter files, from the installed
 ``share/hpa_core/config`` and in ``run_suite.sh``'s order (later files win)::
@@ -13,7 +13,7 @@ then ``timing.mode:=MODE``. Usage (after ``colcon build`` and ``. install/setup.
     ros2 launch hpa_bringup suite.launch.py scenario:=amplify_sine
     ros2 launch hpa_bringup suite.launch.py scenario:=guide_circle mode:=realtime record:=runs/g1
 
-The plant ends the run after ``scenario.sim.duration``; its exit shuts the launch down.
+The plant ends the run after ``loop.duration``; its exit shuts the launch down.
 Differences from ``run_suite.sh``: all nodes start at once (in lock-step the plant still waits
 for its subscribers, ``plant.wait_subscribers``, which counts robot_state_publisher too), and
 there is no ``--no-plant``.
@@ -67,8 +67,8 @@ def _suite(context, *args, **kwargs):  # noqa: ARG001 - OpaqueFunction's signatu
     files.append(_scenario_file(config, scenario))
     if extra:
         files.append(os.path.abspath(extra))
-    # the same decision as run_suite.sh: the core reads scenario.sim.guidance from the files
-    guidance = read(files).section("scenario").sim.guidance
+    # the same decision as run_suite.sh: the core reads loop.guidance from the files
+    guidance = read(files).section("loop").guidance
     lockstep = mode == "lockstep"
     parameters = [*files, {"timing.mode": mode}]
     with open(os.path.join(get_package_share_directory("hpa_description"), URDF_FILE)) as f:

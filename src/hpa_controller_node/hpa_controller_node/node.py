@@ -13,10 +13,10 @@ activate starts answering samples; deactivate publishes one zero ``flow_command`
 now; real-time mode only: in lock-step the plant does not advance without an answer) and then
 answers nothing until activated again (the controller restarts from the next sample).
 
-F_guide: only when ``scenario.sim.guidance`` is on (otherwise every ``guidance_force`` is
+F_guide: only when ``loop.guidance`` is on (otherwise every ``guidance_force`` is
 counted ``disabled`` and ignored). In real-time mode the latest valid ``guidance_force``;
 guidance is lost (F_guide zero from then on, WARN on /diagnostics) once none answered the
-last ``timing.guidance_loss_periods`` samples. In lock-step with ``scenario.sim.guidance`` the controller
+last ``timing.guidance_loss_periods`` samples. In lock-step with ``loop.guidance`` the controller
 waits for the ``guidance_force`` stamped like the sample, which reproduces ``simulate()``
 (guidance, then controller, in the same sample).
 
@@ -36,7 +36,7 @@ rate and reports it on /diagnostics. In
 lock-step simulated time only advances when the controller answers, so nothing can be late
 and the watchdog is off.
 
-``controller.kind``: ``scenario`` (= ``scenario.sim.controller``), ``passive``,
+``controller.kind``: ``loop`` (= ``loop.controller``), ``passive``,
 ``baseline`` or ``none`` (zero flow, no controller_state). Gains (``controller.*``) may be
 changed at runtime; they are validated by the core and applied from the next sample.
 """
@@ -89,7 +89,7 @@ from hpa_ros import sections
 
 SECTIONS = [
     sections.rig(read_only=True),       # the controller's model of the rig
-    sections.scenario(read_only=True),  # control rate, sim.controller, sim.guidance
+    sections.loop(),                    # the rate, loop.controller, loop.guidance
     sections.controller(read_only=lambda n: n == "controller.kind"),
     sections.controller_node(),
     sections.timing(),
@@ -110,9 +110,9 @@ class ControllerNode(HpaNode):
     def configure(self) -> None:
         """Load and validate the parameters; build the controller and the entities."""
         self.params = NodeParameters(self, SECTIONS, on_change=self._reconfigure)
-        rig, sc, cp = self.params["rig"], self.params["scenario"], self.params["controller"]
+        rig, lp, cp = self.params["rig"], self.params["loop"], self.params["controller"]
         timing = self.params["timing"]
-        run = RunConfig(rig, sc, cp)
+        run = RunConfig(rig, lp, cp)
         self.kind = run.kind
         self.loop = ControlLoop(make_controller(run))
         self.lockstep = timing.mode == "lockstep"
@@ -120,14 +120,14 @@ class ControllerNode(HpaNode):
         if self.lockstep and not self.get_parameter("use_sim_time").value:
             self.get_logger().info("lock-step: using the plant's /clock (use_sim_time)")
             self.set_parameters([Parameter("use_sim_time", value=True)])
-        self.wait_guidance = self.lockstep and sc.sim.guidance
+        self.wait_guidance = self.lockstep and lp.guidance
         self.gate = InputGate(self.get_logger(),
                               0 if self.lockstep else int(timing.max_input_age * 1e9),
                               future_ns=int(timing.future_tolerance * 1e9))
-        loss_ns = int(timing.guidance_loss_periods * 1e9 / sc.sim.control_rate)
+        loss_ns = int(timing.guidance_loss_periods * 1e9 / lp.rate)
         self.samples = SampleAssembler(self.gate, wait_guidance=self.wait_guidance,
                                        max_age_ns=loss_ns, limits=input_limits(rig),
-                                       guidance=sc.sim.guidance,
+                                       guidance=lp.guidance,
                                        max_pending=LOCKSTEP_MAX_PENDING if self.lockstep
                                        else MAX_PENDING)
         self.guidance_lost_logged = False
@@ -154,7 +154,7 @@ class ControllerNode(HpaNode):
         ]
         opts = self.params["controller_node"]
         expected = {t: opts.sensor_source for t in STATE_TOPICS}
-        if sc.sim.guidance:
+        if lp.guidance:
             expected[GUIDANCE_FORCE] = opts.guidance_source
         if self.lockstep:
             expected[CLOCK] = opts.sensor_source
@@ -165,17 +165,17 @@ class ControllerNode(HpaNode):
         if not self.lockstep:
             self.watchdog = self.create_timer(
                 self.params["controller_node"].watchdog_timeout / 2.0, self._watchdog)
-        watched = (*STATE_TOPICS, *((GUIDANCE_FORCE,) if sc.sim.guidance else ()))
+        watched = (*STATE_TOPICS, *((GUIDANCE_FORCE,) if lp.guidance else ()))
         self.diag = Diagnostics(self, "hpa_controller", timing.diagnostics_period, self._report,
                                 inputs=InputWatch(self.gate, lambda: watched,
                                                   lambda: self.active and self.rate_meter.total > 0))
         self.ages = AgeMeter()  # command ages of the answered samples (real time)
-        warn = margin_warning(cp.delay_margin, expected_delay(timing.mode, sc.sim.control_rate),
+        warn = margin_warning(cp.delay_margin, expected_delay(timing.mode, lp.rate),
                               cp.passivity_layer.enabled)
         if warn and self.kind == "passive":
             self.get_logger().warning(warn)
         self.get_logger().info(
-            f"{timing.mode}: controller {self.kind!r} at {sc.sim.control_rate:g} Hz"
+            f"{timing.mode}: controller {self.kind!r} at {lp.rate:g} Hz"
             f"{', waits for guidance_force' if self.wait_guidance else ''}")
 
     def activate(self) -> None:
@@ -358,7 +358,7 @@ class ControllerNode(HpaNode):
                                     "person (loop delay beyond the tuning's margin?)")
         self.layer_active_reported = 0 if layer is None else layer["active"]
         n_age, a50, a95, amax = self.ages.window()
-        cp, rate = self.params["controller"], self.params["scenario"].sim.control_rate
+        cp, rate = self.params["controller"], self.params["loop"].rate
         late = (margin_warning(cp.delay_margin, a50 + 0.5 / rate, layer is not None, "measured")
                 if n_age and self.kind == "passive" else None)
         if late and level == OK:

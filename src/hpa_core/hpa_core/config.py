@@ -330,12 +330,42 @@ class InitialParams:
 
 
 @dataclass(frozen=True)
-class SimParams:
-    """Sampling, integration and run length."""
+class LoopParams:
+    """How the loop runs (``loop.*``): every node and tool mounts it, simulated or not."""
 
-    control_rate: float = param("Hz", "controller sample rate", 1, 1e5, default=1000.0)
+    rate: float = param("Hz", "control sample rate: the rig's sample period, the controller's "
+                        "and the guidance's dt = 1/rate", 1, 1e5, default=1000.0)
+    duration: float = param("s", "run length (the rig node ends the run after it; "
+                            "plant.exit_at_end)", 0, 1e5, lo_open=True, default=5.0)
+    controller: str = param("-", "which controller closes the loop (controller.kind: loop "
+                            "takes this one)", choices=("passive", "baseline", "none"),
+                            default="passive")
+    guidance: bool = param("-", "add the guidance force (PVFC + obstacles): the guidance node "
+                           "runs and the controller waits for / uses guidance_force",
+                           default=False)
+
+    @property
+    def dt(self) -> float:
+        """Control period 1/``rate`` [s]."""
+        return 1.0 / self.rate
+
+    @property
+    def samples(self) -> int:
+        """Control samples in ``duration``: round(duration / dt), dt = 1/``rate``."""
+        return int(round(self.duration / (1.0 / self.rate)))
+
+    def validate(self, prefix: str) -> None:
+        """Cross-field check: the run holds at least one control sample."""
+        if self.samples < 1:
+            raise ConfigError(prefix + "duration", f"{self.duration:g} s is shorter than one "
+                              f"control period (1/{self.rate:g} s): no sample to run")
+
+
+@dataclass(frozen=True)
+class SimParams:
+    """The simulated rig's integration, noise and loop-delay model (``scenario.sim.*``)."""
+
     substeps: int = param("-", "RK4 plant substeps per control period", 1, 1000, default=4)
-    duration: float = param("s", "simulated time", 0, 1e5, lo_open=True, default=5.0)
     seed: int = param("-", "noise seed", 0, 2**31 - 1, default=0)
     sensor_delay: int = param("-", "sensor delay in control samples", 0, 100, default=0)
     delay_jitter: float = param("-", "loop delay model: probability per sample that the sample "
@@ -352,25 +382,16 @@ class SimParams:
                                    "[samples]", 0, 100, default=2)
     delay_seed: int = param("-", "loop delay model: seed of the age sequence", 0, 2**31 - 1,
                             default=0)
-    controller: str = param("-", "which controller closes the loop",
-                            choices=("passive", "baseline", "none"), default="passive")
-    guidance: bool = param("-", "add the guidance force (PVFC + obstacles)", default=False)
-
-    @property
-    def samples(self) -> int:
-        """Control samples in ``duration``: round(duration / dt), dt = 1/``control_rate``."""
-        return int(round(self.duration / (1.0 / self.control_rate)))
-
-    def validate(self, prefix: str) -> None:
-        """Cross-field check: the run holds at least one control sample."""
-        if self.samples < 1:
-            raise ConfigError(prefix + "duration", f"{self.duration:g} s is shorter than one "
-                              f"control period (1/{self.control_rate:g} s): no sample to run")
 
 
 @dataclass(frozen=True)
 class ScenarioConfig:
-    """One experiment: operator, environment, initial state and run settings."""
+    """The simulated world of one experiment (``scenario.*``).
+
+    The operator, the environment, the initial state and the simulated rig's integration.
+    Only the simulated rig and ``hpa-sim`` mount it; how the loop runs (rate, length,
+    controller, guidance) is :class:`LoopParams`.
+    """
 
     name: str = param("-", "scenario name", default="unnamed")
     description: str = param("-", "what the scenario shows", default="")
@@ -520,9 +541,9 @@ class ControllerParams:
     gravity_compensation: bool = param("-", "add G(q) to w (32) so the person feels no gravity")
     pd_filter_tau: float = param("s", "time constant of the filtered numerical derivative of "
                                  "the desired pressures", 0, 1)
-    kind: str = param("-", "which controller: scenario = scenario.sim.controller, passive (the "
+    kind: str = param("-", "which controller: loop = loop.controller, passive (the "
                       "paper's), baseline (direct force), none (zero flow)",
-                      choices=("scenario", "passive", "baseline", "none"), default="scenario")
+                      choices=("loop", "passive", "baseline", "none"), default="loop")
     limit_virtual_speed: bool = param(
         "-", "anti-windup: clip the virtual velocity to what the flow devices can deliver: "
         "(Q_max - |pressure-loop flow|) / (A_1 J_A) and (Q_rated - |pressure-loop flow|) "

@@ -36,16 +36,16 @@ CONTACT = {"scenario.initial.theta": 0.0, "scenario.initial.x": 0.62,
            "scenario.operator.target": [0.75, 0.0], "scenario.operator.move_time": 1.5,
            "scenario.environment.wall_enabled": True,
            "scenario.environment.wall_point": [0.70, 0.0],
-           "scenario.environment.wall_normal": [-1.0, 0.0], "scenario.sim.duration": 4.0}
+           "scenario.environment.wall_normal": [-1.0, 0.0], "loop.duration": 4.0}
 CASES = {"contact": ("amplify_sine", CONTACT), "guide_circle": ("guide_circle",
-                                                               {"scenario.sim.duration": 6.0})}
+                                                               {"loop.duration": 6.0})}
 
 
 def _timing(d_eff: float, rate: float) -> dict[str, Any]:
-    """(sensor_delay, control_rate) overrides giving the effective delay d_eff [s]."""
+    """(sensor_delay, loop.rate) overrides giving the effective delay d_eff [s]."""
     if abs(d_eff - 0.5 / rate) < 1e-9:
         return {"scenario.sim.sensor_delay": 0}
-    return {"scenario.sim.sensor_delay": 1, "scenario.sim.control_rate": 1.5 / d_eff}
+    return {"scenario.sim.sensor_delay": 1, "loop.rate": 1.5 / d_eff}
 
 
 def passes(d_eff: float, case: str = "contact", files: Sequence[str] = (),
@@ -58,12 +58,12 @@ def passes(d_eff: float, case: str = "contact", files: Sequence[str] = (),
 
     scen, ov = CASES[case]
     base = load([*default_files(scen), *files], {**ov, **(overrides or {})})
-    o = {**ov, **(overrides or {}), **_timing(d_eff, base.scenario.sim.control_rate),
+    o = {**ov, **(overrides or {}), **_timing(d_eff, base.loop.rate),
          "controller.passivity_layer.enabled": False}
     if case == "contact":
         o["scenario.operator.stiffness"] = stiffness
     run = load([*default_files(scen), *files], o)
-    res = simulate(run.rig, run.scenario, make_controller(run), make_guidance(run))
+    res = simulate(run.rig, run.scenario, run.loop, make_controller(run), make_guidance(run))
     s = run_summary(run, res, run.kind)
     v = s.get("supply_min_J")
     return float("-inf") if v is None or v != v else float(v)

@@ -18,10 +18,10 @@ Life of a rig, as the nodes use it (``docs/interfaces.md``, lifecycle)::
 
 :class:`Adapter` is the one adapter contract: the port plus the optional members a driver uses
 (``wait``, ``truth_row``, ``counters``, ``done``), the capabilities of a simulated rig
-(``PACED_BY_WRITES``, ``marker_pose``, ``rebuild``, ``status``, ``rig_fault``), the
-:class:`AdapterContext` it is constructed with (the rig, the scenario, the device limits, a
-logger and ``params``, the values of its own parameter section :attr:`Adapter.SETTINGS`), and
-:class:`AdapterError`. The driver template (``hpa_driver``) runs any adapter; a lab subclasses
+(``SIMULATES_WORLD``, ``PACED_BY_WRITES``, ``marker_pose``, ``rebuild``, ``status``,
+``rig_fault``), the :class:`AdapterContext` it is constructed with (the rig, the loop, the
+simulated world for a simulated rig, the device limits, a logger and ``params``, the values
+of its own parameter section :attr:`Adapter.SETTINGS`), and :class:`AdapterError`. The driver template (``hpa_driver``) runs any adapter; a lab subclasses
 :class:`Adapter` (``docs/driver.md``), the simulated and the UDP rig are adapters too.
 
 :class:`InputLimits` are the physical ranges of every input of the control loop (joint travel,
@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 from .actuators import Actuators
-from .config import RigConfig, ScenarioConfig
+from .config import LoopParams, RigConfig, ScenarioConfig
 from .sensors import PRESSURE_NAMES, Measurement
 
 __all__ = ["DeviceLimits", "InputLimits", "HardwarePort", "ActuatorForce", "REPORTED_CHANNELS",
@@ -337,8 +337,9 @@ class AdapterContext:
     rig : RigConfig
         The validated rig parameters (``config/rig.yaml`` and overrides): the machine's
         numbers, the same the controller uses as its model.
-    scenario : ScenarioConfig
-        The validated scenario (``scenario.sim.control_rate`` is the loop rate [Hz]).
+    loop : LoopParams
+        How the loop runs (``loop.*``): ``loop.rate`` is the sample rate [Hz],
+        ``loop.duration`` the run length [s].
     settings : object
         The template's own settings (the driver's ``driver.*``: ``driver.device`` for a
         lab's device address, ``driver.open_timeout``).
@@ -352,15 +353,20 @@ class AdapterContext:
         validated by the core's loader (units, range) like every other parameter; empty when
         the adapter has none. This is how ros2_control hands ``hardware_parameters`` to a
         plugin: ``driver.udp.port`` arrives as ``params["port"]``.
+    scenario : ScenarioConfig or None
+        The simulated world (``scenario.*``: operator, environment, initial state, substeps)
+        for an adapter that simulates it (:attr:`Adapter.SIMULATES_WORLD`); None for a real
+        rig, whose node mounts no ``scenario.*`` parameter.
 
     """
 
     rig: RigConfig
-    scenario: ScenarioConfig
+    loop: LoopParams
     settings: Any
     limits: DeviceLimits
     logger: Any
     params: Mapping[str, Any] = field(default_factory=dict)
+    scenario: ScenarioConfig | None = None
 
 
 class Adapter:
@@ -369,7 +375,7 @@ class Adapter:
     Parameters
     ----------
     context : AdapterContext
-        The rig, scenario, ``driver.*`` settings, limits and logger.
+        The rig, loop, ``driver.*`` settings, limits, logger (and the simulated world).
 
     Notes
     -----
@@ -513,12 +519,16 @@ class Adapter:
     def done(self) -> bool:
         """Whether the rig ended its run (a simulated rig after its scenario; hardware: never).
 
-        The template then ends the run as at the end of ``scenario.sim.duration`` instead of
+        The template then ends the run as at the end of ``loop.duration`` instead of
         taking the rig's silence for a fault (a rig with its own clock may finish first).
         """
         return False
 
     # ------------------------------------------------------------------ capabilities ---
+    #: True: the adapter simulates the operator, the environment and the initial state, so
+    #: the template mounts ``scenario.*`` and hands it as :attr:`AdapterContext.scenario`; a
+    #: real rig's world is real, and its node declares no ``scenario.*`` parameter
+    SIMULATES_WORLD: bool = False
     #: True: the rig's time moves only in :meth:`write` (a simulated rig), so the template
     #: may hold it for a late answer (``plant.slow_clock``); a real rig's time moves on its own
     PACED_BY_WRITES: bool = False
@@ -535,7 +545,7 @@ class Adapter:
         """New physics from now on, state kept (a simulated rig's runtime parameter change).
 
         The default refuses: a real rig's numbers are its own, and the template then mounts
-        the rig and scenario parameters read-only. An adapter that can (the simulated rig)
+        the rig parameters (and a simulated world's) read-only. An adapter that can (the simulated rig)
         overrides it; see :func:`can_rebuild`.
         """
         raise NotImplementedError(f"{type(self).__name__} cannot change its physics at runtime")

@@ -36,12 +36,12 @@ from typing import Any
 
 import yaml
 
-from .config import ControllerParams, RigConfig, ScenarioConfig, deep_merge
+from .config import ControllerParams, LoopParams, RigConfig, ScenarioConfig, deep_merge
 from .guidance_config import GuidanceParams
 from .params import ConfigError, ParamSpec, build, flatten, iter_specs, unflatten
 from .ros_yaml import parse_yaml
 
-__all__ = ["Section", "CORE_SECTIONS", "ENTRY_POINT_GROUP", "sections", "known_specs",
+__all__ = ["Section", "CORE_SECTIONS", "MOVED", "migrate", "ENTRY_POINT_GROUP", "sections", "known_specs",
            "Parameters", "RunConfig", "read", "load", "parse_override", "read_ros_params",
            "build_section", "OVERRIDE"]
 
@@ -85,7 +85,9 @@ class Section:
 CORE_SECTIONS: tuple[Section, ...] = (
     Section("rig", RigConfig, "", "Rig (`config/rig.yaml`)"),
     Section("controller", ControllerParams, "controller.", "Controller (`config/controller.yaml`)"),
-    Section("scenario", ScenarioConfig, "scenario.", "Scenario (`config/scenarios/*.yaml`)"),
+    Section("loop", LoopParams, "loop.", "Loop (`loop.*`, every node and tool)"),
+    Section("scenario", ScenarioConfig, "scenario.",
+            "Simulated world (`config/scenarios/*.yaml`: the simulated rig and hpa-sim only)"),
     Section("guidance", GuidanceParams, "guidance.", "Guidance (`config/guidance.yaml`)"),
 )
 
@@ -229,7 +231,10 @@ class RunConfig:
 
     Attributes
     ----------
-    rig, scenario, controller : schema objects
+    rig, loop, controller : schema objects
+    scenario : ScenarioConfig
+        The simulated world; the defaults where a node builds the run without one (the
+        controller and guidance read no scenario).
     tree : dict
         The merged nested parameter tree it was built from.
     guidance : GuidanceParams or None
@@ -238,19 +243,24 @@ class RunConfig:
     """
 
     rig: RigConfig
-    scenario: ScenarioConfig
+    loop: LoopParams
     controller: ControllerParams
+    scenario: ScenarioConfig = dataclasses.field(default_factory=ScenarioConfig)
     tree: dict[str, Any] = dataclasses.field(default_factory=dict)
     guidance: GuidanceParams | None = None
 
     @property
     def kind(self) -> str:
-        """The effective controller: ``controller.kind``, or ``scenario.sim.controller``.
+        """The effective controller: ``controller.kind``, or ``loop.controller``.
 
-        The one place ``controller.kind: scenario`` is resolved.
+        The one place ``controller.kind: loop`` is resolved.
         """
-        k = self.controller.kind
-        return self.scenario.sim.controller if k == "scenario" else k
+        return resolve_kind(self.controller.kind, self.loop)
+
+
+def resolve_kind(kind: str, loop: LoopParams) -> str:
+    """``controller.kind`` with ``loop`` resolved to ``loop.controller``."""
+    return loop.controller if kind == "loop" else kind
 
 
 class Parameters:
@@ -269,10 +279,36 @@ class Parameters:
         return build_section(_section(key), self.tree, self.origins)
 
     def run(self) -> RunConfig:
-        """Rig, scenario, controller and (when given) guidance of one run."""
+        """Rig, loop, scenario, controller and (when given) guidance of one run."""
         guidance = self.section("guidance") if "guidance" in self.tree else None
-        return RunConfig(self.section("rig"), self.section("scenario"),
-                         self.section("controller"), copy.deepcopy(self.tree), guidance)
+        return RunConfig(self.section("rig"), self.section("loop"), self.section("controller"),
+                         self.section("scenario"), copy.deepcopy(self.tree), guidance)
+
+
+#: Parameters that moved (old dotted name -> new one). A file or ``-p`` that still uses an
+#: old name is refused with the new one named; :func:`migrate` renames them in parameters
+#: recorded by an older version (a bag's node parameters), so that old bags still replay.
+MOVED: dict[str, str] = {"scenario.sim." + old: "loop." + new for old, new in (
+    ("control_rate", "rate"), ("duration", "duration"), ("controller", "controller"),
+    ("guidance", "guidance"))}
+#: Choice values that were renamed: (parameter, old value) -> new value
+RENAMED_VALUES: dict[tuple[str, str], str] = {("controller.kind", "scenario"): "loop"}
+
+
+def migrate(tree: Mapping[str, Any]) -> dict[str, Any]:
+    """A nested parameter tree with the :data:`MOVED` names and renamed values made current.
+
+    A name that is there in both forms keeps the current one.
+    """
+    flat = flatten(tree)
+    for old, new in MOVED.items():
+        if old in flat:
+            value = flat.pop(old)
+            flat.setdefault(new, value)
+    for (name, old), new in RENAMED_VALUES.items():
+        if flat.get(name) == old:
+            flat[name] = new
+    return unflatten(flat)
 
 
 def _check_leaves(flat: Mapping[str, Any], origins: Mapping[str, str],
@@ -281,9 +317,15 @@ def _check_leaves(flat: Mapping[str, Any], origins: Mapping[str, str],
         spec = known.get(name)
         src = origins.get(name)
         if spec is None:
+            if name in MOVED:
+                raise ConfigError(name, f"moved: it is now {MOVED[name]} (docs/parameters.md)",
+                                  source=src)
             close = difflib.get_close_matches(name, list(known), n=1)
             hint = f"did you mean {close[0]}?" if close else "see docs/parameters.md"
             raise ConfigError(name, f"unknown parameter ({hint})", source=src)
+        new = RENAMED_VALUES.get((name, value)) if isinstance(value, str) else None
+        if new is not None:
+            raise ConfigError(name, f"{value!r} was renamed {new!r}", source=src)
         try:
             spec.check(value)
         except ConfigError as exc:

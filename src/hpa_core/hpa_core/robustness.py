@@ -117,9 +117,10 @@ def run_condition(run: RunConfig, kind: str, condition: str, duration: float = 4
     plant = slow_devices(plant, c["lag"])
     model = perturbed_model(run.rig if c["noise"] else _quiet(run.rig), c["err"], c.get("flow_err", 0.0))
     sim = dc.replace(run.scenario.sim, sensor_delay=c["delay"])
+    loop = run.loop
     if "rate" in c:  # slower sampling, same 0.25 ms plant substep
-        sim = dc.replace(sim, control_rate=c["rate"],
-                         substeps=int(round(sim.substeps * sim.control_rate / c["rate"])))
+        sim = dc.replace(sim, substeps=int(round(sim.substeps * loop.rate / c["rate"])))
+        loop = dc.replace(loop, rate=c["rate"])
     sc: ScenarioConfig = dc.replace(run.scenario, sim=sim)
     if c.get("wall"):
         # a stiff wall just beyond the start point: the operator's push brings the tip into it
@@ -127,10 +128,10 @@ def run_condition(run: RunConfig, kind: str, condition: str, duration: float = 4
         env = dc.replace(sc.environment, wall_enabled=True, wall_point=(X0 + 0.01, 0.0),
                          wall_normal=(-1.0, 0.0), wall_stiffness=2e5, wall_damping=50.0)
         sc = dc.replace(sc, environment=env)
-    dt = 1.0 / sc.sim.control_rate
+    dt = loop.dt
     ctrl = (VirtualCoordinationController if kind == "passive" else DirectForceController)(
         run.controller, model, dt, compute_storage=False)
-    res = simulate(plant, sc, ctrl, duration=duration)
+    res = simulate(plant, sc, loop, ctrl, duration=duration)
     m = port_metrics(res.t, res.data, plant, model, run.controller)
     d = res.data
     ferr = tuple(rms(d[f"ctrl_F_a_{i}"] - d[f"ctrl_F_a_d_{i}"]) for i in range(2))

@@ -23,7 +23,7 @@ def guidance_geometry(run: RunConfig) -> tuple[tuple[float, float, float] | None
                                                list[tuple[float, float, float]]]:
     """(circle centre X, Y and R, or None; obstacles as X, Y, radius) of a run with guidance."""
     g = run.guidance
-    if not run.scenario.sim.guidance or g is None:
+    if not run.loop.guidance or g is None:
         return None, []
     circle = (*g.circle.centre, g.circle.radius) if g.enabled_pvfc and g.field == "circle" else None
     obstacles = [tuple(o[:3]) for o in g.obstacle_rows()] if g.enabled_obstacles else []

@@ -95,7 +95,7 @@ def make_controller(run: RunConfig, kind: str | None = None, model: RigConfig | 
     Its model of the rig is ``model``, by default :func:`controller_model` of the run's rig.
     """
     kind = kind or run.kind
-    dt = 1.0 / run.scenario.sim.control_rate
+    dt = run.loop.dt
     model = model or controller_model(run.rig, run.controller.model_error)
     if kind == "passive":
         return VirtualCoordinationController(run.controller, model, dt, compute_storage)
@@ -107,11 +107,11 @@ def make_controller(run: RunConfig, kind: str | None = None, model: RigConfig | 
 
 
 def make_guidance(run: RunConfig) -> GuidanceLike | None:
-    """The guidance object when ``scenario.sim.guidance`` is true, else None."""
-    if not run.scenario.sim.guidance:
+    """The guidance object when ``loop.guidance`` is true, else None."""
+    if not run.loop.guidance:
         return None
     if run.guidance is None:
-        raise ConfigError("guidance", "scenario.sim.guidance is true but no guidance.* "
+        raise ConfigError("guidance", "loop.guidance is true but no guidance.* "
                                       "parameters are given (config/guidance.yaml)")
     return build_guidance(run.guidance, run)
 
@@ -124,7 +124,7 @@ def build_guidance(params: GuidanceParams, run: RunConfig) -> GuidanceLike:
     params : GuidanceParams
         Field, flywheel and obstacles (validated).
     run : RunConfig
-        Rig (its arm), controller gains (M_v, ρ for the locked system) and scenario (rate).
+        Rig (its arm), controller gains (M_v, ρ for the locked system) and loop (rate).
 
     Returns
     -------
@@ -134,4 +134,4 @@ def build_guidance(params: GuidanceParams, run: RunConfig) -> GuidanceLike:
     """
     from .guidance import Guidance
 
-    return Guidance(params, run.rig, run.controller, 1.0 / run.scenario.sim.control_rate)
+    return Guidance(params, run.rig, run.controller, run.loop.dt)

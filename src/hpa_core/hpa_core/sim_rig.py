@@ -5,7 +5,7 @@ machine and is the only place where a sample is taken, delayed and turned into t
 force F_a. Both :func:`hpa_core.simulator.simulate` and the ``hpa-plant`` node drive it, so
 the node equals the simulator by construction.
 
-At sample k (t_k = k dt, dt = 1/``scenario.sim.control_rate``):
+At sample k (t_k = k dt, dt = 1/``loop.rate``):
 
 1. :meth:`read`: the plant time is set to t_k exactly (no accumulated round-off), the sensors
    sample the exact measurement of the state (noise, quantization) and the sample enters a
@@ -24,7 +24,7 @@ from __future__ import annotations
 from collections import deque
 
 from .arm import Vec2
-from .config import RigConfig, ScenarioConfig
+from .config import LoopParams, RigConfig, ScenarioConfig
 from .hardware import DeviceLimits
 from .plant import STATE_NAMES, Plant, PlantModel
 from .sensors import Measurement, Sensors
@@ -43,14 +43,16 @@ class SimulatedRig:
     rig : RigConfig
         The true physics.
     scenario : ScenarioConfig
-        Operator, environment, initial state, rate, substeps, seed and sensor delay.
+        Operator, environment, initial state, substeps, seed and sensor delay.
+    loop : LoopParams
+        The sample rate and run length (``loop.*``).
 
     Attributes
     ----------
     k : int
         Index of the sample the state is at (t = k dt).
     n : int
-        Samples in ``scenario.sim.duration``.
+        Samples in ``loop.duration``.
     dt : float
         Control period [s].
     command : tuple of 2 floats
@@ -64,12 +66,12 @@ class SimulatedRig:
 
     """
 
-    def __init__(self, rig: RigConfig, scenario: ScenarioConfig):
+    def __init__(self, rig: RigConfig, scenario: ScenarioConfig, loop: LoopParams):
         sim = scenario.sim
-        self.dt = 1.0 / sim.control_rate
+        self.dt = loop.dt
         self.substeps = sim.substeps
         self.delay = sim.sensor_delay
-        self.n = sim.samples
+        self.n = loop.samples
         self.model = PlantModel.build(rig, scenario)
         self.plant = Plant(self.model, self.model.initial_state(scenario.initial),
                            self.dt / sim.substeps)
@@ -161,7 +163,7 @@ class SimulatedRig:
 
     @property
     def done(self) -> bool:
-        """Whether ``scenario.sim.duration`` has been simulated."""
+        """Whether ``loop.duration`` has been simulated."""
         return self.k >= self.n
 
     def truth(self) -> dict[str, float]:

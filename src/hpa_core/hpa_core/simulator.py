@@ -1,10 +1,10 @@
 """ROS-free closed-loop simulator: the simulated rig driven by the control loop.
 
-The loop runs at the control rate dt = 1/control_rate. At sample k (t_k = k dt):
+The loop runs at the control rate dt = 1/``loop.rate``. At sample k (t_k = k dt):
 
 1. ``m = rig.read()``: the :class:`hpa_core.sim_rig.SimulatedRig` samples the plant (noise,
    quantization, ``sim.sensor_delay`` FIFO), stamped t_k;
-2. ``step = loop.step(m)``: the :class:`hpa_core.control_loop.ControlLoop` runs the guidance
+2. ``step = control.step(m)``: the :class:`hpa_core.control_loop.ControlLoop` runs the guidance
    (when given; V_L from the controller's previous output, q̇ before the first) and then the
    controller;
 3. ``rig.write(*step.Q)``; the true state and forces at t_k are recorded; ``rig.advance()``
@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .config import RigConfig, ScenarioConfig
+from .config import LoopParams, RigConfig, ScenarioConfig
 from .control_loop import ControllerLike, ControlLoop, GuidanceLike
 from .loop_delay import AgedReader, has_age_model, seeded_ages
 from .plant import STATE_NAMES
@@ -64,6 +64,7 @@ class SimResult:
 def simulate(
     rig: RigConfig,
     scenario: ScenarioConfig,
+    loop: LoopParams,
     controller: ControllerLike | None,
     guidance: GuidanceLike | None = None,
     duration: float | None = None,
@@ -77,13 +78,15 @@ def simulate(
     rig : RigConfig
         The simulated plant (the "true" physics).
     scenario : ScenarioConfig
-        Operator, environment, initial state, rate, substeps, seed, delay and duration.
+        The simulated world: operator, environment, initial state, substeps, seed, delay.
+    loop : LoopParams
+        Rate and duration of the run (``loop.*``).
     controller : ControllerLike or None
         None commands zero flow (open loop).
     guidance : GuidanceLike or None
         Optional guidance (PVFC + obstacles).
     duration : float, optional
-        Overrides ``scenario.sim.duration`` [s].
+        Overrides ``loop.duration`` [s].
     progress : callable, optional
         Called as ``progress(k, n)`` every 1000 samples.
     command_ages : ndarray of int, optional
@@ -97,11 +100,11 @@ def simulate(
 
     """
     sim = scenario.sim
-    dt = 1.0 / sim.control_rate
-    T = sim.duration if duration is None else duration
+    dt = loop.dt
+    T = loop.duration if duration is None else duration
     n = int(round(T / dt))
-    plant = SimulatedRig(rig, scenario)
-    loop = ControlLoop(controller, guidance)
+    plant = SimulatedRig(rig, scenario, loop)
+    control = ControlLoop(controller, guidance)
     plant.open()
     plant.enable()
     read = plant.read
@@ -118,7 +121,7 @@ def simulate(
     ts = np.arange(n) * dt
     for k in range(n):
         meas = read()
-        step = loop.step(meas)
+        step = control.step(meas)
         plant.write(*step.Q)
         if step.guidance is not None:
             guide_log.append(step.guidance)

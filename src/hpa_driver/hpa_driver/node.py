@@ -7,12 +7,15 @@ machine only through one adapter (:mod:`hpa_driver.adapter`; ``driver.adapter``:
 ranges, every write clamped). ``hpa-plant`` (:class:`PlantNode`, :mod:`hpa_plant_node.node`)
 is this node with the simulated adapter and without ``driver.*``, the way ros2_control's mock
 hardware is the hardware interface with a simulated component: the topics, stamps, QoS,
-lifecycle, start handshake, ``plant.*`` / ``timing.*`` / ``safety.*`` / rig / scenario
-parameters, ``/diagnostics`` keys and exit codes are the same whatever the adapter.
+lifecycle, start handshake, ``plant.*`` / ``timing.*`` / ``safety.*`` / ``loop.*`` / rig
+parameters (and ``scenario.*`` for a simulated rig), ``/diagnostics`` keys and exit codes
+are the same whatever the adapter.
 
 What only a simulator can do is a capability of its adapter (:class:`hpa_core.hardware.
-Adapter`): ``PACED_BY_WRITES`` (``plant.slow_clock`` may hold a tick for the answer; refused
-for a rig that keeps its own time), ``marker_pose`` (``/hpa/markers`` at
+Adapter`): ``SIMULATES_WORLD`` (the node mounts ``scenario.*``, the simulated operator,
+environment and initial state; a real rig's node has no such parameter),
+``PACED_BY_WRITES`` (``plant.slow_clock`` may hold a tick for the answer; refused for a rig
+that keeps its own time), ``marker_pose`` (``/hpa/markers`` at
 ``plant.marker_rate``), ``rebuild`` (the rig and scenario physics parameters are writable at
 runtime; read-only otherwise), ``status`` (extra ``/diagnostics`` keys).
 
@@ -34,7 +37,7 @@ Timing (``timing.mode``), one strategy object each (:mod:`hpa_driver.modes`):
   on the ``flow_command`` stamped t_k it writes it (the rig advances: the simulated adapter in
   ``write()``, a UDP rig on receipt), waits (``wait()``) for sample k + 1 and publishes it.
   A sample unanswered for ``plant.resend_timeout`` is re-published.
-* ``realtime``: a timer at ``scenario.sim.control_rate`` on the node clock. Each tick writes
+* ``realtime``: a timer at ``loop.rate`` on the node clock. Each tick writes
   ``gate.current()`` (the answer to the sample published by the previous tick; zero after the
   watchdog or in the safe state), then reads the newest sample (adapters with ``wait()``: only
   a new one) and publishes it stamped with the node clock. Writing first is what a simulated
@@ -58,7 +61,7 @@ Faults, and what the template does (``docs/driver.md``):
 * real time, no new sample for ``driver.sample_timeout`` (a silent rig), or an adapter
   exception: the same latched fault; unless the adapter says its rig ended its run (the
   optional ``done``: a simulated rig with its own clock may finish first), which ends the
-  run as ``scenario.sim.duration`` does, at the first tick without a new sample.
+  run as ``loop.duration`` does, at the first tick without a new sample.
 
 ``plant.in_process``: the controller (and guidance) run in this process on the guarded port
 through :class:`hpa_core.port_loop.PortLoop` (read, step, write), their topics published for
@@ -66,7 +69,7 @@ monitoring (:class:`hpa_ros.inprocess.LoopTopics`).
 
 Ground truth: ``/hpa/sim/ground_truth`` from the adapter's ``truth_row()`` when it has one
 (the simulated and UDP rigs; real hardware has none), with ``plant.ground_truth``. The run
-ends after ``scenario.sim.duration`` (``plant.exit_at_end``: exit 0).
+ends after ``loop.duration`` (``plant.exit_at_end``: exit 0).
 """
 
 from __future__ import annotations
@@ -75,7 +78,7 @@ import time
 from dataclasses import fields
 from typing import Any
 
-from hpa_core.config import RigConfig, ScenarioConfig
+from hpa_core.config import LoopParams, RigConfig, ScenarioConfig
 from hpa_core.hardware import ActuatorForce, DeviceLimits, InputLimits, PressureWatch, can_rebuild
 from hpa_core.params import ConfigError
 from hpa_core.port_loop import TickStats
@@ -108,27 +111,33 @@ def _driver_section() -> Section:
     return Section(s.key, s.cls, s.prefix, s.title, s.node, read_only=True)
 
 
-def rig_sections(rebuilds: bool) -> list[Section]:
-    """The rig node's sections but ``driver.*``; ``rebuilds``: the adapter can ``rebuild``.
+def rig_sections(rebuilds: bool, simulates: bool) -> list[Section]:
+    """The rig node's sections but ``driver.*``.
 
-    A rig that changes its physics at runtime (the simulated one) takes runtime changes of
-    the rig values and of the operator and environment (not of the run's set-up:
-    ``scenario.sim.*``, ``scenario.initial.*``, the name); a real rig's numbers are its
-    set-up, read-only (limits, rate).
+    Parameters
+    ----------
+    rebuilds : bool
+        The adapter can ``rebuild``: a rig that changes its physics at runtime (the
+        simulated one) takes runtime changes of the rig values and of the operator and
+        environment (not of the run's set-up: ``scenario.sim.*``, ``scenario.initial.*``,
+        the name); a real rig's numbers are its set-up, read-only (limits, rate).
+    simulates : bool
+        The adapter simulates the world (``Adapter.SIMULATES_WORLD``): ``scenario.*`` is
+        mounted; a real rig's node declares none.
+
     """
-    if rebuilds:
-        rig = sections.rig()
-        scenario = sections.scenario(read_only=sections.prefix_in(
-            "scenario.sim.", "scenario.initial.", "scenario.name", "scenario.description"))
-    else:
-        rig, scenario = sections.rig(read_only=True), sections.scenario(read_only=True)
-    return [rig, scenario, sections.plant(), sections.timing(), sections.safety()]
+    rig = sections.rig(read_only=not rebuilds)
+    out = [rig, sections.loop()]
+    if simulates:
+        out.append(sections.scenario(read_only=True if not rebuilds else sections.prefix_in(
+            "scenario.sim.", "scenario.initial.", "scenario.name", "scenario.description")))
+    return [*out, sections.plant(), sections.timing(), sections.safety()]
 
 
-#: hpa-driver's sections (the rig's read-only unless the adapter rebuilds: see configure)
-SECTIONS = [*rig_sections(False), _driver_section()]
+#: hpa-driver's sections for a real rig (see configure: the adapter's capabilities decide)
+SECTIONS = [*rig_sections(False, False), _driver_section()]
 #: hpa-plant's: the simulated adapter's, no driver.* (the adapter is sim)
-PLANT_SECTIONS = rig_sections(True)
+PLANT_SECTIONS = rig_sections(True, True)
 #: the registered adapters' own sections (driver.udp.* ...), for --help; each is declared
 #: only when driver.adapter names its adapter
 ADAPTER_SECTIONS = sections.registered_under("driver.")
@@ -163,19 +172,22 @@ class DriverNode(SampleSourceNode):
             self.driver_params, drv = None, DriverParams()  # the simulated adapter
         # the adapter's capabilities decide what the rest may do (hpa_core.hardware.Adapter)
         cls = adapter_class(drv.adapter)
-        self.params = NodeParameters(self, rig_sections(can_rebuild(cls)),
+        simulates = bool(getattr(cls, "SIMULATES_WORLD", False))
+        self.params = NodeParameters(self, rig_sections(can_rebuild(cls), simulates),
                                      on_change=self._reconfigure)
         rig: RigConfig = self.params["rig"]
-        sc: ScenarioConfig = self.params["scenario"]
+        loop: LoopParams = self.params["loop"]
+        sc: ScenarioConfig | None = self.params["scenario"] if simulates else None
+        self.simulates = simulates
         opts, timing = self.params["plant"], self.params["timing"]
         if opts.slow_clock and not getattr(cls, "PACED_BY_WRITES", False):
             raise ConfigError("plant.slow_clock", f"true needs a rig whose time moves only when "
                               f"written (the sim adapter); the {drv.adapter} adapter's rig keeps "
                               "its own time")
         self.slow_clock = opts.slow_clock
-        self.rate = sc.sim.control_rate
-        self.dt = 1.0 / self.rate
-        self.n = sc.sim.samples
+        self.rate = loop.rate
+        self.dt = loop.dt
+        self.n = loop.samples
         self.lockstep = timing.mode == "lockstep"
         self.in_process = opts.in_process
         self.settings = drv
@@ -187,7 +199,8 @@ class DriverNode(SampleSourceNode):
             self.adapter_params = NodeParameters(self, [sec])
             values = self.adapter_params[sec.key]
             own = {f.name: getattr(values, f.name) for f in fields(values)}
-        ctx = AdapterContext(rig, sc, drv, DeviceLimits.from_rig(rig), self.get_logger(), own)
+        ctx = AdapterContext(rig, loop, drv, DeviceLimits.from_rig(rig), self.get_logger(), own,
+                             scenario=sc)
         self.port = GuardedPort(make_adapter(drv.adapter, ctx, cls), InputLimits.from_rig(rig))
         if opts.trajectory_csv and not self.port.has_truth:
             raise ConfigError("plant.trajectory_csv", f"the {drv.adapter} adapter has no ground "
@@ -232,7 +245,8 @@ class DriverNode(SampleSourceNode):
         self.get_logger().info(
             f"{timing.mode}{' in-process' if self.in_process else ''}: adapter {drv.adapter!r} "
             f"({type(self.port.adapter).__module__}.{type(self.port.adapter).__name__}), "
-            f"scenario {sc.name!r}, {self.n} samples at {self.rate:g} Hz")
+            + (f"scenario {sc.name!r}, " if sc is not None else "")
+            + f"{self.n} samples at {self.rate:g} Hz")
 
     def activate(self) -> None:
         """Enable the adapter; start the run (peers permitting) or resume it."""
@@ -273,7 +287,8 @@ class DriverNode(SampleSourceNode):
     def _reconfigure(self, changed: dict[str, Any]) -> None:
         if "rig" in changed or "scenario" in changed:  # writable only when the port rebuilds
             rig = changed.get("rig", self.params["rig"])
-            self.port.rebuild(rig, changed.get("scenario", self.params["scenario"]))
+            world = self.params["scenario"] if self.simulates else None
+            self.port.rebuild(rig, changed.get("scenario", world))
             self.commands.limits = self.port.limits
             self.pressures.P_supply, self.pressures.P_relief = rig.supply.P_s, rig.supply.P_relief
             self.F_a = ActuatorForce(rig)

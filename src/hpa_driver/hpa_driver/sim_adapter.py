@@ -13,7 +13,9 @@ True at once (the next sample is always there) and :meth:`SimAdapter.truth_row` 
 ground-truth row of the sample last read (captured before the rig advances).
 
 It has the simulated rig's capabilities (:class:`hpa_core.hardware.Adapter`), which make the
-driver with this adapter the plant node (``hpa-plant`` is that node): its time moves only in
+driver with this adapter the plant node (``hpa-plant`` is that node): it simulates the
+operator, the environment and the initial state (``SIMULATES_WORLD``: the node mounts
+``scenario.*``), its time moves only in
 ``write`` (``PACED_BY_WRITES``: ``plant.slow_clock`` may hold it), it sees its true pose
 (``marker_pose``: ``/hpa/markers``), it changes its physics at runtime (``rebuild``: the rig
 and scenario physics parameters are writable), and it reports its time and whether its state
@@ -40,7 +42,8 @@ class SimAdapter(Adapter):
     Parameters
     ----------
     context : AdapterContext
-        Its rig and scenario are the true physics, operator and environment.
+        Its rig and scenario are the true physics, operator and environment; its loop the
+        sample rate and run length.
 
     Attributes
     ----------
@@ -49,11 +52,14 @@ class SimAdapter(Adapter):
 
     """
 
+    SIMULATES_WORLD = True
     PACED_BY_WRITES = True
 
     def __init__(self, context: AdapterContext) -> None:
         super().__init__(context)
-        self.rig = SimulatedRig(context.rig, context.scenario)
+        if context.scenario is None:
+            raise ValueError("the simulated rig needs its world: AdapterContext.scenario")
+        self.rig = SimulatedRig(context.rig, context.scenario, context.loop)
         self._read_k = -1
         self._row: tuple[tuple[str, ...], tuple[float, ...]] | None = None
         self._pose: tuple[tuple[float, float], tuple[float, float]] | None = None

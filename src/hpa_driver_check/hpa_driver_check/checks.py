@@ -62,7 +62,7 @@ CHECKS: dict[str, str] = {
     "names": "joint and pressure names and value lengths of every message",
     "finite": "no NaN or infinite value in any message",
     "frame": "header.frame_id of joint_states and handle_wrench",
-    "rate": "sample rate (median stamp period) and samples delivered vs scenario.sim.control_rate",
+    "rate": "sample rate (median stamp period) and samples delivered vs loop.rate",
     "jitter": "95th percentile of the deviation of the stamp period from its median",
     "continuity": "samples keep coming while the driver is active (the longest gap)",
     "monotonic": "stamps strictly increase on every sensor topic",

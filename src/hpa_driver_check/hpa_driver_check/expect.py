@@ -47,7 +47,7 @@ class Expectation:
     rig : RigConfig
         The rig's physics (the controller's model of it).
     control_rate : float
-        ``scenario.sim.control_rate`` [Hz]: one sample per period.
+        ``loop.rate`` [Hz]: one sample per period.
     limits : DeviceLimits
         Flow limits, hard stops, relief pressure.
     p_floor : float
@@ -159,10 +159,10 @@ def load_expectation(scenario: str = "hold", files: Sequence[str | Path] = (),
     all_files = [*default_files(scenario), *files]
     params = read(all_files, items, node=node)
     rig = params.section("rig")
-    sc = params.section("scenario")
+    loop = params.section("loop")
     plant = params.section("plant")
     timing = params.section("timing")
-    return Expectation(rig=rig, control_rate=sc.sim.control_rate,
+    return Expectation(rig=rig, control_rate=loop.rate,
                        limits=DeviceLimits.from_rig(rig),
                        p_floor=Fluid(rig.fluid).p_floor,
                        command_timeout=plant.command_timeout,

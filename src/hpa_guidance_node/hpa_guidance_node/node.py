@@ -84,7 +84,7 @@ from hpa_ros import sections
 
 SECTIONS = [
     sections.rig(read_only=True),
-    sections.scenario(read_only=True),
+    sections.loop(),
     sections.controller(read_only=True),
     sections.guidance(),
     sections.guidance_node(),
@@ -117,15 +117,15 @@ class GuidanceNode(HpaNode):
     def configure(self) -> None:
         """Load and validate the parameters; build the guidance and the entities."""
         self.params = NodeParameters(self, SECTIONS, on_change=self._reconfigure)
-        sc, timing = self.params["scenario"], self.params["timing"]
-        self.dt = 1.0 / sc.sim.control_rate
+        lp, timing = self.params["loop"], self.params["timing"]
+        self.dt = lp.dt
         self.loop = ControlLoop(None, self._make(self.params["guidance"]))
         self.lockstep = timing.mode == "lockstep"
         self.in_qos = input_qos(self.lockstep)
         if self.lockstep and not self.get_parameter("use_sim_time").value:
             self.get_logger().info("lock-step: using the plant's /clock (use_sim_time)")
             self.set_parameters([Parameter("use_sim_time", value=True)])
-        run = RunConfig(self.params["rig"], sc, self.params["controller"])
+        run = RunConfig(self.params["rig"], lp, self.params["controller"])
         self.wait_v_l = self.lockstep and run.kind != "none"
         self.max_age_ns = int(timing.max_input_age * 1e9)
         self.gate = InputGate(self.get_logger(), 0 if self.lockstep else self.max_age_ns,
@@ -188,7 +188,7 @@ class GuidanceNode(HpaNode):
         self.params.close()
 
     def _make(self, gp: GuidanceParams) -> GuidanceLike:
-        return build_guidance(gp, RunConfig(self.params["rig"], self.params["scenario"],
+        return build_guidance(gp, RunConfig(self.params["rig"], self.params["loop"],
                                             self.params["controller"]))
 
     def _reconfigure(self, changed: dict[str, object]) -> None:

@@ -6,11 +6,11 @@
               [--no-plant] [--in-process] [--driver sim|udp] [-- EXTRA ROS ARGS...]
 
 It starts the recorder (``--record``), the controller, the guidance (when the scenario sets
-``scenario.sim.guidance``) and the plant with :class:`hpa_procs.supervisor.Supervisor`. Every
+``loop.guidance``) and the plant with :class:`hpa_procs.supervisor.Supervisor`. Every
 node is started with ``-p autostart:=false`` and brought up through its lifecycle services
 (configure, then activate; ready = state ``active``), in that order, so that the plant's
 first sample finds the controller active. The plant ends the run (lock-step: after
-``scenario.sim.duration`` simulated seconds; real time: after the duration or Ctrl-C); then
+``loop.duration`` simulated seconds; real time: after the duration or Ctrl-C); then
 every child is stopped in the reverse order of its start. See ``scripts/run_suite.sh`` for
 the options, the DDS domain and the log folder.
 
@@ -80,8 +80,7 @@ def _run_info(scenario: str) -> tuple[bool, list[Path]]:
     from hpa_core.setup_run import default_files
 
     files = default_files(scenario)
-    sc = read(files).section("scenario")
-    return bool(sc.sim.guidance), files
+    return bool(read(files).section("loop").guidance), files
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -277,7 +276,7 @@ def _run(sup: Supervisor, args: argparse.Namespace, mode: str, guidance: bool,
                 time.sleep(0.05)
 
     _bring_up(sup, plant, label, before, node="plant")
-    # The plant exits by itself after scenario.sim.duration (both modes); Ctrl-C stops earlier.
+    # The plant exits by itself after loop.duration (both modes); Ctrl-C stops earlier.
     rc = sup.wait_exit(plant)
     if rc != 0:
         _say(f"the {label} exited with code {rc}:", err=True)

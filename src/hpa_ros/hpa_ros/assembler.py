@@ -126,7 +126,7 @@ class SampleAssembler:
     limits : InputLimits, optional
         Physical ranges of the inputs (None: content checks only).
     guidance : bool
-        Whether guidance is enabled (the scenario's ``sim.guidance`` or the node's choice);
+        Whether guidance is enabled (``loop.guidance`` or the node's choice);
         otherwise every ``guidance_force`` is rejected as ``disabled``.
 
     """

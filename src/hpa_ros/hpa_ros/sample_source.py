@@ -83,16 +83,16 @@ class SampleSourceNode(HpaNode):
         ``plant.in_process``: the loop and its topics; otherwise the ``flow_command``
         subscription.
         """
-        sc = self.params["scenario"]
+        loop = self.params["loop"]
         self.inproc_params: NodeParameters | None = None
         self.port_loop: PortLoop | None = None
         self.sub_cmd = None
         self.loop_topics: LoopTopics | None = None  # in-process: the loop's output topics
         if self.in_process:
             self.inproc_params = NodeParameters(
-                self, IN_PROCESS_SECTIONS[:2 if sc.sim.guidance else 1])
-            run = RunConfig(self.params["rig"], sc, self.inproc_params["controller"])
-            guidance = (build_guidance(self.inproc_params["guidance"], run) if sc.sim.guidance
+                self, IN_PROCESS_SECTIONS[:2 if loop.guidance else 1])
+            run = RunConfig(self.params["rig"], loop, self.inproc_params["controller"])
+            guidance = (build_guidance(self.inproc_params["guidance"], run) if loop.guidance
                         else None)
             self.port_loop = PortLoop(port, ControlLoop(make_controller(run), guidance),
                                       self.dt)

@@ -50,7 +50,7 @@ class TimingParams:
     """How the suite keeps time (``timing.*``, shared by every node)."""
 
     mode: str = param(
-        "-", "realtime: wall-clock timer at sim.control_rate; lockstep: the plant publishes "
+        "-", "realtime: wall-clock timer at loop.rate; lockstep: the plant publishes "
         "/clock and advances a period only after the command answering its sample",
         choices=TIMING_MODES, default="realtime")
     max_input_age: float = param(
@@ -87,7 +87,7 @@ class PlantNodeParams:
         "s", "give up (exit 1) when the peers do not appear within this time",
         0, 3600, lo_open=True, default=60.0)
     exit_at_end: bool = param(
-        "-", "exit (code 0) after scenario.sim.duration instead of idling", default=True)
+        "-", "exit (code 0) after loop.duration instead of idling", default=True)
     wait_truth_subscribers: int = param(
         "-", "with wait_subscribers > 0: also wait for this many subscriptions of "
         "/hpa/sim/ground_truth (with ground_truth on) and, in-process, of each loop output "
@@ -97,7 +97,7 @@ class PlantNodeParams:
         "-", "publish /hpa/sim/ground_truth every sample: true plant state and the forces no "
         "sensor sees (F_env), for analysis of simulated runs", default=True)
     in_process: bool = param(
-        "-", "run the controller (and guidance, with scenario.sim.guidance) in this process, "
+        "-", "run the controller (and guidance, with loop.guidance) in this process, "
         "called through the hardware port at the control rate (hpa_core.port_loop); their "
         "topics are still published; no hpa-controller / hpa-guidance needed", default=False)
     slow_clock: bool = param(

@@ -14,7 +14,7 @@ from hpa_core import loader
 
 from .parameters import Section
 
-__all__ = ["rig", "scenario", "controller", "controller_node", "timing", "plant", "guidance",
+__all__ = ["rig", "loop", "scenario", "controller", "controller_node", "timing", "plant", "guidance",
            "guidance_node", "safety", "prefix_in"]
 
 ReadOnly = bool | Callable[[str], bool]
@@ -35,8 +35,13 @@ def rig(read_only: ReadOnly = False) -> Section:
     return _mount("rig", read_only)
 
 
+def loop() -> Section:
+    """How the loop runs (``loop.*``: rate, duration, controller, guidance; read-only)."""
+    return _mount("loop", True)
+
+
 def scenario(read_only: ReadOnly = True) -> Section:
-    """The scenario (``scenario.*``)."""
+    """The simulated world (``scenario.*``): only a simulated rig mounts it."""
     return _mount("scenario", read_only)
 
 

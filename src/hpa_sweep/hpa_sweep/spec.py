@@ -5,7 +5,7 @@ A sweep file is plain YAML (paths relative to the file)::
     name: small
     scenario: amplify_sine          # a name under config/scenarios/ or a path
     params_files: []                # extra ROS parameter files, merged after the defaults
-    duration: 0.5                   # s: sets scenario.sim.duration of every point
+    duration: 0.5                   # s: sets loop.duration of every point
     controllers: [passive, baseline]
     seeds: [1, 2]                   # scenario.sim.seed: the sensor-noise seed
     operator_seeds: [0]             # scenario.operator.profile.seed: multisine phases
@@ -330,6 +330,8 @@ def effective_value(run: RunConfig, name: str) -> Any:
     head, _, rest = base.partition(".")
     if head == "scenario":
         v = _get(run.scenario, rest)
+    elif head == "loop":
+        v = _get(run.loop, rest)
     elif head == "controller":
         v = _get(run.controller, rest)
     elif head == "guidance":
@@ -422,7 +424,7 @@ def load_sweep(path: str | Path) -> Sweep:
                 if "operator_seeds" in doc else [None])
     common = dict(_parse_overrides(doc.get("set") or {}, known, f"{path.name}: set"))
     if "duration" in doc:
-        common["scenario.sim.duration"] = _check_value(known["scenario.sim.duration"], doc["duration"],
+        common["loop.duration"] = _check_value(known["loop.duration"], doc["duration"],
                                                        f"{path.name}: duration")
     if "blocks" in doc:
         if "axes" in doc or "sampling" in doc:

@@ -45,7 +45,7 @@ def run_point(payload: dict[str, Any]) -> dict[str, Any]:
     try:
         with np.errstate(all="ignore"):  # a diverging run overflows; it becomes a row
             run = load(base=payload["tree"], overrides={"controller.kind": payload["controller"]})
-            res = simulate(run.rig, run.scenario, make_controller(run), make_guidance(run))
+            res = simulate(run.rig, run.scenario, run.loop, make_controller(run), make_guidance(run))
             summ = run_summary(run, res, run.kind)
         for k in ("scenario", "controller"):
             summ.pop(k, None)

@@ -36,7 +36,7 @@ def _controller(run, kind: str, storage: bool, kernel: str | None):
     if kind == "passive":
         return VirtualCoordinationController(
             run.controller, controller_model(run.rig, run.controller.model_error),
-            1.0 / run.scenario.sim.control_rate, storage, kernel)
+            1.0 / run.loop.rate, storage, kernel)
     return make_controller(run, kind, compute_storage=storage)
 
 
@@ -47,7 +47,7 @@ def measure(scenario: str = "amplify_sine") -> dict[str, float | str]:
 
     run = load_run(scenario)
     sc = run.scenario
-    dt = 1.0 / sc.sim.control_rate
+    dt = run.loop.dt
     model = PlantModel.build(run.rig, sc)
     plant = Plant(model, model.initial_state(sc.initial), dt / sc.sim.substeps, "compiled")
     ref = Plant(model, model.initial_state(sc.initial), dt / sc.sim.substeps, "python")
@@ -84,7 +84,7 @@ def measure(scenario: str = "amplify_sine") -> dict[str, float | str]:
                          ("simulator_real_time_factor_with_W", True)):
         ctrl = make_controller(run, compute_storage=storage)
         t0 = time.perf_counter()
-        res = simulate(run.rig, sc, ctrl)
+        res = simulate(run.rig, sc, run.loop, ctrl)
         wall = time.perf_counter() - t0
         out[key] = float(res.t[-1] + dt) / wall
     return out

@@ -30,10 +30,10 @@ def sim_main(argv: list[str] | None = None) -> int:
                     help="extra ROS parameter file(s) overriding the defaults")
     ap.add_argument("-p", "--param", action="append", default=[], metavar="NAME:=VALUE",
                     help="override one parameter, as ros2 run's -p (e.g. "
-                         "-p scenario.sim.control_rate:=500.0); after the files")
+                         "-p loop.rate:=500.0); after the files")
     ap.add_argument("--controller", choices=("passive", "baseline", "none"),
-                    help="override scenario.sim.controller")
-    ap.add_argument("--duration", type=float, help="override scenario.sim.duration [s]")
+                    help="override loop.controller")
+    ap.add_argument("--duration", type=float, help="override loop.duration [s]")
     ap.add_argument("--save", help="write all time series to this .npz file")
     ap.add_argument("--plot", metavar="DIR", nargs="?", const=DEFAULT_PLOT_DIR,
                     help="write the figures (PNG, named <scenario>_<figure>.png) to DIR "
@@ -49,7 +49,7 @@ def sim_main(argv: list[str] | None = None) -> int:
         if a.controller:
             overrides["controller.kind"] = a.controller
         if a.duration is not None:  # checked by the schema as the parameter: (0, 1e5] s
-            overrides["scenario.sim.duration"] = a.duration
+            overrides["loop.duration"] = a.duration
         given = [o for o, on in (("-p", a.param), ("--controller", a.controller),
                                  ("--duration", a.duration is not None)) if on]
         run = load([*default_files(a.scenario), *a.params_file], overrides,
@@ -59,14 +59,13 @@ def sim_main(argv: list[str] | None = None) -> int:
     except (ConfigError, FileNotFoundError) as exc:
         print(f"hpa-sim: {exc}", file=sys.stderr)
         return 2
-    sim = run.scenario.sim
-    n = int(round((sim.duration if a.duration is None else a.duration) * sim.control_rate))
+    n = run.loop.samples
     ages = None
     if a.command_ages:
         from hpa_core.loop_delay import ages_from_file
 
         try:
-            ages = ages_from_file(a.command_ages, 1.0 / sim.control_rate, n)
+            ages = ages_from_file(a.command_ages, run.loop.dt, n)
         except (OSError, ValueError) as exc:
             print(f"hpa-sim: --command-ages: {exc}", file=sys.stderr)
             return 2
@@ -74,7 +73,7 @@ def sim_main(argv: list[str] | None = None) -> int:
                        enabled=False if a.json else None)
     warm_up()  # the kernels' one-off load is not part of the real-time factor
     t0 = time.perf_counter()
-    res = simulate(run.rig, run.scenario, ctrl, guide, duration=a.duration,
+    res = simulate(run.rig, run.scenario, run.loop, ctrl, guide, duration=a.duration,
                    progress=lambda k, _n: bar.update(k - bar.n), command_ages=ages)
     wall = time.perf_counter() - t0
     bar.update(n - bar.n)

@@ -233,7 +233,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ConfigError, FileNotFoundError, ValueError) as exc:
         print(f"{PROG}: {exc}", file=sys.stderr)
         return 2
-    dt = 1.0 / run.scenario.sim.control_rate
+    dt = 1.0 / run.loop.rate
     proc = None
     port = a.port
     t0 = time.perf_counter()
@@ -264,7 +264,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                               if k in c}}
     code = 0
     if a.compare:
-        sim = simulate(run.rig, run.scenario, make_controller(run), make_guidance(run))
+        sim = simulate(run.rig, run.scenario, run.loop, make_controller(run), make_guidance(run))
         diff = bit_differences(rec.data, sim.data)
         final = list(rec.final_truth[:len(STATE_NAMES)]) if rec.final_truth else []
         if [_bits(v) for v in final] != [_bits(v) for v in sim.meta["final_state"]]:

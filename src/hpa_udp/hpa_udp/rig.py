@@ -22,7 +22,7 @@ current sample and from then on replies to the address it last heard from in tha
 
 The rig clamps every command to its device limits (:meth:`SimulatedRig.write`) and sends
 its ground truth (:meth:`SimulatedRig.truth_row`) in each sample. After
-``scenario.sim.duration`` it stops integrating and sends the last sample, flagged done,
+``loop.duration`` it stops integrating and sends the last sample, flagged done,
 every ``resend_timeout``. A host's bye disables the rig (zero flow) and, in real time,
 pauses it until a host answers a sample again.
 """
@@ -400,9 +400,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         params = read([*files, *a.params_file], [parse_override(o) for o in a.overrides],
                       node="/hpa/plant")
         rig_cfg, scenario = params.section("rig"), params.section("scenario")
+        loop = params.section("loop")
         command_timeout = a.command_timeout or _plant_setting(params, "command_timeout")
         resend_timeout = a.resend_timeout or _plant_setting(params, "resend_timeout")
-        rig = SimulatedRig(rig_cfg, scenario)
+        rig = SimulatedRig(rig_cfg, scenario, loop)
     except (ConfigError, FileNotFoundError) as exc:
         return _fail(str(exc), 2)
     try:
@@ -419,9 +420,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, on_signal)
     signal.signal(signal.SIGINT, on_signal)
     host, port = server.address
-    sim = scenario.sim
     print(f"{PROG}: listening on {host}:{port} ({a.mode}, {scenario.name}, {rig.n} samples "
-          f"at {sim.control_rate:g} Hz)", flush=True)
+          f"at {loop.rate:g} Hz)", flush=True)
     code = 0
     try:
         server.serve(lambda: stop["flag"])

@@ -121,7 +121,7 @@ def test_configuration_from_scenario_files(tmp_path, capsys):
     rc, res = run_json(capsys, plain)
     assert rc == 2 and "--scenario" in res["error"]
     rc, res = run_json(capsys, plain, "--scenario", "amplify_sine", "-p",
-                       "scenario.sim.duration:=1.0")
+                       "loop.duration:=1.0")
     assert rc == 0, res
     assert res["timing_mode"] == "lockstep"  # detected from the stamps
     assert res["config_source"].startswith("scenario files")
@@ -130,8 +130,8 @@ def test_configuration_from_scenario_files(tmp_path, capsys):
 def test_recorded_parameters_resolve_like_the_nodes():
     rc = resolve(BagReader(GOLDEN / "guide_circle_250ms"))
     assert rc.kind == "passive" and rc.mode == "lockstep"
-    assert rc.run.scenario.name == "guide_circle" and rc.run.scenario.sim.duration == 0.25
-    assert rc.run.scenario.sim.guidance and rc.guidance is not None
+    assert rc.run.scenario.name == "guide_circle" and rc.run.loop.duration == 0.25
+    assert rc.run.loop.guidance and rc.guidance is not None
     assert rc.guidance.flywheel_init == "charged"  # the scenario's override of guidance.yaml
     rc2 = resolve(BagReader(AMPLIFY), overrides=["controller.rho:=3.5", "controller.kind:=baseline"])
     assert rc2.run.controller.rho == 3.5 and rc2.kind == "baseline"

@@ -138,7 +138,7 @@ def _bag_from_simulation(path: Path, ground_truth: bool, duration: float = 1.0,
     extra.write_text("/**:\n  ros__parameters:\n    scenario:\n      environment:\n"
                      f"        payload_mass: {payload}\n")
     run = load_run(scenario, [extra], overrides)
-    res = simulate(run.rig, run.scenario, make_controller(run), make_guidance(run),
+    res = simulate(run.rig, run.scenario, run.loop, make_controller(run), make_guidance(run),
                    duration=duration)
     d = res.data
     assert np.max(np.abs(d["F_env_0"])) + np.max(np.abs(d["F_env_1"])) > 1.0  # payload weight
@@ -149,7 +149,7 @@ def _bag_from_simulation(path: Path, ground_truth: bool, duration: float = 1.0,
     guide_names = [k[6:] for k in d if k.startswith("guide_")]
     gt_names = ["theta", "x", "theta_dot", "x_dot", "P_theta", "P_m1", "P_m2", "F_handle_X",
                 "F_handle_Y", "F_human_0", "F_human_1", "F_env_0", "F_env_1"]
-    rate = run.scenario.sim.control_rate
+    rate = run.loop.rate
     with BagWriter(path, custom_data=custom) as bag:
         for k in range(len(res.t)):
             ns = sample_stamp_ns(k, rate)

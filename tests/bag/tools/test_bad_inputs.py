@@ -127,7 +127,7 @@ def _plant(procs, *extra):
     from ...nodes.conftest import exe, ros_args
 
     return procs.start("plant", [exe("hpa-plant"), *ros_args(
-        "hold", "scenario.sim.duration:=1000.0", "plant.wait_subscribers:=0", *extra)])
+        "hold", "loop.duration:=1000.0", "plant.wait_subscribers:=0", *extra)])
 
 
 @pytest.mark.integration
@@ -161,12 +161,12 @@ def test_sigkilled_recorder_bag_still_reports_and_replays(procs, tmp_path, ros_e
     rec = procs.start("record", [*HPA_RECORD, "-o", str(bag)])
     rec.wait_line("hpa-record: ready")
     ctrl = procs.start("controller", [exe("hpa-controller"), *ros_args(
-        "hold", "timing.mode:=lockstep", "scenario.sim.duration:=1000.0")])
+        "hold", "timing.mode:=lockstep", "loop.duration:=1000.0")])
     ctrl.wait_line("hpa-controller: ready")
     # sample 0 waits for the recorder too (controller + recorder): a bag that starts mid-run
     # cannot replay bit-exact, the controller's state carries the run's history
     plant = procs.start("plant", [exe("hpa-plant"), *ros_args(
-        "hold", "timing.mode:=lockstep", "scenario.sim.duration:=1000.0",
+        "hold", "timing.mode:=lockstep", "loop.duration:=1000.0",
         "plant.wait_subscribers:=2")])
     plant.wait_line("hpa-plant: ready")
     end = time.monotonic() + 60
