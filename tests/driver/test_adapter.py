@@ -34,8 +34,8 @@ RUN = load_run("amplify_sine")
 
 
 def context(run=RUN, **settings) -> AdapterContext:
-    return AdapterContext(run.rig, run.scenario, DriverParams(**settings),
-                          DeviceLimits.from_rig(run.rig), None)
+    return AdapterContext(run.rig, run.loop, DriverParams(**settings),
+                          DeviceLimits.from_rig(run.rig), None, scenario=run.scenario)
 
 
 def test_sim_adapter_in_the_port_loop_equals_simulate():

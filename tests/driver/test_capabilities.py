@@ -130,3 +130,45 @@ def test_an_in_process_lockstep_run_resumes_after_deactivate(procs, probe):
     assert probe.spin_until(lambda: sample() > held + 100, timeout=60), (held, _loop(probe))
     assert node.stop() == 0
     assert "Traceback" not in node.stderr()
+
+
+def test_a_driver_on_a_real_rig_needs_no_scenario_file(procs, probe):
+    """hpa-driver over UDP with config/rig.yaml only: no ``scenario.*`` parameter, it runs.
+
+    The simulated world lives with the simulated rig (``hpa-udp-rig`` here, which reads the
+    scenario); the driver's adapter does not simulate one (``Adapter.SIMULATES_WORLD``), so
+    the node declares the rig, ``loop.*``, ``plant.*``, ``timing.*``, ``safety.*``,
+    ``driver.*`` and ``driver.udp.*``, and publishes samples.
+    """
+    import socket
+
+    from hpa_core.config import config_dir
+    from hpa_driver.node import SECTIONS
+    from hpa_udp.settings import udp_sections
+    from rclpy.parameter_client import AsyncParameterClient
+    from sensor_msgs.msg import JointState
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    rig = procs.start("udp_rig", [exe("hpa-udp-rig"), "--scenario", "hold", "--mode",
+                                  "realtime", "-p", "loop.duration:=1000.0",
+                                  "--host", "127.0.0.1", "--port", str(port)])
+    rig.wait_line("hpa-udp-rig: listening on")
+    probe.subscribe("/hpa/joint_states", JointState)
+    node = procs.start("rig", [exe("hpa-driver"), "--ros-args", "--params-file",
+                               str(config_dir() / "rig.yaml"), "-p", "driver.adapter:=udp",
+                               "-p", f"driver.udp.port:={port}", "-p", "loop.duration:=1000.0",
+                               "-p", "plant.wait_subscribers:=0"])
+    node.wait_line("hpa-driver: ready")
+    client = AsyncParameterClient(probe.node, "/hpa/plant")
+    assert probe.spin_until(lambda: client.services_are_ready(), timeout=30)
+    names = set(_call(probe, client.list_parameters()).result.names)
+    assert not [n for n in names if n.startswith("scenario.")]
+    declared = {s.name for sec in [*SECTIONS, *udp_sections()] for s in sec.specs()}
+    assert names - {"use_sim_time", "start_type_description_service", "autostart"} == declared
+    assert probe.spin_until(lambda: len(probe.msgs.get("/hpa/joint_states", [])) >= 100,
+                            timeout=30)
+    assert node.stop() == 0
+    assert "Traceback" not in node.stderr()
+    rig.stop()

@@ -120,3 +120,58 @@ def test_plant_rebuilds_its_model_on_a_valid_rig_change(procs, probe):
     assert "parameters changed: friction.enabled" in err
     assert "parameters changed: scenario.environment.payload_mass" in err
     assert "Traceback" not in err
+
+
+#: what rclpy declares on every node by itself
+RCLPY_OWN = {"use_sim_time", "start_type_description_service"}
+
+
+def _names(probe, node):
+    from rclpy.parameter_client import AsyncParameterClient
+
+    client = AsyncParameterClient(probe.node, node)
+    assert probe.spin_until(lambda: client.services_are_ready(), timeout=30)
+    return set(_call(probe, client.list_parameters()).result.names)
+
+
+def _declared(sections) -> set[str]:
+    return {s.name for sec in sections for s in sec.specs()} | {"autostart"}
+
+
+def test_the_controller_needs_and_declares_no_simulated_world(procs, probe):
+    """Only rig.yaml and controller.yaml: it comes up, with no ``scenario.*`` parameter.
+
+    The count is the bar of the one-rig-node issue: about 100 (105 declared: the rig model
+    63, ``loop.*`` 4, the gains 28, the node's own 4, ``timing.*`` 5, ``safety.*`` 1) plus
+    ``autostart``; it was 158, 64 of them the simulated operator, wall and initial state.
+    """
+    from hpa_controller_node.node import SECTIONS as CONTROLLER
+    from hpa_core.config import config_dir
+    from hpa_guidance_node.node import SECTIONS as GUIDANCE
+
+    files = [config_dir() / "rig.yaml", config_dir() / "controller.yaml"]
+    args = ["--ros-args", *[a for f in files for a in ("--params-file", str(f))]]
+    ctrl = procs.start("controller", [exe("hpa-controller"), *args])
+    ctrl.wait_line("hpa-controller: ready")
+    names = _names(probe, "/hpa/controller")
+    assert not [n for n in names if n.startswith("scenario.")]
+    assert names - RCLPY_OWN == _declared(CONTROLLER)
+    assert len(names - RCLPY_OWN) == 106, len(names - RCLPY_OWN)
+    assert {"loop.rate", "loop.guidance", "controller.rho"} <= names
+    # the guidance node (with the scenario files, as the suite starts it) mounts none either
+    guide = procs.start("guidance", [exe("hpa-guidance"), *ros_args("guide_circle")])
+    guide.wait_line("hpa-guidance: ready")
+    names = _names(probe, "/hpa/guidance")
+    assert not [n for n in names if n.startswith("scenario.")]
+    assert names - RCLPY_OWN == _declared(GUIDANCE)
+    assert ctrl.stop() == 0 and guide.stop() == 0
+
+
+def test_a_moved_parameter_is_refused_with_its_new_name(procs):
+    """``scenario.sim.control_rate`` is ``loop.rate`` now: one line naming both, exit 2."""
+    ctrl = procs.start("controller", [exe("hpa-controller"), *ros_args(
+        "hold", "scenario.sim.control_rate:=500.0")])
+    assert ctrl.wait(timeout=60) == 2
+    err = ctrl.stderr()
+    assert "scenario.sim.control_rate: moved: it is now loop.rate" in err, err
+    assert "Traceback" not in err

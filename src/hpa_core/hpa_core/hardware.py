@@ -21,8 +21,9 @@ Life of a rig, as the nodes use it (``docs/interfaces.md``, lifecycle)::
 (``SIMULATES_WORLD``, ``PACED_BY_WRITES``, ``marker_pose``, ``rebuild``, ``status``,
 ``rig_fault``), the :class:`AdapterContext` it is constructed with (the rig, the loop, the
 simulated world for a simulated rig, the device limits, a logger and ``params``, the values
-of its own parameter section :attr:`Adapter.SETTINGS`), and :class:`AdapterError`. The driver template (``hpa_driver``) runs any adapter; a lab subclasses
-:class:`Adapter` (``docs/driver.md``), the simulated and the UDP rig are adapters too.
+of its own parameter section :attr:`Adapter.SETTINGS`), and :class:`AdapterError`. The
+driver template (``hpa_driver``) runs any adapter; a lab subclasses :class:`Adapter`
+(``docs/driver.md``), the simulated and the UDP rig are adapters too.
 
 :class:`InputLimits` are the physical ranges of every input of the control loop (joint travel,
 speeds, pressures up to relief, the force sensor's range, the actuators' largest force), derived

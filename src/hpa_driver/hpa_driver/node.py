@@ -78,7 +78,7 @@ import time
 from dataclasses import fields
 from typing import Any
 
-from hpa_core.config import LoopParams, RigConfig, ScenarioConfig
+from hpa_core.config import RigConfig, ScenarioConfig
 from hpa_core.hardware import ActuatorForce, DeviceLimits, InputLimits, PressureWatch, can_rebuild
 from hpa_core.params import ConfigError
 from hpa_core.port_loop import TickStats
@@ -176,7 +176,7 @@ class DriverNode(SampleSourceNode):
         self.params = NodeParameters(self, rig_sections(can_rebuild(cls), simulates),
                                      on_change=self._reconfigure)
         rig: RigConfig = self.params["rig"]
-        loop: LoopParams = self.params["loop"]
+        loop = self.params["loop"]  # LoopParams
         sc: ScenarioConfig | None = self.params["scenario"] if simulates else None
         self.simulates = simulates
         opts, timing = self.params["plant"], self.params["timing"]
