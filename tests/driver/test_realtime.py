@@ -79,7 +79,8 @@ def test_a_tick_without_a_new_sample_still_writes_the_newest_command(procs, prob
     drv = procs.start("driver", [exe("hpa-driver"), *ros_args(
         "hold", "timing.mode:=realtime", "loop.duration:=1000.0",
         "plant.wait_subscribers:=0", "timing.diagnostics_period:=0.2",
-        "driver.adapter:=tests.driver.lab_adapters:EveryOtherAdapter")])
+        "driver.adapter:=tests.driver.lab_adapters:EveryOtherAdapter",
+        "driver.arrival_polls:=1")])  # one wait() a tick: the rig's period is two ticks
     drv.wait_line("hpa-driver: ready")
     assert probe.spin_until(lambda: int((probe.diagnostics("hpa_plant: loop") or {}).get(
         "ticks", "0")) > 300, timeout=60)

@@ -210,7 +210,9 @@ def test_realtime_suite_over_udp_within_the_limits(procs, tmp_path, capsys, scen
                      "-p", "timing.diagnostics_period:=0.2"))
     n = round(duration * 1000)
     res = report(bag, tmp_path)
-    assert res["timing_mode"] == "realtime" and res["scenario"] == scenario
+    # the simulated world is hpa-udp-rig's, outside ROS: no node records a scenario.* (the
+    # driver over UDP mounts none), so the report names none
+    assert res["timing_mode"] == "realtime" and res["scenario"] == "(none recorded)"
     assert res["env_force_source"] == "ground_truth", res["notes"]
     assert res["guidance"] is (scenario == "guide_circle")
     d, rig = driver_diagnostics(bag), rig_summary(procs)

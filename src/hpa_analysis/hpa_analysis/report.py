@@ -432,7 +432,8 @@ def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str |
                      "or a ground-truth bag rather than with the expected values")
     mode = rc.mode or detect_mode([int(s) for s in bc.stamps_ns[:50]], rc.control_rate)
     info: dict[str, Any] = {
-        "bag": str(bag), "scenario": rc.run.scenario.name, "controller_kind": rc.kind,
+        "bag": str(bag), "scenario": (rc.run.scenario.name if "scenario" in rc.tree  # a real rig has none
+                                else "(none recorded)"), "controller_kind": rc.kind,
         "timing_mode": mode, "config_source": rc.source, "t0_ns": bc.t0_ns,
         "samples_in_bag": len(bc), "env_force_source": bc.env_force_source,
         "ground_truth": list(bc.ground_truth), "guidance": "guide_V_0" in bc or "guide_F_guide_0" in bc,

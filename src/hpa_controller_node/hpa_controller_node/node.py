@@ -146,8 +146,8 @@ class ControllerNode(HpaNode):
         self.compute = LatencyMeter()
         self.cpu0 = (time.process_time(), 0)
         self.last_compute = (0.0, 0.0, 0)
-        self.pub_flow = self.create_publisher(JointState, FLOW_COMMAND, DATA_QOS)
-        self.pub_state = self.create_publisher(JointState, CONTROLLER_STATE, DATA_QOS)
+        self.pub_flow = self.create_lifecycle_publisher(JointState, FLOW_COMMAND, DATA_QOS)
+        self.pub_state = self.create_lifecycle_publisher(JointState, CONTROLLER_STATE, DATA_QOS)
         self.subs = [
             *subscribe_state(self, self._on_state, self.in_qos),
             self.create_subscription(JointState, GUIDANCE_FORCE, self._on_guidance, self.in_qos),
@@ -212,7 +212,7 @@ class ControllerNode(HpaNode):
         self.samples.reset()  # nothing of a mixed stream pairs later
         self.cached = None
         self.restart = True
-        if self.sources.safe and self.active and not self.lockstep:
+        if self.sources.safe and not self.lockstep:  # (a lifecycle publisher: active only)
             self.pub_flow.publish(flow_command(ns_to_time(self._now_ns()), 0.0, 0.0))
         if getattr(self, "diag", None) is not None:
             self.diag.publish()

@@ -498,7 +498,11 @@ class Adapter:
         Blocks up to ``timeout`` [s] and returns True as soon as one is there, False
         otherwise. The default (a rig that always has a fresh sample, like the simulator)
         returns True at once. Lock-step: the template waits here for the sample that follows
-        its write; real time: it calls ``wait(0)`` each period and publishes only new samples.
+        its write; real time: it calls ``wait(0)`` each period and publishes only new samples,
+        and for a rig with its own clock (not :attr:`PACED_BY_WRITES`) it asks
+        ``driver.arrival_polls`` times per period and publishes each sample on its arrival:
+        so ``wait`` must be a pure question (True only for a sample not read yet; it never
+        moves the rig).
         """
         return True
 

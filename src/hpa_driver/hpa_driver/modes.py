@@ -16,7 +16,12 @@ mode's, and :class:`LockstepMode` and :class:`RealtimeMode` hold that, instead o
   previous tick; zero after the watchdog or in the safe state), then publishes the rig's next
   sample, stamped with the node clock, as it arrives (``wait()`` up to ``driver.sample_wait``
   × the period). A fault is latched until deactivate and activate. ``plant.slow_clock`` (a
-  rig paced by its writes) holds a tick whose answer has not come.
+  rig paced by its writes) holds a tick whose answer has not come. A rig with its own clock
+  (an adapter with ``wait()``, not paced by its writes) is looked at ``driver.arrival_polls``
+  times per period instead: a look that finds a new sample runs the period (write, publish)
+  then, on its arrival; none for :data:`ARRIVAL_SLACK` periods runs the period's no-sample
+  path (the newest command written again, the silent-rig check) on the grid of the period.
+  The published samples then follow the rig's clock, whatever the phase of the node's timer.
 
 In-process (``plant.in_process``) the node's ``_tick_in_process`` asks its mode for the
 wall-time budget of one callback, the inline wait for a sample, and the controller's time.
@@ -31,12 +36,16 @@ from hpa_ros.convert import sample_stamp_ns, stamp_seconds
 from hpa_ros.diagnostics import steady_clock
 from hpa_ros.topics import FLOW_COMMAND
 
-__all__ = ["LockstepMode", "RealtimeMode", "make_mode", "INLINE_WAIT", "AWAIT_PERIOD"]
+__all__ = ["LockstepMode", "RealtimeMode", "make_mode", "INLINE_WAIT", "AWAIT_PERIOD",
+           "ARRIVAL_SLACK"]
 
 #: lock-step: how long a write waits inline for the next sample before polling [s]
 INLINE_WAIT = 0.005
 #: lock-step: the poll period while waiting for the adapter's next sample [s]
 AWAIT_PERIOD = 0.001
+#: real time, a rig with its own clock: a period without a new sample runs this many
+#: periods after the last sample's arrival (the rig's jitter is not a missing sample)
+ARRIVAL_SLACK = 1.5
 
 
 class LockstepMode:
@@ -189,6 +198,12 @@ class RealtimeMode:
     def __init__(self, node: Any) -> None:
         self.node = node
         self.sample_wait = node.settings.sample_wait * node.dt  # the wait for a sample [s]
+        port = node.port
+        #: looks per period for a rig with its own clock (1: the tick is the period)
+        self.polls = (int(getattr(node.settings, "arrival_polls", 1))
+                      if port.has_wait and not port.paced_by_writes and not node.in_process
+                      else 1)
+        self.due = 0.0  # polls > 1: when a period without a new sample is due [s, monotonic]
 
     def stamp_ns(self, k: int) -> int:
         """The stamp of the sample read now: the node clock [ns]."""
@@ -202,8 +217,8 @@ class RealtimeMode:
         """The peers are there: the loop's timer at the control rate."""
         node = self.node
         node.handshake.cancel()
-        node.timer = node.create_timer(node.dt, node._tick_in_process if node.in_process
-                                       else node._tick)
+        node.timer = node.create_timer(node.dt / self.polls, node._tick_in_process
+                                       if node.in_process else node._tick)
 
     def resume(self) -> None:
         """Activate after a deactivate: the timer goes on from now (the node resets it)."""
@@ -238,10 +253,23 @@ class RealtimeMode:
                                 "deactivated and activated again")
 
     def tick(self) -> None:
-        """One period: write the answer to the sample out, publish the rig's next sample."""
+        """The timer: one period, or (``polls`` > 1) one look for the rig's next sample."""
         node = self.node
         if node.done or not node.active or node.fault is not None:
             return
+        if self.polls > 1:
+            now = time.monotonic()
+            if node.port.wait(0.0):  # a new sample: its period now, on its arrival
+                self.due = now + ARRIVAL_SLACK * node.dt
+            elif now >= self.due:  # a period without one: on the grid of the timer
+                self.due = max(self.due + node.dt, now)
+            else:
+                return  # not there yet: look again in dt / polls
+        self.period()
+
+    def period(self) -> None:
+        """One period: write the answer to the sample out, publish the rig's next sample."""
+        node = self.node
         node.ticks.begin(time.monotonic())
         t0 = time.perf_counter()
         if node.emitted == node.k:  # sample k is out: write the command answering it

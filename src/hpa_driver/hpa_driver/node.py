@@ -223,7 +223,7 @@ class DriverNode(SampleSourceNode):
         self.out = SampleOutput(self, truth=opts.ground_truth and self.port.has_truth,
                                 clock=self.lockstep or self.slow_clock)
         # /hpa/markers: only a rig that sees its true pose (the simulated one)
-        self.pub_markers = (self.create_publisher(MarkerArray, MARKERS, LATCHED_QOS)
+        self.pub_markers = (self.create_lifecycle_publisher(MarkerArray, MARKERS, LATCHED_QOS)
                             if self.port.has_markers else None)
         self._marker_rate(opts.marker_rate)
         self._make_intake(self.port)

@@ -51,6 +51,13 @@ class DriverParams:
         "(the sample is published on its arrival; 0: take only what already came, which misses "
         "the samples that arrive just after a tick; 0.5 measured no better, docs/driver.md)", 0, 0.9,
         default=0.0)
+    arrival_polls: int = param(
+        "-", "real time with the controller as a separate node, a rig with its own clock (an "
+        "adapter with wait(), not paced by its writes): the loop's timer looks for the rig's "
+        "sample this many times per control period and publishes each one on its arrival, "
+        "so the published rate is the rig's whatever the phase of the timer (1: once per "
+        "period, which loses the sample of a period whose tick came just before it)", 1, 20,
+        default=4)
     device: str = param(
         "-", "a lab adapter's device address (serial port, CAN interface, host:port ...), "
         "handed to it in AdapterContext.settings; empty: the adapter's default", default="")

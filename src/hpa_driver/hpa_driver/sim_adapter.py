@@ -109,8 +109,11 @@ class SimAdapter(Adapter):
         rig.advance()
 
     def wait(self, timeout: float) -> bool:
-        """The next sample is always there."""
-        return True
+        """Whether a sample not read yet is there (no waiting: the rig advances in write).
+
+        True after a write (the rig advanced) and before the first read.
+        """
+        return self.rig.k != self._read_k
 
     def truth_row(self) -> tuple[tuple[str, ...], tuple[float, ...]] | None:
         """Ground truth of the sample last read (true state, forces, commands)."""

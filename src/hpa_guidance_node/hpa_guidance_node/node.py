@@ -143,9 +143,9 @@ class GuidanceNode(HpaNode):
         self.cached: tuple[int, JointState, JointState] | None = None
         self.v_l_fallback = 0
         self.rate_meter = RateMeter()
-        self.pub_force = self.create_publisher(JointState, GUIDANCE_FORCE, DATA_QOS)
-        self.pub_state = self.create_publisher(JointState, GUIDANCE_STATE, DATA_QOS)
-        self.pub_markers = self.create_publisher(MarkerArray, MARKERS, LATCHED_QOS)
+        self.pub_force = self.create_lifecycle_publisher(JointState, GUIDANCE_FORCE, DATA_QOS)
+        self.pub_state = self.create_lifecycle_publisher(JointState, GUIDANCE_STATE, DATA_QOS)
+        self.pub_markers = self.create_lifecycle_publisher(MarkerArray, MARKERS, LATCHED_QOS)
         self.subs = [
             *subscribe_state(self, self._on_state, self.in_qos),
             self.create_subscription(JointState, CONTROLLER_STATE, self._on_controller,
@@ -316,8 +316,6 @@ class GuidanceNode(HpaNode):
 
     # ------------------------------------------------------------------ markers ---------
     def _markers(self) -> None:
-        if not self.active:
-            return
         gp = self.params["guidance"]
         stamp = self.get_clock().now().to_msg()
         arr = MarkerArray()

@@ -42,12 +42,12 @@ class LoopTopics:
 
     def __init__(self, node: Node, guidance: bool, always: bool = False):
         self.always = always
-        self.pub_flow = node.create_publisher(JointState, FLOW_COMMAND, DATA_QOS)
-        self.pub_state = node.create_publisher(JointState, CONTROLLER_STATE, DATA_QOS)
+        self.pub_flow = node.create_lifecycle_publisher(JointState, FLOW_COMMAND, DATA_QOS)
+        self.pub_state = node.create_lifecycle_publisher(JointState, CONTROLLER_STATE, DATA_QOS)
         self.pub_force = self.pub_gstate = None
         if guidance:
-            self.pub_force = node.create_publisher(JointState, GUIDANCE_FORCE, DATA_QOS)
-            self.pub_gstate = node.create_publisher(JointState, GUIDANCE_STATE, DATA_QOS)
+            self.pub_force = node.create_lifecycle_publisher(JointState, GUIDANCE_FORCE, DATA_QOS)
+            self.pub_gstate = node.create_lifecycle_publisher(JointState, GUIDANCE_STATE, DATA_QOS)
 
     def subscribed(self, need: int) -> bool:
         """Whether every output topic has ``need`` subscriptions (a recorder before sample 0)."""

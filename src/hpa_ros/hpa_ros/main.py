@@ -65,8 +65,12 @@ class HpaNode(LifecycleNode):
 
     Subclasses implement :meth:`configure` (may raise :class:`ConfigError`),
     :meth:`activate`, :meth:`deactivate` and :meth:`cleanup`; publishers, subscriptions and
-    timers created in :meth:`configure` are destroyed by the base class on cleanup.
-    :attr:`active` tells the callbacks whether to publish and accept commands.
+    timers created in :meth:`configure` are destroyed by the base class on cleanup. Every
+    output of the loop is a lifecycle publisher (``create_lifecycle_publisher``): it
+    publishes only while the node is active (enabled before :meth:`activate` runs, disabled
+    after :meth:`deactivate` has sent its last zero flow), so no callback needs to ask;
+    ``/diagnostics`` is an ordinary publisher (an inactive node still reports).
+    :attr:`active` tells the callbacks whether to take inputs and run their timers' work.
     """
 
     def __init__(self, node_name: str, *, namespace: str | None = None) -> None:
@@ -143,16 +147,17 @@ class HpaNode(LifecycleNode):
         return SUCCESS
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
-        """Run :meth:`activate`; the node publishes and accepts commands."""
+        """Enable the lifecycle publishers, then run :meth:`activate` (which may publish)."""
+        result = super().on_activate(state)
         self.active = True
         if self.param_guard is not None:
             self.param_guard.snapshot()  # the envelope is relative to the values now
         self.activate()
         self.get_logger().info("active")
-        return super().on_activate(state)
+        return result
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
-        """Run :meth:`deactivate`: zero flow and hold."""
+        """Run :meth:`deactivate` (zero flow and hold), then disable the lifecycle publishers."""
         self.active = False
         self.deactivate()
         self.get_logger().info("inactive: zero flow, holding")
@@ -204,7 +209,7 @@ class HpaNode(LifecycleNode):
         for s in [s for s in self.subscriptions if s not in subs]:
             self.destroy_subscription(s)
         for p in [p for p in self.publishers if p not in pubs]:
-            self.destroy_publisher(p)
+            self.destroy_lifecycle_publisher(p)  # any publisher: leaves the managed set too
 
     #: set by the process's SIGINT/SIGTERM handler: a callback that keeps the executor busy
     #: (the in-process lock-step loop, a 0 s timer) calls :meth:`finish` when it sees it

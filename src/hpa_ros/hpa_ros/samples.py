@@ -68,11 +68,13 @@ class SampleOutput:
     """
 
     def __init__(self, node: Any, truth: bool, clock: bool):
-        self.pub_js = node.create_publisher(JointState, JOINT_STATES, DATA_QOS)
-        self.pub_pr = node.create_publisher(JointState, PRESSURES, DATA_QOS)
-        self.pub_wr = node.create_publisher(WrenchStamped, HANDLE_WRENCH, DATA_QOS)
-        self.pub_truth = node.create_publisher(JointState, GROUND_TRUTH, DATA_QOS) if truth else None
-        self.pub_clock = node.create_publisher(Clock, CLOCK, CLOCK_QOS) if clock else None
+        # lifecycle publishers: nothing goes out unless the node is active
+        pub = node.create_lifecycle_publisher
+        self.pub_js = pub(JointState, JOINT_STATES, DATA_QOS)
+        self.pub_pr = pub(JointState, PRESSURES, DATA_QOS)
+        self.pub_wr = pub(WrenchStamped, HANDLE_WRENCH, DATA_QOS)
+        self.pub_truth = pub(JointState, GROUND_TRUTH, DATA_QOS) if truth else None
+        self.pub_clock = pub(Clock, CLOCK, CLOCK_QOS) if clock else None
         self.current: tuple[int, Msgs] | None = None
         self.sent_wall = 0.0
         self.emit_wall: dict[int, float] = {}
