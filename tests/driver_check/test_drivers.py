@@ -70,11 +70,11 @@ def check_retrying(ros_env, tmp_path, capsys, expected_fails, *extra):
     return r, doc, results
 
 
-#: the UDP runs' control rate [Hz]: at the shipped 1 kHz the rig, the driver and the checker
-#: (three Python processes at 1 kHz) starve each other on this 2-core machine: the driver's
-#: timer-paced loop then publishes as few as 61 % of the rig's samples, and the rate check
-#: FAILed in 3 of 12 runs (docs/driver.md, "Checking a driver", "UDP at 1 kHz")
-UDP_RATE = 500.0
+#: the UDP runs' control rate [Hz]: the shipped 1 kHz. The driver publishes each of the rig's
+#: samples on its arrival (driver.arrival_polls): 10 of 10 checker runs passed at 1 kHz, 97.9-
+#: 99.5 % delivered; the timer-paced loop before (arrival_polls 1) passed 4 of 5 and 9 of 12
+#: (docs/driver.md, "Checking a driver", "UDP at 1 kHz"), so CI ran this at 500 Hz then
+UDP_RATE = 1000.0
 
 
 def start_udp_rig(procs, rate: float) -> int:

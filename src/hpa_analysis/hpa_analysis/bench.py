@@ -417,8 +417,14 @@ def main(argv: list[str] | None = None) -> int:
         from hpa_tools.core_bench import bench_main
 
         return bench_main(["--json"] if a.json else [])
-    res = run_suite(a.repeat, a.duration, a.domain,
-                    log=lambda s: (sys.stderr.write(s + "\n"), sys.stderr.flush()))
+    try:
+        res = run_suite(a.repeat, a.duration, a.domain,
+                        log=lambda s: (sys.stderr.write(s + "\n"), sys.stderr.flush()))
+    except subprocess.TimeoutExpired as exc:
+        cmd = " ".join(str(c) for c in exc.cmd[-5:]) if isinstance(exc.cmd, list) else exc.cmd
+        print(f"hpa-bench: '{cmd}' did not finish within {exc.timeout:g} s (a saturated "
+              "machine, or its DDS peers never matched); no figures written", file=sys.stderr)
+        return 1
     if a.json:
         print(json.dumps(res))
     md = markdown(res)
