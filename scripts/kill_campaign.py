@@ -15,7 +15,8 @@ times: the victim is SIGKILLed, left dead for ``--dead`` seconds, restarted, and
   new one must have been discovered), ``guidance_before`` says what it reported.
 
     python scripts/kill_campaign.py [--kills 20] [--victims guidance,recorder,controller]
-                                    [--domain N] [--json FILE] [--doc docs/reliability.md]
+                                    [--domain N] [--loop-nice N] [--json FILE]
+                                    [--doc docs/reliability.md]
 
 ``--doc`` replaces the section between the ``kill campaign`` markers of the file.
 """
@@ -128,8 +129,19 @@ class Probe:
         self.ctx.try_shutdown()
 
 
+def _prioritise(proc: Any, name: str, nice: int) -> None:
+    """``nice`` for the loop's processes (plant, controller; every thread)."""
+    if nice and name in LOOP:
+        for tid in os.listdir(f"/proc/{proc.pid}/task"):
+            os.setpriority(os.PRIO_PROCESS, int(tid), nice)
+
+
+#: the processes of the control loop (``--loop-nice`` applies to them)
+LOOP = ("plant", "controller")
+
+
 def session(victim: str, kills: int, env: dict[str, str], work: Path, dead: float,
-            settle: float, say) -> list[dict[str, Any]]:
+            settle: float, say, nice: int = 0) -> list[dict[str, Any]]:
     """Start the suite, kill ``victim`` ``kills`` times; the rows of the kills."""
     from hpa_procs.supervisor import Supervisor
 
@@ -147,6 +159,7 @@ def session(victim: str, kills: int, env: dict[str, str], work: Path, dead: floa
             procs[n] = sup.start(n, cmds[n])
             if n != "recorder":
                 procs[n].wait_line(f"hpa-{n}: ready", 180)
+            _prioritise(procs[n], n, nice)
         time.sleep(3.0)
         for i in range(kills):
             if victim == "guidance":  # kill a guidance that works (after discovery)
@@ -160,6 +173,7 @@ def session(victim: str, kills: int, env: dict[str, str], work: Path, dead: floa
             procs[victim] = sup.start(victim, cmds[victim])
             if victim != "recorder":
                 procs[victim].wait_line(f"hpa-{victim}: ready", 180)
+            _prioritise(procs[victim], victim, nice)
             time.sleep(settle)
             before = probe.ticks(t_kill - 1_000_000_000, t_kill)
             after = probe.ticks(t_kill, t_kill + 1_000_000_000)
@@ -234,6 +248,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--settle", type=float, default=3.0)
     p.add_argument("--profile", default=None,
                    help="a Fast DDS profiles file instead of the suite's (A/B runs)")
+    p.add_argument("--loop-nice", type=int, default=0, metavar="N",
+                   help="nice value of the loop's processes (plant, controller), e.g. -10: "
+                        "what a lab gives its control loop (needs the privilege to lower it)")
     p.add_argument("--json", type=Path, default=None)
     p.add_argument("--doc", type=Path, default=None)
     p.add_argument("--work", type=Path, default=None)
@@ -263,13 +280,14 @@ def main(argv: list[str] | None = None) -> int:
         print(text, flush=True)
 
     for v in a.victims.split(","):
-        rows += session(v, a.kills, env, work, a.dead, a.settle, say)
+        rows += session(v, a.kills, env, work, a.dead, a.settle, say, a.loop_nice)
     summ = summary(rows)
     say(json.dumps(summ))
     if a.json:
         a.json.write_text(json.dumps({"rows": rows, "summary": summ}, indent=1))
     if a.doc:
-        write_doc(a.doc, summ, f"python scripts/kill_campaign.py --kills {a.kills}")
+        write_doc(a.doc, summ, f"python scripts/kill_campaign.py --kills {a.kills}"
+                  + (f" --loop-nice {a.loop_nice}" if a.loop_nice else ""))
     return 0
 
 
