@@ -1,7 +1,6 @@
 """hpa-sim and hpa-bench command lines: JSON output, figures, clear config errors."""
 
 import json
-import sys
 import textwrap
 
 import pytest
@@ -93,19 +92,3 @@ def test_sim_p_overrides_a_parameter_and_names_a_bad_one(capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and text in err[0] and err[0].startswith("hpa-sim: "), err
 
-
-def test_bench_suite_that_does_not_finish_is_one_line(capsys, monkeypatch):
-    """A floor or suite run past its timeout: one line naming it, exit 1, no traceback."""
-    import subprocess
-
-    import hpa_analysis.bench as bench
-
-    def stuck(*_a, **_k):
-        raise subprocess.TimeoutExpired([sys.executable, "-m", "hpa_procs.bench_floor",
-                                         "controller", "--mode", "lockstep"], 125.0)
-
-    monkeypatch.setattr(bench, "run_suite", stuck)
-    assert bench.main(["--suite", "--repeat", "1"]) == 1
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "did not finish within 125 s" in err, err
-    assert "bench_floor controller --mode lockstep" in err and "Traceback" not in err

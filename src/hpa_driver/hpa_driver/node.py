@@ -209,6 +209,7 @@ class DriverNode(SampleSourceNode):
         self.k = 0                      # samples answered (written); sample k is the next one
         self.emitted = -1               # index of the last sample published
         self.cmd_time_ns: int | None = None  # stamp of the sample the latest command answers
+        self.last_Q = (0.0, 0.0)        # in-process: the loop's latest command [m³/s]
         self.started = self.done = False
         self.fault: str | None = None   # latched: input fault, silent rig, adapter error
         self.faults = self.disables = self.no_new = self.refreshes = 0
@@ -251,6 +252,7 @@ class DriverNode(SampleSourceNode):
     def activate(self) -> None:
         """Enable the adapter; start the run (peers permitting) or resume it."""
         self.fault = None  # deactivate + activate resets a latched fault
+        self.last_Q = (0.0, 0.0)  # in-process: what a tick without a new sample writes again
         self.port.enable()
         self.start_wall = self.last_new = time.monotonic()
         self.mode.resume()
@@ -428,8 +430,9 @@ class DriverNode(SampleSourceNode):
     def _tick_in_process(self) -> None:
         """Controller in this process: read, step, write through the guarded port; publish.
 
-        Real time: one sample per timer tick (only a new one). Lock-step: samples back to
-        back for up to 5 ms of wall time per callback.
+        Real time: one sample per timer tick (only a new one; a tick without one writes the
+        loop's latest command again, as the separate-process loop does, zero after activate).
+        Lock-step: samples back to back for up to 5 ms of wall time per callback.
         """
         if self.signalled:  # the 0 s timer never lets the executor see its spin timeout
             self.finish(0)
@@ -440,6 +443,10 @@ class DriverNode(SampleSourceNode):
         budget = time.monotonic() + mode.budget
         while True:
             if not self.port.wait(mode.inline_wait):
+                if not self.lockstep:  # as the separate-process loop: the newest command again
+                    self._write(self.last_Q, refresh=True)  # (a rig paced by it moves on)
+                    if self.fault is not None:
+                        return
                 mode.no_new_sample()
                 return
             k = self.k
@@ -457,6 +464,7 @@ class DriverNode(SampleSourceNode):
             except Exception as exc:  # noqa: BLE001 - the device is gone: a fault
                 self._fault(f"adapter failed in the in-process loop: {_one_line(exc)}")
                 return
+            self.last_Q = step.Q
             meas = self._publish_in_process(k, ns, step, self.F_a)
             self.last_t = meas.t
             self.last_new = time.monotonic()
