@@ -200,7 +200,7 @@ class RealtimeMode:
         self.sample_wait = node.settings.sample_wait * node.dt  # the wait for a sample [s]
         port = node.port
         #: looks per period for a rig with its own clock (1: the tick is the period)
-        self.polls = (int(getattr(node.settings, "arrival_polls", 1))
+        self.polls = (node.settings.arrival_polls
                       if port.has_wait and not port.paced_by_writes and not node.in_process
                       else 1)
         self.due = 0.0  # polls > 1: when a period without a new sample is due [s, monotonic]

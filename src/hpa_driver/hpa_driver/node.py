@@ -129,8 +129,9 @@ def rig_sections(rebuilds: bool, simulates: bool) -> list[Section]:
     rig = sections.rig(read_only=not rebuilds)
     out = [rig, sections.loop()]
     if simulates:
-        out.append(sections.scenario(read_only=True if not rebuilds else sections.prefix_in(
-            "scenario.sim.", "scenario.initial.", "scenario.name", "scenario.description")))
+        out.append(sections.scenario(read_only=sections.prefix_in(
+            "scenario.sim.", "scenario.initial.", "scenario.name", "scenario.description")
+            if rebuilds else True))
     return [*out, sections.plant(), sections.timing(), sections.safety()]
 
 
