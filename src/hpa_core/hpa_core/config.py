@@ -352,7 +352,7 @@ class LoopParams:
     @property
     def samples(self) -> int:
         """Control samples in ``duration``: round(duration / dt), dt = 1/``rate``."""
-        return int(round(self.duration / (1.0 / self.rate)))
+        return int(round(self.duration / self.dt))
 
     def validate(self, prefix: str) -> None:
         """Cross-field check: the run holds at least one control sample."""

@@ -255,12 +255,8 @@ class RunConfig:
 
         The one place ``controller.kind: loop`` is resolved.
         """
-        return resolve_kind(self.controller.kind, self.loop)
-
-
-def resolve_kind(kind: str, loop: LoopParams) -> str:
-    """``controller.kind`` with ``loop`` resolved to ``loop.controller``."""
-    return loop.controller if kind == "loop" else kind
+        k = self.controller.kind
+        return self.loop.controller if k == "loop" else k
 
 
 class Parameters:
