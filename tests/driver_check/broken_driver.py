@@ -232,11 +232,17 @@ class Stalls(DriverNode):
 
     _fault_n = 0
 
-    def _tick(self):
-        self._fault_n += 1
-        if self._fault_n % STALL_EVERY == 0:
-            time.sleep(STALL)
-        super()._tick()
+    def configure(self):
+        super().configure()
+        period = self.mode.period  # one period of the loop (a tick may only look for a sample)
+
+        def stalling():
+            self._fault_n += 1
+            if self._fault_n % STALL_EVERY == 0:
+                time.sleep(STALL)
+            period()
+
+        self.mode.period = stalling
 
 
 #: how long :class:`Hangs` publishes nothing after a re-activation [s]
