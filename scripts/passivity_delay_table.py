@@ -32,18 +32,18 @@ KEYS = ("supply_min_J", "coordination_error_0", "coordination_error_1", "radial_
         "human_energy_J")
 
 
-def one(job: tuple[str, str, bool, float | None]) -> dict:
+def one(job: tuple[str, str, bool, float | None, dict]) -> dict:
     """Run one case; return its figures."""
     from hpa_core.run_summary import run_summary
     from hpa_core.setup_run import load_run, make_controller, make_guidance
     from hpa_core.simulator import simulate
 
-    case, delay, layer, rho = job
+    case, delay, layer, rho, extra = job
     if case == "amplify_sine":
         scen, dur, ov = "amplify_sine", None, {}
     else:
         scen, dur, ov = CASES[case]
-    o = {**ov, **DELAYS[delay], "controller.passivity_layer.enabled": layer}
+    o = {**ov, **DELAYS[delay], **extra, "controller.passivity_layer.enabled": layer}
     if dur:
         o["loop.duration"] = dur
     if rho is not None:
@@ -67,15 +67,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--delays", default=",".join(DELAYS))
     ap.add_argument("--layer", choices=("on", "off", "both"), default="both")
     ap.add_argument("--json", metavar="OUT")
+    ap.add_argument("-p", dest="params", action="append", default=[], metavar="NAME:=VALUE",
+                    help="a parameter for every run (e.g. controller.passivity_layer.threshold:=0.03)")
     a = ap.parse_args(argv)
+    from hpa_core.loader import parse_override
+    extra = dict(parse_override(p) for p in a.params)
     layers = {"on": (True,), "off": (False,), "both": (True, False)}[a.layer]
     jobs = []
     for case in a.cases.split(","):
         for layer in layers:
             if case == "amplify_sine":
-                jobs += [(case, "0", layer, r) for r in (3.0, 7.0, 10.0)]
+                jobs += [(case, "0", layer, r, extra) for r in (3.0, 7.0, 10.0)]
             else:
-                jobs += [(case, d, layer, None) for d in a.delays.split(",")]
+                jobs += [(case, d, layer, None, extra) for d in a.delays.split(",")]
     with Pool(a.jobs) as pool:
         rows = pool.map(one, jobs)
     print("| case | delay | layer | min S (57) [J] | V_E RMS pitch, reach | radial RMS [mm] | "

@@ -65,6 +65,38 @@ def test_observer_is_the_measured_port_energy_and_the_controller_the_documented_
     assert lay.active >= 2 and lay.samples == n + 2
 
 
+def test_the_guidance_owes_what_the_arm_put_into_it_and_is_withheld_while_it_owes():
+    """E_g = Σ −dt (1 − κ_g) F_guideᵀq̇; κ from E − max(0, E_g); F_pc adds −κ F_guide then.
+
+    A virtual wall being compressed takes energy the person may not have put in (under delay it
+    stores more than it is given) and can hand all of it back at once: it is not spendable.
+    """
+    p = PassivityLayerParams(enabled=True, initial_energy=0.1, threshold=0.05, damping_rate=200.0)
+    lay = PassivityLayer(p, 7.0, (3.0, 0.0, 0.0, 6.0), 1e-3)
+    q, F0 = (0.0, 0.6), (0.0, 0.0)
+    Fg, qd = (0.0, -500.0), (0.0, 0.05)  # the arm pushes into the wall: +25 W into it
+    assert lay.step(q, qd, F0, (0.0, 0.05), None, Fg) == (0.0, 0.0)
+    assert lay.debt == pytest.approx(1e-3 * 25.0, rel=1e-12)
+    assert lay.energy == pytest.approx(0.1)  # the person's port saw nothing
+    for _ in range(3):  # E − E_g = 0.1 − 0.075 < E_thr: κ = 1/2, so half the wall pushes in
+        lay.step(q, qd, F0, (0.0, 0.05), None, Fg)
+    assert lay.kappa == pytest.approx(0.5) and lay.kappa_g == lay.kappa
+    assert lay.debt == pytest.approx(0.075 + 0.5 * 0.025, rel=1e-12)
+    lay.debt = 0.1  # E − E_g ≤ 0: κ = 1
+    Fp = lay.force(q, F0, (0.0, 0.05), Fg)
+    assert lay.kappa == 1.0 and lay.kappa_g == 1.0
+    assert Fp[1] == pytest.approx(500.0 - 200.0 * 6.0 * 0.05, rel=1e-12)
+    debt = lay.debt
+    lay.observe(q, qd, F0, None, Fg)  # withheld in full: the arm put nothing into it
+    assert lay.debt == debt
+    # a guidance that has given more than it took (PVFC feeding the motion) owes nothing
+    lay2 = PassivityLayer(p, 7.0, (3.0, 0.0, 0.0, 6.0), 1e-3)
+    lay2.energy = 0.0
+    lay2.step(q, (0.0, -0.05), F0, (0.0, -0.05), None, Fg)
+    assert lay2.debt < 0.0 and lay2.kappa == 1.0 and lay2.kappa_g == 0.0
+    assert lay2.force(q, F0, (0.0, 0.0), Fg) == (0.0, 0.0)  # κ = 1 but no guidance term
+
+
 def test_damping_rate_is_capped_at_the_control_rate():
     """Explicit damping: c dt ≤ 1, so q̇_v is at most stopped in one sample, never reversed."""
     p = PassivityLayerParams(damping_rate=2000.0)
@@ -95,6 +127,32 @@ def test_a_delayed_case_returns_energy_without_the_layer_and_not_with_it():
     assert S_on.min() >= -0.05
     assert np.any(on.data["ctrl_layer_activity"] > 0.0)
     assert np.all(np.isnan(off.data["ctrl_layer_energy"]))
+
+
+@pytest.mark.parametrize("delay", [2, 3])
+def test_a_delayed_virtual_wall_does_not_hand_the_person_its_energy(delay):
+    """obstacle_push (full push toward a point behind the obstacle) with loop delay.
+
+    Before the guidance's debt joined the layer, the compressed wall bounced back faster than
+    the layer acts through the hydraulics: −11.6 J (2 samples), −19 J (3); off, −206/−449 J.
+    """
+    run = load_run("obstacle_push", overrides={"scenario.sim.sensor_delay": delay, **ON})
+    dt = 1.0 / run.loop.rate
+    on = _sim(run, 4.0)
+    assert supply_without_allowance(on.data, run.controller, dt).min() >= -0.05
+    assert np.nanmin(on.data["guide_clearance"]) > 0.0  # the tip stays out of the obstacle
+    if delay == 2:
+        off = _sim(_with_layer(run, enabled=False), 4.0)
+        assert supply_without_allowance(off.data, run.controller, dt).min() < -10.0
+
+
+def test_kernel_and_reference_agree_with_a_guidance_debt():
+    run = load_run("obstacle_push", overrides={"scenario.sim.sensor_delay": 2, **ON})
+    tw = Twin(*_pair(run))
+    simulate(run.rig, run.scenario, run.loop, tw, make_guidance(run), duration=0.5)
+    assert tw.range["layer_activity"] > 0.5
+    assert tw.ref.layer_state["debt"] > 0.0  # the wall held energy while the layer acted
+    assert tw.ref.layer_state == pytest.approx(tw.fast.layer_state, rel=1e-10)
 
 
 def test_kernel_and_reference_agree_while_the_layer_acts():

@@ -497,9 +497,11 @@ class PassivityLayerParams:
     """Discrete-time passivity layer at the external port of (57) (docs/theory.md §6.1).
 
     Observer: E = E_0 + Σ dt [(ρ+1) F_human + F̂_env]ᵀ q̇ from the controller's measured
-    signals, F̂_env from a generalized-momentum observer of bandwidth ``environment_gain``.
-    Controller: below ``threshold`` the activity κ = (threshold − E)/threshold ∈ [0, 1] scales the
-    amplification to (1 − κ) ρ and damps the virtual inertia with κ ``damping_rate`` M_v q̇_v.
+    signals, F̂_env from a generalized-momentum observer of bandwidth ``environment_gain``, and
+    the guidance's debt E_g = Σ −dt F_guideᵀ q̇ (what the arm has put into the guidance).
+    Controller: below ``threshold`` the activity κ = (threshold − (E − max(0, E_g)))/threshold
+    ∈ [0, 1] scales the amplification to (1 − κ) ρ (and, while E_g > 0, F_guide to
+    (1 − κ) F_guide) and damps the virtual inertia with κ ``damping_rate`` M_v q̇_v.
     """
 
     enabled: bool = param("-", "passivity layer on (off: the controller is bit-identical to one "

@@ -337,15 +337,17 @@ class VirtualCoordinationController(_Common):
 
     @property
     def layer_state(self) -> dict[str, float] | None:
-        """The layer's observed energy E [J], activity κ, work [J], active and all samples."""
+        """The layer's E [J], κ, work [J], active and all samples, guidance debt E_g [J]."""
         if self._LS is not None:
+            from .passivity_layer_kernel import L_DEBT
+
             L = self._LS
             return {"energy": float(L[0]), "kappa": float(L[1]), "dissipated": float(L[2]),
-                    "active": int(L[3]), "samples": int(L[4])}
+                    "active": int(L[3]), "samples": int(L[4]), "debt": float(L[L_DEBT])}
         if self._layer is not None:
             y = self._layer
             return {"energy": y.energy, "kappa": y.kappa, "dissipated": y.dissipated,
-                    "active": y.active, "samples": y.samples}
+                    "active": y.active, "samples": y.samples, "debt": y.debt}
         return None
 
     @property
@@ -366,15 +368,17 @@ class VirtualCoordinationController(_Common):
             self._rebuild_layer_keeping_energy()
 
     def _rebuild_layer_keeping_energy(self) -> None:
-        """New gains: the layer's constants follow; its observed energy carries over."""
+        """New gains: the layer's constants follow; its E and the guidance's debt carry over."""
         st = self.layer_state
         self._build_layer()
         if st is None:
             return
         if self._LS is not None:
-            self._LS[0] = st["energy"]
+            from .passivity_layer_kernel import L_DEBT
+
+            self._LS[0], self._LS[L_DEBT] = st["energy"], st["debt"]
         elif self._layer is not None:
-            self._layer.energy = st["energy"]
+            self._layer.energy, self._layer.debt = st["energy"], st["debt"]
 
     # the state: attributes of the reference, the packed array of the compiled kernel
     def _get_pair(self, name: str) -> Vec2:
@@ -436,7 +440,8 @@ class VirtualCoordinationController(_Common):
         # passivity layer: F_pc joins F_guide (passivity_layer.py)
         S = self._S
         Fp0, Fp1, E, kappa, work = self._lstep(self._LP, self._LS, S, self._C, q[0], q[1],
-                                               qd[0], qd[1], P[0], P[2], P[3], F[0], F[1])
+                                               qd[0], qd[1], P[0], P[2], P[3], F[0], F[1],
+                                               F_guide[0], F_guide[1])
         return ControllerOutput(m.t, *self._kstep(
             self._C, S, q[0], q[1], qd[0], qd[1], P[0], P[2], P[3], F[0], F[1],
             F_guide[0] + Fp0, F_guide[1] + Fp1, bool(self.compute_storage)), E, kappa, work)
@@ -476,7 +481,7 @@ class VirtualCoordinationController(_Common):
         qd = m.qd
         lay = self._layer
         if lay is not None:  # passivity layer: F_pc joins F_guide (passivity_layer.py)
-            Fp = lay.step(m.q, qd, m.F_handle, self.qd_v, self._known_force(m))
+            Fp = lay.step(m.q, qd, m.F_handle, self.qd_v, self._known_force(m), F_guide)
             F_guide = (F_guide[0] + Fp[0], F_guide[1] + Fp[1])
         if not self._init:
             self.q_v, self.qd_v, self._init = (th, x), (qd[0], qd[1]), True

@@ -22,14 +22,21 @@ F_known = F_a (measured pressures) + the model's friction at q̇; p̂_0 = p_0. T
 F_env through a first-order lag of bandwidth K. K = 0: r = 0, the human port alone, which
 reads a payload sinking under the person's hold as energy returned (docs/robustness.md).
 
-Controller (an energy tank's rule, Ferraguti et al. 2013: the active action is scaled down as
-the tank empties). With the activity κ = clip((E_thr − E)/E_thr, 0, 1), E_thr = ``threshold``,
-the layer adds to F_guide, i.e. to the virtual inertia (11) and to F_E2 (22),
+The guidance's debt: the energy the arm has put into the guidance (a virtual wall pressed in)
+through the force applied, E_g,k = Σ_{j ≤ k} −dt (1 − κ_g,j) F_guide,jᵀ q̇_j. A wall can hand
+it all back within milliseconds, faster than the layer acts through the hydraulics, and under
+delay it stores more than it was given: it is not spendable (docs/theory.md §6.1).
 
-    F_pc = −κ ρ F_human − κ c M_v q̇_v                       (c = ``damping_rate``)
+Controller (an energy tank's rule, Ferraguti et al. 2013: the active action is scaled down as
+the tank empties). With the activity κ = clip((E_thr − (E − max(0, E_g)))/E_thr, 0, 1),
+E_thr = ``threshold``, and κ_g = κ while E_g > 0 (else 0), the layer adds to F_guide, i.e. to
+the virtual inertia (11) and to F_E2 (22),
+
+    F_pc = −κ ρ F_human − κ_g F_guide − κ c M_v q̇_v          (c = ``damping_rate``)
 
 The first term scales the amplification F_d = ρ F_human down to (1 − κ) ρ F_human: at κ = 1 the
-controller adds no energy of its own. The second damps the virtual inertia, whose kinetic
+controller adds no energy of its own. The second withholds a guidance force that owes energy.
+The third damps the virtual inertia, whose kinetic
 energy ½ q̇_vᵀ M_v q̇_v it removes at the rate 2 κ c per second: with the amplification off, what
 is left of the coordination loop under delay is a virtual mass chasing a delayed force, and the
 damping makes it dissipative. κ is computed before the sample's step from E after the previous
@@ -103,44 +110,54 @@ class PassivityLayer:
         self.energy = float(self.params.initial_energy)
         self.p_hat: Vec2 | None = None  # the environment observer's momentum estimate
         self.F_env_hat: Vec2 = (0.0, 0.0)
+        self.debt = 0.0  # E_g: the energy the arm has put into the guidance [J]
         self.kappa = 0.0
+        self.kappa_g = 0.0  # the activity applied to the guidance force this sample
         self.dissipated = 0.0
         self.active = 0
         self.samples = 0
 
-    def force(self, q: Vec2, F_handle: Vec2, qd_v: Vec2) -> Vec2:
-        """F_pc of this sample [N·m, N], from E of the previous one.
+    def force(self, q: Vec2, F_handle: Vec2, qd_v: Vec2,
+              F_guide: Vec2 = (0.0, 0.0)) -> Vec2:
+        """F_pc of this sample [N·m, N], from E and E_g of the previous one.
 
-        Inputs: the measured q and handle force, the controller's q̇_v before its step.
+        Inputs: the measured q and handle force, the controller's q̇_v before its step, and
+        the guidance force F_guide of the sample [N·m, N].
         """
         thr = self.params.threshold
-        k = (thr - self.energy) / thr
+        debt = self.debt if self.debt > 0.0 else 0.0
+        k = (thr - (self.energy - debt)) / thr
         k = 0.0 if not k > 0.0 else (1.0 if k > 1.0 else k)
         self.kappa = k
         self.samples += 1
         if k == 0.0:
+            self.kappa_g = 0.0
             return (0.0, 0.0)
         self.active += 1
+        kg = self.kappa_g = k if debt > 0.0 else 0.0  # withheld while the guidance owes
         c, s = math.cos(q[0]), math.sin(q[0])
         x = q[1]
         F0 = -x * s * F_handle[0] + x * c * F_handle[1]  # J_tipᵀ F_handle
         F1 = c * F_handle[0] + s * F_handle[1]
         Mv = self.M_v
         kr, kc = k * self.rho, k * self.rate
-        Fp0 = -kr * F0 - kc * (Mv[0] * qd_v[0] + Mv[1] * qd_v[1])
-        Fp1 = -kr * F1 - kc * (Mv[2] * qd_v[0] + Mv[3] * qd_v[1])
+        Fp0 = -kr * F0 - kg * F_guide[0] - kc * (Mv[0] * qd_v[0] + Mv[1] * qd_v[1])
+        Fp1 = -kr * F1 - kg * F_guide[1] - kc * (Mv[2] * qd_v[0] + Mv[3] * qd_v[1])
         self.dissipated -= self.dt * (Fp0 * qd_v[0] + Fp1 * qd_v[1])
         return (Fp0, Fp1)
 
     def step(self, q: Vec2, qd: Vec2, F_handle: Vec2, qd_v: Vec2,
-             F_known: Vec2 | None = None) -> Vec2:
-        """:meth:`force` then :meth:`observe`: F_pc of this sample, E updated with it."""
-        F = self.force(q, F_handle, qd_v)
-        self.observe(q, qd, F_handle, F_known)
+             F_known: Vec2 | None = None, F_guide: Vec2 = (0.0, 0.0)) -> Vec2:
+        """:meth:`force` then :meth:`observe`: F_pc of this sample, E and E_g updated."""
+        F = self.force(q, F_handle, qd_v, F_guide)
+        self.observe(q, qd, F_handle, F_known, F_guide)
         return F
 
-    def observe(self, q: Vec2, qd: Vec2, F_handle: Vec2, F_known: Vec2 | None = None) -> None:
-        """Add the sample's port energy dt [(ρ+1) F_human + r]ᵀ q̇ (measured) to E.
+    def observe(self, q: Vec2, qd: Vec2, F_handle: Vec2, F_known: Vec2 | None = None,
+                F_guide: Vec2 = (0.0, 0.0)) -> None:
+        """Add the port energy dt [(ρ+1) F_human + r]ᵀ q̇ to E, and the guidance's work to E_g.
+
+        The guidance's share is −dt (1 − κ_g) F_guideᵀ q̇: what the arm did on it (measured q̇).
 
         r: the environment observer's estimate of F_env (module docstring) [N·m, N], from
         ``F_known`` = F_a + the model's friction at q̇; zero without an arm model, without
@@ -169,3 +186,4 @@ class PassivityLayer:
             self.F_env_hat = r
             p += self.dt * (r[0] * qd[0] + r[1] * qd[1])
         self.energy += p
+        self.debt -= self.dt * (1.0 - self.kappa_g) * (F_guide[0] * qd[0] + F_guide[1] * qd[1])

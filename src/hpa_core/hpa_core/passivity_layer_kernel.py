@@ -23,15 +23,17 @@ _VEC = types.float64[::1]
 _F64 = types.float64
 
 __all__ = ["pack", "new_state", "layer_force", "layer_observe", "layer_step", "warm_up",
-           "N_LSTATE", "N_LPAR"]
+           "N_LSTATE", "N_LPAR", "L_DEBT"]
 
 # constants
 _RHO, _DT, _E0, _THR, _RATE, _MV0, _MV1, _MV2, _MV3, _KENV = range(10)
 N_LPAR = 10
-# state: E, κ, work, counters; the environment observer's momentum estimate, its force
+# state: E, κ, work, counters; the environment observer's momentum estimate, its force; the
+# guidance's debt E_g and the activity κ_g applied to the guidance force this sample
 _L_ENERGY, _L_KAPPA, _L_DISSIPATED, _L_ACTIVE, _L_SAMPLES = range(5)
-_L_PINIT, _L_PHAT0, _L_PHAT1, _L_R0, _L_R1 = range(5, 10)
-N_LSTATE = 10
+_L_PINIT, _L_PHAT0, _L_PHAT1, _L_R0, _L_R1, _L_DEBT, _L_KG = range(5, 12)
+N_LSTATE = 12
+L_DEBT = _L_DEBT  # where the guidance's debt E_g is (Controller.layer_state)
 
 
 def pack(params, rho: float, M_v, dt: float) -> np.ndarray:
@@ -49,30 +51,36 @@ def new_state(P: np.ndarray) -> np.ndarray:
     return L
 
 
-@njit((_VEC, _VEC, *(_F64,) * 6), cache=True, error_model="numpy")
-def layer_force(P, L, th, x, FhX, FhY, qdv0, qdv1):
-    """F_pc of this sample (PassivityLayer.force); updates κ and the counters in ``L``."""
+@njit((_VEC, _VEC, *(_F64,) * 8), cache=True, error_model="numpy")
+def layer_force(P, L, th, x, FhX, FhY, qdv0, qdv1, Fg0, Fg1):
+    """F_pc of this sample (PassivityLayer.force); updates κ, κ_g and the counters in ``L``."""
     thr = P[_THR]
-    k = (thr - L[_L_ENERGY]) / thr
+    debt = L[_L_DEBT] if L[_L_DEBT] > 0.0 else 0.0
+    k = (thr - (L[_L_ENERGY] - debt)) / thr
     k = 0.0 if not k > 0.0 else (1.0 if k > 1.0 else k)
     L[_L_KAPPA] = k
     L[_L_SAMPLES] += 1.0
     if k == 0.0:
+        L[_L_KG] = 0.0
         return 0.0, 0.0
     L[_L_ACTIVE] += 1.0
+    kg = k if debt > 0.0 else 0.0  # the guidance force is withheld while it holds a debt
+    L[_L_KG] = kg
     c, s = math.cos(th), math.sin(th)
     F0 = -x * s * FhX + x * c * FhY
     F1 = c * FhX + s * FhY
     kr, kc = k * P[_RHO], k * P[_RATE]
-    Fp0 = -kr * F0 - kc * (P[_MV0] * qdv0 + P[_MV1] * qdv1)
-    Fp1 = -kr * F1 - kc * (P[_MV2] * qdv0 + P[_MV3] * qdv1)
+    Fp0 = -kr * F0 - kg * Fg0 - kc * (P[_MV0] * qdv0 + P[_MV1] * qdv1)
+    Fp1 = -kr * F1 - kg * Fg1 - kc * (P[_MV2] * qdv0 + P[_MV3] * qdv1)
     L[_L_DISSIPATED] -= P[_DT] * (Fp0 * qdv0 + Fp1 * qdv1)
     return Fp0, Fp1
 
 
-@njit((_VEC, _VEC, _VEC, *(_F64,) * 9), cache=True, error_model="numpy")
-def layer_observe(P, L, C, th, x, thd, xd, P_th, P_m1, P_m2, FhX, FhY):
-    """Add dt [(ρ+1) F_human + F̂_env]ᵀ q̇ to E (PassivityLayer.observe).
+@njit((_VEC, _VEC, _VEC, *(_F64,) * 11), cache=True, error_model="numpy")
+def layer_observe(P, L, C, th, x, thd, xd, P_th, P_m1, P_m2, FhX, FhY, Fg0, Fg1):
+    """Add dt [(ρ+1) F_human + F̂_env]ᵀ q̇ to E, −dt (1 − κ_g) F_guideᵀ q̇ to E_g.
+
+    The reference is PassivityLayer.observe.
 
     ``C``: the controller kernel's constants (its arm, actuator and friction model), for the
     environment observer's known forces F_a + F_fric (PassivityLayer.observe's ``F_known``).
@@ -102,18 +110,19 @@ def layer_observe(P, L, C, th, x, thd, xd, P_th, P_m1, P_m2, FhX, FhY):
         L[_L_R0], L[_L_R1] = r0, r1
         p += dt * (r0 * thd + r1 * xd)
     L[_L_ENERGY] += p
+    L[_L_DEBT] -= dt * (1.0 - L[_L_KG]) * (Fg0 * thd + Fg1 * xd)
 
 
-@njit((_VEC, _VEC, _VEC, _VEC, *(_F64,) * 9), cache=True, error_model="numpy")
-def layer_step(P, L, S, C, th, x, thd, xd, P_th, P_m1, P_m2, FhX, FhY):
+@njit((_VEC, _VEC, _VEC, _VEC, *(_F64,) * 11), cache=True, error_model="numpy")
+def layer_step(P, L, S, C, th, x, thd, xd, P_th, P_m1, P_m2, FhX, FhY, Fg0, Fg1):
     """:func:`layer_force` then :func:`layer_observe` (PassivityLayer.step).
 
     ``S`` and ``C`` are the controller kernel's state (q̇_v read at ``CS.QD_V_0``) and
     constants. Returns F_pc and the layer's E, κ and work after the sample (one call per
     sample from the controller).
     """
-    Fp0, Fp1 = layer_force(P, L, th, x, FhX, FhY, S[CS.QD_V_0], S[CS.QD_V_0 + 1])
-    layer_observe(P, L, C, th, x, thd, xd, P_th, P_m1, P_m2, FhX, FhY)
+    Fp0, Fp1 = layer_force(P, L, th, x, FhX, FhY, S[CS.QD_V_0], S[CS.QD_V_0 + 1], Fg0, Fg1)
+    layer_observe(P, L, C, th, x, thd, xd, P_th, P_m1, P_m2, FhX, FhY, Fg0, Fg1)
     return Fp0, Fp1, L[_L_ENERGY], L[_L_KAPPA], L[_L_DISSIPATED]
 
 
@@ -128,7 +137,8 @@ def warm_up() -> None:
     P = np.ones(N_LPAR)
     L = np.zeros(N_LSTATE)
     C = np.ones(CP.W_SMOOTH + 1)
-    layer_force(P, L, 0.1, 0.5, 1.0, 1.0, 0.1, 0.1)
-    layer_observe(P, L, C, 0.1, 0.5, 0.1, 0.1, 1e6, 1e6, 1e6, 1.0, 1.0)
-    layer_step(P, L, np.zeros(CS.QD_V_0 + 2), C, 0.1, 0.5, 0.1, 0.1, 1e6, 1e6, 1e6, 1.0, 1.0)
+    layer_force(P, L, 0.1, 0.5, 1.0, 1.0, 0.1, 0.1, 0.0, 0.0)
+    layer_observe(P, L, C, 0.1, 0.5, 0.1, 0.1, 1e6, 1e6, 1e6, 1.0, 1.0, 0.0, 0.0)
+    layer_step(P, L, np.zeros(CS.QD_V_0 + 2), C, 0.1, 0.5, 0.1, 0.1, 1e6, 1e6, 1e6, 1.0, 1.0,
+               0.0, 0.0)
     _warm = True
