@@ -77,6 +77,7 @@ NODE_CORE_API: dict[str, set[str] | None] = {
     "hpa_core.sensors": {"Measurement", "PRESSURE_NAMES"},
     "hpa_core.plant": {"STATE_NAMES"},
     "hpa_core.fields": {"field_from_params"},  # the path geometry for the markers
+    "hpa_core.wire": None,  # the names on the wire: topics, labels, diagnostics keys
 }
 NUMERIC_TOPS = {"numpy", "scipy", "numba", "sympy", "jax", "torch"}
 MATH_ALLOWED = {"isfinite", "isnan", "isinf", "inf", "nan"}

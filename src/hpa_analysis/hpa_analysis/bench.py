@@ -33,6 +33,7 @@ import time
 from pathlib import Path
 
 from hpa_bag_tools.cli import bad_numbers
+from hpa_core.wire import RIG_AGE_KEYS
 
 __all__ = ["main"]
 
@@ -119,9 +120,7 @@ def suite(mode: str, duration: float, domain: int, in_process: bool = False) -> 
     ctrl = [r for r in stats.get("hpa_controller: loop", [])
             if float(r.get("rate achieved [Hz]", 0) or 0) > 0]
     last = stats["hpa_plant: loop"][-1]
-    ages = [float(last.get(k, 0)) for k in ("command age 0 periods (answer to the previous sample)",
-                                             "command age 1 period", "command age >= 2 periods",
-                                             "command none (zero flow)")]
+    ages = [float(last.get(k, 0)) for k in RIG_AGE_KEYS]
     rate = _series(plant_mid, "rate achieved [Hz]")
     out = {
         "mode": mode + (" in-process" if in_process else ""),

@@ -26,6 +26,7 @@ import numpy as np
 from hpa_bag.reader import BagReader
 from hpa_bag_tools.cli import bad_numbers, one_line
 from hpa_core.analysis import json_safe
+from hpa_core.wire import CONTROLLER_AGE_KEYS, RIG_AGE_KEYS
 
 from hpa_core import metrics as metric_table
 
@@ -475,9 +476,7 @@ def _last_controller_loop_status(reader: BagReader) -> dict[str, str] | None:
 
 
 #: the rig node's command-age counters (hpa_ros.loop_report), cumulative since the start
-_AGE_KEYS = (("0", "command age 0 periods (answer to the previous sample)"),
-             ("1", "command age 1 period"), (">=2", "command age >= 2 periods"),
-             ("none", "command none (zero flow)"))
+_AGE_KEYS = tuple(zip(("0", "1", ">=2", "none"), RIG_AGE_KEYS, strict=True))
 
 
 def loop_delay(plant: Sequence[Mapping[str, str]], controller: Sequence[Mapping[str, str]]
@@ -519,10 +518,9 @@ def loop_delay(plant: Sequence[Mapping[str, str]], controller: Sequence[Mapping[
     windows = []
     for kv in controller:
         try:
-            if int(kv.get("command age samples", "0")) > 0:
-                windows.append((float(kv["command age median [ms]"]),
-                                float(kv["command age p95 [ms]"]),
-                                float(kv["command age max [ms]"])))
+            n, *ms = CONTROLLER_AGE_KEYS
+            if int(kv.get(n, "0")) > 0:
+                windows.append(tuple(float(kv[k]) for k in ms))
         except (KeyError, ValueError):
             continue
     if windows:

@@ -48,6 +48,7 @@ import time
 from geometry_msgs.msg import WrenchStamped
 from hpa_core.control_loop import ControlLoop
 from hpa_core.setup_run import RunConfig, make_controller
+from hpa_core.wire import CONTROLLER_AGE_KEYS
 from hpa_ros.assembler import (
     LOCKSTEP_MAX_PENDING,
     MAX_PENDING,
@@ -383,10 +384,8 @@ class ControllerNode(HpaNode):
              else ("lost" if self.samples.guidance_lost else "ok")),
             ("guidance losses", str(self.samples.guidance_losses)),
             ("F_E1_hat at bound samples", str(self.F_E1_at_bound)),
-            ("command age samples", str(n_age)),
-            ("command age median [ms]", f"{a50 * 1e3:.3f}"),
-            ("command age p95 [ms]", f"{a95 * 1e3:.3f}"),
-            ("command age max [ms]", f"{amax * 1e3:.3f}"),
+            *zip(CONTROLLER_AGE_KEYS, (str(n_age), f"{a50 * 1e3:.3f}", f"{a95 * 1e3:.3f}",
+                                       f"{amax * 1e3:.3f}"), strict=True),
             ("delay margin of the tuning [ms]", f"{cp.delay_margin * 1e3:.3f}"),
             ("passivity layer", "off" if layer is None else "on"),
             *(() if layer is None else (

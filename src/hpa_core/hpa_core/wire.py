@@ -16,6 +16,7 @@ __all__ = [
     "NAMESPACE", "FRAME", "JOINT_STATES", "PRESSURES", "HANDLE_WRENCH", "FLOW_COMMAND",
     "GUIDANCE_FORCE", "CONTROLLER_STATE", "GUIDANCE_STATE", "GROUND_TRUTH", "MARKERS",
     "DIAGNOSTICS", "CLOCK", "JOINT_NAMES", "FLOW_NAMES", "PRESSURE_NAMES", "topic_names",
+    "RIG_AGE_KEYS", "CONTROLLER_AGE_KEYS",
 ]
 
 NAMESPACE = "hpa"
@@ -38,6 +39,15 @@ CLOCK = "/clock"
 JOINT_NAMES = ("pitch", "reach")
 #: labels of flow_command (position field: Q_theta, Q_x [m^3/s])
 FLOW_NAMES = ("pitch_flow", "reach_flow")
+
+#: the rig node's ``/diagnostics`` loop counters of the command each period applied (cumulative
+#: since the start): age 0, 1 and >= 2 periods, and none (zero flow)
+RIG_AGE_KEYS = ("command age 0 periods (answer to the previous sample)", "command age 1 period",
+                "command age >= 2 periods", "command none (zero flow)")
+#: the controller's ``/diagnostics`` loop keys of the sample age at its answer (per window):
+#: samples, median, p95 and max [ms]
+CONTROLLER_AGE_KEYS = ("command age samples", "command age median [ms]",
+                       "command age p95 [ms]", "command age max [ms]")
 
 #: the data topics a bag of the suite holds, by short name (ground truth: ``ground_truth``)
 _DATA_TOPICS = (JOINT_STATES, PRESSURES, HANDLE_WRENCH, CONTROLLER_STATE, FLOW_COMMAND,

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 from hpa_core.loop_delay import AgeMeter, expected_delay, margin_warning
 from hpa_core.port_loop import TickStats
+from hpa_core.wire import RIG_AGE_KEYS
 
 from .diagnostics import LatencyMeter, RateMeter
 
@@ -126,10 +127,7 @@ class LoopMeter:
             ("missed ticks", str(st.missed)),
             ("tick compute mean [ms]", f"{cmean * 1e3:.3f}"),
             ("tick compute max [ms]", f"{cmax * 1e3:.3f}"),
-            ("command age 0 periods (answer to the previous sample)", str(ages[0])),
-            ("command age 1 period", str(ages[1])),
-            ("command age >= 2 periods", str(ages[2])),
-            ("command none (zero flow)", str(ages[3])),
+            *zip(RIG_AGE_KEYS, map(str, ages), strict=True),
             ("command age 0 fraction", f"{ages[0] / n_age:.4f}"),
             ("ticks held for the answer (slow_clock)", str(self.held)),
         ]
