@@ -2,12 +2,15 @@
 """The passivity-under-delay table of docs/robustness.md: case × loop delay, layer on and off.
 
     python scripts/passivity_delay_table.py [--jobs 2] [--cases guide_circle,contact] [--json OUT]
+        [--pressure-lead match [--lead-hold 0.25]] [-p NAME:=VALUE ...]
 
 Cases (the bars of issue 19): guide_circle 6 s, obstacle_push 4 s and the ``contact`` block of
 config/sweeps/robustness.yaml with operator stiffness 1000 N/m, 4 s; delays of 0–3 samples at
 1 kHz and 1 sample at 500 Hz (``scenario.sim.sensor_delay``); plus delay-free amplify_sine at
 ρ = 3, 7, 10. Every run is ``hpa-sim``'s summary (:func:`hpa_core.run_summary.run_summary`), the
-layer switched with ``controller.passivity_layer.enabled``. Prints a markdown table.
+layer switched with ``controller.passivity_layer.enabled``. ``--pressure-lead match`` sets
+``controller.pressure_lead`` of each run to its own delay plus ``--lead-hold`` samples (the
+controller told the loop delay). Prints a markdown table.
 """
 
 from __future__ import annotations
@@ -32,18 +35,21 @@ KEYS = ("supply_min_J", "coordination_error_0", "coordination_error_1", "radial_
         "human_energy_J")
 
 
-def one(job: tuple[str, str, bool, float | None, dict]) -> dict:
+def one(job: tuple[str, str, bool, float | None, dict, float | None]) -> dict:
     """Run one case; return its figures."""
     from hpa_core.run_summary import run_summary
     from hpa_core.setup_run import load_run, make_controller, make_guidance
     from hpa_core.simulator import simulate
 
-    case, delay, layer, rho, extra = job
+    case, delay, layer, rho, extra, hold = job
     if case == "amplify_sine":
         scen, dur, ov = "amplify_sine", None, {}
     else:
         scen, dur, ov = CASES[case]
     o = {**ov, **DELAYS[delay], **extra, "controller.passivity_layer.enabled": layer}
+    if hold is not None:  # the pressures led by the run's own delay plus ``hold`` samples
+        rate = float(o.get("loop.rate", 1000.0))
+        o["controller.pressure_lead"] = (o.get("scenario.sim.sensor_delay", 0) + hold) / rate
     if dur:
         o["loop.duration"] = dur
     if rho is not None:
@@ -67,19 +73,24 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--delays", default=",".join(DELAYS))
     ap.add_argument("--layer", choices=("on", "off", "both"), default="both")
     ap.add_argument("--json", metavar="OUT")
+    ap.add_argument("--pressure-lead", choices=("off", "match"), default="off",
+                    help="match: controller.pressure_lead = the run's delay + HOLD samples")
+    ap.add_argument("--lead-hold", type=float, default=0.25, metavar="HOLD",
+                    help="the samples --pressure-lead match adds to the delay (default 0.25)")
     ap.add_argument("-p", dest="params", action="append", default=[], metavar="NAME:=VALUE",
                     help="a parameter for every run (e.g. controller.passivity_layer.threshold:=0.03)")
     a = ap.parse_args(argv)
     from hpa_core.loader import parse_override
     extra = dict(parse_override(p) for p in a.params)
     layers = {"on": (True,), "off": (False,), "both": (True, False)}[a.layer]
+    lead = a.lead_hold if a.pressure_lead == "match" else None
     jobs = []
     for case in a.cases.split(","):
         for layer in layers:
             if case == "amplify_sine":
-                jobs += [(case, "0", layer, r, extra) for r in (3.0, 7.0, 10.0)]
+                jobs += [(case, "0", layer, r, extra, lead) for r in (3.0, 7.0, 10.0)]
             else:
-                jobs += [(case, d, layer, None, extra) for d in a.delays.split(",")]
+                jobs += [(case, d, layer, None, extra, lead) for d in a.delays.split(",")]
     with Pool(a.jobs) as pool:
         rows = pool.map(one, jobs)
     print("| case | delay | layer | min S (57) [J] | V_E RMS pitch, reach | radial RMS [mm] | "

@@ -571,6 +571,11 @@ class ControllerParams:
         "passivity layer, measured for this tuning with python -m hpa_core.delay_margin; the "
         "controller node warns when its mode's expected delay exceeds it (0: not measured)",
         0, 1, default=0.0)
+    pressure_lead: float = param(
+        "s", "the measured pressures are extrapolated this far ahead with their rate over the "
+        "last sample before the controller uses them (pressure_lead.py): the loop delay plus "
+        "half a sample, e.g. 0.0015 for one sample at 1 kHz; 0 = as measured", 0, 0.05,
+        default=0.0)
     model_error: ModelErrorParams = ModelErrorParams()
     passivity_layer: PassivityLayerParams = PassivityLayerParams()
 

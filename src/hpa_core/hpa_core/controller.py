@@ -53,6 +53,7 @@ from .hardware import DeviceLimits
 from .kernels import choose as choose_kernel
 from .lagcomp import DeviceLagCompensator
 from .passivity_layer import PassivityLayer
+from .pressure_lead import PressureLead
 from .records import fast_init, flat_fields
 from .sensors import Measurement
 
@@ -305,6 +306,8 @@ class VirtualCoordinationController(_Common):
         self._layer: PassivityLayer | None = None  # reference layer (kernel="python")
         self._LP: np.ndarray | None = None  # compiled layer: constants and state
         self._LS: np.ndarray | None = None
+        #: the pressures the step uses: extrapolated by ``pressure_lead`` (pressure_lead.py)
+        self._lead = PressureLead(params.pressure_lead, dt)
         super().__init__(params, model, dt, compute_storage)
         if self.kernel == "compiled":
             from . import controller_kernel as ck
@@ -363,6 +366,7 @@ class VirtualCoordinationController(_Common):
             from .controller_kernel import pack_gains
 
             pack_gains(self._C, p)
+        self._lead.tau = p.pressure_lead
         if old is not None and (old.passivity_layer, old.rho, old.M_v) != (
                 p.passivity_layer, p.rho, p.M_v):
             self._rebuild_layer_keeping_energy()
@@ -416,6 +420,7 @@ class VirtualCoordinationController(_Common):
         self.qd_v = (0.0, 0.0)
         self.F_E1_hat = (0.0, 0.0)
         self.t = 0.0
+        self._lead.reset()
         if self._S is not None:
             self._S[:] = 0.0
         if self._LS is not None:
@@ -428,11 +433,14 @@ class VirtualCoordinationController(_Common):
     def step(self, m: Measurement, F_guide: Vec2 = (0.0, 0.0)) -> ControllerOutput:
         """Process one sample and return the flow commands with the internal state.
 
-        Runs the compiled kernel, or :meth:`step_reference` with ``kernel="python"``.
+        Runs the compiled kernel, or :meth:`step_reference` with ``kernel="python"``. Both,
+        and the passivity layer's environment observer, take the pressures led by
+        ``pressure_lead`` (pressure_lead.py).
         """
         if self._S is None:
             return self.step_reference(m, F_guide)
-        q, qd, P, F = m.q, m.qd, m.pressures, m.F_handle
+        q, qd, F = m.q, m.qd, m.F_handle
+        P = self._lead(m.t, m.pressures)
         if self._LS is None:
             return ControllerOutput(m.t, *self._kstep(
                 self._C, self._S, q[0], q[1], qd[0], qd[1], P[0], P[2], P[3], F[0], F[1],
@@ -459,13 +467,13 @@ class VirtualCoordinationController(_Common):
         qd_v = self.qd_v if init else (qd[0], qd[1])
         return locked_velocity_f(self.arm, self.params.M_v, m, qd_v)
 
-    def _known_force(self, m: Measurement) -> Vec2:
+    def _known_force(self, m: Measurement, P: tuple) -> Vec2:
         """F_a + F_fric [N·m, N]: the forces on the arm the layer's environment observer knows.
 
-        F_a from the measured pressures (2)-(4), F_fric the model's friction at the measured q̇.
+        F_a from the pressures ``P`` (2)-(4) (the step's, led by ``pressure_lead``), F_fric the
+        model's friction at the measured q̇.
         """
         th = m.q[0]
-        P = m.pressures
         Fa = self.act.force_f(th, P[0], P[2], P[3])
         _, J_A, _ = self.act.cylinder.geometry(th)
         Ff = friction_force(self.model.friction, self.model.motor.r_m, J_A, m.qd[0], m.qd[1])
@@ -479,9 +487,10 @@ class VirtualCoordinationController(_Common):
         p = self.params
         th, x = m.q
         qd = m.qd
+        P = self._lead(m.t, m.pressures)  # led by pressure_lead (pressure_lead.py)
         lay = self._layer
         if lay is not None:  # passivity layer: F_pc joins F_guide (passivity_layer.py)
-            Fp = lay.step(m.q, qd, m.F_handle, self.qd_v, self._known_force(m), F_guide)
+            Fp = lay.step(m.q, qd, m.F_handle, self.qd_v, self._known_force(m, P), F_guide)
             F_guide = (F_guide[0] + Fp[0], F_guide[1] + Fp[1])
         if not self._init:
             self.q_v, self.qd_v, self._init = (th, x), (qd[0], qd[1]), True
@@ -490,7 +499,6 @@ class VirtualCoordinationController(_Common):
         d = decompose_f(M_p, arm.Mdot_f(th, x, qd[0], qd[1]), arm.C_f(th, x, qd[0], qd[1]), p.M_v)
         V_L, V_E = locked_shape_f(d, qd, self.qd_v)
         F_h = mtv2(arm.J_tip_f(th, x), m.F_handle)
-        P = m.pressures
         F_a = self.act.force_f(th, P[0], P[2], P[3])
         F_d = (p.rho * F_h[0], p.rho * F_h[1])
         G = arm.G_f(th, x)
