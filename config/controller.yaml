@@ -45,6 +45,12 @@
       lag_comp_max_gain_theta: 8.0
       lag_comp_max_gain_x: 32.0
       friction_feedforward: false    # not in the paper; config/scenarios/amplify_sine_friction_ff.yaml
+      # the measured pressures led by this time (pressure_lead.py): set it to the loop delay
+      # plus a quarter sample (0.00125 for one sample at 1 kHz). Led so, every delayed case of
+      # docs/robustness.md ("The pressure lead") stays within -0.024 J; delay + half a sample
+      # is too much at 500 Hz (obstacle_push -2.5 J). 0: the pressures as measured (delay-free
+      # runs are bit-identical to a controller without it)
+      pressure_lead: 0.0             # s
       # effective loop delay (delay + half a sample) up to which (57) holds WITHOUT the
       # passivity layer: measured with `python -m hpa_core.delay_margin` (contact case, grip
       # 1000 N/m), with the derived virtual-speed clip and guidance tuning of issue 21:

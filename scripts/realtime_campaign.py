@@ -3,7 +3,7 @@
 
     python scripts/realtime_campaign.py [--runs 10] [--duration 6] [--domain 31]
                                         [--scenarios amplify_sine,guide_circle] [--layers on,off]
-                                        [--out runs/campaign]
+                                        [--out runs/campaign] [-p NAME:=VALUE ...]
 
 Each run is ``scripts/run_suite.sh SCENARIO --mode realtime --record DIR`` (plant, controller,
 guidance when the scenario has it, recorder: separate processes at the files' 1 kHz), with
@@ -32,12 +32,14 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def run_one(scen: str, layer: bool, duration: float, domain: int, out: Path) -> dict:
+def run_one(scen: str, layer: bool, duration: float, domain: int, out: Path,
+            params: tuple[str, ...] = ()) -> dict:
     """One real-time run and its report (the JSON of hpa-report)."""
     bag = out / f"{scen}_{'on' if layer else 'off'}_{out.name}"
     cmd = [str(ROOT / "scripts" / "run_suite.sh"), scen, "--mode", "realtime", "--record",
            str(bag), "--domain", str(domain), "--", "-p", f"loop.duration:={duration}",
-           "-p", f"controller.passivity_layer.enabled:={'true' if layer else 'false'}"]
+           "-p", f"controller.passivity_layer.enabled:={'true' if layer else 'false'}",
+           *(x for p in params for x in ("-p", p))]
     env = {**os.environ, "ROS_DOMAIN_ID": str(domain)}
     p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=120 + 10 * duration)
     if p.returncode != 0:
@@ -62,6 +64,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenarios", default="amplify_sine,guide_circle")
     ap.add_argument("--layers", default="on,off")
     ap.add_argument("--out", default="runs/campaign")
+    ap.add_argument("-p", dest="params", action="append", default=[], metavar="NAME:=VALUE",
+                    help="a parameter for every node of every run (e.g. "
+                    "controller.pressure_lead:=0.00125)")
     a = ap.parse_args(argv)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -76,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
                 d = out / f"run{i}"
                 d.mkdir(exist_ok=True)
                 try:
-                    m = run_one(scen, layer, a.duration, a.domain, d)
+                    m = run_one(scen, layer, a.duration, a.domain, d, tuple(a.params))
                 except (RuntimeError, subprocess.TimeoutExpired) as exc:
                     print(f"realtime_campaign: {exc}", file=sys.stderr)
                     return 2
