@@ -41,6 +41,11 @@ def test_margin_warning_from_the_expected_delay_of_the_mode():
     assert "(57) will fail" in margin_warning(cp.delay_margin, rt, False)
     assert margin_warning(cp.delay_margin, expected_delay("lockstep", 1000.0), True) is None
     assert margin_warning(0.0, rt, True) is None  # not measured: no claim
+    # with the rate and no lead, the line names the lead that matches: 2 ms less 0.25 ms
+    hint = margin_warning(cp.delay_margin, 0.002, True, rate=1000.0)
+    assert "controller.pressure_lead:=0.00175 " in hint and hint.count("\n") == 0
+    assert "pressure_lead" not in margin_warning(cp.delay_margin, 0.002, True, rate=1000.0,
+                                                 lead=0.00175)
     meter = AgeMeter()
     for a in (1e-3, 2e-3, 3e-3):
         meter.add(a)

@@ -172,7 +172,7 @@ class ControllerNode(HpaNode):
                                                   lambda: self.active and self.rate_meter.total > 0))
         self.ages = AgeMeter()  # command ages of the answered samples (real time)
         warn = margin_warning(cp.delay_margin, expected_delay(timing.mode, lp.rate),
-                              cp.passivity_layer.enabled)
+                              cp.passivity_layer.enabled, rate=lp.rate, lead=cp.pressure_lead)
         if warn and self.kind == "passive":
             self.get_logger().warning(warn)
         self.get_logger().info(
@@ -360,7 +360,8 @@ class ControllerNode(HpaNode):
         self.layer_active_reported = 0 if layer is None else layer["active"]
         n_age, a50, a95, amax = self.ages.window()
         cp, rate = self.params["controller"], self.params["loop"].rate
-        late = (margin_warning(cp.delay_margin, a50 + 0.5 / rate, layer is not None, "measured")
+        late = (margin_warning(cp.delay_margin, a50 + 0.5 / rate, layer is not None, "measured",
+                               rate=rate, lead=cp.pressure_lead)
                 if n_age and self.kind == "passive" else None)
         if late and level == OK:
             level, message = WARN, late

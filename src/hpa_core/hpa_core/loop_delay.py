@@ -126,18 +126,25 @@ def expected_delay(mode: str, rate: float) -> float:
     return (0.5 if mode == "lockstep" else 1.5) / rate
 
 
-def margin_warning(margin: float, delay: float, layer_on: bool, what: str = "expected") -> str | None:
+def margin_warning(margin: float, delay: float, layer_on: bool, what: str = "expected",
+                   rate: float = 0.0, lead: float = 0.0) -> str | None:
     """One line when ``delay`` [s] exceeds the tuning's ``margin`` [s].
 
-    None when it does not, or when the margin is not measured (0).
+    None when it does not, or when the margin is not measured (0). With the control ``rate``
+    [Hz] and no pressure lead (``lead`` 0), the line also names the ``controller.pressure_lead``
+    that matches the delay: the delay less a quarter sample (docs/theory.md §6.2).
     """
     if not margin > 0.0 or delay <= margin:
         return None
     then = ("the passivity layer will have to act (amplification reduced while it does)"
             if layer_on else "(57) will fail: the machine can return energy to the person")
+    hint = ""
+    if rate > 0.0 and not lead > 0.0:
+        hint = (f"; controller.pressure_lead:={max(delay - 0.25 / rate, 0.0):.6g} leads the "
+                "pressures over it")
     return (f"{what} effective loop delay {delay * 1e3:.2f} ms exceeds the tuning's delay margin "
             f"{margin * 1e3:.2f} ms (controller.delay_margin, python -m hpa_core.delay_margin): "
-            f"{then}")
+            f"{then}{hint}")
 
 
 class AgeMeter:
