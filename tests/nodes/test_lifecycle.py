@@ -160,3 +160,47 @@ def test_controller_publishes_no_flow_unless_active(procs, probe):
     assert lc.change("controller", "shutdown") == "finalized"
     assert ctrl.wait(timeout=30) == 0
     assert "Traceback" not in ctrl.stderr()
+
+
+def test_a_lost_get_state_reply_is_asked_again_and_change_state_is_not(ros_env, monkeypatch):
+    """A service can serve a request before its reply writer matched the new client's reader:
+    the reply is lost. get_state (idempotent) is sent again after RESEND_PERIOD; change_state,
+    which must not run twice, is sent once and times out."""
+    from rclpy.task import Future
+
+    from hpa_procs import lifecycle as lcm
+
+    def reply(answer):
+        f = Future()
+        if answer is not None:
+            f.set_result(answer)
+        return f
+
+    class Client:  # the first reply is lost, every later one arrives
+        def __init__(self):
+            self.sent, self.removed = [], []
+
+        def service_is_ready(self):
+            return True
+
+        def call_async(self, request):
+            self.sent.append(request)
+            return reply(None if len(self.sent) == 1 else "active")
+
+        def remove_pending_request(self, future):
+            self.removed.append(future)
+
+    monkeypatch.setattr(lcm, "RESEND_PERIOD", 0.05)
+    lc = lcm.LifecycleClient()
+    try:
+        fake = Client()
+        monkeypatch.setattr(lc, "_client", lambda node, kind: fake)
+        assert lc._call("plant", "get_state", object(), timeout=2.0) == "active"
+        assert len(fake.sent) == 2 and len(fake.removed) == 1  # the lost one is forgotten
+        once = Client()
+        monkeypatch.setattr(lc, "_client", lambda node, kind: once)
+        with pytest.raises(lcm.LifecycleError, match="change_state not answered"):
+            lc._call("plant", "change_state", object(), timeout=0.3)
+        assert len(once.sent) == 1
+    finally:
+        lc.close()

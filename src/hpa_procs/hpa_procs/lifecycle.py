@@ -41,6 +41,12 @@ TRANSITIONS: dict[str, tuple[int, str]] = {
     "cleanup": (Transition.TRANSITION_CLEANUP, "unconfigured"),
 }
 #: shutdown has one transition id per primary state
+#: a get_state request not answered after this long is sent again [s]: the server can serve a
+#: request before its reply writer has matched this client's new reader (DDS discovery of a
+#: service is per direction, and service_is_ready sees only the request side), and then the
+#: reply is lost; get_state is safe to repeat, change_state is not
+RESEND_PERIOD = 1.0
+
 SHUTDOWN = {"unconfigured": Transition.TRANSITION_UNCONFIGURED_SHUTDOWN,
             "inactive": Transition.TRANSITION_INACTIVE_SHUTDOWN,
             "active": Transition.TRANSITION_ACTIVE_SHUTDOWN}
@@ -101,15 +107,28 @@ class LifecycleClient:
             if time.monotonic() > deadline:
                 raise LifecycleError(f"{node_name(node)}: no {kind} service within {timeout:g} s")
             self.executor.spin_once(timeout_sec=0.05)
-        future = client.call_async(request)
-        while not future.done():
-            self._check_cancel()
-            left = deadline - time.monotonic()
-            if left <= 0:
-                raise LifecycleError(f"{node_name(node)}: {kind} not answered within {timeout:g} s")
-            # always with a timeout: this wheel's EventsExecutor busy-loops without one
-            self.executor.spin_until_future_complete(future, timeout_sec=min(left, 0.1))
-        return future.result()
+        futures = [client.call_async(request)]
+        resend = time.monotonic() + RESEND_PERIOD if kind == "get_state" else float("inf")
+        try:
+            while True:
+                done = next((f for f in futures if f.done()), None)
+                if done is not None:
+                    return done.result()
+                self._check_cancel()
+                now = time.monotonic()
+                left = deadline - now
+                if left <= 0:
+                    raise LifecycleError(f"{node_name(node)}: {kind} not answered within "
+                                         f"{timeout:g} s")
+                if now >= resend:  # the reply may be lost (RESEND_PERIOD): ask again
+                    futures.append(client.call_async(request))
+                    resend = now + RESEND_PERIOD
+                # always with a timeout: this wheel's EventsExecutor busy-loops without one
+                self.executor.spin_until_future_complete(futures[-1], timeout_sec=min(left, 0.1))
+        finally:
+            for f in futures:
+                if not f.done():
+                    client.remove_pending_request(f)
 
     def available(self, node: str) -> bool:
         """Whether the node's lifecycle services are reachable now."""
