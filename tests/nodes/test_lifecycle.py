@@ -17,6 +17,7 @@ on nodes started with ``-p autostart:=false``:
 from __future__ import annotations
 
 import csv
+import os
 import subprocess
 import time
 
@@ -191,6 +192,7 @@ def test_a_lost_get_state_reply_is_asked_again_and_change_state_is_not(ros_env, 
             self.removed.append(future)
 
     monkeypatch.setattr(lcm, "RESEND_PERIOD", 0.05)
+    saved = dict(os.environ)  # the client sets the discovery variables of this process
     lc = lcm.LifecycleClient()
     try:
         fake = Client()
@@ -204,3 +206,5 @@ def test_a_lost_get_state_reply_is_asked_again_and_change_state_is_not(ros_env, 
         assert len(once.sent) == 1
     finally:
         lc.close()
+        os.environ.clear()  # later tests' children must not inherit them
+        os.environ.update(saved)
