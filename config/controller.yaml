@@ -51,6 +51,13 @@
       # is too much at 500 Hz (obstacle_push -2.5 J). 0: the pressures as measured (delay-free
       # runs are bit-identical to a controller without it)
       pressure_lead: 0.0             # s
+      # real time: the pressures also led over each sample's own loop delay, measured from
+      # its stamp (matched_lead of the periods until the rig applies the answer). Off: in four
+      # interleaved guide_circle runs at sample ages of 1.3-1.7 ms it kept the radial error
+      # at 5.3-9.0 mm (24-55 mm without), but in a ten-run campaign at 1.4-5.1 ms (57) failed
+      # in 2 of 10 runs with the layer, where the campaign without it held 10 of 10
+      # (docs/robustness.md). Lock-step and offline measure no delay: no effect there
+      pressure_lead_measured: false
       # effective loop delay (delay + half a sample) up to which (57) holds WITHOUT the
       # passivity layer: measured with `python -m hpa_core.delay_margin` (contact case, grip
       # 1000 N/m), with the derived virtual-speed clip and guidance tuning of issue 21:

@@ -20,18 +20,19 @@ FORCES = (20.0, 40.0)
 OFFSETS = (-0.03, 0.01, 0.05)
 
 
-def one(job: tuple[int, float, float, float | None]
+def one(job: tuple[int, float, float, bool]
         ) -> tuple[int, float, float, float, float | None]:
     """(delay, push [N], offset [m], min S [J], closest approach [m]) of one run."""
+    from hpa_core.pressure_lead import matched_lead
     from hpa_core.run_summary import run_summary
     from hpa_core.setup_run import load_run, make_controller, make_guidance
     from hpa_core.simulator import simulate
 
-    delay, force, offset, hold = job
+    delay, force, offset, lead = job
     o = {"scenario.sim.sensor_delay": delay, "loop.duration": 4.0,
          "scenario.operator.push_force": force, "scenario.operator.target": [0.80, offset]}
-    if hold is not None:  # the pressures led by the delay plus ``hold`` samples (at 1 kHz)
-        o["controller.pressure_lead"] = (delay + hold) / 1000.0
+    if lead:  # the pressures led by the matched lead of the delay (at 1 kHz)
+        o["controller.pressure_lead"] = matched_lead(delay / 1000.0, 1000.0)
     run = load_run("obstacle_push", overrides=o)
     res = simulate(run.rig, run.scenario, run.loop, make_controller(run), make_guidance(run))
     s = run_summary(run, res, run.kind)
@@ -44,12 +45,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--delays", default="1,2,3")
     ap.add_argument("--pressure-lead", choices=("off", "match"), default="off",
-                    help="match: controller.pressure_lead = the delay + a quarter sample")
+                    help="match: controller.pressure_lead = the delay + a quarter sample "
+                    "(hpa_core.pressure_lead.matched_lead)")
     a = ap.parse_args(argv)
-    hold = 0.25 if a.pressure_lead == "match" else None
+    lead = a.pressure_lead == "match"
     delays = [int(d) for d in a.delays.split(",")]
     with Pool(a.jobs) as pool:
-        rows = pool.map(one, [(*j, hold) for j in itertools.product(delays, FORCES, OFFSETS)])
+        rows = pool.map(one, [(*j, lead) for j in itertools.product(delays, FORCES, OFFSETS)])
     print("| delay | push [N] | target offset [m] | min S (57) [J] | closest approach [mm] |")
     print("|---|---|---|---|---|")
     for d, f, o, S, c in rows:

@@ -21,6 +21,7 @@ import sys
 from multiprocessing import Pool
 
 from hpa_core.delay_margin import CONTACT as _CONTACT
+from hpa_core.pressure_lead import HOLD_SHARE
 
 #: the contact case of the delay-margin tool (its duration is CASES'), grip 1000 N/m
 CONTACT = {**{k: v for k, v in _CONTACT.items() if k != "loop.duration"},
@@ -75,8 +76,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", metavar="OUT")
     ap.add_argument("--pressure-lead", choices=("off", "match"), default="off",
                     help="match: controller.pressure_lead = the run's delay + HOLD samples")
-    ap.add_argument("--lead-hold", type=float, default=0.25, metavar="HOLD",
-                    help="the samples --pressure-lead match adds to the delay (default 0.25)")
+    ap.add_argument("--lead-hold", type=float, default=HOLD_SHARE, metavar="HOLD",
+                    help="the samples --pressure-lead match adds to the delay "
+                    "(default %(default)s: hpa_core.pressure_lead.HOLD_SHARE)")
     ap.add_argument("-p", dest="params", action="append", default=[], metavar="NAME:=VALUE",
                     help="a parameter for every run (e.g. controller.passivity_layer.threshold:=0.03)")
     a = ap.parse_args(argv)

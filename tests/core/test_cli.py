@@ -77,6 +77,12 @@ def test_bench_json(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["controller_step_us"] > 0 and out["simulator_real_time_factor"] > 0
     assert out["storage_W_us"] > 0 and out["controller_step_python_us"] > 0
+    # the step is also timed where the passivity layer acts (three samples of delay), and
+    # beside it where the lead keeps the layer mostly idle and where the layer is off
+    assert out["controller_step_layer_acting_active"] > 0.9
+    assert out["controller_step_layer_acting_led_active"] < 0.2
+    assert out["controller_step_delayed_layer_off_active"] == 0.0
+    assert out["controller_step_layer_acting_us"] > 0
 
 
 def test_sim_p_overrides_a_parameter_and_names_a_bad_one(capsys):

@@ -68,3 +68,16 @@ def test_delay_with_jitter_drops_and_bursts_returns_energy_without_the_layer_and
     # 100x less energy returned with the layer; the −0.05 J bar of docs/robustness.md is
     # missed here (−0.061 J measured with the shipped layer settings): not loosened, stated
     assert S_on.min() > 0.01 * S_off.min()
+
+
+def test_the_delay_of_an_answer_is_its_age_in_whole_periods_plus_one():
+    """Real time: the rig applies an answer from its first tick after it is computed."""
+    from hpa_core.loop_delay import answer_delay, expected_lead
+
+    assert answer_delay(0.0004, 1000.0) == pytest.approx(0.001)
+    assert answer_delay(0.0015, 1000.0) == pytest.approx(0.002)
+    assert answer_delay(0.0015, 500.0) == pytest.approx(0.002)
+    assert answer_delay(-0.001, 1000.0) == pytest.approx(0.001)  # a clock step: no less
+    # the measured-delay lead the configure-time warning expects: 1.25 periods in real time
+    assert expected_lead("realtime", 1000.0) == pytest.approx(0.00125)
+    assert expected_lead("lockstep", 1000.0) == pytest.approx(0.00025)

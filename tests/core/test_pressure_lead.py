@@ -13,7 +13,7 @@ import dataclasses as dc
 import numpy as np
 import pytest
 from hpa_core.analysis import supply_without_allowance
-from hpa_core.pressure_lead import MAX_GAP, PressureLead
+from hpa_core.pressure_lead import HOLD_SHARE, MAX_GAP, PressureLead, matched_lead
 from hpa_core.run_summary import run_summary
 from hpa_core.setup_run import load_run, make_controller, make_guidance
 from hpa_core.simulator import simulate
@@ -87,3 +87,57 @@ def test_kernel_and_reference_agree_with_the_lead():
     tw.ref.params = p
     tw.fast.params = p
     simulate(run.rig, run.scenario, run.loop, tw, make_guidance(run), duration=0.2)
+
+
+def test_matched_lead_is_the_delay_plus_a_quarter_sample():
+    """One rule for the lead the tools and the margin warning name (measured: docs)."""
+    assert HOLD_SHARE == 0.25
+    assert matched_lead(0.001, 1000.0) == pytest.approx(0.00125)  # one sample at 1 kHz
+    assert matched_lead(0.002, 500.0) == pytest.approx(0.0025)    # one sample at 500 Hz
+    assert matched_lead(0.0, 1000.0) == pytest.approx(0.00025)
+    assert matched_lead(-0.001, 1000.0) == 0.0
+
+
+class _Delayed:
+    """A controller whose host measured every sample's loop delay as ``delay`` [s]."""
+
+    def __init__(self, ctrl, delay: float):
+        self.ctrl, self.delay = ctrl, delay
+
+    def step(self, m, F_guide=(0.0, 0.0)):
+        self.ctrl.measured_delay = self.delay
+        return self.ctrl.step(m, F_guide)
+
+    def reset(self):
+        self.ctrl.reset()
+
+    def __getattr__(self, name):
+        return getattr(self.ctrl, name)
+
+
+@pytest.mark.parametrize("kernel", ["compiled", "python"])
+def test_a_measured_delay_leads_as_the_matched_fixed_lead_does(kernel, monkeypatch):
+    """controller.pressure_lead_measured: a host's measured delay d leads the pressures by
+    matched_lead(d), exactly as ``pressure_lead`` = matched_lead(d) does; switched off, or
+    with nothing measured (lock-step, offline), the controller is the one without a lead."""
+    monkeypatch.setenv("HPA_KERNEL", kernel)
+    d = 0.002
+    base = {"scenario.sim.sensor_delay": 2, "loop.duration": 0.6}
+
+    def q_cmd(ctrl_overrides, delay):
+        run = load_run("guide_circle", overrides={**base, **ctrl_overrides})
+        ctrl = make_controller(run)
+        assert ctrl.kernel == kernel
+        res = simulate(run.rig, run.scenario, run.loop, _Delayed(ctrl, delay), make_guidance(run))
+        return res.data["Q_theta_cmd"], res.data["Q_x_cmd"]
+
+    on = {"controller.pressure_lead_measured": True}
+    measured = q_cmd(on, d)
+    fixed = q_cmd({"controller.pressure_lead": matched_lead(d, 1000.0)}, d)
+    plain = q_cmd({}, d)  # the default: off
+    unmeasured = q_cmd(on, 0.0)
+    for a, b in zip(measured, fixed, strict=True):
+        np.testing.assert_array_equal(a, b)
+    for a, b in zip(plain, unmeasured, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(measured[0], plain[0])  # the lead changes the commands

@@ -111,6 +111,8 @@ def test_lockstep_with_guidance_reproduces_simulate(procs, probe, tmp_path):
     for name in ("hpa_plant: loop", "hpa_controller: loop", "hpa_guidance: loop"):
         assert probe.diagnostics(name) is not None, name
     assert probe.diagnostics("hpa_plant: loop")["sample"] == "500/500"
+    # lock-step measures no loop delay: nothing led (controller.pressure_lead_measured)
+    assert probe.diagnostics("hpa_controller: loop")["pressure lead mean [ms]"] == "0.000"
     assert int(probe.diagnostics("hpa_guidance: loop")["samples answered"]) == 500
     spaces = {m.ns for arr in probe.msgs["markers"] for m in arr.markers}
     assert {"arm", "handle_force", "guidance_path"} <= spaces, spaces

@@ -156,7 +156,7 @@ def test_the_controller_needs_and_declares_no_simulated_world(procs, probe):
     names = _names(probe, "/hpa/controller")
     assert not [n for n in names if n.startswith("scenario.")]
     assert names - RCLPY_OWN == _declared(CONTROLLER)
-    assert len(names - RCLPY_OWN) == 107, len(names - RCLPY_OWN)
+    assert len(names - RCLPY_OWN) == 108, len(names - RCLPY_OWN)
     assert {"loop.rate", "loop.guidance", "controller.rho"} <= names
     # the guidance node (with the scenario files, as the suite starts it) mounts none either
     guide = procs.start("guidance", [exe("hpa-guidance"), *ros_args("guide_circle")])

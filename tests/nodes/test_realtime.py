@@ -25,7 +25,7 @@ P_MIN, P_MAX = -99_325.0 - 5.0e4, 1.0e7 + 5.0e4
 
 def test_realtime_amplify_sine_is_stable(procs, probe, capsys):
     args = ros_args("amplify_sine", "timing.mode:=realtime", "loop.duration:=2.0",
-                    "timing.diagnostics_period:=0.5")
+                    "timing.diagnostics_period:=0.5", "controller.pressure_lead_measured:=true")
     probe.subscribe("joint_states", JointState)
     probe.subscribe("pressures", JointState)
     probe.subscribe("handle_wrench", WrenchStamped)
@@ -47,6 +47,12 @@ def test_realtime_amplify_sine_is_stable(procs, probe, capsys):
         assert -0.7 < m.position[0] < 0.7 and 0.35 < m.position[1] < 0.95  # inside the stops
     for m in pr:
         assert all(P_MIN < v < P_MAX for v in m.position), list(m.position)
+    # with controller.pressure_lead_measured the pressures are led over each sample's
+    # measured loop delay (at least one period and a quarter), reported per window
+    leads = [float(kv.value) for arr in probe.msgs["/diagnostics"] for st in arr.status
+             if st.name == "hpa_controller: loop" for kv in st.values
+             if kv.key == "pressure lead mean [ms]"]
+    assert leads and max(leads) >= 1.25, leads
     d = probe.diagnostics("hpa_plant: loop")
     assert d is not None and d["state finite"] == "true"
     assert d["sample"] == "2000/2000"

@@ -15,7 +15,8 @@ suite, each figure beside its floor measured in the same run, interleaved, ``--r
 
 The suite's figures are read back from the ``/diagnostics`` the nodes published into the
 recorded bag. ``--write docs/benchmarks.md`` rewrites the measured sections of that file and
-keeps the sweep section (``scripts/bench_sweep.py``) as it is.
+keeps the sections written by hand (an analysis, the sweep section of
+``scripts/bench_sweep.py``) as they are.
 """
 
 from __future__ import annotations
@@ -36,8 +37,6 @@ from hpa_bag_tools.cli import bad_numbers
 from hpa_core.wire import RIG_AGE_KEYS
 
 __all__ = ["main"]
-
-SWEEP_HEADING = "## Sweeps"
 
 
 def _env(domain: int) -> dict[str, str]:
@@ -246,8 +245,8 @@ def markdown(res: dict) -> str:
     """The measured sections of docs/benchmarks.md."""
     core = res["core"]
 
-    def c(key: str) -> list[float]:
-        return [float(x[key]) for x in core]
+    def c(key: str, scale: float = 1.0) -> list[float]:
+        return [scale * float(x[key]) for x in core]
 
     def col(run: str, key: str) -> list[float]:
         return [float(x[key]) for x in res[run]]
@@ -280,8 +279,16 @@ def markdown(res: dict) -> str:
         f"| the same, readable Python reference (`Plant.advance_reference`) [µs] | "
         f"{_fmt(c('plant_period_python_us'), 0)} | |",
         f"| sensor sampling (noise, quantization) [µs] | {_fmt(c('sensors_us'), 1)} | |",
-        f"| passive controller step, compiled kernel [µs] | {_fmt(c('controller_step_us'), 1)} "
-        "| ≤ 15 |",
+        f"| passive controller step, compiled kernel (passivity layer on, not acting) [µs] | "
+        f"{_fmt(c('controller_step_us'), 1)} | ≤ 15 |",
+        f"| the same inside guide_circle with 3 samples of delay, the layer acting on "
+        f"{_fmt(c('controller_step_layer_acting_active', 100.0), 0)} % of samples [µs] | "
+        f"{_fmt(c('controller_step_layer_acting_us'), 1)} | ≤ 15 |",
+        f"| the same run, pressures led by the delay (`controller.pressure_lead` 3.25 ms; layer "
+        f"acting on {_fmt(c('controller_step_layer_acting_led_active', 100.0), 0)} %) [µs] | "
+        f"{_fmt(c('controller_step_layer_acting_led_us'), 1)} | ≤ 15 |",
+        f"| the same run, layer off [µs] | {_fmt(c('controller_step_delayed_layer_off_us'), 1)} "
+        "| |",
         f"| the same, readable Python reference (`step_reference`) [µs] | "
         f"{_fmt(c('controller_step_python_us'), 1)} | |",
         f"| passive controller step with the storage function W, compiled [µs] | "
@@ -388,10 +395,20 @@ def markdown(res: dict) -> str:
 
 
 def write_doc(path: Path, measured: str, analysis: str = "") -> None:
-    """Replace the measured part of ``path``, keep its sweep section and what follows."""
+    """Replace the measured part of ``path``; keep every section written by hand.
+
+    The measured part is the file's start up to its first ``## `` section that ``measured``
+    does not produce (a hand-written analysis, the sweep section): that one and all after it
+    are kept as they are.
+    """
     old = path.read_text() if path.exists() else ""
-    i = old.find(SWEEP_HEADING)
-    tail = old[i:] if i >= 0 else ""
+    ours = {ln for ln in measured.splitlines() if ln.startswith("## ")}
+    tail, at = "", 0
+    for ln in old.splitlines(keepends=True):
+        if ln.startswith("## ") and ln.rstrip("\n") not in ours:
+            tail = old[at:]
+            break
+        at += len(ln)
     path.write_text(measured + ("\n" + analysis if analysis else "") + "\n" + tail)
 
 
@@ -404,7 +421,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--duration", type=float, default=5.0, help="seconds per run (default 5)")
     ap.add_argument("--domain", type=int, default=(os.getpid() % 100) + 120)
     ap.add_argument("--write", metavar="FILE", help="write the markdown tables into FILE "
-                    "(keeps its '## Sweeps' section)")
+                    "(keeps its sections written by hand)")
     ap.add_argument("--analysis", metavar="FILE", help="markdown inserted after the tables")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     a = ap.parse_args(argv)

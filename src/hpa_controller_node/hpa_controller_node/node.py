@@ -69,7 +69,13 @@ from hpa_ros.diagnostics import (
     RateMeter,
 )
 from hpa_ros.inputs import InputGate, input_limits
-from hpa_ros.loop_report import AgeMeter, expected_delay, margin_warning
+from hpa_ros.loop_report import (
+    AgeMeter,
+    answer_delay,
+    expected_delay,
+    expected_lead,
+    margin_warning,
+)
 from hpa_ros.main import HpaNode, run_node
 from hpa_ros.parameters import NodeParameters
 from hpa_ros.sources import SourceWatch
@@ -171,8 +177,14 @@ class ControllerNode(HpaNode):
                                 inputs=InputWatch(self.gate, lambda: watched,
                                                   lambda: self.active and self.rate_meter.total > 0))
         self.ages = AgeMeter()  # command ages of the answered samples (real time)
-        warn = margin_warning(cp.delay_margin, expected_delay(timing.mode, lp.rate),
-                              cp.passivity_layer.enabled, rate=lp.rate, lead=cp.pressure_lead)
+        self.lead_window = [0.0, 0]  # the measured-delay leads of the window [s], and samples
+        self.last_lead = 0.0  # their mean over the last window that had samples [s]
+        delay = expected_delay(timing.mode, lp.rate)
+        lead = cp.pressure_lead
+        if cp.pressure_lead_measured and not self.lockstep:  # the lead of the expected delay
+            lead += expected_lead(timing.mode, lp.rate)
+        warn = margin_warning(cp.delay_margin, delay, cp.passivity_layer.enabled, rate=lp.rate,
+                              lead=lead)
         if warn and self.kind == "passive":
             self.get_logger().warning(warn)
         self.get_logger().info(
@@ -255,6 +267,13 @@ class ControllerNode(HpaNode):
             listened = self.lockstep or self.pub_state.get_subscription_count() > 0
             if hasattr(ctrl, "compute_storage"):
                 ctrl.compute_storage = listened
+            if not self.lockstep and hasattr(ctrl, "measured_delay"):
+                # the loop delay of this sample: the periods from its stamp to the rig's first
+                # tick after now, where the answer is applied (controller.pressure_lead_measured)
+                age = (self._now_ns() - sample.ns) * 1e-9
+                ctrl.measured_delay = answer_delay(age, self.params["loop"].rate)
+                self.lead_window[0] += ctrl.extra_lead()
+                self.lead_window[1] += 1
             out = self.loop.control(sample.measurement, sample.F_guide)
             if self.samples.guidance_lost != self.guidance_lost_logged:
                 self._log_guidance_loss()
@@ -360,8 +379,12 @@ class ControllerNode(HpaNode):
         self.layer_active_reported = 0 if layer is None else layer["active"]
         n_age, a50, a95, amax = self.ages.window()
         cp, rate = self.params["controller"], self.params["loop"].rate
+        led, self.lead_window = self.lead_window, [0.0, 0]
+        if led[1]:  # the window's mean measured-delay lead (an empty window keeps the last)
+            self.last_lead = led[0] / led[1]
+        lead = cp.pressure_lead + self.last_lead
         late = (margin_warning(cp.delay_margin, a50 + 0.5 / rate, layer is not None, "measured",
-                               rate=rate, lead=cp.pressure_lead)
+                               rate=rate, lead=lead)
                 if n_age and self.kind == "passive" else None)
         if late and level == OK:
             level, message = WARN, late
@@ -388,6 +411,7 @@ class ControllerNode(HpaNode):
             *zip(CONTROLLER_AGE_KEYS, (str(n_age), f"{a50 * 1e3:.3f}", f"{a95 * 1e3:.3f}",
                                        f"{amax * 1e3:.3f}"), strict=True),
             ("delay margin of the tuning [ms]", f"{cp.delay_margin * 1e3:.3f}"),
+            ("pressure lead mean [ms]", f"{lead * 1e3:.3f}"),
             ("passivity layer", "off" if layer is None else "on"),
             *(() if layer is None else (
                 ("passivity layer observed energy [J]", f"{layer['energy']:.4g}"),

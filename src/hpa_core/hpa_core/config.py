@@ -574,8 +574,13 @@ class ControllerParams:
     pressure_lead: float = param(
         "s", "the measured pressures are extrapolated this far ahead with their rate over the "
         "last sample before the controller uses them (pressure_lead.py): the loop delay plus "
-        "half a sample, e.g. 0.0015 for one sample at 1 kHz; 0 = as measured", 0, 0.05,
+        "a quarter sample, e.g. 0.00125 for one sample at 1 kHz; 0 = as measured", 0, 0.05,
         default=0.0)
+    pressure_lead_measured: bool = param(
+        "-", "real time: also lead the measured pressures over each sample's own loop delay, "
+        "measured from its stamp (the periods until the rig applies the answer, plus a "
+        "quarter sample: pressure_lead.matched_lead); lock-step and offline measure no delay",
+        default=False)
     model_error: ModelErrorParams = ModelErrorParams()
     passivity_layer: PassivityLayerParams = PassivityLayerParams()
 

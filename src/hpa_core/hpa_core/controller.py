@@ -53,7 +53,7 @@ from .hardware import DeviceLimits
 from .kernels import choose as choose_kernel
 from .lagcomp import DeviceLagCompensator
 from .passivity_layer import PassivityLayer
-from .pressure_lead import PressureLead
+from .pressure_lead import PressureLead, matched_lead
 from .records import fast_init, flat_fields
 from .sensors import Measurement
 
@@ -308,6 +308,10 @@ class VirtualCoordinationController(_Common):
         self._LS: np.ndarray | None = None
         #: the pressures the step uses: extrapolated by ``pressure_lead`` (pressure_lead.py)
         self._lead = PressureLead(params.pressure_lead, dt)
+        #: the loop delay of the next sample [s] as its host measured it (real time: the
+        #: periods from its stamp until the rig applies the answer); with
+        #: ``pressure_lead_measured`` the pressures are led over it too (0: none measured)
+        self.measured_delay = 0.0
         super().__init__(params, model, dt, compute_storage)
         if self.kernel == "compiled":
             from . import controller_kernel as ck
@@ -342,11 +346,12 @@ class VirtualCoordinationController(_Common):
     def layer_state(self) -> dict[str, float] | None:
         """The layer's E [J], κ, work [J], active and all samples, guidance debt E_g [J]."""
         if self._LS is not None:
-            from .passivity_layer_kernel import L_DEBT
+            from . import passivity_layer_kernel as lk
 
             L = self._LS
-            return {"energy": float(L[0]), "kappa": float(L[1]), "dissipated": float(L[2]),
-                    "active": int(L[3]), "samples": int(L[4]), "debt": float(L[L_DEBT])}
+            return {"energy": float(L[lk.L_ENERGY]), "kappa": float(L[lk.L_KAPPA]),
+                    "dissipated": float(L[lk.L_DISSIPATED]), "active": int(L[lk.L_ACTIVE]),
+                    "samples": int(L[lk.L_SAMPLES]), "debt": float(L[lk.L_DEBT])}
         if self._layer is not None:
             y = self._layer
             return {"energy": y.energy, "kappa": y.kappa, "dissipated": y.dissipated,
@@ -378,9 +383,9 @@ class VirtualCoordinationController(_Common):
         if st is None:
             return
         if self._LS is not None:
-            from .passivity_layer_kernel import L_DEBT
+            from .passivity_layer_kernel import L_DEBT, L_ENERGY
 
-            self._LS[0], self._LS[L_DEBT] = st["energy"], st["debt"]
+            self._LS[L_ENERGY], self._LS[L_DEBT] = st["energy"], st["debt"]
         elif self._layer is not None:
             self._layer.energy, self._layer.debt = st["energy"], st["debt"]
 
@@ -440,7 +445,7 @@ class VirtualCoordinationController(_Common):
         if self._S is None:
             return self.step_reference(m, F_guide)
         q, qd, F = m.q, m.qd, m.F_handle
-        P = self._lead(m.t, m.pressures)
+        P = self._lead(m.t, m.pressures, self.extra_lead())
         if self._LS is None:
             return ControllerOutput(m.t, *self._kstep(
                 self._C, self._S, q[0], q[1], qd[0], qd[1], P[0], P[2], P[3], F[0], F[1],
@@ -453,6 +458,13 @@ class VirtualCoordinationController(_Common):
         return ControllerOutput(m.t, *self._kstep(
             self._C, S, q[0], q[1], qd[0], qd[1], P[0], P[2], P[3], F[0], F[1],
             F_guide[0] + Fp0, F_guide[1] + Fp1, bool(self.compute_storage)), E, kappa, work)
+
+    def extra_lead(self) -> float:
+        """The lead of this sample beyond ``pressure_lead`` [s]: its measured delay's."""
+        d = self.measured_delay
+        if d > 0.0 and self._params.pressure_lead_measured:
+            return matched_lead(d, 1.0 / self.dt)
+        return 0.0
 
     def locked_velocity(self, m: Measurement) -> Vec2:
         """The locked velocity V_L (16) that :meth:`step` computes for sample ``m``.
@@ -487,7 +499,7 @@ class VirtualCoordinationController(_Common):
         p = self.params
         th, x = m.q
         qd = m.qd
-        P = self._lead(m.t, m.pressures)  # led by pressure_lead (pressure_lead.py)
+        P = self._lead(m.t, m.pressures, self.extra_lead())  # pressure_lead.py
         lay = self._layer
         if lay is not None:  # passivity layer: F_pc joins F_guide (passivity_layer.py)
             Fp = lay.step(m.q, qd, m.F_handle, self.qd_v, self._known_force(m, P), F_guide)

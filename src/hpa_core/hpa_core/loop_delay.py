@@ -18,12 +18,16 @@ answered after a newer one), as the controller's input gate enforces online.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 
+from .pressure_lead import matched_lead
+
 __all__ = ["seeded_ages", "ages_from_file", "delivered_index", "has_age_model", "AgedReader",
-           "expected_delay", "margin_warning", "AgeMeter"]
+           "expected_delay", "answer_delay", "effective_lead", "expected_lead",
+           "margin_warning", "AgeMeter"]
 
 
 def has_age_model(sim) -> bool:
@@ -126,13 +130,39 @@ def expected_delay(mode: str, rate: float) -> float:
     return (0.5 if mode == "lockstep" else 1.5) / rate
 
 
+def answer_delay(age: float, rate: float) -> float:
+    """The loop delay [s] of an answer computed ``age`` [s] after its sample's stamp.
+
+    Real time: the rig applies the answer from its first tick after it is computed, so the
+    delay is the whole periods of the age plus one (at ``rate`` [Hz]); a negative age is 0.
+    """
+    return (math.floor(max(age, 0.0) * rate) + 1) / rate
+
+
+def effective_lead(delay: float, rate: float) -> float:
+    """The pressure lead [s] matching an effective loop delay ``delay`` [s] at ``rate`` [Hz].
+
+    :func:`hpa_core.pressure_lead.matched_lead` of its transport part (the delay less the
+    hold's half sample), so the delay less a quarter sample.
+    """
+    return matched_lead(delay - 0.5 / rate, rate)
+
+
+def expected_lead(mode: str, rate: float) -> float:
+    """The lead [s] of the mode's expected delay (:func:`expected_delay`, :func:`effective_lead`).
+
+    1.25 periods in real time, a quarter in lock-step.
+    """
+    return effective_lead(expected_delay(mode, rate), rate)
+
+
 def margin_warning(margin: float, delay: float, layer_on: bool, what: str = "expected",
                    rate: float = 0.0, lead: float = 0.0) -> str | None:
     """One line when ``delay`` [s] exceeds the tuning's ``margin`` [s].
 
     None when it does not, or when the margin is not measured (0). With the control ``rate``
     [Hz] and no pressure lead (``lead`` 0), the line also names the ``controller.pressure_lead``
-    that matches the delay: the delay less a quarter sample (docs/theory.md §6.2).
+    that matches the delay (:func:`effective_lead`: the delay less a quarter sample).
     """
     if not margin > 0.0 or delay <= margin:
         return None
@@ -140,7 +170,7 @@ def margin_warning(margin: float, delay: float, layer_on: bool, what: str = "exp
             if layer_on else "(57) will fail: the machine can return energy to the person")
     hint = ""
     if rate > 0.0 and not lead > 0.0:
-        hint = (f"; controller.pressure_lead:={max(delay - 0.25 / rate, 0.0):.6g} leads the "
+        hint = (f"; controller.pressure_lead:={effective_lead(delay, rate):.6g} leads the "
                 "pressures over it")
     return (f"{what} effective loop delay {delay * 1e3:.2f} ms exceeds the tuning's delay margin "
             f"{margin * 1e3:.2f} ms (controller.delay_margin, python -m hpa_core.delay_margin): "

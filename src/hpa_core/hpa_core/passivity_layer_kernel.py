@@ -23,7 +23,8 @@ _VEC = types.float64[::1]
 _F64 = types.float64
 
 __all__ = ["pack", "new_state", "layer_force", "layer_observe", "layer_step", "warm_up",
-           "N_LSTATE", "N_LPAR", "L_DEBT"]
+           "N_LSTATE", "N_LPAR", "L_ENERGY", "L_KAPPA", "L_DISSIPATED", "L_ACTIVE", "L_SAMPLES",
+           "L_DEBT"]
 
 # constants
 _RHO, _DT, _E0, _THR, _RATE, _MV0, _MV1, _MV2, _MV3, _KENV = range(10)
@@ -33,7 +34,11 @@ N_LPAR = 10
 _L_ENERGY, _L_KAPPA, _L_DISSIPATED, _L_ACTIVE, _L_SAMPLES = range(5)
 _L_PINIT, _L_PHAT0, _L_PHAT1, _L_R0, _L_R1, _L_DEBT, _L_KG = range(5, 12)
 N_LSTATE = 12
-L_DEBT = _L_DEBT  # where the guidance's debt E_g is (Controller.layer_state)
+#: where the controller reads the layer's state (Controller.layer_state): E, κ, work, the
+#: active and all samples, the guidance's debt E_g
+L_ENERGY, L_KAPPA, L_DISSIPATED, L_ACTIVE, L_SAMPLES = (_L_ENERGY, _L_KAPPA, _L_DISSIPATED,
+                                                        _L_ACTIVE, _L_SAMPLES)
+L_DEBT = _L_DEBT
 
 
 def pack(params, rho: float, M_v, dt: float) -> np.ndarray:

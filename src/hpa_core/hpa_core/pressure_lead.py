@@ -9,8 +9,10 @@ last sample period:
 
     P_lead,k = P_k + τ (P_k − P_{k−1}) / (t_k − t_{k−1}),        τ = ``pressure_lead``
 
-a first-order prediction of P(t_k + τ). τ is a time: the transport delay plus half a sample
-(the hold), e.g. 1.5 ms for one sample at 1 kHz. ``pressure_lead`` 0 returns the measured
+a first-order prediction of P(t_k + τ). τ is a time: the transport delay plus a quarter
+sample (:func:`matched_lead`), e.g. 1.25 ms for one sample at 1 kHz. Measured on every delayed
+case of docs/robustness.md ("The pressure lead"): the delay plus half a sample, the effective
+delay of the hold, leads too far at 500 Hz. ``pressure_lead`` 0 returns the measured
 pressures unchanged (the controller is then bit-identical to one without it). After a reset
 or a gap of more than ``MAX_GAP`` sample periods the rate starts afresh (the first sample is
 used as measured).
@@ -18,10 +20,21 @@ used as measured).
 
 from __future__ import annotations
 
-__all__ = ["PressureLead", "MAX_GAP"]
+__all__ = ["PressureLead", "MAX_GAP", "HOLD_SHARE", "matched_lead"]
 
 #: sample periods between two samples beyond which their difference is no rate (a restart)
 MAX_GAP = 5.0
+#: the part of a sample period the matched lead adds to the transport delay (measured; see
+#: the module docstring)
+HOLD_SHARE = 0.25
+
+
+def matched_lead(delay: float, rate: float) -> float:
+    """The ``pressure_lead`` [s] that matches a transport delay ``delay`` [s] at ``rate`` [Hz].
+
+    The delay plus :data:`HOLD_SHARE` of a sample period; 0 for a negative delay.
+    """
+    return delay + HOLD_SHARE / rate if delay >= 0.0 else 0.0
 
 
 class PressureLead:
@@ -45,16 +58,20 @@ class PressureLead:
         self._t: float | None = None
         self._P: tuple[float, ...] = ()
 
-    def __call__(self, t: float, P: tuple[float, float, float, float]
-                 ) -> tuple[float, float, float, float]:
-        """The pressures at ``t + tau`` [Pa] from the sample (``t`` [s], ``P`` [Pa])."""
-        if self.tau <= 0.0:
-            return P
+    def __call__(self, t: float, P: tuple[float, float, float, float],
+                 extra: float = 0.0) -> tuple[float, float, float, float]:
+        """The pressures at ``t + tau + extra`` [Pa] from the sample (``t`` [s], ``P`` [Pa]).
+
+        ``extra`` [s]: this sample's own lead beyond ``tau`` (a measured delay); 0 by default.
+        """
         t0, P0 = self._t, self._P
         self._t, self._P = t, P
+        tau = self.tau + extra
+        if tau <= 0.0:
+            return P
         h = 0.0 if t0 is None else t - t0
         if not 0.0 < h <= MAX_GAP * self.dt:
             return P
-        g = self.tau / h
+        g = tau / h
         return (P[0] + g * (P[0] - P0[0]), P[1] + g * (P[1] - P0[1]),
                 P[2] + g * (P[2] - P0[2]), P[3] + g * (P[3] - P0[3]))

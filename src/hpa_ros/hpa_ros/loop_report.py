@@ -18,15 +18,22 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-from hpa_core.loop_delay import AgeMeter, expected_delay, margin_warning
+from hpa_core.loop_delay import (
+    AgeMeter,
+    answer_delay,
+    expected_delay,
+    expected_lead,
+    margin_warning,
+)
 from hpa_core.port_loop import TickStats
 from hpa_core.wire import RIG_AGE_KEYS
 
 from .diagnostics import LatencyMeter, RateMeter
 
-#: the controller's command-age meter and delay-margin warning (hpa_core.loop_delay)
+#: the controller's command-age meter, delay-margin warning and measured delay
+#: (hpa_core.loop_delay)
 __all__ = ["LoopMeter", "Window", "AGE_NONE", "watchdog_key_values", "AgeMeter",
-           "expected_delay", "margin_warning"]
+           "answer_delay", "expected_delay", "expected_lead", "margin_warning"]
 
 #: index of :attr:`LoopMeter.cmd_age` for "no command: zero flow"
 AGE_NONE = 3

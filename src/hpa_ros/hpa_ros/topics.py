@@ -41,9 +41,13 @@ __all__ = [
 DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
-#: Inputs of a real-time control loop: reliable but shallow, so a consumer that fell behind
-#: skips to the newest samples instead of working through a backlog (latency).
-REALTIME_INPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
+#: Inputs of a real-time control loop: reliable and one deep, so a consumer that fell behind
+#: takes the newest sample instead of working through a backlog. The depth is the loop
+#: delay of a busy machine: guide_circle in real time on 2 cores (plant, controller, guidance,
+#: recorder), three interleaved runs each, measured the controller's sample age at its answer
+#: (median) 5.1-8.1 ms with depth 5, 3.9-4.2 ms with 2 and 1.4-2.5 ms with 1, and min S of
+#: (57) -4 to -15 J, -0.3 to -2.7 J and 0 to -0.6 J (docs/robustness.md).
+REALTIME_INPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                                 reliability=ReliabilityPolicy.RELIABLE,
                                 durability=DurabilityPolicy.VOLATILE)
 

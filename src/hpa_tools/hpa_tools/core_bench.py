@@ -3,7 +3,10 @@
 Measures, on this machine: the plant's cost per control period (``sim.substeps`` RK4 substeps;
 the compiled kernel and the Python reference), the passive controller's step with and without
 the storage function W (compiled; the readable reference beside it), W alone, the baseline's
-step, and the offline simulator's real-time factor on the reference scenario.
+step, and the offline simulator's real-time factor on the reference scenario. The passive step
+is also timed inside a run where the passivity layer acts (:func:`acting_step`): guide_circle
+with three samples of loop delay, the layer scaling nearly every sample, and the same run with
+the pressures led by the delay (``controller.pressure_lead``) and with the layer off.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ import sys
 import time
 
 from hpa_core.kernels import warm_up
+from hpa_core.pressure_lead import matched_lead
 from hpa_core.setup_run import controller_model, load_run, make_controller
 from hpa_core.simulator import simulate
 
@@ -38,6 +42,37 @@ def _controller(run, kind: str, storage: bool, kernel: str | None):
             run.controller, controller_model(run.rig, run.controller.model_error),
             1.0 / run.loop.rate, storage, kernel)
     return make_controller(run, kind, compute_storage=storage)
+
+
+#: the run :func:`acting_step` times: guide_circle, 2 s, three samples of delay
+ACTING_RUN = {"loop.duration": 2.0, "scenario.sim.sensor_delay": 3}
+
+
+def acting_step(overrides: dict | None = None) -> tuple[float, float]:
+    """The compiled passive step timed inside a delayed guide_circle run.
+
+    Returns (mean step time [µs], fraction of samples the passivity layer acted on). Each
+    call of the controller's ``step`` is timed with ``time.perf_counter`` around it, inside
+    :func:`hpa_core.simulator.simulate` (kernels loaded beforehand).
+    """
+    run = load_run("guide_circle", overrides={**ACTING_RUN, **(overrides or {})})
+    ctrl = make_controller(run, compute_storage=False)
+    from hpa_core.setup_run import make_guidance
+
+    spent = [0.0, 0]
+    step = ctrl.step
+
+    def timed(m, F_guide=(0.0, 0.0)):
+        t0 = time.perf_counter()
+        out = step(m, F_guide)
+        spent[0] += time.perf_counter() - t0
+        spent[1] += 1
+        return out
+
+    ctrl.step = timed
+    simulate(run.rig, run.scenario, run.loop, ctrl, make_guidance(run))
+    layer = getattr(ctrl, "layer_state", None) or {"active": 0}
+    return 1e6 * spent[0] / spent[1], layer["active"] / spent[1]
 
 
 def measure(scenario: str = "amplify_sine") -> dict[str, float | str]:
@@ -87,6 +122,12 @@ def measure(scenario: str = "amplify_sine") -> dict[str, float | str]:
         res = simulate(run.rig, sc, run.loop, ctrl)
         wall = time.perf_counter() - t0
         out[key] = float(res.t[-1] + dt) / wall
+    for key, ov in (("controller_step_layer_acting_us", {}),
+                    ("controller_step_layer_acting_led_us", {"controller.pressure_lead": matched_lead(
+                        ACTING_RUN["scenario.sim.sensor_delay"] / run.loop.rate, run.loop.rate)}),
+                    ("controller_step_delayed_layer_off_us",
+                     {"controller.passivity_layer.enabled": False})):
+        out[key], out[key.replace("_us", "_active")] = acting_step(ov)
     return out
 
 
