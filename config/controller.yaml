@@ -59,16 +59,17 @@
       # (docs/robustness.md). Lock-step and offline measure no delay: no effect there
       pressure_lead_measured: false
       # effective loop delay (delay + half a sample) up to which (57) holds WITHOUT the
-      # passivity layer: measured with `python -m hpa_core.delay_margin` (contact case, grip
-      # 1000 N/m), with the derived virtual-speed clip and guidance tuning of issue 21:
-      # 1.5 ms ok (-5e-6 J), 2 ms -88 J (before issue 21: 1.25 ms ok, 1.5 ms -35.5 J). One
-      # sample at 1 kHz (1.5 ms) is at the margin; a real-time suite of separate processes
-      # often applies commands 2 samples old: the controller node warns while it measures that
-      delay_margin: 0.0015           # s
+      # passivity layer, with the controller's V_L and at the port with the rig's true
+      # velocity: measured with `python -m hpa_core.delay_margin` (contact case, grip
+      # 1000 N/m): 1.25 ms ok (-0.000 J both), 1.5 ms fails at the port (-4.2 J; the person
+      # is handed 0.28 J) while V_L still reads -0.000 J (guide_circle: -18.4 J, 2.3 J). A
+      # real-time suite of separate processes applies commands 1-2 samples old (1.5-2.5 ms at
+      # 1 kHz): the controller node warns at configure and while it measures that
+      delay_margin: 0.00125          # s
       # passivity layer at the external port of (57) (docs/theory.md 6.1): on. Delay-free it
       # never acts on the shipped scenarios, payloads included (0 active samples, measured);
-      # with a loop delay it keeps the returned energy within 0.1 J where the layer-off loop
-      # returns 109-449 J, except obstacle_push (docs/robustness.md).
+      # with a loop delay it keeps (57) within 0.09 J where the layer-off loop returns
+      # 109-449 J (docs/robustness.md, where the port figures are too).
       passivity_layer:
         enabled: true
         initial_energy: 0.05         # J: what the machine may return before the layer acts

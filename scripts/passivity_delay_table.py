@@ -7,7 +7,10 @@
 Cases (the bars of issue 19): guide_circle 6 s, obstacle_push 4 s and the ``contact`` block of
 config/sweeps/robustness.yaml with operator stiffness 1000 N/m, 4 s; delays of 0–3 samples at
 1 kHz and 1 sample at 500 Hz (``scenario.sim.sensor_delay``); plus delay-free amplify_sine at
-ρ = 3, 7, 10. Every run is ``hpa-sim``'s summary (:func:`hpa_core.run_summary.run_summary`), the
+ρ = 3, 7, 10. Columns: min S of (57) without allowance with the controller's V_L
+(``supply_min_J``), the same at the port with the rig's true q̇ (``port_supply_min_J``), and the
+most energy handed to the person, min of ∫F_humanᵀq̇ (``human_energy_min_J``). Every run is
+``hpa-sim``'s summary (:func:`hpa_core.run_summary.run_summary`), the
 layer switched with ``controller.passivity_layer.enabled``. ``--pressure-lead match`` sets
 ``controller.pressure_lead`` of each run to its own delay plus ``--lead-hold`` samples (the
 controller told the loop delay). Prints a markdown table.
@@ -31,7 +34,8 @@ CASES = {"guide_circle": ("guide_circle", 6.0, {}), "obstacle_push": ("obstacle_
 DELAYS = {"0": {}, "1": {"scenario.sim.sensor_delay": 1}, "2": {"scenario.sim.sensor_delay": 2},
           "3": {"scenario.sim.sensor_delay": 3},
           "1@500Hz": {"scenario.sim.sensor_delay": 1, "loop.rate": 500.0}}
-KEYS = ("supply_min_J", "coordination_error_0", "coordination_error_1", "radial_error_rms",
+KEYS = ("supply_min_J", "port_supply_min_J", "human_energy_min_J", "coordination_error_0",
+        "coordination_error_1", "radial_error_rms",
         "rendered_gain_0", "rendered_gain_1", "layer_dissipated_J", "layer_active_fraction",
         "human_energy_J")
 
@@ -95,14 +99,16 @@ def main(argv: list[str] | None = None) -> int:
                 jobs += [(case, d, layer, None, extra, lead) for d in a.delays.split(",")]
     with Pool(a.jobs) as pool:
         rows = pool.map(one, jobs)
-    print("| case | delay | layer | min S (57) [J] | V_E RMS pitch, reach | radial RMS [mm] | "
-          "rendered gain | layer work [J] | layer active |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| case | delay | layer | min S (57) [J] | at the port [J] | to the person [J] | "
+          "V_E RMS pitch, reach | radial RMS [mm] | rendered gain | layer work [J] | "
+          "layer active |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         name = r["case"] + (f" ρ={r['rho']:g}" if r["rho"] is not None else "")
         rad = None if r["radial_error_rms"] is None else 1e3 * r["radial_error_rms"]
         print(f"| {name} | {r['delay']} | {'on' if r['layer'] else 'off'} | "
-              f"{_f(r['supply_min_J'], '{:.3f}')} | {_f(r['coordination_error_0'], '{:.4f}')}, "
+              f"{_f(r['supply_min_J'], '{:.3f}')} | {_f(r['port_supply_min_J'], '{:.3f}')} | "
+              f"{_f(r['human_energy_min_J'], '{:.3f}')} | {_f(r['coordination_error_0'], '{:.4f}')}, "
               f"{_f(r['coordination_error_1'], '{:.4f}')} | {_f(rad, '{:.1f}')} | "
               f"{_f(r['rendered_gain_0'])}, {_f(r['rendered_gain_1'])} | "
               f"{_f(r['layer_dissipated_J'] if r['layer'] else None)} | "

@@ -71,9 +71,10 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     rows = []
-    print("| scenario | layer | run | verdict | min S (57) [J] | worst S + c² [J] | layer active "
-          "| V_E RMS pitch, reach | radial RMS [mm] | command age 0 | sample age median [ms] |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| scenario | layer | run | verdict | min S (57) [J] | worst S + c² [J] | to the person "
+          "[J] | layer active | V_E RMS pitch, reach | radial RMS [mm] | command age 0 | "
+          "sample age median [ms] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for scen in a.scenarios.split(","):
         for lay in a.layers.split(","):
             layer = lay == "on"
@@ -90,6 +91,7 @@ def main(argv: list[str] | None = None) -> int:
                 delay = m.get("loop_delay_measured") or {}
                 print(f"| {scen} | {lay} | {i} | {'passive' if m.get('verdict_passive') else 'NOT passive'}"
                       f" | {_f(m.get('supply_min_J'))} | {_f(m.get('passivity_margin_min_J'))} | "
+                      f"{_f(m.get('human_energy_min_J'))} | "
                       f"{_f(m.get('layer_active_fraction'), '{:.1%}')} | "
                       f"{_f(m.get('coordination_error_0'), '{:.4f}')}, "
                       f"{_f(m.get('coordination_error_1'), '{:.4f}')} | "

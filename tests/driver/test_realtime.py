@@ -68,7 +68,7 @@ def test_realtime_suite_with_the_driver_is_passive(procs, tmp_path, capsys, dura
     assert sum(delay["periods"].values()) > 100 and 0.0 <= delay["age0_fraction"] <= 1.0, delay
     assert res["loop_delay"].startswith("command age at the rig: 0 periods "), res["loop_delay"]
     if not args:  # a separate controller measures its sample ages too
-        assert delay["controller_median_ms"] > 0.0 and delay["delay_margin_ms"] == 1.5, delay
+        assert delay["controller_median_ms"] > 0.0 and delay["delay_margin_ms"] == 1.25, delay
 
 
 def test_a_tick_without_a_new_sample_still_writes_the_newest_command(procs, probe):

@@ -32,10 +32,12 @@ def test_one_short_realtime_run_of_the_campaign(procs, tmp_path):
     rows = [ln for ln in p.stdout.splitlines() if ln.startswith("| amplify_sine | on | 0 |")]
     assert len(rows) == 1, p.stdout
     cells = [c.strip() for c in rows[0].strip("|").split("|")]
-    assert cells[3] in ("passive", "NOT passive") and len(cells) == 11, cells
+    assert cells[3] in ("passive", "NOT passive") and len(cells) == 12, cells
+    assert float(cells[6]) <= 0.0  # the energy handed to the person (min ∫F_humanᵀq̇, ≤ 0)
     assert (cells[3] == "passive") == (p.returncode == 0)
     runs = json.loads((out / "campaign.json").read_text())
     assert len(runs) == 1 and runs[0]["timing_mode"] == "realtime", runs
     assert runs[0]["samples"] > 100 and "supply_min_J" in runs[0]
+    assert "human_energy_min_J" in runs[0]
     assert runs[0]["loop_delay_measured"]["age0_fraction"] is not None
     assert "Traceback" not in p.stderr

@@ -56,6 +56,10 @@ def verdict(m: Mapping[str, Any]) -> dict[str, Any]:
                      f"t = {_fmt(m.get('passivity_margin_min_t_s'))} s")
     if "supply_min_J" in m:
         parts.append(f"min S without allowance {_fmt(m['supply_min_J'])} J")
+    h = m.get("human_energy_min_J")
+    if isinstance(h, float) and math.isfinite(h):
+        # with the rig's q̇: under delay (57) on the controller's V_L can hold while this does not
+        parts.append(f"energy handed to the person {_fmt(-h)} J")
     e = m.get("layer_energy_min_J")
     if "layer_active_fraction" in m and isinstance(e, float) and math.isfinite(e):
         parts.append(f"passivity layer active on {100.0 * m['layer_active_fraction']:.1f} % of "

@@ -353,8 +353,12 @@ def summary(t: np.ndarray, d: Mapping[str, np.ndarray], cp: ControllerParams, mo
         out["layer_activity_mean"] = float(np.mean(d["ctrl_layer_activity"]))
         on = np.isfinite(d["ctrl_layer_energy"])
         out["layer_energy_min_J"] = float(np.min(d["ctrl_layer_energy"][on])) if on.any() else math.nan
-    out["human_energy_J"] = float(np.sum(d["F_human_0"] * d["theta_dot"] + d["F_human_1"] * d["x_dot"])
-                                  * dt)
+    human = d["F_human_0"] * d["theta_dot"] + d["F_human_1"] * d["x_dot"]  # the person's power [W]
+    out["human_energy_J"] = float(np.sum(human) * dt)
+    # the most the machine has handed the person at any time (rectangle rule, as S(t)): with
+    # the rig's velocities, not the controller's V_L, so a delayed loop cannot hide it
+    out["human_energy_min_J"] = float(min(0.0, np.min(np.cumsum(human[:-1]) * dt))
+                                      if len(human) > 1 else 0.0)
     out["pressure_max_Pa"] = float(max(np.max(d["P_theta"]), np.max(d["P_m1"]), np.max(d["P_m2"])))
     out["pressure_min_Pa"] = float(min(np.min(d["P_theta"]), np.min(d["P_m1"]), np.min(d["P_m2"])))
     return out

@@ -9,7 +9,8 @@ The margin is a time, not a sample count: the effective delay is the delay plus 
 (the zero-order hold), d_eff = (n + ½)/f at n samples of ``scenario.sim.sensor_delay`` and
 control rate f. The tool runs the chosen case *without* the passivity layer at each candidate
 d_eff (n = 1, f = 1.5/d_eff; d_eff = ½/f for n = 0 at the file's rate) and reports the largest
-candidate below the first at which min S(t) of (57) without allowance falls below −0.05 J.
+candidate below the first at which min S(t) of (57) without allowance falls below −0.05 J,
+with the controller's V_L or at the port with the rig's true q̇ (:func:`passes`).
 
 Cases: ``contact`` (default; the ``contact`` block of config/sweeps/robustness.yaml with the
 grip stiffness of ``--stiffness``, 4 s) and ``guide_circle`` (6 s). ``--check D`` exits 1
@@ -50,7 +51,13 @@ def _timing(d_eff: float, rate: float) -> dict[str, Any]:
 
 def passes(d_eff: float, case: str = "contact", files: Sequence[str] = (),
            overrides: Mapping[str, Any] | None = None, stiffness: float = 1000.0) -> float:
-    """Min S of (57) without allowance [J] of ``case`` at d_eff, the layer off."""
+    """Min S of (57) without allowance [J] of ``case`` at d_eff, the layer off.
+
+    The smaller of two: S with the controller's V_L (``supply_min_J``) and S at the port, with
+    the rig's true q̇ (``port_supply_min_J``). Under delay V_L is computed from delayed samples
+    and the first can hold while the person is handed energy: at one sample of 1 kHz
+    (1.5 ms) the contact case gives −0.000 J with V_L and −4.2 J at the port.
+    """
     from .loader import load
     from .run_summary import run_summary
     from .setup_run import default_files, make_controller, make_guidance
@@ -65,8 +72,10 @@ def passes(d_eff: float, case: str = "contact", files: Sequence[str] = (),
     run = load([*default_files(scen), *files], o)
     res = simulate(run.rig, run.scenario, run.loop, make_controller(run), make_guidance(run))
     s = run_summary(run, res, run.kind)
-    v = s.get("supply_min_J")
-    return float("-inf") if v is None or v != v else float(v)
+    vals = [s.get("supply_min_J"), s.get("port_supply_min_J")]
+    if any(v is None or v != v for v in vals):
+        return float("-inf")
+    return float(min(vals))
 
 
 def margin(case: str = "contact", files: Sequence[str] = (),
@@ -138,7 +147,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                           "min_supply_J": {f"{d:.6g}": v for d, v in seen.items()}}))
     else:
         for d, v in seen.items():
-            print(f"  effective delay {d * 1e3:5.2f} ms: min S of (57) {v:10.4f} J "
+            print(f"  effective delay {d * 1e3:5.2f} ms: min S of (57), V_L or port {v:10.4f} J "
                   f"{'ok' if v >= -TOLERANCE_J else 'FAILS'}")
         print(f"delay margin ({a.case}, layer off): {m * 1e3:.2f} ms")
     if a.check is not None and m < a.check:

@@ -217,6 +217,9 @@ METRICS: tuple[Metric, ...] = (
            columns=("ctrl_W",), controllers=PASSIVE, group=_PASSIVITY),
     Metric("human_energy_J", "J", "∫ F_humanᵀ q̇ dt", columns=("F_human_0", "F_human_1"),
            group=_SUMMARY),
+    Metric("human_energy_min_J", "J", "min over t of ∫₀ᵗ F_humanᵀ q̇ dτ with the rig's q̇: below "
+           "0, the energy the machine has handed the person", columns=("F_human_0", "F_human_1"),
+           group=_SUMMARY),
     Metric("layer_dissipated_J", "J", "work the passivity layer took out of the virtual inertia "
            "(controller.passivity_layer)", columns=("ctrl_layer_dissipated",),
            controllers=PASSIVE, group=_SUMMARY),

@@ -202,7 +202,7 @@ def test_verdict_opens_the_report_and_check_gates_on_it(tmp_path):
         html = (tmp_path / f"rep_{name}" / "report.html").read_text()
         want = "PASSIVE: (57) holds" if code == 0 else "NOT PASSIVE: (57) fails"
         assert want in first and want in md[2] and want in html
-        assert "worst margin" in first
+        assert "worst margin" in first and "energy handed to the person" in first
         assert ("passivity layer active on" in first) == (name == "on")
         if code:
             assert "check failed" in p.stderr
@@ -404,14 +404,14 @@ def test_loop_delay_from_the_recorded_diagnostics():
              "command age p95 [ms]": "0.000", "command age max [ms]": "0.000"},
             *({"command age samples": "1000", "command age median [ms]": f"{m:.3f}",
                "command age p95 [ms]": f"{p:.3f}", "command age max [ms]": f"{x:.3f}",
-               "delay margin of the tuning [ms]": "1.500"}
+               "delay margin of the tuning [ms]": "1.250"}
               for m, p, x in ((0.2, 0.6, 3.0), (0.3, 0.9, 12.0), (0.25, 0.7, 4.0)))]
     d = loop_delay(plant, ctrl)
     assert d["periods"] == {"0": 900, "1": 60, ">=2": 30, "none": 10}
     assert d["age0_fraction"] == pytest.approx(0.9)
     assert d["controller_median_ms"] == pytest.approx(0.25)  # the window with no sample: out
     assert d["controller_p95_ms"] == pytest.approx(0.9) and d["controller_max_ms"] == 12.0
-    assert d["delay_margin_ms"] == 1.5
+    assert d["delay_margin_ms"] == 1.25
     assert "0 periods 90.0 %, 1 period 6.0 %, ≥ 2 3.0 %, none (zero flow) 1.0 %" in d["text"]
     assert "median 0.250 ms, worst-window p95 0.900 ms, max 12.000 ms" in d["text"]
     assert loop_delay([], []) is None
