@@ -60,8 +60,8 @@
       pressure_lead_measured: false
       # effective loop delay (delay + half a sample) up to which (57) holds WITHOUT the
       # passivity layer, with the controller's V_L and at the port with the rig's true
-      # velocity: measured with `python -m hpa_core.delay_margin` (contact case, grip
-      # 1000 N/m): 1.25 ms ok (-0.000 J both), 1.5 ms fails at the port (-4.2 J; the person
+      # velocity: measured with `python -m hpa_core.delay_margin` (contact case, arm
+      # stiffness 1000 N/m): 1.25 ms ok (-0.000 J both), 1.5 ms fails at the port (-4.2 J; the person
       # is handed 0.28 J) while V_L still reads -0.000 J (guide_circle: -18.4 J, 2.3 J). A
       # real-time suite of separate processes applies commands 1-2 samples old (1.5-2.5 ms at
       # 1 kHz): the controller node warns at configure and while it measures that

@@ -26,7 +26,7 @@ from multiprocessing import Pool
 from hpa_core.delay_margin import CONTACT as _CONTACT
 from hpa_core.pressure_lead import HOLD_SHARE
 
-#: the contact case of the delay-margin tool (its duration is CASES'), grip 1000 N/m
+#: the contact case of the delay-margin tool (its duration is CASES'), operator arm stiffness 1000 N/m
 CONTACT = {**{k: v for k, v in _CONTACT.items() if k != "loop.duration"},
            "scenario.operator.stiffness": 1000.0}
 CASES = {"guide_circle": ("guide_circle", 6.0, {}), "obstacle_push": ("obstacle_push", 4.0, {}),

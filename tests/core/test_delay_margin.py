@@ -72,3 +72,16 @@ def test_margin_warning_from_the_expected_delay_of_the_mode():
     n, med, p95, mx = meter.window()
     assert (n, med, mx) == (3, 2e-3, 3e-3)
     assert meter.window()[0] == 0
+
+
+def test_a_stiffer_grip_takes_the_margin_away():
+    """The map's grip axis (docs/robustness.md): at 8e4 N/m the shipped tuning fails at 0.5 ms
+    (delay-free at 1 kHz), at the scenarios' 2e4 N/m it holds there."""
+    from hpa_core.delay_margin import MAP_GRIP
+
+    assert 8e4 in MAP_GRIP and 2e4 in MAP_GRIP
+    stiff, _ = margin(overrides={"scenario.operator.grip_stiffness": 8e4}, candidates=(0.5e-3,))
+    assert stiff == 0.0
+    nominal, _ = margin(overrides={"scenario.operator.grip_stiffness": 2e4},
+                        candidates=(0.5e-3,))
+    assert nominal == 0.5e-3

@@ -13,9 +13,10 @@ candidate below the first at which min S(t) of (57) without allowance falls belo
 with the controller's V_L or at the port with the rig's true q̇ (:func:`passes`).
 
 Cases: ``contact`` (default; the ``contact`` block of config/sweeps/robustness.yaml with the
-grip stiffness of ``--stiffness``, 4 s) and ``guide_circle`` (6 s). ``--check D`` exits 1
+operator arm stiffness of ``--stiffness``, 4 s) and ``guide_circle`` (6 s). ``--check D`` exits 1
 when the margin is below D seconds (a lab's CI can gate a tuning on its expected delay).
-``--map`` prints the margin over M_v scale × ρ × grip stiffness (docs/robustness.md).
+``--map`` prints the margin over M_v scale × ρ × the hand–handle grip stiffness
+(``scenario.operator.grip_stiffness``, :data:`MAP_GRIP`; docs/robustness.md).
 """
 
 from __future__ import annotations
@@ -26,11 +27,13 @@ import sys
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-__all__ = ["CANDIDATES", "margin", "passes", "main"]
+__all__ = ["CANDIDATES", "MAP_GRIP", "margin", "passes", "main"]
 
 #: candidate effective delays [s], ascending
 CANDIDATES = (0.5e-3, 1.0e-3, 1.25e-3, 1.5e-3, 2.0e-3, 3.0e-3)
 TOLERANCE_J = 0.05
+#: the hand–handle grip stiffnesses of ``--map`` [N/m] (the scenario default is 2e4)
+MAP_GRIP = (5e3, 2e4, 8e4)
 
 CONTACT = {"scenario.initial.theta": 0.0, "scenario.initial.x": 0.62,
            "scenario.operator.model": "impedance", "scenario.operator.intent": "point_to_point",
@@ -106,11 +109,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("-p", "--param", action="append", default=[], metavar="NAME:=VALUE")
     ap.add_argument("--case", choices=sorted(CASES), default="contact")
     ap.add_argument("--stiffness", type=float, default=1000.0,
-                    help="grip (operator arm) stiffness of the contact case [N/m]")
+                    help="operator arm stiffness of the contact case [N/m]")
     ap.add_argument("--check", type=float, metavar="SECONDS",
                     help="exit 1 when the margin is below this effective delay")
     ap.add_argument("--map", action="store_true",
-                    help="margin over M_v x {1, 2, 3.3}, rho {3, 5, 7, 10}, stiffness {300, 1000, 3000}")
+                    help="margin over M_v x {1, 2, 3.3}, rho {3, 5, 7, 10}, grip stiffness "
+                         "{5e3, 2e4, 8e4} N/m")
     ap.add_argument("--candidates", metavar="S,S,...",
                     help="candidate effective delays [s], ascending (default: "
                          + ",".join(f"{d:g}" for d in CANDIDATES) + ")")
@@ -126,12 +130,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             rows = []
             for f in (1.0, 2.0, 3.3):
                 for rho in (3.0, 5.0, 7.0, 10.0):
-                    for k in (300.0, 1000.0, 3000.0):
+                    for k in MAP_GRIP:
                         o = {**ov, "controller.M_v": [f * Mv[0], Mv[1], Mv[2], f * Mv[3]],
-                             "controller.rho": rho}
-                        m, _ = margin(a.case, a.params_file, o, k)
-                        rows.append({"M_v_scale": f, "rho": rho, "stiffness": k, "margin_s": m})
-                        print(f"M_v x{f:g} rho {rho:g} stiffness {k:g} N/m: margin "
+                             "controller.rho": rho, "scenario.operator.grip_stiffness": k}
+                        m, _ = margin(a.case, a.params_file, o, a.stiffness)
+                        rows.append({"M_v_scale": f, "rho": rho, "grip_stiffness": k,
+                                     "margin_s": m})
+                        print(f"M_v x{f:g} rho {rho:g} grip {k:g} N/m: margin "
                               f"{m * 1e3:.2f} ms", flush=True)
             if a.json:
                 print(json.dumps(rows))
