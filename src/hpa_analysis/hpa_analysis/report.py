@@ -59,7 +59,7 @@ def verdict(m: Mapping[str, Any]) -> dict[str, Any]:
     h = m.get("human_energy_min_J")
     if isinstance(h, float) and math.isfinite(h):
         # with the rig's q̇: under delay (57) on the controller's V_L can hold while this does not
-        parts.append(f"energy handed to the person {_fmt(-h)} J")
+        parts.append(f"energy handed to the person {_fmt(abs(h))} J")  # h ≤ 0
     e = m.get("layer_energy_min_J")
     if "layer_active_fraction" in m and isinstance(e, float) and math.isfinite(e):
         parts.append(f"passivity layer active on {100.0 * m['layer_active_fraction']:.1f} % of "

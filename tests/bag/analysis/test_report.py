@@ -208,6 +208,16 @@ def test_verdict_opens_the_report_and_check_gates_on_it(tmp_path):
             assert "check failed" in p.stderr
 
 
+def test_verdict_names_the_energy_handed_to_the_person():
+    from hpa_analysis.report import verdict
+
+    v = verdict({"supply_min_J": 0.0, "human_energy_min_J": 0.0})["verdict"]
+    assert "energy handed to the person 0 J" in v  # not "-0"
+    v = verdict({"supply_min_J": 0.0, "human_energy_min_J": -0.25})["verdict"]
+    assert "energy handed to the person 0.25 J" in v
+    assert "handed" not in verdict({"supply_min_J": 0.0})["verdict"]  # not known: not said
+
+
 def test_report_equals_simulation_summary_with_ground_truth(tmp_path):
     from hpa_core.analysis import summary
 
