@@ -34,7 +34,7 @@ import time
 from pathlib import Path
 
 from hpa_bag_tools.cli import bad_numbers
-from hpa_core.wire import RIG_AGE_KEYS
+from hpa_core.wire import CONTROLLER_LOOP_STATUS, PLANT_LOOP_STATUS, RIG_AGE_KEYS
 
 __all__ = ["main"]
 
@@ -113,12 +113,12 @@ def suite(mode: str, duration: float, domain: int, in_process: bool = False) -> 
     if p.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed:\n{p.stderr[-3000:]}")
     stats = _diagnostics(bag)
-    plant = [r for r in stats.get("hpa_plant: loop", []) if r.get("_message") != "scenario finished"
+    plant = [r for r in stats.get(PLANT_LOOP_STATUS, []) if r.get("_message") != "scenario finished"
              and float(r.get("rate achieved [Hz]", 0) or 0) > 0]
     plant_mid = plant[1:-1] or plant
-    ctrl = [r for r in stats.get("hpa_controller: loop", [])
+    ctrl = [r for r in stats.get(CONTROLLER_LOOP_STATUS, [])
             if float(r.get("rate achieved [Hz]", 0) or 0) > 0]
-    last = stats["hpa_plant: loop"][-1]
+    last = stats[PLANT_LOOP_STATUS][-1]
     ages = [float(last.get(k, 0)) for k in RIG_AGE_KEYS]
     rate = _series(plant_mid, "rate achieved [Hz]")
     out = {

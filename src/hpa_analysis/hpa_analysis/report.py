@@ -26,7 +26,12 @@ import numpy as np
 from hpa_bag.reader import BagReader
 from hpa_bag_tools.cli import bad_numbers, one_line
 from hpa_core.analysis import json_safe
-from hpa_core.wire import CONTROLLER_AGE_KEYS, RIG_AGE_KEYS
+from hpa_core.wire import (
+    CONTROLLER_AGE_KEYS,
+    CONTROLLER_LOOP_STATUS,
+    PLANT_LOOP_STATUS,
+    RIG_AGE_KEYS,
+)
 
 from hpa_core import metrics as metric_table
 
@@ -411,6 +416,7 @@ def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str |
 
     """
     reader = BagReader(bag)
+    loops = loop_statuses(reader)
     rc = resolve(reader, scenario=scenario, params_files=params_files, overrides=overrides)
     bc = bag_columns(reader, namespace=namespace, progress=progress,
                      progress_label="hpa-report: reading bag")
@@ -422,7 +428,7 @@ def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str |
     if dropped:
         notes.append(f"{dropped} of {len(rows)} samples lack a sensor, controller_state or "
                      "guidance_state value and are left out of the metrics")
-        why = controller_coverage(reader, bc, namespace)
+        why = controller_coverage(loops[CONTROLLER_LOOP], bc, namespace)
         if why:
             notes.append(why)
     used = bc.select(rows)
@@ -445,8 +451,7 @@ def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str |
         "missing": dict(bc.missing), "topics": dict(bc.counts),
     }
     info.update(verdict(metrics))
-    delay = loop_delay(_loop_statuses(reader, "hpa_plant: loop"),
-                       _loop_statuses(reader, "hpa_controller: loop"))
+    delay = loop_delay(loops[PLANT_LOOP], loops[CONTROLLER_LOOP])
     if delay is not None:
         info["loop_delay"] = delay["text"]
         info["loop_delay_measured"] = delay
@@ -465,18 +470,24 @@ def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str |
     return result
 
 
-def _loop_statuses(reader: BagReader, name: str) -> list[dict[str, str]]:
-    """Key/values of every ``name`` status on the bag's ``/diagnostics`` (oldest first)."""
+#: the loop statuses the report reads from ``/diagnostics``: the rig's and the controller's
+PLANT_LOOP, CONTROLLER_LOOP = PLANT_LOOP_STATUS, CONTROLLER_LOOP_STATUS
+
+
+def loop_statuses(reader: BagReader) -> dict[str, list[dict[str, str]]]:
+    """The bag's ``/diagnostics`` loop statuses, by name, oldest first, in one pass.
+
+    Key/values of every :data:`PLANT_LOOP` and :data:`CONTROLLER_LOOP` status; empty lists
+    when the bag has no ``/diagnostics``.
+    """
+    out: dict[str, list[dict[str, str]]] = {PLANT_LOOP: [], CONTROLLER_LOOP: []}
     if "/diagnostics" not in reader.topics:
-        return []
-    return [{kv.key: kv.value for kv in st.values}
-            for m in reader.messages(["/diagnostics"]) for st in m.msg.status if st.name == name]
-
-
-def _last_controller_loop_status(reader: BagReader) -> dict[str, str] | None:
-    """Key/values of the last ``hpa_controller: loop`` status on ``/diagnostics``, if recorded."""
-    got = _loop_statuses(reader, "hpa_controller: loop")
-    return got[-1] if got else None
+        return out
+    for m in reader.messages(["/diagnostics"]):
+        for st in m.msg.status:
+            if st.name in out:
+                out[st.name].append({kv.key: kv.value for kv in st.values})
+    return out
 
 
 #: the rig node's command-age counters (hpa_ros.loop_report), cumulative since the start
@@ -545,10 +556,11 @@ def loop_delay(plant: Sequence[Mapping[str, str]], controller: Sequence[Mapping[
     return out
 
 
-def controller_coverage(reader: BagReader, bc: BagColumns, namespace: str = "/hpa"
-                        ) -> str | None:
+def controller_coverage(controller: Sequence[Mapping[str, str]], bc: BagColumns,
+                        namespace: str = "/hpa") -> str | None:
     """Why samples of the bag have no ``controller_state``: one line, or None.
 
+    ``controller``: the bag's :data:`CONTROLLER_LOOP` statuses (:func:`loop_statuses`).
     From the controller's own counts, as its last ``/diagnostics`` in the bag reports them
     (``samples answered``, ``controller_state published``, ``... not published (no
     subscriber)``), against the plant's samples and the ``controller_state`` messages in the
@@ -559,9 +571,9 @@ def controller_coverage(reader: BagReader, bc: BagColumns, namespace: str = "/hp
     from .columns import topic_names
 
     tn = topic_names(namespace)
-    kv = _last_controller_loop_status(reader)
-    if kv is None:
+    if not controller:
         return None
+    kv = controller[-1]
     try:
         answered = int(kv["samples answered"])
         published = int(kv["controller_state published"])

@@ -16,7 +16,7 @@ __all__ = [
     "NAMESPACE", "FRAME", "JOINT_STATES", "PRESSURES", "HANDLE_WRENCH", "FLOW_COMMAND",
     "GUIDANCE_FORCE", "CONTROLLER_STATE", "GUIDANCE_STATE", "GROUND_TRUTH", "MARKERS",
     "DIAGNOSTICS", "CLOCK", "JOINT_NAMES", "FLOW_NAMES", "PRESSURE_NAMES", "topic_names",
-    "RIG_AGE_KEYS", "CONTROLLER_AGE_KEYS",
+    "RIG_AGE_KEYS", "CONTROLLER_AGE_KEYS", "PLANT_LOOP_STATUS", "CONTROLLER_LOOP_STATUS",
 ]
 
 NAMESPACE = "hpa"
@@ -40,6 +40,9 @@ JOINT_NAMES = ("pitch", "reach")
 #: labels of flow_command (position field: Q_theta, Q_x [m^3/s])
 FLOW_NAMES = ("pitch_flow", "reach_flow")
 
+#: the ``/diagnostics`` status names of the rig node's and the controller's loops
+#: (hpa_ros.diagnostics.status_name of the node and "loop"), where the age keys below are
+PLANT_LOOP_STATUS, CONTROLLER_LOOP_STATUS = "hpa_plant: loop", "hpa_controller: loop"
 #: the rig node's ``/diagnostics`` loop counters of the command each period applied (cumulative
 #: since the start): age 0, 1 and >= 2 periods, and none (zero flow)
 RIG_AGE_KEYS = ("command age 0 periods (answer to the previous sample)", "command age 1 period",
