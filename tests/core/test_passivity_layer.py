@@ -125,6 +125,13 @@ def test_a_delayed_case_returns_energy_without_the_layer_and_not_with_it():
     S_on = supply_without_allowance(on.data, run.controller, dt)
     assert S_off.min() < -1.0
     assert S_on.min() >= -0.05
+    # and at the port, with the rig's true velocity (V_L is computed from late samples)
+    from hpa_core.robustness import port_metrics
+
+    def port(res):
+        return port_metrics(res.t, res.data, run.rig, run.rig, run.controller)["port_supply_min_J"]
+
+    assert port(off) < -1.0 and port(on) >= -0.05
     assert np.any(on.data["ctrl_layer_activity"] > 0.0)
     assert np.all(np.isnan(off.data["ctrl_layer_energy"]))
 
