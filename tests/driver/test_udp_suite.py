@@ -172,10 +172,14 @@ def test_lockstep_suite_over_udp_records_simulate_bit_for_bit(procs, tmp_path, c
               f"received {d['adapter received']}, commands_sent {d['adapter commands_sent']}, "
               f"lost {d['adapter lost']}, resent {d['adapter resent']}, command_resends "
               f"{d['adapter command_resends']}; rig {rig}")
-    # nothing was lost on localhost: no repair was needed
-    for key in ("lost", "late", "duplicate", "corrupt", "foreign", "overwritten",
-                "command_resends"):
+    # nothing was lost on localhost, and nothing arrived corrupt, foreign or twice
+    for key in ("lost", "late", "duplicate", "corrupt", "foreign", "overwritten"):
         assert d[f"adapter {key}"] == "0", (key, d)
+    # a command re-sent is the protocol's repair after the rig waited resend_timeout (0.5 s)
+    # for it: a host descheduled that long, or a datagram the kernel dropped, on a loaded
+    # machine (1 in a clean-clone CI run). Wall-clock, so bounded, not zero: the bag above is
+    # bit-exact either way, and a re-send is not a new answer (commands_sent below)
+    assert int(d["adapter command_resends"]) <= 2, d
     # one answer per sample, none repeated (the last status recorded may be a few samples
     # before the end: the final one is published as the driver exits)
     assert int(d["adapter commands_sent"]) == int(d["sample"].split("/")[0]) > 400, d
