@@ -82,6 +82,7 @@ def test_bench_json(capsys):
     assert out["controller_step_layer_acting_active"] > 0.9
     assert out["controller_step_layer_acting_led_active"] < 0.2
     assert out["controller_step_delayed_layer_off_active"] == 0.0
+    assert out["controller_step_layer_acting_led_lead_ms"] == pytest.approx(3.25)  # 3 + ¼ sample
     assert out["controller_step_layer_acting_us"] > 0
 
 

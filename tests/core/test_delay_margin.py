@@ -32,7 +32,7 @@ def test_the_shipped_tuning_is_flagged_exceeded_beyond_its_margin(capsys):
 
 def test_the_margin_judges_the_port_with_the_rigs_velocity():
     """With V_L alone one sample at 1 kHz would pass: the port is what fails."""
-    from hpa_core.delay_margin import CASES, _timing
+    from hpa_core.delay_margin import CASES
     from hpa_core.run_summary import run_summary
     from hpa_core.setup_run import make_controller, make_guidance
     from hpa_core.simulator import simulate

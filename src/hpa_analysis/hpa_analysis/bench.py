@@ -284,7 +284,8 @@ def markdown(res: dict) -> str:
         f"| the same inside guide_circle with 3 samples of delay, the layer acting on "
         f"{_fmt(c('controller_step_layer_acting_active', 100.0), 0)} % of samples [µs] | "
         f"{_fmt(c('controller_step_layer_acting_us'), 1)} | ≤ 15 |",
-        f"| the same run, pressures led by the delay (`controller.pressure_lead` 3.25 ms; layer "
+        f"| the same run, pressures led by the delay (`controller.pressure_lead` "
+        f"{c('controller_step_layer_acting_led_lead_ms')[0]:.3g} ms; layer "
         f"acting on {_fmt(c('controller_step_layer_acting_led_active', 100.0), 0)} %) [µs] | "
         f"{_fmt(c('controller_step_layer_acting_led_us'), 1)} | ≤ 15 |",
         f"| the same run, layer off [µs] | {_fmt(c('controller_step_delayed_layer_off_us'), 1)} "

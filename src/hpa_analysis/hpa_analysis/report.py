@@ -428,7 +428,7 @@ def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str |
     if dropped:
         notes.append(f"{dropped} of {len(rows)} samples lack a sensor, controller_state or "
                      "guidance_state value and are left out of the metrics")
-        why = controller_coverage(loops[CONTROLLER_LOOP], bc, namespace)
+        why = controller_coverage(loops[CONTROLLER_LOOP_STATUS], bc, namespace)
         if why:
             notes.append(why)
     used = bc.select(rows)
@@ -451,7 +451,7 @@ def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str |
         "missing": dict(bc.missing), "topics": dict(bc.counts),
     }
     info.update(verdict(metrics))
-    delay = loop_delay(loops[PLANT_LOOP], loops[CONTROLLER_LOOP])
+    delay = loop_delay(loops[PLANT_LOOP_STATUS], loops[CONTROLLER_LOOP_STATUS])
     if delay is not None:
         info["loop_delay"] = delay["text"]
         info["loop_delay_measured"] = delay
@@ -470,17 +470,14 @@ def report(bag: str | Path, outdir: str | Path | None = None, *, scenario: str |
     return result
 
 
-#: the loop statuses the report reads from ``/diagnostics``: the rig's and the controller's
-PLANT_LOOP, CONTROLLER_LOOP = PLANT_LOOP_STATUS, CONTROLLER_LOOP_STATUS
-
-
 def loop_statuses(reader: BagReader) -> dict[str, list[dict[str, str]]]:
     """The bag's ``/diagnostics`` loop statuses, by name, oldest first, in one pass.
 
-    Key/values of every :data:`PLANT_LOOP` and :data:`CONTROLLER_LOOP` status; empty lists
+    Key/values of every ``hpa_core.wire.PLANT_LOOP_STATUS`` and ``CONTROLLER_LOOP_STATUS``
+    status (the rig's and the controller's loop); empty lists
     when the bag has no ``/diagnostics``.
     """
-    out: dict[str, list[dict[str, str]]] = {PLANT_LOOP: [], CONTROLLER_LOOP: []}
+    out: dict[str, list[dict[str, str]]] = {PLANT_LOOP_STATUS: [], CONTROLLER_LOOP_STATUS: []}
     if "/diagnostics" not in reader.topics:
         return out
     for m in reader.messages(["/diagnostics"]):
@@ -560,7 +557,7 @@ def controller_coverage(controller: Sequence[Mapping[str, str]], bc: BagColumns,
                         namespace: str = "/hpa") -> str | None:
     """Why samples of the bag have no ``controller_state``: one line, or None.
 
-    ``controller``: the bag's :data:`CONTROLLER_LOOP` statuses (:func:`loop_statuses`).
+    ``controller``: the bag's controller loop statuses (:func:`loop_statuses`).
     From the controller's own counts, as its last ``/diagnostics`` in the bag reports them
     (``samples answered``, ``controller_state published``, ``... not published (no
     subscriber)``), against the plant's samples and the ``controller_state`` messages in the

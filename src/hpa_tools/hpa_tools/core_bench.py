@@ -19,7 +19,7 @@ import time
 
 from hpa_core.kernels import warm_up
 from hpa_core.pressure_lead import matched_lead
-from hpa_core.setup_run import controller_model, load_run, make_controller
+from hpa_core.setup_run import controller_model, load_run, make_controller, make_guidance
 from hpa_core.simulator import simulate
 
 
@@ -57,8 +57,6 @@ def acting_step(overrides: dict | None = None) -> tuple[float, float]:
     """
     run = load_run("guide_circle", overrides={**ACTING_RUN, **(overrides or {})})
     ctrl = make_controller(run, compute_storage=False)
-    from hpa_core.setup_run import make_guidance
-
     spent = [0.0, 0]
     step = ctrl.step
 
@@ -122,9 +120,12 @@ def measure(scenario: str = "amplify_sine") -> dict[str, float | str]:
         res = simulate(run.rig, sc, run.loop, ctrl)
         wall = time.perf_counter() - t0
         out[key] = float(res.t[-1] + dt) / wall
+    # the led run's lead: the matched lead of its delay (recorded: hpa-bench's table names it)
+    out["controller_step_layer_acting_led_lead_ms"] = 1e3 * matched_lead(
+        ACTING_RUN["scenario.sim.sensor_delay"] / run.loop.rate, run.loop.rate)
     for key, ov in (("controller_step_layer_acting_us", {}),
-                    ("controller_step_layer_acting_led_us", {"controller.pressure_lead": matched_lead(
-                        ACTING_RUN["scenario.sim.sensor_delay"] / run.loop.rate, run.loop.rate)}),
+                    ("controller_step_layer_acting_led_us", {"controller.pressure_lead":
+                     1e-3 * out["controller_step_layer_acting_led_lead_ms"]}),
                     ("controller_step_delayed_layer_off_us",
                      {"controller.passivity_layer.enabled": False})):
         out[key], out[key.replace("_us", "_active")] = acting_step(ov)

@@ -374,13 +374,14 @@ def _coverage(values: dict[str, str], counts: dict[str, int]):
     from types import SimpleNamespace
 
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-    from hpa_analysis.report import CONTROLLER_LOOP, controller_coverage, loop_statuses
+    from hpa_analysis.report import controller_coverage, loop_statuses
+    from hpa_core.wire import CONTROLLER_LOOP_STATUS
 
     arr = DiagnosticArray(status=[DiagnosticStatus(name="hpa_controller: loop", values=[
         KeyValue(key=k, value=v) for k, v in values.items()])])
     reader = SimpleNamespace(topics={"/diagnostics": None},
                 messages=lambda topics: [SimpleNamespace(topic="/diagnostics", log_time_ns=0, msg=arr)])
-    return controller_coverage(loop_statuses(reader)[CONTROLLER_LOOP], SimpleNamespace(counts=counts))
+    return controller_coverage(loop_statuses(reader)[CONTROLLER_LOOP_STATUS], SimpleNamespace(counts=counts))
 
 
 def test_missing_controller_states_are_explained_from_the_controllers_own_counts():
